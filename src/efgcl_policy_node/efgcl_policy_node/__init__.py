@@ -1,0 +1,1 @@
+"""EFGCL policy node: policy interface, artifact loader, controller and ROS nodes."""

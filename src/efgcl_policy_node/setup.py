@@ -1,0 +1,23 @@
+from setuptools import find_packages, setup
+
+package_name = "efgcl_policy_node"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="EFGCL developers",
+    maintainer_email="dev@efgcl.local",
+    description="50 Hz policy node, policy interface, MCAP recorder/replay and sim-vs-real comparison.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+        ],
+    },
+)

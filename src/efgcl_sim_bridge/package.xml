@@ -1,0 +1,19 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>efgcl_sim_bridge</name>
+  <version>0.1.0</version>
+  <description>MuJoCo hardware-in-the-loop bridge speaking the KLEIYN driver topics.</description>
+  <maintainer email="dev@efgcl.local">EFGCL developers</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>kleiyn_description</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,1 @@
+"""EFGCL training: batched MuJoCo env, tasks, assist forces, curriculum, PPO."""

@@ -1,0 +1,69 @@
+"""Assist forces as data: where (links), how much (force vectors), when (window).
+
+The paper's pattern F_assist(P, F, T): each point p_i (a link frame origin)
+gets a world-frame force f_i during [t_start, t_end), scaled by the
+curriculum's alpha. The env writes it into MuJoCo's ``xfrc_applied``, which
+acts at the body's centre of mass, so the torque (p_frame - p_com) x f is
+added to apply the force at the link's frame point.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Tuple
+
+import numpy as np
+
+GRAVITY = 9.81
+
+
+def f_jump(height: float | np.ndarray, mass: float, duration: float, g: float = GRAVITY):
+    """Total upward force that, pushed for ``duration`` on a free mass at rest,
+    lifts it to an apex ``height`` above where the push began (paper appendix).
+
+    During the push the mass rises with a = (f - m g) / m; afterwards it
+    coasts to the apex. The area under the velocity triangle gives
+    l = (f - m g) f dt^2 / (2 m^2 g), i.e. f^2 - m g f - 2 l m^2 g / dt^2 = 0.
+    (The appendix's intermediate equation drops the factor 2 and the 1/m of
+    the distance; its final formula, used here, is the correct root.)
+    """
+    h = np.asarray(height, dtype=np.float64)
+    return 0.5 * mass * g * (1.0 + np.sqrt(1.0 + 8.0 * h / (g * duration**2)))
+
+
+@dataclass
+class AssistPattern:
+    """An assist pattern: one force per link, a shared time window."""
+
+    links: Tuple[str, ...]
+    # one (3,) world-frame force per link in N; for Jump the z value is
+    # replaced per env by f_jump(command) / len(links)
+    force: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    window: Tuple[float, float] = (1.0, 1.1)
+    jump_height_force: bool = False  # force from f_jump(command) instead of `force`
+
+    def active(self, t: np.ndarray) -> np.ndarray:
+        """Which envs are inside the window, for times t since their reset."""
+        return (t >= self.window[0] - 1e-9) & (t < self.window[1] - 1e-9)
+
+    def forces(self, command: np.ndarray, mass: float) -> np.ndarray:
+        """(N, 3) force on each link for each env, before alpha."""
+        n = len(command)
+        out = np.zeros((n, 3))
+        if self.jump_height_force:
+            duration = self.window[1] - self.window[0]
+            out[:, 2] = f_jump(command, mass, duration) / len(self.links)
+        else:
+            out[:] = np.asarray(self.force, dtype=np.float64)
+        return out
+
+    @property
+    def duration(self) -> float:
+        return self.window[1] - self.window[0]
+
+
+def jump_apex_of_free_body(force_total: float, mass: float, duration: float, g: float = GRAVITY) -> float:
+    """Closed-form apex of the free mass under the push (for checks)."""
+    a = force_total / mass - g
+    v = a * duration
+    return 0.5 * a * duration**2 + v * v / (2 * g) if v > 0 else 0.0
+

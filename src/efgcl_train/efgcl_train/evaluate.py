@@ -1,0 +1,82 @@
+"""Evaluate a teacher checkpoint: one episode per env, assist off by default.
+
+Episodes differ: each env draws its own command, initial joint offsets and
+physics (friction, masses) from the task's ranges with an evaluation seed
+that training never used, and the policy acts deterministically (its mean).
+"""
+from __future__ import annotations
+
+from typing import Dict
+
+import numpy as np
+import torch
+
+from .train import make_env, make_runner
+
+
+def load_teacher(checkpoint: str, num_envs: int, seed: int, assist: bool = False, **env_overrides):
+    state = torch.load(checkpoint, weights_only=False, map_location="cpu")
+    cfg = state["config"]
+    env = make_env(cfg, num_envs=num_envs, seed=seed, assist=assist or None, truncate_first_episode=False,
+                   **env_overrides)
+    runner = make_runner(cfg, None, env=env, verbose=False)
+    runner.load(checkpoint)
+    if not assist:
+        env.set_alpha(0.0)
+    runner.alg.eval_mode()
+    return env, runner.alg.get_policy(), runner
+
+
+def run_episodes(env, policy) -> Dict[str, np.ndarray]:
+    """Run until every env has finished its first episode; that episode's stats per env."""
+    env.reset()
+    obs = env.get_observations()
+    first: Dict[int, Dict] = {}
+    with torch.inference_mode():
+        for _ in range(env.max_episode_length):
+            obs, _, _, _ = env.step(policy(obs))
+            stats = env.pop_completed()
+            for i, env_id in enumerate(stats.get("env_id", [])):
+                if int(env_id) not in first:
+                    first[int(env_id)] = {k: v[i] for k, v in stats.items()}
+    keys = next(iter(first.values())).keys()
+    return {k: np.array([first[i][k] for i in sorted(first)]) for k in keys}
+
+
+def summarize(stats: Dict[str, np.ndarray], task_name: str) -> Dict:
+    n = len(stats["success"])
+    out = {
+        "episodes": int(n),
+        "success_rate": float(np.mean(stats["success"])),
+        "falls": int(np.sum(stats["terminated"])),
+        "fall_rate": float(np.mean(stats["terminated"])),
+        "mean_flight_time_s": float(np.mean(stats["flight_time"])),
+        "mean_abs_landing_height_error_m": float(np.mean(np.abs(stats["h_final"]))),
+    }
+    err = stats["x"] - stats["command"]
+    if task_name == "jump":
+        out["mean_apex_m"] = float(np.mean(stats["x"]))
+        out["mean_abs_apex_error_m"] = float(np.mean(np.abs(err)))
+        edges = np.linspace(stats["command"].min(), stats["command"].max() + 1e-9, 4)
+    else:
+        out["mean_rotation_rad"] = float(np.mean(stats["x"]))
+        out["mean_abs_rotation_error_rad"] = float(np.mean(np.abs(err)))
+        edges = None
+    if edges is not None:
+        bins = []
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            sel = (stats["command"] >= lo) & (stats["command"] < hi)
+            if sel.any():
+                bins.append({"command": [round(float(lo), 3), round(float(hi), 3)], "episodes": int(sel.sum()),
+                             "success_rate": float(np.mean(stats["success"][sel])),
+                             "mean_apex_m": float(np.mean(stats["x"][sel]))})
+        out["by_command"] = bins
+    return out
+
+
+def evaluate_checkpoint(checkpoint: str, episodes: int = 200, seed: int = 12345, assist: bool = False) -> Dict:
+    env, policy, runner = load_teacher(checkpoint, episodes, seed, assist)
+    result = summarize(run_episodes(env, policy), env.task.name)
+    result.update(checkpoint=str(checkpoint), iteration=runner.iteration, assist=bool(assist),
+                  alpha_during_eval=float(env.alpha), train_alpha=runner.curriculum.alpha, seed=seed)
+    return result

@@ -1,0 +1,174 @@
+"""PPO (rsl_rl's algorithm) with EFGCL's curriculum in the loop.
+
+rsl_rl's OnPolicyRunner has no hook between iterations, where Algorithm 1
+updates alpha, so this runner keeps its loop (collect, compute returns,
+update) and adds: the curriculum step, checkpoints that carry the curriculum
+state, a wall-time budget, tensorboard + CSV logs and a progress line.
+"""
+from __future__ import annotations
+
+import copy
+import csv
+import json
+import os
+import subprocess
+import time
+from pathlib import Path
+from typing import Dict, Optional
+
+import numpy as np
+import torch
+from rsl_rl.algorithms import PPO
+from torch.utils.tensorboard import SummaryWriter
+
+from .curriculum import AdaptiveCurriculum
+from .env import KleiynEnv
+
+CSV_FIELDS = [
+    "iteration", "wall_s", "env_steps", "steps_per_s", "collect_s", "learn_s", "success_rate", "episodes",
+    "alpha", "stage", "mean_return", "flight_time", "task_x", "value_loss", "surrogate_loss", "action_std",
+]
+
+
+def code_revision() -> str:
+    try:
+        here = Path(__file__).resolve().parent
+        rev = subprocess.run(["git", "-C", str(here), "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5)
+        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain"], capture_output=True, text=True, timeout=5)
+        return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "") if rev.returncode == 0 else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+class EfgclRunner:
+    def __init__(self, env: KleiynEnv, cfg: Dict, log_dir: Optional[str], curriculum: AdaptiveCurriculum,
+                 min_episodes: int = 64, verbose: bool = True):
+        self.env = env
+        self.cfg = copy.deepcopy(cfg)
+        self.runner_cfg = self.cfg["runner"]
+        self.runner_cfg.setdefault("multi_gpu", None)
+        self.curriculum = curriculum
+        self.min_episodes = min_episodes
+        self.verbose = verbose
+        self.log_dir = Path(log_dir) if log_dir else None
+        obs = env.get_observations()
+        self.alg: PPO = PPO.construct_algorithm(obs, env, self.runner_cfg, "cpu")
+        self.iteration = 0
+        self.wall_offset = 0.0  # wall time of earlier (resumed) segments
+        self.env_steps = 0
+        self.env.set_alpha(self.curriculum.alpha)
+        self.writer = None
+        if self.log_dir:
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+            (self.log_dir / "config.json").write_text(json.dumps({**self.cfg, "code_revision": code_revision()}, indent=2))
+
+    # ------------------------------------------------------------ checkpoints
+    def save(self, path: Path) -> None:
+        state = self.alg.save()
+        state.update(
+            iter=self.iteration, curriculum=self.curriculum.state_dict(), wall_s=self.wall_offset,
+            env_steps=self.env_steps, config=self.cfg, interface=self.env.interface.to_json(),
+            torch_rng=torch.get_rng_state(), np_rng=self.env.rng.bit_generator.state,
+        )
+        tmp = Path(str(path) + ".tmp")
+        torch.save(state, tmp)
+        os.replace(tmp, path)  # never a half-written checkpoint
+
+    def load(self, path: Path) -> None:
+        state = torch.load(path, weights_only=False, map_location="cpu")
+        self.alg.load(state, None, strict=True)
+        self.iteration = int(state["iter"])
+        self.curriculum.load_state_dict(state["curriculum"])
+        self.wall_offset = float(state.get("wall_s", 0.0))
+        self.env_steps = int(state.get("env_steps", 0))
+        torch.set_rng_state(state["torch_rng"])
+        self.env.rng.bit_generator.state = state["np_rng"]
+        self.env.set_alpha(self.curriculum.alpha)
+
+    # ------------------------------------------------------------------ loop
+    def learn(self, max_iterations: int, wall_budget_s: float = float("inf"), stop_when=None) -> Dict:
+        env, alg = self.env, self.alg
+        csv_path = self.log_dir / "metrics.csv" if self.log_dir else None
+        csv_file = None
+        if csv_path:
+            new = not csv_path.exists()
+            csv_file = open(csv_path, "a", newline="")
+            writer = csv.DictWriter(csv_file, fieldnames=CSV_FIELDS)
+            if new:
+                writer.writeheader()
+            self.writer = SummaryWriter(log_dir=str(self.log_dir / "tb"), purge_step=self.iteration + 1)
+        obs = env.get_observations()
+        alg.train_mode()
+        start_wall = time.time()
+        row: Dict = {}
+        try:
+            while self.iteration < max_iterations:
+                if self.wall_offset + (time.time() - start_wall) >= wall_budget_s:
+                    break
+                t0 = time.time()
+                with torch.inference_mode():
+                    for _ in range(self.runner_cfg["num_steps_per_env"]):
+                        actions = alg.act(obs)
+                        obs, rewards, dones, extras = env.step(actions)
+                        alg.process_env_step(obs, rewards, dones, extras)
+                    collect_s = time.time() - t0
+                    t1 = time.time()
+                    alg.compute_returns(obs)
+                losses = alg.update()
+                learn_s = time.time() - t1
+                self.iteration += 1
+                steps = self.runner_cfg["num_steps_per_env"] * env.num_envs
+                self.env_steps += steps
+                stats = env.pop_completed()
+                n_ep = len(stats.get("success", []))
+                success = float(np.mean(stats["success"])) if n_ep >= self.min_episodes else None
+                advanced = self.curriculum.update(success)
+                env.set_alpha(self.curriculum.alpha)
+                wall = self.wall_offset + (time.time() - start_wall)
+                row = {
+                    "iteration": self.iteration, "wall_s": round(wall, 2), "env_steps": self.env_steps,
+                    "steps_per_s": round(steps / (collect_s + learn_s), 1), "collect_s": round(collect_s, 3),
+                    "learn_s": round(learn_s, 3), "success_rate": "" if success is None else round(success, 4),
+                    "episodes": n_ep, "alpha": round(self.curriculum.alpha, 4), "stage": self.curriculum.stage,
+                    "mean_return": round(float(np.mean(stats["return"])), 4) if n_ep else "",
+                    "flight_time": round(float(np.mean(stats["flight_time"])), 4) if n_ep else "",
+                    "task_x": round(float(np.mean(stats["x"])), 4) if n_ep else "",
+                    "value_loss": round(float(losses.get("value", losses.get("value_function", np.nan))), 5),
+                    "surrogate_loss": round(float(losses.get("surrogate", np.nan)), 5),
+                    "action_std": round(float(alg.get_policy().output_std.detach().mean()), 4),
+                }
+                if csv_file:
+                    writer.writerow(row)
+                    csv_file.flush()
+                    for key, value in row.items():
+                        if key != "iteration" and value != "":
+                            self.writer.add_scalar(f"train/{key}", float(value), self.iteration)
+                    for key, value in extras.get("log", {}).items():
+                        self.writer.add_scalar(f"reward{key[len('/reward'):]}" if key.startswith("/reward") else key,
+                                               float(value), self.iteration)
+                if self.verbose:
+                    sr = "  -  " if success is None else f"{success:5.2f}"
+                    print(f"[{env.task.name}/{'efgcl' if self.curriculum.enabled else 'baseline'}] it {self.iteration:4d} "
+                          f"| {row['steps_per_s']:7.0f} steps/s | success {sr} ({n_ep:4d} ep) | alpha {self.curriculum.alpha:.2f}"
+                          f"{'*' if advanced else ' '} | return {row['mean_return'] if n_ep else '-'} | {wall:6.0f} s", flush=True)
+                if self.log_dir and self.iteration % self.runner_cfg["save_interval"] == 0:
+                    self._checkpoint(wall)
+                if stop_when is not None and stop_when(row):
+                    break
+        finally:
+            wall = self.wall_offset + (time.time() - start_wall)
+            if self.log_dir:
+                self._checkpoint(wall)
+            if csv_file:
+                csv_file.close()
+            if self.writer:
+                self.writer.close()
+        self.wall_offset = wall
+        return row
+
+    def _checkpoint(self, wall: float) -> None:
+        saved_offset = self.wall_offset
+        self.wall_offset = wall
+        self.save(self.log_dir / f"model_{self.iteration}.pt")
+        self.save(self.log_dir / "model_latest.pt")
+        self.wall_offset = saved_offset

@@ -1,0 +1,33 @@
+"""A task is a small config on the shared env: the paper's tasks differ only in
+the target variable, its command, the assist pattern and the success test."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Tuple
+
+from ..assist import AssistPattern
+
+
+@dataclass
+class TaskConfig:
+    name: str
+    # x_t of rho_task: 'jump_height' (max CoM rise while airborne), 'pitch' or 'roll' (accumulated)
+    target_variable: str
+    command_name: str
+    command_range: Tuple[float, float]
+    command_scale: float
+    s_x: float  # rho_task scale [paper]
+    non_target_axes: Tuple[float, float, float]  # 1 for each base axis (x, y, z) whose rate r_ang penalises
+    assist: AssistPattern
+    privileged: Tuple[str, ...]  # teacher-only observations [paper]
+    episode_length_s: float = 2.0
+    # success test [paper]: |x_final - target| < target_tol and |h_final| < landing_tol
+    target_tol: float = 0.1
+    landing_tol: float = 0.1
+    # a real flight phase: all four feet off the ground this long in total (s)
+    min_flight_time: float = 0.0
+    # tau(t) lambda = the assist start time [paper]
+    tau_lambda: float = 1.0
+    # initial joint offsets, uniform +-, rad (episodes must differ)
+    init_joint_noise: float = 0.1
+    extra: dict = field(default_factory=dict)

@@ -1,0 +1,72 @@
+"""Train a teacher from a YAML config and a seed: EFGCL or the baseline."""
+from __future__ import annotations
+
+import copy
+import random
+from pathlib import Path
+from typing import Dict, Optional
+
+import numpy as np
+import torch
+import yaml
+
+from .curriculum import AdaptiveCurriculum
+from .env import EnvConfig, KleiynEnv
+from .runner import EfgclRunner
+
+REPO_ROOT = Path(__file__).resolve().parents[3]
+CONFIG_DIR = REPO_ROOT / "config" / "train"
+
+
+def load_config(path_or_task: str) -> Dict:
+    path = Path(path_or_task)
+    if not path.exists():
+        path = CONFIG_DIR / f"{path_or_task}.yaml"
+    if not path.exists():
+        raise FileNotFoundError(f"no training config {path_or_task!r} (looked for {path})")
+    return yaml.safe_load(path.read_text())
+
+
+def set_threads(n: int) -> None:
+    torch.set_num_threads(n)
+    try:
+        torch.set_num_interop_threads(1)
+    except RuntimeError:
+        pass  # already set in this process
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def make_env(cfg: Dict, num_envs: Optional[int] = None, seed: Optional[int] = None, assist: Optional[bool] = None,
+             **overrides) -> KleiynEnv:
+    env_cfg = EnvConfig(
+        task=cfg["task"], num_envs=num_envs or cfg["env"]["num_envs"], seed=cfg["seed"] if seed is None else seed,
+        nthread=cfg.get("threads", 1), action_scale=cfg["env"]["action_scale"], action_clip=cfg["env"]["action_clip"],
+        assist_enabled=(cfg["method"] == "efgcl") if assist is None else assist, **overrides,
+    )
+    return KleiynEnv(env_cfg)
+
+
+def make_runner(cfg: Dict, log_dir: Optional[str], env: Optional[KleiynEnv] = None, verbose: bool = True) -> EfgclRunner:
+    seed_everything(cfg["seed"])
+    set_threads(cfg.get("threads", 1))
+    env = env or make_env(cfg)
+    cur = cfg["curriculum"]
+    curriculum = AdaptiveCurriculum(zeta=cur["zeta"], eps=cur["eps"], enabled=cfg["method"] == "efgcl")
+    return EfgclRunner(env, cfg, log_dir, curriculum, min_episodes=cur.get("min_episodes", 64), verbose=verbose)
+
+
+def train(cfg: Dict, log_dir: str, resume: bool = True, max_iterations: Optional[int] = None,
+          wall_budget_s: Optional[float] = None) -> EfgclRunner:
+    cfg = copy.deepcopy(cfg)
+    runner = make_runner(cfg, log_dir)
+    latest = Path(log_dir) / "model_latest.pt"
+    if resume and latest.exists():
+        runner.load(latest)
+        print(f"resumed from {latest} at iteration {runner.iteration}, alpha {runner.curriculum.alpha:.2f}")
+    runner.learn(max_iterations or cfg["max_iterations"], wall_budget_s or cfg.get("wall_budget_s", float("inf")))
+    return runner

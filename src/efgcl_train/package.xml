@@ -1,0 +1,18 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>efgcl_train</name>
+  <version>0.1.0</version>
+  <description>EFGCL training: batched MuJoCo env, Jump/Backflip/Lateral-flip tasks, assist forces, adaptive curriculum, PPO.</description>
+  <maintainer email="dev@efgcl.local">EFGCL developers</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>kleiyn_description</exec_depend>
+  <exec_depend>efgcl_policy_node</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-torch</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

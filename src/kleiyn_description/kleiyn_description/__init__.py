@@ -1,0 +1,1 @@
+"""KLEIYN robot description: MJCF, URDF and the facts they are made from."""

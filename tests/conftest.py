@@ -1,0 +1,7 @@
+"""Shared test set-up: one torch thread (CI has 2 cores and runs DDS processes)."""
+import os
+
+import torch
+
+torch.set_num_threads(1)
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")

@@ -1,0 +1,45 @@
+"""Every declared executable resolves through the ament index as `ros2 run` does and runs."""
+import ast
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+from ament_index_python.packages import get_package_prefix
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = sorted(p.name for p in (ROOT / "src").iterdir() if (p / "package.xml").exists())
+
+
+def declared_executables(package: str):
+    """console_scripts names from the package's setup.py, read without running it."""
+    tree = ast.parse((ROOT / "src" / package / "setup.py").read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Dict):
+            for key, value in zip(node.keys, node.values):
+                if isinstance(key, ast.Constant) and key.value == "console_scripts":
+                    return [ast.literal_eval(e).split("=")[0].strip() for e in value.elts]
+    return []
+
+
+CASES = [(pkg, exe) for pkg in PACKAGES for exe in declared_executables(pkg)]
+
+
+def test_all_four_packages_exist():
+    assert PACKAGES == ["efgcl_policy_node", "efgcl_sim_bridge", "efgcl_train", "kleiyn_description"]
+
+
+def test_packages_are_in_the_ament_index():
+    for pkg in PACKAGES:
+        prefix = Path(get_package_prefix(pkg))
+        assert (prefix / "share" / pkg / "package.xml").exists()
+
+
+@pytest.mark.parametrize("package,executable", CASES, ids=[f"{p}/{e}" for p, e in CASES])
+def test_executable_runs_like_ros2_run(package, executable):
+    path = Path(get_package_prefix(package)) / "lib" / package / executable
+    assert path.is_file(), f"{path} missing: rebuild with colcon"
+    assert os.access(path, os.X_OK), f"{path} is not executable"
+    proc = subprocess.run([str(path), "--help"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "usage" in proc.stdout.lower()

@@ -1,0 +1,188 @@
+"""Training building blocks: reward terms, assist, curriculum, tau(t), a tiny run."""
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from efgcl_policy_node.interface import gravity_in_base, time_encoding
+from efgcl_train import rewards
+from efgcl_train.assist import f_jump
+from efgcl_train.curriculum import AdaptiveCurriculum
+from efgcl_train.env import EnvConfig, KleiynEnv
+from kleiyn_description import robot
+
+
+# ----------------------------------------------------------------- rewards
+def test_reward_terms_match_hand_computed_values():
+    w = rewards.RewardWeights()
+    q_stand = np.zeros(13)
+    q = np.zeros((2, 13))
+    q[1, 0] = 0.5  # |q - q_stand|^2 = 0.25
+    link_force = np.zeros((2, 14))
+    link_force[1, [0, 3, 5]] = [5.0, 0.2, 0.05]  # two links above the 0.1 N threshold
+    dq = np.zeros((2, 13))
+    dq[1, :2] = [2.0, 1.0]  # |dq|^2 = 5
+    ddq = np.zeros((2, 13))
+    ddq[1, 0] = 100.0  # |ddq|^2 = 1e4
+    ang = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]])
+    mask = np.array([1.0, 0.0, 1.0])  # pitch is the task axis (backflip)
+    out = rewards.compute(
+        w, dt=0.02, x=np.array([0.3, 0.2]), x_target=np.array([0.3, 0.3]), s_x=0.01, h=np.array([0.0, 0.1]),
+        q=q, q_stand=q_stand, ang_vel=ang, non_target_axes=mask, link_contact_force=link_force,
+        terminated=np.array([False, True]), dq=dq, ddq=ddq,
+    )
+    dt = 0.02
+    # env 0: perfect: rho_task = 1, rho_stand = 1 + 1
+    assert out["task"][0] == pytest.approx(dt * 1.0)
+    assert out["task_stand"][0] == pytest.approx(dt * 2.0)
+    assert out["total"][0] == pytest.approx(dt * 3.0)
+    # env 1 by hand
+    rho_task = math.exp(-(0.1**2) / 0.01)
+    rho_stand = math.exp(-(0.1**2) / 0.01) + math.exp(-0.25 / 0.25)
+    assert out["task"][1] == pytest.approx(dt * rho_task)
+    assert out["task_stand"][1] == pytest.approx(dt * rho_task * rho_stand)
+    assert out["ang"][1] == pytest.approx(dt * 0.05 * -(1.0 + 9.0))
+    assert out["collision"][1] == pytest.approx(dt * -2.0)
+    assert out["termination"][1] == pytest.approx(dt * -100.0)
+    assert out["joint_vel"][1] == pytest.approx(dt * -5e-4 * 5.0)
+    assert out["joint_acc"][1] == pytest.approx(dt * -1e-7 * 1e4)
+    parts = sum(out[k][1] for k in out if k != "total")
+    assert out["total"][1] == pytest.approx(parts)
+
+
+# ------------------------------------------------------------------- tau(t)
+def test_time_encoding_values():
+    lam = 1.0
+    assert time_encoding(0.0, lam) == 0.0
+    assert time_encoding(1.0, lam) == pytest.approx(0.5)
+    assert time_encoding(2.0, lam) == pytest.approx(8.0 / 9.0)
+    assert time_encoding(0.5, 0.5) == pytest.approx(0.5)
+    t = np.linspace(0, 5, 50)
+    assert np.all(np.diff(time_encoding(t, lam)) > 0) and time_encoding(1e3, lam) < 1.0
+
+
+def test_gravity_in_base_frame():
+    np.testing.assert_allclose(gravity_in_base(np.array([[1.0, 0, 0, 0]])), [[0, 0, -1]], atol=1e-12)
+    # pitched nose-down by 90 deg about +y: gravity points along the base's +x
+    q = np.array([[math.cos(math.pi / 4), 0, math.sin(math.pi / 4), 0]])
+    np.testing.assert_allclose(gravity_in_base(q), [[1, 0, 0]], atol=1e-12)
+
+
+# --------------------------------------------------------------- curriculum
+def test_curriculum_steps_exactly_as_algorithm_1():
+    c = AdaptiveCurriculum(zeta=0.6, eps=0.01)
+    script = [0.1, 0.59, 0.6, None, 0.7, 0.3, 0.61, 0.6]
+    expected_stage = [0, 0, 1, 1, 2, 2, 3, 4]
+    for rate, stage in zip(script, expected_stage):
+        c.update(rate)
+        assert c.stage == stage
+        assert c.alpha == pytest.approx(max(0.0, 1 - 0.01 * stage))
+    for _ in range(200):
+        c.update(1.0)
+    assert c.stage == 100 and c.alpha == 0.0 and c.finished  # floor: exactly 100 steps to alpha = 0
+    restored = AdaptiveCurriculum()
+    restored.load_state_dict(c.state_dict())
+    assert restored.stage == 100 and restored.alpha == 0.0
+    baseline = AdaptiveCurriculum(enabled=False)
+    assert baseline.alpha == 0.0 and not baseline.update(1.0)
+
+
+# ------------------------------------------------------------------- assist
+def test_assist_force_only_inside_its_window_and_scaled_by_alpha():
+    env = KleiynEnv(EnvConfig(num_envs=3, seed=1, truncate_first_episode=False))
+    env.set_alpha(0.5)
+    scap = env.assist_bodies
+    others = np.setdiff1d(np.arange(env.model.nbody), scap)
+    seen_steps = []
+    for k in range(70):
+        t_start = env.t.copy()
+        # the env moves the force to the frame origin with the kinematics it
+        # has when it writes xfrc_applied (those of the last substep)
+        arm = env.xpos[:, scap] - env.xipos[:, scap]
+        env.step(torch.zeros(3, 13))
+        f = env.xfrc[:, scap, :3].copy()  # what acted during this control step
+        inside = (t_start[0] >= 1.0 - 1e-9) and (t_start[0] < 1.1 - 1e-9)
+        if inside:
+            seen_steps.append(k)
+            expected = 0.5 * f_jump(env.command, robot.TOTAL_MASS, 0.1) / 4
+            np.testing.assert_allclose(f[:, :, 2], np.repeat(expected[:, None], 4, axis=1), rtol=1e-9)
+            np.testing.assert_allclose(f[:, :, :2], 0.0)
+            assert np.abs(env.xfrc[:, scap, 3:]).max() > 0
+            np.testing.assert_allclose(env.xfrc[:, scap, 3:], np.cross(arm, env.xfrc[:, scap, :3]), atol=1e-9)
+        else:
+            assert np.all(f == 0.0), f"force outside the window at t={t_start[0]:.2f}"
+        assert np.all(env.xfrc[:, others] == 0.0)
+    assert seen_steps == [50, 51, 52, 53, 54]  # 1.0-1.1 s at 50 Hz
+    env.set_alpha(0.0)
+    env.reset()
+    for _ in range(53):
+        env.step(torch.zeros(3, 13))
+    assert np.all(env.xfrc == 0.0)
+
+
+def test_baseline_env_never_applies_assist():
+    env = KleiynEnv(EnvConfig(num_envs=2, assist_enabled=False, truncate_first_episode=False))
+    env.set_alpha(1.0)
+    assert env.alpha == 0.0
+
+
+def test_episode_clocks_stay_aligned_with_the_assist_window():
+    env = KleiynEnv(EnvConfig(num_envs=64, seed=3))  # first episodes truncated at random lengths
+    for _ in range(150):
+        env.step(torch.zeros(64, 13))
+        np.testing.assert_allclose(env.t, env.episode_length_buf.numpy() * env.control_dt, atol=1e-9)
+    assert len(np.unique(env.t)) > 5, "episode ends were not spread out"
+
+
+def test_observation_groups_and_sizes():
+    env = KleiynEnv(EnvConfig(num_envs=4, truncate_first_episode=False))
+    obs = env.get_observations()
+    assert obs["policy"].shape == (4, 34) and obs["privileged"].shape == (4, 2)
+    assert obs["policy"].dtype == torch.float32
+    # standing still: gravity straight down, q near default, tau(0) = 0
+    p = obs["policy"].numpy()
+    np.testing.assert_allclose(p[:, 26:29], [[0, 0, -1]] * 4, atol=0.08)  # the settled PD sag tilts ~0.05 rad
+    np.testing.assert_allclose(np.linalg.norm(p[:, 26:29], axis=1), 1.0, atol=1e-5)
+    np.testing.assert_allclose(p[:, 33], 0.0)
+    settled_q = env.settled_state[1:1 + env.model.nq][env.qpos_idx]  # state row: time, qpos, ...
+    offsets = p[:, :13] - (settled_q - robot.DEFAULT_POSE)
+    assert np.all(np.abs(offsets) <= env.task.init_joint_noise + 1e-6)
+    assert np.abs(offsets).max() > 0.01 and not np.allclose(p[0], p[1]), "episodes must start differently"
+
+
+def test_flight_phase_is_required_for_jump_success():
+    env = KleiynEnv(EnvConfig(num_envs=2, truncate_first_episode=False))
+    ids = np.arange(2)
+    env.h_max_air[:] = env.command  # on target...
+    env._com_z[:] = env.standing_com_height  # ...and landed
+    env.flight_time[:] = [0.0, 0.2]  # but env 0 never left the ground
+    assert env.success(ids).tolist() == [False, True]
+
+
+# -------------------------------------------------------------- tiny run
+def test_tiny_training_run_writes_checkpoint_that_resumes(tmp_path):
+    from efgcl_train.train import load_config, make_runner, train
+
+    cfg = load_config("jump")
+    cfg["env"]["num_envs"] = 16
+    cfg["runner"]["num_steps_per_env"] = 8
+    cfg["runner"]["save_interval"] = 1
+    cfg["curriculum"]["min_episodes"] = 1
+    runner = train(cfg, str(tmp_path), max_iterations=2)
+    assert runner.iteration == 2
+    assert (tmp_path / "model_latest.pt").exists() and (tmp_path / "model_2.pt").exists()
+    lines = (tmp_path / "metrics.csv").read_text().strip().splitlines()
+    assert len(lines) == 3 and lines[0].startswith("iteration")
+    assert any(p.name.startswith("events.out.tfevents") for p in (tmp_path / "tb").iterdir())
+    state = torch.load(tmp_path / "model_latest.pt", weights_only=False)
+    state["curriculum"]["stage"] = 7  # pretend the curriculum moved on
+    torch.save(state, tmp_path / "model_latest.pt")
+    resumed = train(cfg, str(tmp_path), max_iterations=3)
+    assert resumed.iteration == 3
+    assert resumed.curriculum.stage >= 7 and resumed.env.alpha == pytest.approx(resumed.curriculum.alpha)
+    fresh = make_runner(cfg, None, verbose=False)
+    fresh.load(tmp_path / "model_3.pt")
+    for a, b in zip(fresh.alg.get_policy().parameters(), resumed.alg.get_policy().parameters()):
+        torch.testing.assert_close(a, b)
+    assert len((tmp_path / "metrics.csv").read_text().strip().splitlines()) == 4
