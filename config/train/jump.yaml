@@ -2,7 +2,7 @@
 task: jump
 method: efgcl          # efgcl | baseline
 seed: 0
-max_iterations: 600
+max_iterations: 300
 wall_budget_s: 900     # stop earlier when this much wall time has passed
 threads: 1             # torch and MuJoCo threads (1 leaves a core free on 2-core machines)
 env:
@@ -15,7 +15,7 @@ curriculum:            # the paper's Algorithm 1
   min_episodes: 64     # an iteration judges the success rate only over at least this many episodes
 runner:
   num_steps_per_env: 24
-  save_interval: 25
+  save_interval: 10     # checkpoints are also what the assist-off learning curves evaluate
   obs_groups:
     actor: [policy, privileged]
     critic: [policy, privileged]

@@ -189,3 +189,27 @@ def interface_for(robot_description: Dict, task: str, command_name: str, command
         command_range=(float(command_range[0]), float(command_range[1])), command_scale=float(command_scale),
         episode_length_s=float(episode_length_s), privileged_names=list(privileged_names),
     )
+
+
+class ObservationHistory:
+    """The student's input: the last ``length`` observations, oldest first.
+
+    At an episode start (or when the node starts the policy) the buffer is
+    filled with the first observation, exactly as in training.
+    """
+
+    def __init__(self, num: int, obs_dim: int, length: int):
+        self.length = int(length)
+        self.buffer = np.zeros((num, self.length, obs_dim), dtype=np.float32)
+
+    def reset(self, obs: np.ndarray, ids=None) -> None:
+        ids = slice(None) if ids is None else ids
+        self.buffer[ids] = np.asarray(obs, dtype=np.float32)[:, None, :]
+
+    def push(self, obs: np.ndarray) -> np.ndarray:
+        self.buffer[:, :-1] = self.buffer[:, 1:]
+        self.buffer[:, -1] = obs
+        return self.stacked()
+
+    def stacked(self) -> np.ndarray:
+        return self.buffer.reshape(self.buffer.shape[0], -1)

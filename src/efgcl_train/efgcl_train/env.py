@@ -219,6 +219,11 @@ class KleiynEnv:
         self.episode_limit[ids] = self.max_episode_length
         self.counted[ids] = True
 
+    def set_commands(self, command) -> None:
+        """Fix every env's command (demos, evaluation at chosen targets)."""
+        self.command[:] = command
+        self._obs = self._observations()
+
     def reset(self):
         self._reset_envs(np.arange(self.num_envs))
         self._obs = self._observations()

@@ -30,11 +30,15 @@ def load_teacher(checkpoint: str, num_envs: int, seed: int, assist: bool = False
 def run_episodes(env, policy) -> Dict[str, np.ndarray]:
     """Run until every env has finished its first episode; that episode's stats per env."""
     env.reset()
+    if hasattr(policy, "start_episodes"):  # stateful agents (observation history)
+        policy.start_episodes()
     obs = env.get_observations()
     first: Dict[int, Dict] = {}
     with torch.inference_mode():
         for _ in range(env.max_episode_length):
-            obs, _, _, _ = env.step(policy(obs))
+            obs, _, dones, _ = env.step(policy(obs))
+            if hasattr(policy, "observe_dones"):
+                policy.observe_dones(dones)
             stats = env.pop_completed()
             for i, env_id in enumerate(stats.get("env_id", [])):
                 if int(env_id) not in first:

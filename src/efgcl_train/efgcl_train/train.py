@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import copy
+import os
 import random
 from pathlib import Path
 from typing import Dict, Optional
@@ -14,14 +15,17 @@ from .curriculum import AdaptiveCurriculum
 from .env import EnvConfig, KleiynEnv
 from .runner import EfgclRunner
 
-REPO_ROOT = Path(__file__).resolve().parents[3]
-CONFIG_DIR = REPO_ROOT / "config" / "train"
+def repo_root() -> Path:
+    """The workspace root: $EFGCL_ROOT (env.sh sets it), else the source tree."""
+    if os.environ.get("EFGCL_ROOT"):
+        return Path(os.environ["EFGCL_ROOT"])
+    return Path(__file__).resolve().parents[3]
 
 
 def load_config(path_or_task: str) -> Dict:
     path = Path(path_or_task)
     if not path.exists():
-        path = CONFIG_DIR / f"{path_or_task}.yaml"
+        path = repo_root() / "config" / "train" / f"{path_or_task}.yaml"
     if not path.exists():
         raise FileNotFoundError(f"no training config {path_or_task!r} (looked for {path})")
     return yaml.safe_load(path.read_text())
