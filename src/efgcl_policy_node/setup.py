@@ -18,6 +18,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "policy_node = efgcl_policy_node.policy_node:main",
         ],
     },
 )

@@ -18,6 +18,12 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "train = efgcl_train.cli:train_main",
+            "evaluate = efgcl_train.cli:evaluate_main",
+            "compare_methods = efgcl_train.cli:compare_main",
+            "benchmark = efgcl_train.cli:benchmark_main",
+            "distill = efgcl_train.cli:distill_main",
+            "demo = efgcl_train.demo:main",
         ],
     },
 )

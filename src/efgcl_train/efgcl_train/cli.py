@@ -77,6 +77,25 @@ def compare_main(argv=None) -> int:
     return 0
 
 
+def distill_main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="distill", description="Distil a teacher into a proprioceptive student and export it.")
+    parser.add_argument("teacher", help="teacher checkpoint (model_*.pt)")
+    parser.add_argument("--out", default="policies/jump_student.pt", help="TorchScript artifact to write")
+    parser.add_argument("--iterations", type=int, default=150)
+    parser.add_argument("--history", type=int, default=5)
+    parser.add_argument("--envs", type=int, default=512)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--eval-episodes", type=int, default=200)
+    parser.add_argument("--work-dir", default=None, help="logs and intermediate student (default runs/distill_TASK)")
+    args = parser.parse_args(argv)
+    from .distill import DistillConfig, distill_and_export
+
+    cfg = DistillConfig(history=args.history, num_envs=args.envs, iterations=args.iterations, seed=args.seed)
+    distill_and_export(args.teacher, args.out, cfg, args.work_dir, args.threads, args.eval_episodes)
+    return 0
+
+
 def benchmark_main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="benchmark", description="Print env and PPO throughput.")
     parser.add_argument("--envs", type=int, default=512)

@@ -168,3 +168,32 @@ def distill(teacher_ckpt: str, out_dir: str, cfg: DistillConfig = DistillConfig(
     student.eval()
     return {"student": student, "log": log, "interface": env.interface, "config": cfg, "teacher": teacher_ckpt,
             "code_revision": code_revision(), "wall_s": time.time() - t0}
+
+
+def distill_and_export(teacher_ckpt: str, artifact_path: str, cfg: DistillConfig, work_dir: Optional[str] = None,
+                       threads: int = 2, eval_episodes: int = 200) -> Dict:
+    """Distil, evaluate teacher and student the same way (assist off), export, and write a summary."""
+    from .evaluate import evaluate_checkpoint
+    from .export import export_student
+    from .train import set_threads
+
+    set_threads(threads)
+    result = distill(teacher_ckpt, work_dir or str(Path(artifact_path).with_suffix("")) + "_work", cfg)
+    student, iface = result["student"], result["interface"]
+    nominal = evaluate_student(teacher_ckpt, student, cfg.history, eval_episodes, seed=4242)
+    gap = evaluate_student(teacher_ckpt, student, cfg.history, eval_episodes, seed=4243, randomization=cfg.randomization)
+    teacher_eval = evaluate_checkpoint(teacher_ckpt, episodes=eval_episodes, seed=4242)
+    summary = {
+        "teacher": teacher_ckpt, "teacher_success_rate": teacher_eval["success_rate"],
+        "student_success_rate": nominal["success_rate"], "student_success_rate_randomized": gap["success_rate"],
+        "episodes": eval_episodes, "distill_iterations": cfg.iterations, "distill_wall_s": round(result["wall_s"], 1),
+        "student": nominal, "student_randomized": gap, "teacher_eval": teacher_eval,
+        "config": asdict(cfg), "code_revision": result["code_revision"],
+    }
+    export_student(student, iface, cfg.history, artifact_path, {k: v for k, v in summary.items()
+                                                               if k not in ("student", "student_randomized", "teacher_eval")})
+    Path(artifact_path).with_suffix(".json").write_text(json.dumps(summary, indent=2, default=str))
+    print(f"teacher {summary['teacher_success_rate']:.3f} | student {summary['student_success_rate']:.3f} "
+          f"(randomized {summary['student_success_rate_randomized']:.3f}) over {eval_episodes} episodes; "
+          f"exported {artifact_path}")
+    return summary

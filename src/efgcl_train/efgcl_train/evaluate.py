@@ -17,8 +17,8 @@ from .train import make_env, make_runner
 def load_teacher(checkpoint: str, num_envs: int, seed: int, assist: bool = False, **env_overrides):
     state = torch.load(checkpoint, weights_only=False, map_location="cpu")
     cfg = state["config"]
-    env = make_env(cfg, num_envs=num_envs, seed=seed, assist=assist or None, truncate_first_episode=False,
-                   **env_overrides)
+    env_overrides.setdefault("truncate_first_episode", False)
+    env = make_env(cfg, num_envs=num_envs, seed=seed, assist=assist or None, **env_overrides)
     runner = make_runner(cfg, None, env=env, verbose=False)
     runner.load(checkpoint)
     if not assist:

@@ -1,0 +1,217 @@
+"""The policy node's logic without ROS: sensor intake, state machine, safety.
+
+States (as in rl_sar / unitree deploy):
+  PASSIVE   damping; waits for fresh sensors and verified PD gains
+  STAND_UP  interpolates the joint targets from the measured pose to the default pose
+  READY     holds the default pose; `start()` (or auto_start) begins the motion
+  RUNNING   the policy at 50 Hz; the episode clock t starts at 0, so tau(t) and
+            the motion timing match training
+  HOLD      the motion's episode length has passed: holds the default pose
+  FAULT     damping, with the reason; stale/missing sensors (> 2 control
+            periods), NaN in observation or action, orientation beyond limits
+Every tick returns the command to publish: position targets, or damping.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+from typing import List, Optional, Sequence
+
+import numpy as np
+
+from .artifact import PolicyArtifact
+from .interface import ObservationHistory, gravity_in_base
+
+
+def imu_arrays(msg):
+    """(w-x-y-z orientation, angular velocity) from a sensor_msgs/Imu (ROS stores x-y-z-w)."""
+    o, w = msg.orientation, msg.angular_velocity
+    return [o.w, o.x, o.y, o.z], [w.x, w.y, w.z]
+
+
+def joint_state_arrays(msg):
+    """(names, position, velocity) from a sensor_msgs/JointState."""
+    return list(msg.name), msg.position, msg.velocity
+
+
+class State(str, Enum):
+    PASSIVE = "PASSIVE"
+    STAND_UP = "STAND_UP"
+    READY = "READY"
+    RUNNING = "RUNNING"
+    HOLD = "HOLD"
+    FAULT = "FAULT"
+
+
+@dataclass
+class ControllerConfig:
+    command: float  # the task command (target height in m, target angle in rad)
+    stand_up_duration: float = 2.0  # s, interpolation to the default pose
+    ready_duration: float = 1.0  # s in READY before auto_start fires
+    auto_start: bool = False
+    sensor_timeout_periods: float = 2.0  # stale after this many control periods
+    max_tilt: float = 0.8  # rad between base z and world z outside RUNNING
+    max_tilt_running: float = 1.2  # rad during RUNNING; None/<=0 disables (flips turn over)
+
+
+@dataclass
+class Command:
+    state: State
+    position: Optional[np.ndarray]  # None: damping
+    t: float = 0.0
+
+
+class Controller:
+    def __init__(self, artifact: PolicyArtifact, cfg: ControllerConfig):
+        self.artifact = artifact
+        self.iface = artifact.interface
+        self.cfg = cfg
+        lo, hi = self.iface.command_range
+        if not (lo - 1e-9 <= cfg.command <= hi + 1e-9):
+            raise ValueError(f"command {cfg.command} is outside the policy's trained range [{lo}, {hi}]")
+        self.names: List[str] = list(self.iface.joint_names)
+        self.index = {n: i for i, n in enumerate(self.names)}
+        self.default = np.asarray(self.iface.default_pose, dtype=np.float64)
+        self.period = self.iface.control_dt
+        self.state = State.PASSIVE
+        self.reason = "waiting for sensors"
+        self.gains_verified = False
+        self.q = self.dq = None
+        self.quat = self.gyro = None
+        self.t_js = self.t_imu = None
+        self.t_state = 0.0
+        self.stand_from = None
+        self.run_start = None
+        self.last_target = self.default.copy()
+        base_dim = self.iface.obs_dim // self.iface.history_length
+        self.history = ObservationHistory(1, base_dim, self.iface.history_length)
+        self.last_obs = None
+        self.last_action = None
+        self.transitions: List[str] = []
+
+    # ---------------------------------------------------------------- inputs
+    def on_joint_state(self, names: Sequence[str], position, velocity, now: float) -> Optional[str]:
+        """Store a joint-state message; returns a reason if it was rejected."""
+        try:
+            idx = np.array([self.index[n] for n in names])
+        except KeyError as exc:
+            return f"joint_states has unknown joint {exc.args[0]!r}"
+        if len(idx) != len(self.names) or len(set(idx.tolist())) != len(self.names):
+            return f"joint_states names {list(names)} do not cover the policy's {len(self.names)} joints exactly"
+        position = np.asarray(position, dtype=np.float64)
+        velocity = np.asarray(velocity, dtype=np.float64)
+        if position.shape != (len(idx),) or velocity.shape != (len(idx),):
+            return f"joint_states has {position.size} positions and {velocity.size} velocities for {len(idx)} names"
+        if not (np.all(np.isfinite(position)) and np.all(np.isfinite(velocity))):
+            return "joint_states contains NaN or inf"
+        q = np.empty(len(idx))
+        dq = np.empty(len(idx))
+        q[idx] = position
+        dq[idx] = velocity
+        self.q, self.dq, self.t_js = q, dq, now
+        return None
+
+    def on_imu(self, quat_wxyz, gyro, now: float) -> Optional[str]:
+        quat = np.asarray(quat_wxyz, dtype=np.float64)
+        norm = float(np.linalg.norm(quat))
+        if not np.isfinite(norm) or abs(norm - 1.0) > 0.05:
+            return f"imu orientation is not a unit quaternion (norm {norm:.3f})"
+        if not np.all(np.isfinite(gyro)):
+            return "imu angular velocity contains NaN or inf"
+        self.quat, self.gyro, self.t_imu = quat / norm, np.asarray(gyro, dtype=np.float64), now
+        return None
+
+    def start(self, now: float):
+        """The start trigger: READY -> RUNNING."""
+        if self.state != State.READY:
+            return False, f"cannot start from {self.state.value}: start needs READY"
+        self._enter(State.RUNNING, now, "start requested")
+        return True, "running"
+
+    # ----------------------------------------------------------------- logic
+    def _enter(self, state: State, now: float, reason: str) -> None:
+        if state != self.state:
+            self.transitions.append(f"{self.state.value} -> {state.value}: {reason}")
+        self.state, self.reason, self.t_state = state, reason, now
+        if state == State.STAND_UP:
+            self.stand_from = self.q.copy()
+        if state == State.RUNNING:
+            self.run_start = now
+            self.history = ObservationHistory(1, self.history.buffer.shape[2], self.iface.history_length)
+            self._history_started = False
+
+    def fault(self, now: float, reason: str) -> Command:
+        self._enter(State.FAULT, now, reason)
+        return Command(State.FAULT, None)
+
+    def tilt(self) -> float:
+        g = gravity_in_base(self.quat[None])[0]
+        return math.acos(float(np.clip(-g[2], -1.0, 1.0)))
+
+    def _stale(self, now: float) -> Optional[str]:
+        limit = self.cfg.sensor_timeout_periods * self.period
+        if self.t_js is None or now - self.t_js > limit:
+            age = "never received" if self.t_js is None else f"{now - self.t_js:.3f} s old"
+            return f"joint_states stale ({age}, limit {limit:.3f} s)"
+        if self.t_imu is None or now - self.t_imu > limit:
+            age = "never received" if self.t_imu is None else f"{now - self.t_imu:.3f} s old"
+            return f"imu stale ({age}, limit {limit:.3f} s)"
+        return None
+
+    def observation(self, now: float) -> np.ndarray:
+        """The single-frame observation of the current state, exactly as in training."""
+        t = now - self.run_start if self.run_start is not None else 0.0
+        return self.iface.observation(self.q[None], self.dq[None], self.quat[None], self.gyro[None],
+                                      np.array([self.cfg.command]), np.array([t]))
+
+    def tick(self, now: float) -> Command:
+        if self.state == State.FAULT:
+            return Command(State.FAULT, None)
+        stale = self._stale(now)
+        if self.state == State.PASSIVE:
+            if stale is None and self.gains_verified:
+                self._enter(State.STAND_UP, now, "sensors fresh, gains verified")
+            else:
+                self.reason = stale or "PD gains of the driver not verified"
+                return Command(State.PASSIVE, None)
+        if stale is not None:
+            return self.fault(now, stale)
+        limit = self.cfg.max_tilt_running if self.state == State.RUNNING else self.cfg.max_tilt
+        if limit and limit > 0 and self.tilt() > limit:
+            return self.fault(now, f"orientation beyond limits: tilt {self.tilt():.2f} rad > {limit:.2f} rad")
+        elapsed = now - self.t_state
+        if self.state == State.STAND_UP:
+            s = min(1.0, elapsed / self.cfg.stand_up_duration)
+            target = (1 - s) * self.stand_from + s * self.default
+            if s >= 1.0:
+                self._enter(State.READY, now, "standing at the default pose")
+            return self._out(target)
+        if self.state == State.READY:
+            if self.cfg.auto_start and elapsed >= self.cfg.ready_duration:
+                self._enter(State.RUNNING, now, "auto start")
+            else:
+                return self._out(self.default)
+        if self.state == State.RUNNING:
+            t = now - self.run_start
+            if t >= self.iface.episode_length_s:
+                self._enter(State.HOLD, now, f"motion done after {self.iface.episode_length_s:.2f} s")
+                return self._out(self.default)
+            obs = self.observation(now)
+            if not np.all(np.isfinite(obs)):
+                return self.fault(now, "NaN/inf in the observation")
+            if not self._history_started:
+                self.history.reset(obs)
+                self._history_started = True
+            else:
+                self.history.push(obs)
+            action = self.artifact.act(self.history.stacked()).numpy()[0].astype(np.float64)
+            if not np.all(np.isfinite(action)):
+                return self.fault(now, "NaN/inf in the policy action")
+            self.last_obs, self.last_action = obs[0], action
+            return self._out(self.iface.action_to_target(action[None])[0], t)
+        return self._out(self.default)  # HOLD
+
+    def _out(self, target: np.ndarray, t: float = 0.0) -> Command:
+        self.last_target = target
+        return Command(self.state, target, t)

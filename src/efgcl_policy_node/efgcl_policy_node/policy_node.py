@@ -1,0 +1,195 @@
+"""ROS 2 node: runs an exported student at its control rate (50 Hz) on the driver topics.
+
+    ros2 run efgcl_policy_node policy_node --ros-args -p policy:=policies/jump_student.pt -p command:=0.25
+
+Subscribes /joint_states, /imu/data; publishes /joint_commands, /policy/state
+and /diagnostics; serves /policy/start (std_srvs/Trigger). Before it leaves
+PASSIVE it reads the driver's `kp`/`kd` parameters and refuses to run if they
+differ from the gains the policy was trained with.
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import rclpy
+from rclpy._rclpy_pybind11 import RCLError
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from kleiyn_description import robot
+
+from .artifact import ArtifactError, load_artifact
+from .controller import Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
+
+COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class PolicyNode(Node):
+    def __init__(self):
+        super().__init__("policy_node")
+        p = self.declare_parameter
+        path = p("policy", "policies/jump_student.pt").value
+        try:
+            self.artifact = load_artifact(path, robot.description())
+        except ArtifactError as exc:
+            self.get_logger().fatal(str(exc))
+            raise
+        iface = self.artifact.interface
+        lo, hi = iface.command_range
+        cfg = ControllerConfig(
+            command=float(p("command", 0.5 * (lo + hi)).value),
+            stand_up_duration=p("stand_up_duration", 2.0).value, ready_duration=p("ready_duration", 1.0).value,
+            auto_start=p("auto_start", False).value, sensor_timeout_periods=p("sensor_timeout_periods", 2.0).value,
+            max_tilt=p("max_tilt", 0.8).value, max_tilt_running=p("max_tilt_running", 1.2).value,
+        )
+        self.controller = Controller(self.artifact, cfg)
+        self.driver_node = p("driver_node", "sim_bridge").value
+        self.allow_unverified = p("allow_unverified_gains", False).value
+        self.names = list(iface.joint_names)
+        self.create_subscription(JointState, "/joint_states", self.on_joint_state, qos_profile_sensor_data)
+        self.create_subscription(Imu, "/imu/data", self.on_imu, qos_profile_sensor_data)
+        self.pub_cmd = self.create_publisher(JointState, "/joint_commands", COMMAND_QOS)
+        self.pub_state = self.create_publisher(String, "/policy/state", STATE_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_service(Trigger, "/policy/start", self.on_start)
+        self.timer = self.create_timer(iface.control_dt, self.on_tick)
+        self.create_timer(1.0, self.publish_diagnostics)
+        self._last_state = None
+        self._last_warn = {}
+        self.param_client = None
+        self._gain_future = None
+        if self.allow_unverified:
+            self.get_logger().warn("allow_unverified_gains: the driver's PD gains are NOT checked against the policy's")
+            self.controller.gains_verified = True
+        else:
+            self.param_client = AsyncParameterClient(self, self.driver_node)
+            self.create_timer(0.5, self.verify_gains)
+        self.get_logger().info(
+            f"policy {path}: task {iface.task}, {iface.command_name} {cfg.command} (trained {lo}-{hi}), "
+            f"{1 / iface.control_dt:.0f} Hz, history {iface.history_length}, auto_start {cfg.auto_start}")
+
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _warn(self, key: str, text: str) -> None:
+        t = self.now()
+        if t - self._last_warn.get(key, -1e9) > 1.0:
+            self.get_logger().warn(text)
+            self._last_warn[key] = t
+
+    # ------------------------------------------------------------ gains
+    def verify_gains(self) -> None:
+        c = self.controller
+        if c.gains_verified or c.state == State.FAULT:
+            return
+        if self._gain_future is None:
+            if not self.param_client.services_are_ready():
+                self._warn("gains", f"waiting for the driver node '{self.driver_node}' to verify its PD gains")
+                return
+            self._gain_future = self.param_client.get_parameters(["joint_names", "kp", "kd"])
+            return
+        if not self._gain_future.done():
+            return
+        result = self._gain_future.result()
+        self._gain_future = None
+        try:
+            names, kp, kd = (list(v.string_array_value) or list(v.double_array_value) for v in result.values)
+            order = [names.index(n) for n in self.names]
+            kp, kd = np.asarray(kp)[order], np.asarray(kd)[order]
+        except (ValueError, AttributeError) as exc:
+            c.fault(self.now(), f"could not read the driver's gains: {exc}")
+            self.get_logger().error(c.reason)
+            return
+        iface = self.artifact.interface
+        bad = [f"{n}: driver kp {a:g} kd {b:g} vs policy kp {x:g} kd {y:g}"
+               for n, a, b, x, y in zip(self.names, kp, kd, iface.kp, iface.kd)
+               if abs(a - x) > 1e-6 or abs(b - y) > 1e-6]
+        if bad:
+            c.fault(self.now(), "PD gain mismatch between driver and policy: " + "; ".join(bad))
+            self.get_logger().error(c.reason)
+        else:
+            c.gains_verified = True
+            self.get_logger().info(f"driver '{self.driver_node}' PD gains match the policy's")
+
+    # -------------------------------------------------------- callbacks
+    def on_joint_state(self, msg: JointState) -> None:
+        reason = self.controller.on_joint_state(*joint_state_arrays(msg), self.now())
+        if reason:
+            self._warn("js", f"ignored /joint_states: {reason}")
+
+    def on_imu(self, msg: Imu) -> None:
+        reason = self.controller.on_imu(*imu_arrays(msg), self.now())
+        if reason:
+            self._warn("imu", f"ignored /imu/data: {reason}")
+
+    def on_start(self, request, response):
+        ok, message = self.controller.start(self.now())
+        response.success, response.message = ok, message
+        return response
+
+    def on_tick(self) -> None:
+        cmd = self.controller.tick(self.now())
+        msg = JointState()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.name = self.names
+        if cmd.position is None:  # damping: no position targets, zero velocity targets
+            msg.velocity = [0.0] * len(self.names)
+        else:
+            msg.position = cmd.position.tolist()
+        if cmd.state != State.PASSIVE or self.controller.gains_verified:
+            self.pub_cmd.publish(msg)
+        if cmd.state != self._last_state:
+            self._last_state = cmd.state
+            self.pub_state.publish(String(data=cmd.state.value))
+            log = self.get_logger().error if cmd.state == State.FAULT else self.get_logger().info
+            log(f"state {cmd.state.value}: {self.controller.reason}")
+            self.publish_diagnostics()
+
+    def publish_diagnostics(self) -> None:
+        c = self.controller
+        level = {State.FAULT: DiagnosticStatus.ERROR, State.PASSIVE: DiagnosticStatus.WARN}.get(c.state, DiagnosticStatus.OK)
+        status = DiagnosticStatus(level=level, name="efgcl_policy_node", message=f"{c.state.value}: {c.reason}",
+                                  hardware_id=robot.ROBOT_NAME)
+        status.values = [KeyValue(key="state", value=c.state.value), KeyValue(key="reason", value=c.reason),
+                         KeyValue(key="gains_verified", value=str(c.gains_verified)),
+                         KeyValue(key="policy", value=self.artifact.path)]
+        arr = DiagnosticArray(status=[status])
+        arr.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(arr)
+
+
+def main(argv=None) -> int:
+    args = sys.argv if argv is None else argv
+    if "--help" in args or "-h" in args:
+        print("usage: ros2 run efgcl_policy_node policy_node [--ros-args -p policy:=FILE -p command:=VALUE ...]\n\n"
+              + __doc__)
+        return 0
+    rclpy.init(args=args)
+    try:
+        node = PolicyNode()
+    except (ArtifactError, ValueError) as exc:
+        print(f"policy_node: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)  # single-threaded executor (rclpy 7.1.6's multi-threaded one stalls under load)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    except RCLError:
+        if rclpy.ok():  # a real failure, not a callback racing the SIGINT/SIGTERM shutdown
+            raise
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""MuJoCo hardware-in-the-loop bridge for KLEIYN."""

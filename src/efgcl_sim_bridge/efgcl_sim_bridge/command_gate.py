@@ -1,0 +1,90 @@
+"""Validation of incoming joint commands and the stale-command watchdog (no ROS).
+
+A command is a JointState-like triple (names, position, velocity, effort).
+Accepted: the robot's joint names (any order, each once), arrays of matching
+length (position may be empty: damping mode; velocity/effort may be empty:
+zero), finite values, positions inside the joint range (small margin).
+Anything else is rejected with a reason; the last valid command stays active.
+No valid command for ``timeout_s`` -> damping.
+"""
+from __future__ import annotations
+
+from typing import Optional, Sequence, Tuple
+
+import numpy as np
+
+from kleiyn_description import robot
+
+from .simulator import MotorCommand
+
+RANGE_MARGIN = 0.05  # rad beyond the joint range that is still accepted (then clipped)
+
+
+class CommandGate:
+    def __init__(self, timeout_s: float = 0.1, joint_names: Sequence[str] = robot.JOINT_NAMES):
+        self.timeout_s = timeout_s
+        self.joint_names = list(joint_names)
+        self.index = {n: i for i, n in enumerate(self.joint_names)}
+        self.last_valid_time: Optional[float] = None
+        self.rejected = 0
+        self.accepted = 0
+        self.timed_out = False
+
+    def validate(self, names, position, velocity, effort) -> Tuple[Optional[MotorCommand], Optional[str]]:
+        """(command in policy order, None) or (None, reason)."""
+        n = len(self.joint_names)
+        names = list(names)
+        if sorted(names) != sorted(self.joint_names):
+            unknown = sorted(set(names) - set(self.joint_names))
+            missing = sorted(set(self.joint_names) - set(names))
+            dup = len(names) != len(set(names))
+            return None, (f"joint names do not match the robot: unknown {unknown}, missing {missing}"
+                          + (", duplicates" if dup else ""))
+        order = np.array([self.index[x] for x in names])
+        arrays = {}
+        for field, values, allow_empty in (("position", position, True), ("velocity", velocity, True),
+                                           ("effort", effort, True)):
+            values = np.asarray(values, dtype=np.float64)
+            if values.size == 0 and allow_empty:
+                arrays[field] = None
+                continue
+            if values.shape != (n,):
+                return None, f"{field} has {values.size} values for {n} joints"
+            if not np.all(np.isfinite(values)):
+                return None, f"{field} contains NaN or inf"
+            out = np.empty(n)
+            out[order] = values
+            arrays[field] = out
+        pos = arrays["position"]
+        if pos is not None:
+            lo, hi = robot.JOINT_LOWER - RANGE_MARGIN, robot.JOINT_UPPER + RANGE_MARGIN
+            bad = np.nonzero((pos < lo) | (pos > hi))[0]
+            if len(bad):
+                j = bad[0]
+                return None, (f"position target {pos[j]:.3f} rad for {self.joint_names[j]} is outside "
+                              f"[{robot.JOINT_LOWER[j]:.2f}, {robot.JOINT_UPPER[j]:.2f}]")
+            pos = np.clip(pos, robot.JOINT_LOWER, robot.JOINT_UPPER)
+        vel = arrays["velocity"] if arrays["velocity"] is not None else np.zeros(n)
+        eff = arrays["effort"] if arrays["effort"] is not None else np.zeros(n)
+        if np.any(np.abs(eff) > robot.TORQUE_LIMITS + 1e-9):
+            return None, "effort feed-forward beyond the torque limit"
+        return MotorCommand(pos, vel, eff), None
+
+    def offer(self, now: float, names, position, velocity, effort) -> Tuple[Optional[MotorCommand], Optional[str]]:
+        cmd, reason = self.validate(names, position, velocity, effort)
+        if cmd is None:
+            self.rejected += 1
+        else:
+            self.accepted += 1
+            self.last_valid_time = now
+            self.timed_out = False
+        return cmd, reason
+
+    def check_timeout(self, now: float) -> bool:
+        """True once, when the last valid command has become older than the timeout."""
+        if self.last_valid_time is None or self.timed_out:
+            return False
+        if now - self.last_valid_time > self.timeout_s:
+            self.timed_out = True
+            return True
+        return False
