@@ -191,8 +191,11 @@ def test_nan_in_observation_or_action_faults(artifact_path):
     ctl.start(now)
     q = robot.DEFAULT_POSE.copy()
     q[3] = np.nan
-    _fresh(ctl, now, q=q)
-    assert ctl.tick(now).state == State.FAULT and "NaN/inf in the observation" in ctl.reason
+    # a NaN reading is rejected (the last good one stays) and, if nothing good follows, goes stale
+    assert "NaN" in ctl.on_joint_state(list(robot.JOINT_NAMES), q, np.zeros(13), now + 0.02)
+    assert "NaN" in ctl.on_imu([1.0, 0, 0, 0], [np.nan, 0, 0], now + 0.02)
+    assert ctl.tick(now + 0.02).state == State.RUNNING and np.all(np.isfinite(ctl.last_obs))
+    assert ctl.tick(now + 0.05).state == State.FAULT and "stale" in ctl.reason
     ctl2, now = _ready_controller(artifact_path)
     ctl2.start(now)
     ctl2.artifact.module = torch.jit.script(_NanPolicy())

@@ -19,6 +19,8 @@ setup(
     entry_points={
         "console_scripts": [
             "policy_node = efgcl_policy_node.policy_node:main",
+            "driver_conformance = efgcl_policy_node.conformance:main",
+            "mcap_recorder = efgcl_policy_node.recorder:main",
         ],
     },
 )

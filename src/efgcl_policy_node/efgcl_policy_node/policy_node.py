@@ -148,8 +148,11 @@ class PolicyNode(Node):
         if cmd.state != self._last_state:
             self._last_state = cmd.state
             self.pub_state.publish(String(data=cmd.state.value))
-            log = self.get_logger().error if cmd.state == State.FAULT else self.get_logger().info
-            log(f"state {cmd.state.value}: {self.controller.reason}")
+            text = f"state {cmd.state.value}: {self.controller.reason}"
+            if cmd.state == State.FAULT:  # rclpy wants one severity per call site
+                self.get_logger().error(text)
+            else:
+                self.get_logger().info(text)
             self.publish_diagnostics()
 
     def publish_diagnostics(self) -> None:

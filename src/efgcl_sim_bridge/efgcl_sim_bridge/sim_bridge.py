@@ -99,7 +99,7 @@ class SimBridge(Node):
         self.sim_start = self.sim.time
         period = 0.0 if self.real_time_factor <= 0 else 1.0 / self.publish_rate
         self.timer = self.create_timer(period, self.tick)
-        self._last_warn = -1e9
+        self._last_warn = {}
         self.get_logger().info(
             f"KLEIYN sim bridge: physics {self.physics_rate:.0f} Hz, publish {self.publish_rate:.0f} Hz, "
             f"real-time factor {self.real_time_factor}, command timeout {timeout} s, gap {gap}")
@@ -148,10 +148,11 @@ class SimBridge(Node):
         cmd, reason = self.gate.offer(self.sim.time, msg.name, msg.position, msg.velocity, msg.effort)
         if cmd is None:
             now = time.monotonic()
-            if now - self._last_warn > 1.0:  # throttled: a bad stream must not flood the log
+            kind = " ".join(reason.split()[:2])  # throttled per kind: a bad stream must not flood the log
+            if now - self._last_warn.get(kind, -1e9) > 1.0:
                 self.get_logger().error(f"rejected /joint_commands ({self.gate.rejected} so far): {reason}; "
                                         "holding the last valid command")
-                self._last_warn = now
+                self._last_warn[kind] = now
             return
         self.sim.command(cmd)
 

@@ -1,0 +1,179 @@
+"""Driver conformance check: run it against any KLEIYN driver (the sim bridge
+today, the real-robot driver tomorrow) before a policy touches it.
+
+    ros2 run efgcl_policy_node driver_conformance --driver-node sim_bridge
+
+Checks the contract of docs/driver_contract.md: joint names and array sizes,
+units and limits, sensor-data QoS, >= 500 Hz by header stamps, IMU frame and
+REP 145 conventions, the driver's kp/kd/joint_names parameters, that a
+malformed command is rejected while the last valid one is held, and that
+stale commands end in damping. The robot must be able to stand (or hang) at
+the default pose: the check commands it there. Exit code 0 only if all pass.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from typing import List, Tuple
+
+import numpy as np
+import rclpy
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import Imu, JointState
+
+from kleiyn_description import robot
+
+COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class Checker:
+    def __init__(self, node, driver_node: str, timeout: float):
+        self.node = node
+        self.driver_node = driver_node
+        self.timeout = timeout
+        self.js: List[Tuple[float, JointState]] = []
+        self.imu: List[Tuple[float, Imu]] = []
+        node.create_subscription(JointState, "/joint_states", lambda m: self.js.append((time.monotonic(), m)),
+                                 qos_profile_sensor_data)
+        node.create_subscription(Imu, "/imu/data", lambda m: self.imu.append((time.monotonic(), m)),
+                                 qos_profile_sensor_data)
+        self.pub = node.create_publisher(JointState, "/joint_commands", COMMAND_QOS)
+        self.results: List[Tuple[str, bool, str]] = []
+
+    def spin_until(self, cond, timeout):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if cond():
+                return True
+            rclpy.spin_once(self.node, timeout_sec=0.01)
+        return cond()
+
+    def check(self, name: str, ok: bool, detail: str) -> bool:
+        self.results.append((name, bool(ok), detail))
+        return ok
+
+    def stamp(self, msg) -> float:
+        return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+    def stream(self, seconds_sim: float, position, extra=None) -> None:
+        """Send position commands at 50 Hz (by driver stamps) for a span of driver time."""
+        start = self.stamp(self.js[-1][1])
+        next_send = next_extra = 0.0
+        while self.stamp(self.js[-1][1]) - start < seconds_sim:
+            now = time.monotonic()
+            if now >= next_send:
+                names = list(robot.JOINT_NAMES)
+                self.pub.publish(JointState(name=names, position=[float(v) for v in position]))
+                next_send, next_extra = now + 0.02, now + 0.01
+            if extra is not None and now >= next_extra:  # half a period later: commands are keep-last-1
+                self.pub.publish(extra)
+                next_extra = math.inf
+            rclpy.spin_once(self.node, timeout_sec=0.002)
+
+    def efforts(self, seconds_sim: float) -> np.ndarray:
+        """Mean |effort| per joint over the latest span of driver time."""
+        end = self.stamp(self.js[-1][1])
+        sel = [m for _, m in self.js if self.stamp(m) >= end - seconds_sim]
+        return np.mean([np.abs(np.asarray(m.effort)) for m in sel], axis=0)
+
+    def run(self) -> bool:
+        ok = self.check("joint_states received", self.spin_until(lambda: len(self.js) > 50, self.timeout),
+                        f"{len(self.js)} messages")
+        ok &= self.check("imu received", self.spin_until(lambda: len(self.imu) > 50, self.timeout), f"{len(self.imu)} messages")
+        if not ok:
+            return False
+        infos = self.node.get_publishers_info_by_topic("/joint_states") + self.node.get_publishers_info_by_topic("/imu/data")
+        best_effort = all(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
+        self.check("sensor-data QoS (best effort)", best_effort and len(infos) >= 2,
+                   ", ".join(f"{i.node_name}: {i.qos_profile.reliability.name}" for i in infos))
+        msg = self.js[-1][1]
+        self.check("joint names", sorted(msg.name) == sorted(robot.JOINT_NAMES), f"{list(msg.name)}")
+        sizes = (len(msg.position), len(msg.velocity), len(msg.effort))
+        self.check("position/velocity/effort sizes", sizes == (13, 13, 13), f"{sizes}")
+        q = {n: v for n, v in zip(msg.name, msg.position)}
+        inside = all(robot.JOINT_LOWER[i] - 0.1 <= q.get(n, math.nan) <= robot.JOINT_UPPER[i] + 0.1
+                     for i, n in enumerate(robot.JOINT_NAMES))
+        self.check("positions in rad inside the joint limits", inside, "")
+        stamps = np.array([self.stamp(m) for _, m in self.js[-200:]])
+        dt = float(np.median(np.diff(stamps))) if len(stamps) > 2 else math.inf
+        self.check("joint_states >= 500 Hz (header stamps)", dt <= 0.002 + 1e-6, f"median period {dt * 1e3:.2f} ms")
+        istamps = np.array([self.stamp(m) for _, m in self.imu[-200:]])
+        idt = float(np.median(np.diff(istamps))) if len(istamps) > 2 else math.inf
+        self.check("imu >= 500 Hz (header stamps)", idt <= 0.002 + 1e-6, f"median period {idt * 1e3:.2f} ms")
+        imu = self.imu[-1][1]
+        qn = math.sqrt(imu.orientation.x**2 + imu.orientation.y**2 + imu.orientation.z**2 + imu.orientation.w**2)
+        self.check("imu frame_id set", bool(imu.header.frame_id), imu.header.frame_id)
+        self.check("imu orientation is a unit quaternion", abs(qn - 1) < 1e-3, f"norm {qn:.4f}")
+
+        params = AsyncParameterClient(self.node, self.driver_node)
+        ready = self.spin_until(params.services_are_ready, self.timeout)
+        detail = "no parameter service"
+        good = False
+        if ready:
+            fut = params.get_parameters(["joint_names", "kp", "kd"])
+            self.spin_until(fut.done, self.timeout)
+            if fut.done():
+                vals = fut.result().values
+                names, kp, kd = list(vals[0].string_array_value), list(vals[1].double_array_value), list(vals[2].double_array_value)
+                good = sorted(names) == sorted(robot.JOINT_NAMES) and len(kp) == 13 and len(kd) == 13
+                detail = f"kp {kp}, kd {kd}"
+        self.check(f"driver parameters joint_names/kp/kd on '{self.driver_node}'", good, detail)
+
+        # hold the default pose, then send malformed commands in between valid ones
+        self.stream(1.5, robot.DEFAULT_POSE)
+        hold = self.efforts(0.3)
+        q_hold = self._joint_positions()
+        bad_target = robot.DEFAULT_POSE + np.where(np.arange(13) % 3 == 1, 0.6, 0.0)
+        malformed = [
+            JointState(name=list(robot.JOINT_NAMES)[:-1] + ["bogus_joint"], position=bad_target.tolist()),
+            JointState(name=list(robot.JOINT_NAMES), position=bad_target.tolist()[:-1]),
+            JointState(name=list(robot.JOINT_NAMES), position=[math.nan] + bad_target.tolist()[1:]),
+            JointState(name=list(robot.JOINT_NAMES), position=(bad_target + 10.0).tolist()),
+            JointState(name=list(robot.JOINT_NAMES), position=bad_target.tolist(), velocity=[math.inf] * 13),
+            JointState(name=list(robot.JOINT_NAMES)[:-1] + [robot.JOINT_NAMES[0]], position=bad_target.tolist()),
+        ]
+        for bad in malformed:
+            self.stream(0.3, robot.DEFAULT_POSE, extra=bad)
+        moved = float(np.max(np.abs(self._joint_positions() - q_hold)))
+        self.check("malformed commands rejected, last valid held", moved < 0.1,
+                   f"max joint change {moved:.3f} rad while malformed commands were interleaved")
+        # stop commanding: the driver must fall back to damping
+        t_stop = self.stamp(self.js[-1][1])
+        self.spin_until(lambda: self.stamp(self.js[-1][1]) > t_stop + 0.5, self.timeout)
+        damp = self.efforts(0.1)
+        calf = [i for i, n in enumerate(robot.JOINT_NAMES) if n.endswith("calf_joint")]
+        held, after = float(np.mean(hold[calf])), float(np.mean(damp[calf]))
+        self.check("stale commands -> damping", after < 0.5 * held,
+                   f"calf |effort| {held:.2f} Nm holding -> {after:.2f} Nm 0.4 s after the last command")
+        return all(r[1] for r in self.results)
+
+    def _joint_positions(self) -> np.ndarray:
+        m = self.js[-1][1]
+        q = dict(zip(m.name, m.position))
+        return np.array([q[n] for n in robot.JOINT_NAMES])
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="driver_conformance", description=__doc__.splitlines()[0])
+    parser.add_argument("--driver-node", default="sim_bridge", help="node name that holds kp/kd/joint_names")
+    parser.add_argument("--timeout", type=float, default=20.0, help="seconds to wait for each topic/service")
+    args, ros_args = parser.parse_known_args(sys.argv[1:] if argv is None else argv)
+    rclpy.init(args=[sys.argv[0]] + ros_args)
+    node = rclpy.create_node("driver_conformance")
+    checker = Checker(node, args.driver_node, args.timeout)
+    try:
+        ok = checker.run()
+    finally:
+        for name, passed, detail in checker.results:
+            print(f"[{'PASS' if passed else 'FAIL'}] {name}: {detail}")
+        node.destroy_node()
+        rclpy.try_shutdown()
+    print("driver conforms" if ok else "driver does NOT conform")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,127 @@
+"""ROS 2 node: record topics to MCAP (ros2 profile), straight from the wire.
+
+    ros2 run efgcl_policy_node mcap_recorder --ros-args -p output:=bags/run.mcap
+
+Raw subscriptions hand over the CDR bytes, which are written unchanged (no
+deserialise/serialise round trip), in zstd-compressed chunks, with full
+``ros2msg`` schemas and each channel's ``offered_qos_profiles``, so
+``ros2 bag info/play`` and Foxglove open the file. SIGINT/SIGTERM finish the
+file (summary and index); after a SIGKILL every completed chunk stays readable.
+Topics that appear later are picked up while recording.
+"""
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+from pathlib import Path
+from typing import Dict
+
+import rclpy
+from mcap.writer import CompressionType, Writer
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .mcap_io import qos_metadata, ros2msg_schema
+
+DEFAULT_TOPICS = ["/joint_states", "/imu/data", "/joint_commands", "/policy/state", "/diagnostics",
+                  "/sim/ground_truth", "/sim/com"]
+
+
+def message_class(type_name: str):
+    pkg, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+class McapRecorder(Node):
+    def __init__(self):
+        super().__init__("mcap_recorder")
+        self.topics = list(self.declare_parameter("topics", DEFAULT_TOPICS).value)
+        out = self.declare_parameter("output", f"bags/run_{time.strftime('%Y%m%d_%H%M%S')}.mcap").value
+        chunk = int(self.declare_parameter("chunk_size", 256 * 1024).value)
+        self.path = Path(out)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.stream = open(self.path, "wb")
+        self.writer = Writer(self.stream, chunk_size=chunk, compression=CompressionType.ZSTD)
+        self.writer.start(profile="ros2", library="efgcl_policy_node mcap_recorder")
+        self.schemas: Dict[str, int] = {}
+        self.channels: Dict[str, int] = {}
+        self.counts: Dict[str, int] = {}
+        self.subs = {}
+        self.finished = False
+        self.discover()
+        self.create_timer(0.5, self.discover)
+        self.get_logger().info(f"recording {self.topics} to {self.path}")
+
+    def discover(self) -> None:
+        types = dict(self.get_topic_names_and_types())
+        for topic in self.topics:
+            if topic in self.subs or topic not in types:
+                continue
+            type_name = types[topic][0]
+            infos = self.get_publishers_info_by_topic(topic)
+            if not infos:
+                continue
+            profiles = [{"history": int(i.qos_profile.history), "depth": int(i.qos_profile.depth),
+                         "reliability": int(i.qos_profile.reliability), "durability": int(i.qos_profile.durability),
+                         "liveliness": int(i.qos_profile.liveliness)} for i in infos]
+            # subscribe so that every publisher matches: best effort if any offers only that,
+            # transient local only if all offer it; a deep queue so bursts are not dropped
+            reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
+            latched = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                             reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+            if type_name not in self.schemas:
+                self.schemas[type_name] = self.writer.register_schema(
+                    name=type_name, encoding="ros2msg", data=ros2msg_schema(type_name).encode())
+            self.channels[topic] = self.writer.register_channel(
+                topic=topic, message_encoding="cdr", schema_id=self.schemas[type_name],
+                metadata={"offered_qos_profiles": qos_metadata(profiles)})
+            self.counts[topic] = 0
+            self.subs[topic] = self.create_subscription(
+                message_class(type_name), topic, lambda data, t=topic: self.on_message(t, data), qos, raw=True)
+            self.get_logger().info(f"recording {topic} [{type_name}]")
+
+    def on_message(self, topic: str, data: bytes) -> None:
+        if self.finished:
+            return
+        now = self.get_clock().now().nanoseconds
+        self.writer.add_message(self.channels[topic], log_time=now, data=data, publish_time=now,
+                                sequence=self.counts[topic])
+        self.counts[topic] += 1
+
+    def finish(self) -> None:
+        if not self.finished:
+            self.finished = True
+            self.writer.finish()
+            self.stream.close()
+            summary = ", ".join(f"{t}: {n}" for t, n in self.counts.items())
+            print(f"mcap_recorder: wrote {self.path} ({summary})", flush=True)
+
+
+def main(argv=None) -> int:
+    args = sys.argv if argv is None else argv
+    if "--help" in args or "-h" in args:
+        print("usage: ros2 run efgcl_policy_node mcap_recorder [--ros-args -p output:=FILE -p topics:=[...]]\n\n"
+              + __doc__)
+        return 0
+    rclpy.init(args=args)
+    node = McapRecorder()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    except RCLError:
+        if rclpy.ok():
+            raise
+    finally:
+        node.finish()  # SIGINT and SIGTERM both end here: the file gets its summary
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

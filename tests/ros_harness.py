@@ -1,0 +1,97 @@
+"""Multi-process ROS 2 test helpers: real DDS on loopback, one domain per test.
+
+Executables are resolved through the ament index exactly as `ros2 run` does
+(<prefix>/lib/<pkg>/<exe>) and started as separate processes. The test side
+is an rclpy node in its own Context on the same domain id. Every wait has a
+timeout and polls a condition: never a fixed sleep for discovery.
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+from typing import Callable, Dict, List, Optional
+
+import rclpy
+from ament_index_python.packages import get_package_prefix
+from rclpy.executors import SingleThreadedExecutor
+
+_domains = itertools.count(int(os.environ.get("EFGCL_TEST_DOMAIN_BASE", "60")) + (os.getpid() % 40) * 3)
+
+
+def next_domain() -> int:
+    return next(_domains) % 230
+
+
+def executable(package: str, name: str) -> str:
+    path = Path(get_package_prefix(package)) / "lib" / package / name
+    if not (path.is_file() and os.access(path, os.X_OK)):
+        raise FileNotFoundError(f"{path}: build the workspace (scripts/setup.sh)")
+    return str(path)
+
+
+class Proc:
+    def __init__(self, package: str, name: str, domain: int, params: Optional[Dict] = None, log_dir: Path = None,
+                 args: Optional[List[str]] = None):
+        cmd = [executable(package, name)] + list(args or [])
+        if params:
+            cmd.append("--ros-args")
+            for key, value in params.items():
+                if isinstance(value, bool):
+                    value = str(value).lower()
+                elif isinstance(value, (list, tuple)):
+                    value = "[" + ",".join(repr(float(v)) if not isinstance(v, str) else v for v in value) + "]"
+                cmd += ["-p", f"{key}:={value}"]
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                   PYTHONUNBUFFERED="1", RCUTILS_COLORIZED_OUTPUT="0")
+        self.log_path = (log_dir or Path("/tmp")) / f"{name}_{domain}.log"
+        self.log = open(self.log_path, "w")
+        self.popen = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+
+    def output(self) -> str:
+        self.log.flush()
+        return self.log_path.read_text()
+
+    def stop(self, sig=signal.SIGINT, timeout: float = 10.0) -> int:
+        if self.popen.poll() is None:
+            self.popen.send_signal(sig)
+            try:
+                self.popen.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.popen.kill()
+                self.popen.wait()
+        self.log.close()
+        return self.popen.returncode
+
+
+class RosTestNode:
+    """An rclpy node for the test, in its own context on the given domain."""
+
+    def __init__(self, domain: int, name: str = "efgcl_test"):
+        self.context = rclpy.Context()
+        self.context.init(domain_id=domain)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_until(self, condition: Callable[[], bool], timeout: float, what: str = "condition") -> None:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if condition():
+                return
+            self.executor.spin_once(timeout_sec=0.01)
+        raise TimeoutError(f"timed out after {timeout} s waiting for {what}")
+
+    def spin_for(self, seconds: float) -> None:
+        """Process callbacks for a span of time (a measurement window, not a discovery wait)."""
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.005)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()

@@ -1,0 +1,154 @@
+"""ROS 2 nodes as separate processes over real DDS (loopback, one domain per test)."""
+import math
+import time
+
+import numpy as np
+import pytest
+from rcl_interfaces.msg import ParameterDescriptor  # noqa: F401  (message package must resolve)
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import String
+
+from kleiyn_description import robot
+from ros_harness import Proc, RosTestNode, next_domain
+
+STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+@pytest.fixture
+def domain():
+    return next_domain()
+
+
+@pytest.fixture
+def procs():
+    started = []
+    yield started
+    for p in started:
+        p.stop()
+
+
+def test_sim_bridge_passes_the_driver_conformance_check(domain, procs, tmp_path):
+    procs.append(Proc("efgcl_sim_bridge", "sim_bridge", domain, {"command_timeout": 0.1}, tmp_path))
+    check = Proc("efgcl_policy_node", "driver_conformance", domain, log_dir=tmp_path, args=["--timeout", "30"])
+    procs.append(check)
+    rc = check.popen.wait(timeout=120)
+    out = check.output()
+    assert rc == 0, out
+    assert "driver conforms" in out and "[FAIL]" not in out
+    bridge_log = procs[0].output()
+    for reason in ("unknown ['bogus_joint']", "position has 12 values", "position contains NaN",
+                   "outside [-0.80, 0.80]", "velocity contains NaN or inf", "duplicates",
+                   "no valid /joint_commands for 0.1 s: damping"):
+        assert reason in bridge_log, f"bridge did not report: {reason}"
+
+
+class FakeDriver:
+    """The test side plays the robot driver: parameters kp/kd/joint_names and sensor topics."""
+
+    def __init__(self, tn: RosTestNode, kp=None):
+        node = tn.node
+        node.declare_parameter("joint_names", list(robot.JOINT_NAMES))
+        node.declare_parameter("kp", list(kp if kp is not None else robot.KP))
+        node.declare_parameter("kd", robot.KD.tolist())
+        self.pub_js = node.create_publisher(JointState, "/joint_states", qos_profile_sensor_data)
+        self.pub_imu = node.create_publisher(Imu, "/imu/data", qos_profile_sensor_data)
+        self.q = robot.DEFAULT_POSE.copy()
+        self.quat = [1.0, 0.0, 0.0, 0.0]
+        self.send_js = self.send_imu = True
+        self.states, self.commands = [], []
+        node.create_subscription(String, "/policy/state", lambda m: self.states.append(m.data), STATE_QOS)
+        node.create_subscription(JointState, "/joint_commands", self.commands.append, 10)
+        node.create_timer(0.004, self.publish)
+
+    def publish(self):
+        if self.send_js:
+            self.pub_js.publish(JointState(name=list(robot.JOINT_NAMES), position=self.q.tolist(),
+                                           velocity=[0.0] * 13, effort=[0.0] * 13))
+        if self.send_imu:
+            imu = Imu()
+            imu.orientation.w, imu.orientation.x, imu.orientation.y, imu.orientation.z = self.quat
+            imu.linear_acceleration.z = 9.81
+            self.pub_imu.publish(imu)
+
+
+def start_policy(domain, tmp_path, artifact, **params):
+    base = {"policy": str(artifact), "command": 0.25, "driver_node": "sim_bridge", "stand_up_duration": 0.5}
+    base.update(params)
+    return Proc("efgcl_policy_node", "policy_node", domain, base, tmp_path)
+
+
+@pytest.fixture(scope="module")
+def untrained_artifact(tmp_path_factory):
+    import torch
+
+    from efgcl_train.env import EnvConfig, KleiynEnv
+    from efgcl_train.export import export_student
+    from efgcl_train.student import StudentPolicy
+
+    env = KleiynEnv(EnvConfig(num_envs=1, truncate_first_episode=False))
+    torch.manual_seed(0)
+    path = tmp_path_factory.mktemp("policy") / "untrained.pt"
+    export_student(StudentPolicy(34, 5, 13, 2), env.interface, 5, str(path))
+    return path
+
+
+def _until_state(tn, driver, state, timeout=40.0):
+    tn.spin_until(lambda: driver.states and driver.states[-1] == state, timeout, f"policy state {state} "
+                  f"(seen {driver.states})")
+
+
+@pytest.mark.parametrize("fault", ["stale_imu", "stale_joint_states", "nan_joint_states", "tilt"])
+def test_policy_node_safety_paths(domain, procs, tmp_path, untrained_artifact, fault):
+    tn = RosTestNode(domain, "sim_bridge")  # named like the driver: the node reads its gains from here
+    try:
+        driver = FakeDriver(tn)
+        node = start_policy(domain, tmp_path, untrained_artifact)
+        procs.append(node)
+        _until_state(tn, driver, "READY")
+        assert driver.commands and len(driver.commands[-1].position) == 13
+        if fault == "stale_imu":
+            driver.send_imu = False
+        elif fault == "stale_joint_states":
+            driver.send_js = False
+        elif fault == "nan_joint_states":
+            driver.q = driver.q.copy()
+            driver.q[4] = math.nan
+        else:
+            driver.quat = [math.cos(0.5), math.sin(0.5), 0.0, 0.0]  # 1 rad roll
+        _until_state(tn, driver, "FAULT", 20.0)
+        n = len(driver.commands)
+        tn.spin_until(lambda: len(driver.commands) >= n + 3, 10.0, "commands after the fault")
+        last = driver.commands[-1]
+        assert len(last.position) == 0 and list(last.velocity) == [0.0] * 13, "FAULT must command damping"
+        expected = {"stale_imu": "imu stale", "stale_joint_states": "joint_states stale",
+                    "nan_joint_states": "joint_states contains NaN", "tilt": "orientation beyond limits"}[fault]
+        tn.spin_until(lambda: expected in node.output(), 10.0, f"log line '{expected}'")
+    finally:
+        tn.close()
+
+
+def test_policy_node_refuses_a_driver_with_other_gains(domain, procs, tmp_path, untrained_artifact):
+    tn = RosTestNode(domain, "sim_bridge")
+    try:
+        kp = robot.KP.copy()
+        kp[1] = 35.0
+        driver = FakeDriver(tn, kp=kp)
+        node = start_policy(domain, tmp_path, untrained_artifact)
+        procs.append(node)
+        _until_state(tn, driver, "FAULT")
+        tn.spin_until(lambda: "PD gain mismatch" in node.output(), 10.0, "gain mismatch log")
+        assert "FL_thigh_joint: driver kp 35" in node.output()
+        assert all(len(c.position) == 0 for c in driver.commands), "no position command may reach a mismatched driver"
+        assert "READY" not in driver.states and "RUNNING" not in driver.states
+    finally:
+        tn.close()
+
+
+def test_policy_node_rejects_an_artifact_for_another_robot(domain, tmp_path):
+    bad = tmp_path / "garbage.pt"
+    bad.write_bytes(b"not a policy")
+    node = Proc("efgcl_policy_node", "policy_node", domain, {"policy": str(bad)}, tmp_path)
+    assert node.popen.wait(timeout=60) == 2
+    assert "not a readable TorchScript archive" in node.output()
