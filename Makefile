@@ -4,19 +4,25 @@ SHELL := /bin/bash
 TASK ?= jump
 PYTEST_ARGS ?=
 
-.PHONY: setup demo test bench clean
+.PHONY: setup demo demo-mujoco test bench clean
 
 setup:
 	@bash scripts/setup.sh
 
+# ROS 2: sim bridge + policy node + MCAP recorder as separate processes
 demo: setup
-	@. ./env.sh && python -m efgcl_train.demo --task $(TASK)
+	@. ./env.sh && install/efgcl_policy_node/lib/efgcl_policy_node/demo --task $(TASK)
+
+# MuJoCo only: stand, a jump under the assist force alone, the trained teacher; saves a picture
+demo-mujoco: setup
+	@. ./env.sh && install/efgcl_train/lib/efgcl_train/demo --task $(TASK)
 
 test: setup
 	@. ./env.sh && python -m pytest $(PYTEST_ARGS)
 
 bench: setup
-	@. ./env.sh && python benchmarks/physics_rollout.py && python benchmarks/env_throughput.py
+	@. ./env.sh && python benchmarks/physics_rollout.py && python benchmarks/env_throughput.py \
+		&& python benchmarks/ros_latency.py
 
 clean:
 	rm -rf build install log env.sh

@@ -10,6 +10,7 @@ differ from the gains the policy was trained with.
 from __future__ import annotations
 
 import sys
+from collections import deque
 
 import numpy as np
 import rclpy
@@ -63,6 +64,8 @@ class PolicyNode(Node):
         self.create_timer(1.0, self.publish_diagnostics)
         self._last_state = None
         self._last_warn = {}
+        self.latency, self.compute, self.period = (deque(maxlen=1000) for _ in range(3))
+        self._last_tick = None
         self.param_client = None
         self._gain_future = None
         if self.allow_unverified:
@@ -135,7 +138,8 @@ class PolicyNode(Node):
         return response
 
     def on_tick(self) -> None:
-        cmd = self.controller.tick(self.now())
+        t_tick = self.now()
+        cmd = self.controller.tick(t_tick)
         msg = JointState()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.name = self.names
@@ -145,6 +149,13 @@ class PolicyNode(Node):
             msg.position = cmd.position.tolist()
         if cmd.state != State.PASSIVE or self.controller.gains_verified:
             self.pub_cmd.publish(msg)
+        if cmd.state == State.RUNNING:  # timing of the policy loop, reported in /diagnostics
+            done = self.now()
+            self.latency.append(done - self.controller.t_js)  # newest joint state used -> command out
+            self.compute.append(done - t_tick)
+            if self._last_tick is not None:
+                self.period.append(t_tick - self._last_tick)
+            self._last_tick = t_tick
         if cmd.state != self._last_state:
             self._last_state = cmd.state
             self.pub_state.publish(String(data=cmd.state.value))
@@ -163,6 +174,13 @@ class PolicyNode(Node):
         status.values = [KeyValue(key="state", value=c.state.value), KeyValue(key="reason", value=c.reason),
                          KeyValue(key="gains_verified", value=str(c.gains_verified)),
                          KeyValue(key="policy", value=self.artifact.path)]
+        for name, values in (("obs_to_command_ms", self.latency), ("compute_ms", self.compute),
+                             ("period_ms", self.period)):
+            if values:
+                v = np.asarray(values) * 1e3
+                status.values += [KeyValue(key=f"{name}_p50", value=f"{np.percentile(v, 50):.3f}"),
+                                  KeyValue(key=f"{name}_p99", value=f"{np.percentile(v, 99):.3f}"),
+                                  KeyValue(key=f"{name}_n", value=str(len(v)))]
         arr = DiagnosticArray(status=[status])
         arr.header.stamp = self.get_clock().now().to_msg()
         self.pub_diag.publish(arr)

@@ -1,0 +1,140 @@
+"""Read a recorded run back (with mcap's own reader) and compute task metrics.
+
+Used by the demo, the end-to-end test and the comparison report. Works on any
+recording that follows the driver contract; ground-truth metrics need the
+simulator's /sim/com and /sim/ground_truth.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Dict, List, Optional
+
+import numpy as np
+
+
+class RecordingError(ValueError):
+    """The recording cannot be read; the message says why."""
+
+
+@dataclass
+class Run:
+    path: str
+    t_js: np.ndarray = field(default_factory=lambda: np.zeros(0))  # driver stamps
+    js_log_t: np.ndarray = field(default_factory=lambda: np.zeros(0))  # recorder clock at arrival
+    joint_names: List[str] = field(default_factory=list)
+    q: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    dq: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    t_cmd: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    q_cmd: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    t_imu: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    imu_quat: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    imu_gyro: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    t_com: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    com: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    t_gt: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    gt_quat: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    states: List = field(default_factory=list)  # (t, state)
+
+    def state_time(self, state: str) -> Optional[float]:
+        return next((t for t, s in self.states if s == state), None)
+
+
+def _stamp(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def load_run(path: str) -> Run:
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    p = Path(path)
+    if not p.is_file():
+        raise RecordingError(f"recording {p} does not exist")
+    run = Run(str(p))
+    js, cmd, imu, com, gt = [], [], [], [], []
+    try:
+        with open(p, "rb") as f:
+            reader = make_reader(f, decoder_factories=[DecoderFactory()])
+            for _, channel, message, msg in reader.iter_decoded_messages():
+                topic = channel.topic
+                log_t = message.log_time * 1e-9
+                if topic == "/joint_states":
+                    js.append((_stamp(msg), list(msg.name), list(msg.position), list(msg.velocity), log_t))
+                elif topic == "/joint_commands" and len(msg.position):
+                    cmd.append((log_t, list(msg.name), list(msg.position)))
+                elif topic == "/imu/data":
+                    o, w = msg.orientation, msg.angular_velocity
+                    imu.append((_stamp(msg), [o.w, o.x, o.y, o.z], [w.x, w.y, w.z]))
+                elif topic == "/sim/com":
+                    com.append((_stamp(msg), [msg.point.x, msg.point.y, msg.point.z]))
+                elif topic == "/sim/ground_truth":
+                    o = msg.pose.pose.orientation
+                    gt.append((_stamp(msg), [o.w, o.x, o.y, o.z]))
+                elif topic == "/policy/state":
+                    run.states.append((log_t, msg.data))
+    except (McapError, EOFError, ValueError, OSError, AssertionError, KeyError) as exc:
+        raise RecordingError(f"recording {p} is corrupt or truncated: {type(exc).__name__}: {exc}") from None
+    if not js:
+        raise RecordingError(f"recording {p} has no /joint_states: not a driver-contract recording")
+    run.joint_names = js[0][1]
+    order = lambda names: [names.index(n) for n in run.joint_names]  # noqa: E731
+    run.t_js = np.array([x[0] for x in js])
+    run.js_log_t = np.array([x[4] for x in js])
+    run.q = np.array([np.asarray(x[2])[order(x[1])] for x in js])
+    run.dq = np.array([np.asarray(x[3])[order(x[1])] for x in js])
+    if cmd:
+        run.t_cmd = np.array([x[0] for x in cmd])
+        run.q_cmd = np.array([np.asarray(x[2])[order(x[1])] for x in cmd])
+    if imu:
+        run.t_imu = np.array([x[0] for x in imu])
+        run.imu_quat = np.array([x[1] for x in imu])
+        run.imu_gyro = np.array([x[2] for x in imu])
+    if com:
+        run.t_com = np.array([x[0] for x in com])
+        run.com = np.array([x[1] for x in com])
+    if gt:
+        run.t_gt = np.array([x[0] for x in gt])
+        run.gt_quat = np.array([x[1] for x in gt])
+    return run
+
+
+def tilt_of(quat_wxyz: np.ndarray) -> np.ndarray:
+    """Angle between the body z axis and world z, for (N, 4) quaternions."""
+    w, x, y, z = quat_wxyz.T
+    return np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0))
+
+
+def jump_metrics(run: Run, target: float, episode_length: float = 2.0) -> Dict:
+    """Apex of the CoM rise after the policy start, landing height and uprightness (ground truth)."""
+    if not len(run.t_com):
+        raise RecordingError(f"{run.path} has no /sim/com ground truth")
+    start_wall = run.state_time("RUNNING")
+    if start_wall is None:
+        raise RecordingError(f"{run.path}: the policy never reached RUNNING (states {[s for _, s in run.states]})")
+    t0 = driver_time_at(run, start_wall)
+    sel = (run.t_com >= t0) & (run.t_com <= t0 + episode_length)
+    if not sel.any():
+        raise RecordingError(f"{run.path}: no ground truth during the motion")
+    base = float(np.median(run.com[(run.t_com >= t0 - 0.5) & (run.t_com < t0), 2])) if np.any(
+        (run.t_com >= t0 - 0.5) & (run.t_com < t0)) else float(run.com[sel][0, 2])
+    rise = run.com[sel, 2] - base
+    end = run.t_com <= t0 + episode_length
+    h_end = float(run.com[end][-1, 2] - base)
+    gsel = run.t_gt <= t0 + episode_length
+    tilt_end = float(tilt_of(run.gt_quat[gsel][-1:])[0]) if np.any(gsel) else math.nan
+    apex = float(rise.max())
+    return {
+        "target_m": target, "apex_m": apex, "apex_error_m": apex - target, "landing_height_error_m": h_end,
+        "tilt_at_end_rad": tilt_end, "landed_upright": bool(tilt_end < 0.35),
+        "success": bool(abs(apex - target) < 0.1 and abs(h_end) < 0.1 and tilt_end < 0.35),
+        "policy_start_driver_time_s": t0,
+    }
+
+
+def driver_time_at(run: Run, recorder_time: float) -> float:
+    """Driver-clock time at a recorder-clock instant (events such as /policy/state carry no stamp):
+    interpolated between the arrival times and stamps of the joint states."""
+    return float(np.interp(recorder_time, run.js_log_t, run.t_js))
