@@ -21,6 +21,7 @@ setup(
             "policy_node = efgcl_policy_node.policy_node:main",
             "driver_conformance = efgcl_policy_node.conformance:main",
             "mcap_recorder = efgcl_policy_node.recorder:main",
+            "mcap_replay = efgcl_policy_node.replay:main",
             "demo = efgcl_policy_node.demo:main",
         ],
     },

@@ -82,17 +82,20 @@ def main(argv=None) -> int:
     logs = root / "out" / "demo_logs"
     logs.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
-    gap = ["-p", "mass_scale:=1.05", "-p", "friction_scale:=0.8", "-p", "command_latency:=0.01",
-           "-p", "joint_pos_noise:=0.005", "-p", "gyro_noise:=0.02", "-p", "gyro_bias:=[0.01,-0.01,0.0]"] if args.gap else []
+    params = root / "config" / "nodes"
+    bridge_args = ["--ros-args", "--params-file", str(params / "sim_bridge.yaml")]
+    if args.gap:
+        bridge_args += ["--params-file", str(params / "sim_bridge_gap.yaml")]
     procs = {}
     try:
         procs["recorder"] = ros2_run("efgcl_policy_node", "mcap_recorder", ["--ros-args", "-p", f"output:={bag}"], env,
                                      open(logs / "recorder.log", "w"))
-        procs["sim_bridge"] = ros2_run("efgcl_sim_bridge", "sim_bridge", ["--ros-args"] + gap, env,
+        procs["sim_bridge"] = ros2_run("efgcl_sim_bridge", "sim_bridge", bridge_args, env,
                                        open(logs / "sim_bridge.log", "w"))
         procs["policy_node"] = ros2_run(
             "efgcl_policy_node", "policy_node",
-            ["--ros-args", "-p", f"policy:={policy}", "-p", f"command:={command}", "-p", "auto_start:=true"],
+            ["--ros-args", "--params-file", str(params / "policy_node.yaml"), "-p", f"policy:={policy}",
+             "-p", f"command:={command}", "-p", "auto_start:=true"],
             env, open(logs / "policy_node.log", "w"))
         print(f"[demo] {args.task}, command {command}, policy {policy}, recording {bag} (logs in {logs})")
         seen = wait_for_state(args.domain, "HOLD", args.timeout, list(procs.values()))

@@ -1,0 +1,13 @@
+# ros2 run efgcl_policy_node policy_node --ros-args --params-file config/nodes/policy_node.yaml
+policy_node:
+  ros__parameters:
+    policy: policies/jump_student.pt
+    command: 0.25              # target height (m) for Jump
+    auto_start: false          # true: start the motion ready_duration s after standing up
+    stand_up_duration: 2.0     # s, interpolation to the default pose
+    ready_duration: 1.0
+    sensor_timeout_periods: 2.0
+    max_tilt: 0.8              # rad outside RUNNING
+    max_tilt_running: 1.2      # rad during RUNNING (<= 0 disables, for flips)
+    driver_node: sim_bridge    # whose kp/kd parameters are verified
+    allow_unverified_gains: false

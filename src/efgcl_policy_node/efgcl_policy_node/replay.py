@@ -1,0 +1,147 @@
+"""ROS 2 node: publish an MCAP recording back into the graph with its original timing.
+
+    ros2 run efgcl_policy_node mcap_replay --ros-args -p bag:=bags/demo_jump.mcap -p rate:=1.0
+
+Serialized messages are published as recorded (no decoding), each topic with
+the QoS its publishers offered when it was recorded. Options: `rate` (time
+factor), `start_offset` (s into the recording), `topics` (empty: all),
+`loop`, `publish_clock` (/clock from the recording's log times).
+"""
+from __future__ import annotations
+
+import sys
+import time
+from typing import Dict, List, Tuple
+
+import rclpy
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from .recorder import message_class
+
+
+class ReplayError(ValueError):
+    """The recording cannot be replayed; the message says why."""
+
+
+def read_messages(path: str, topics: List[str]) -> Tuple[List, Dict[str, Tuple[str, str]]]:
+    """All (log_time_ns, topic, data) in order, and per topic (type, qos yaml)."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+
+    out, channels = [], {}
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            for schema, channel, message in reader.iter_messages(topics=topics or None, log_time_order=True):
+                if channel.message_encoding != "cdr" or schema is None or schema.encoding != "ros2msg":
+                    raise ReplayError(f"{path}: channel {channel.topic} is not a ROS 2 (cdr/ros2msg) channel")
+                channels[channel.topic] = (schema.name, channel.metadata.get("offered_qos_profiles", ""))
+                out.append((message.log_time, channel.topic, message.data))
+    except FileNotFoundError:
+        raise ReplayError(f"recording {path} does not exist") from None
+    except ReplayError:
+        raise
+    except (McapError, EOFError, ValueError, OSError, AssertionError, KeyError) as exc:
+        raise ReplayError(f"recording {path} is corrupt or truncated: {type(exc).__name__}: {exc}") from None
+    if not out:
+        raise ReplayError(f"recording {path} holds no messages" + (f" on {topics}" if topics else ""))
+    return out, channels
+
+
+def qos_from_metadata(text: str) -> QoSProfile:
+    """A QoS that matches what the recorded publishers offered (rosbag2's offered_qos_profiles)."""
+    reliability, durability = ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE
+    for line in text.splitlines():
+        key, _, value = line.strip().lstrip("- ").partition(":")
+        if key == "reliability" and value.strip() == str(int(ReliabilityPolicy.BEST_EFFORT)):
+            reliability = ReliabilityPolicy.BEST_EFFORT
+        if key == "durability" and value.strip() == str(int(DurabilityPolicy.TRANSIENT_LOCAL)):
+            durability = DurabilityPolicy.TRANSIENT_LOCAL
+    return QoSProfile(depth=100, reliability=reliability, durability=durability)
+
+
+class McapReplay(Node):
+    def __init__(self):
+        super().__init__("mcap_replay")
+        p = self.declare_parameter
+        self.path = p("bag", "").value
+        self.rate = float(p("rate", 1.0).value)
+        self.start_offset = float(p("start_offset", 0.0).value)
+        topics = [t for t in p("topics", [""]).value if t]
+        self.loop = p("loop", False).value
+        self.publish_clock = p("publish_clock", False).value
+        if self.rate <= 0:
+            raise ReplayError("rate must be > 0")
+        self.messages, channels = read_messages(self.path, topics)
+        t0 = self.messages[0][0] + int(self.start_offset * 1e9)
+        self.messages = [m for m in self.messages if m[0] >= t0]
+        if not self.messages:
+            raise ReplayError(f"start_offset {self.start_offset} s is past the end of {self.path}")
+        self.pubs = {topic: self.create_publisher(message_class(type_name), topic, qos_from_metadata(qos))
+                     for topic, (type_name, qos) in channels.items()}
+        self.clock_pub = self.create_publisher(Clock, "/clock", 10) if self.publish_clock else None
+        self.index = 0
+        self.published = 0
+        self.done = False
+        self._restart()
+        self.timer = self.create_timer(0.001, self.tick)
+        span = (self.messages[-1][0] - self.messages[0][0]) * 1e-9
+        self.get_logger().info(f"replaying {len(self.messages)} messages ({span:.1f} s) of {sorted(self.pubs)} "
+                               f"from {self.path} at rate {self.rate}")
+
+    def _restart(self) -> None:
+        self.index = 0
+        self.wall0 = time.monotonic()
+        self.log0 = self.messages[0][0]
+
+    def tick(self) -> None:
+        now_log = self.log0 + int((time.monotonic() - self.wall0) * self.rate * 1e9)
+        while self.index < len(self.messages) and self.messages[self.index][0] <= now_log:
+            log_time, topic, data = self.messages[self.index]
+            if self.clock_pub is not None:
+                c = Clock()
+                c.clock.sec, c.clock.nanosec = divmod(log_time, 1_000_000_000)
+                self.clock_pub.publish(c)
+            self.pubs[topic].publish(data)  # serialized CDR, published as recorded
+            self.index += 1
+            self.published += 1
+        if self.index >= len(self.messages):
+            if self.loop:
+                self._restart()
+            elif not self.done:
+                self.get_logger().info(f"replay finished: {self.published} messages")
+                self.done = True
+
+
+def main(argv=None) -> int:
+    args = sys.argv if argv is None else argv
+    if "--help" in args or "-h" in args:
+        print("usage: ros2 run efgcl_policy_node mcap_replay --ros-args -p bag:=FILE [-p rate:=1.0 ...]\n\n" + __doc__)
+        return 0
+    rclpy.init(args=args)
+    try:
+        node = McapReplay()
+    except ReplayError as exc:
+        print(f"mcap_replay: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    code = 0
+    try:
+        while rclpy.ok() and not node.done:
+            rclpy.spin_once(node, timeout_sec=0.01)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    except RCLError:
+        if rclpy.ok():
+            raise
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
