@@ -5,7 +5,8 @@
 Serialized messages are published as recorded (no decoding), each topic with
 the QoS its publishers offered when it was recorded. Options: `rate` (time
 factor), `start_offset` (s into the recording), `topics` (empty: all),
-`loop`, `publish_clock` (/clock from the recording's log times).
+`loop`, `publish_clock` (/clock from the recording's log times),
+`wait_for_subscribers` (start once each topic has that many subscribers).
 """
 from __future__ import annotations
 
@@ -73,6 +74,8 @@ class McapReplay(Node):
         topics = [t for t in p("topics", [""]).value if t]
         self.loop = p("loop", False).value
         self.publish_clock = p("publish_clock", False).value
+        # like rosbag2's delay: do not start before this many subscribers matched each topic (10 s at most)
+        self.wait_for_subscribers = int(p("wait_for_subscribers", 0).value)
         if self.rate <= 0:
             raise ReplayError("rate must be > 0")
         self.messages, channels = read_messages(self.path, topics)
@@ -86,6 +89,7 @@ class McapReplay(Node):
         self.index = 0
         self.published = 0
         self.done = False
+        self.created, self.waited = time.monotonic(), 0.0
         self._restart()
         self.timer = self.create_timer(0.001, self.tick)
         span = (self.messages[-1][0] - self.messages[0][0]) * 1e-9
@@ -98,6 +102,12 @@ class McapReplay(Node):
         self.log0 = self.messages[0][0]
 
     def tick(self) -> None:
+        if self.wait_for_subscribers and self.waited < 10.0:
+            if any(pub.get_subscription_count() < self.wait_for_subscribers for pub in self.pubs.values()):
+                self.waited = time.monotonic() - self.created
+                self._restart()
+                return
+            self.wait_for_subscribers = 0
         now_log = self.log0 + int((time.monotonic() - self.wall0) * self.rate * 1e9)
         while self.index < len(self.messages) and self.messages[self.index][0] <= now_log:
             log_time, topic, data = self.messages[self.index]

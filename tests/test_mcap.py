@@ -1,0 +1,188 @@
+"""MCAP recorder, replay and comparison: real processes, read back by independent readers."""
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+from mcap.exceptions import EndOfFile, McapError, RecordLengthLimitExceeded
+from mcap.reader import make_reader
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rosbags.highlevel import AnyReader
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import String
+
+from kleiyn_description import robot
+from ros_harness import Proc, RosTestNode, executable, next_domain
+
+
+def _js(i):
+    m = JointState(name=list(robot.JOINT_NAMES), position=[0.01 * i + j for j in range(13)],
+                   velocity=[-0.5 * i] * 13, effort=[float(j) for j in range(13)])
+    m.header.stamp.sec, m.header.stamp.nanosec = i, 1000 * i
+    return m
+
+
+def _imu(i):
+    m = Imu()
+    m.header.frame_id = "imu_link"
+    m.header.stamp.sec = i
+    m.orientation.w = 1.0
+    m.angular_velocity.x = 0.001 * i
+    m.linear_acceleration.z = 9.81
+    m.orientation_covariance = [0.1 * k for k in range(9)]
+    return m
+
+
+def _publish_until_recorded(tn, pubs, recorder, n):
+    tn.spin_until(lambda: all(tn.node.count_subscribers(p.topic_name) > 0 for p in pubs), 30, "the recorder's subscriptions")
+    for i in range(n):
+        pubs[0].publish(_js(i))
+        pubs[1].publish(_imu(i))
+        pubs[2].publish(String(data=f"state {i}"))
+        tn.executor.spin_once(timeout_sec=0.002)
+
+
+def test_recording_decodes_to_the_published_values(tmp_path):
+    domain = next_domain()
+    bag = tmp_path / "rec.mcap"
+    tn = RosTestNode(domain)
+    # reliable publishers: every message must arrive
+    reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    pubs = [tn.node.create_publisher(JointState, "/joint_states", reliable),
+            tn.node.create_publisher(Imu, "/imu/data", reliable),
+            tn.node.create_publisher(String, "/policy/state", reliable)]
+    rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
+    try:
+        _publish_until_recorded(tn, pubs, rec, 300)
+        tn.spin_for(1.0)  # let the last messages land before the stop
+    finally:
+        assert rec.stop(signal.SIGTERM) == 0
+        tn.close()
+    assert "wrote" in rec.output()
+    # 1: rosbags
+    got = {"/joint_states": [], "/imu/data": [], "/policy/state": []}
+    with AnyReader([bag]) as reader:
+        for conn, _, raw in reader.messages():
+            got[conn.topic].append(reader.deserialize(raw, conn.msgtype))
+    assert len(got["/joint_states"]) == len(got["/imu/data"]) == len(got["/policy/state"]) == 300
+    for i, m in enumerate(got["/joint_states"]):
+        assert list(m.name) == list(robot.JOINT_NAMES)
+        np.testing.assert_array_equal(m.position, _js(i).position)
+        np.testing.assert_array_equal(m.velocity, _js(i).velocity)
+        assert (m.header.stamp.sec, m.header.stamp.nanosec) == (i, 1000 * i)
+    for i, m in enumerate(got["/imu/data"]):
+        assert m.angular_velocity.x == pytest.approx(0.001 * i) and m.header.frame_id == "imu_link"
+        np.testing.assert_allclose(m.orientation_covariance, [0.1 * k for k in range(9)])
+    assert [m.data for m in got["/policy/state"]] == [f"state {i}" for i in range(300)]
+    # 2: mcap's own reader, with the ros2 profile, schemas and QoS metadata
+    with open(bag, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        header = reader.get_header()
+        summary = reader.get_summary()
+        assert header.profile == "ros2"
+        schemas = {s.name: s for s in summary.schemas.values()}
+        assert schemas["sensor_msgs/msg/Imu"].encoding == "ros2msg"
+        text = schemas["sensor_msgs/msg/Imu"].data.decode()
+        for dep in ("MSG: std_msgs/Header", "MSG: geometry_msgs/Quaternion", "MSG: builtin_interfaces/Time"):
+            assert dep in text
+        for ch in summary.channels.values():
+            assert ch.message_encoding == "cdr" and "reliability: 1" in ch.metadata["offered_qos_profiles"]
+        assert any(c.compression == "zstd" for c in summary.chunk_indexes)
+        decoded = [m for _, _, _, m in reader.iter_decoded_messages(topics=["/joint_states"])]
+        np.testing.assert_array_equal(decoded[-1].position, _js(299).position)
+
+
+def test_sigkill_loses_at_most_the_last_chunk(tmp_path):
+    domain = next_domain()
+    bag = tmp_path / "killed.mcap"
+    tn = RosTestNode(domain)
+    pub = tn.node.create_publisher(JointState, "/joint_states", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag), "chunk_size": 16384}, tmp_path)
+    try:
+        tn.spin_until(lambda: tn.node.count_subscribers("/joint_states") > 0, 30, "the recorder")
+        for i in range(2000):
+            pub.publish(_js(i))
+            tn.executor.spin_once(timeout_sec=0.001)
+        tn.spin_until(lambda: bag.stat().st_size > 16384 * 4, 20, "chunks on disk")
+    finally:
+        rec.stop(signal.SIGKILL)
+        tn.close()
+    assert bag.read_bytes()[-8:] != b"\x89MCAP0\r\n"  # never finished: no footer, no closing magic
+    decoder = DecoderFactory()
+    schemas, decode, stamps = {}, {}, []
+    with open(bag, "rb") as f:
+        try:
+            for record in StreamReader(f, validate_crcs=True).records:  # mcap's own streaming reader
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    decode[record.id] = decoder.decoder_for(record.message_encoding, schemas[record.schema_id])
+                elif isinstance(record, Message):
+                    stamps.append(decode[record.channel_id](record.data).header.stamp.sec)
+        except (EndOfFile, McapError, RecordLengthLimitExceeded):
+            pass  # the stream ends inside the unfinished last chunk (a cut or garbage length)
+    assert len(stamps) > 2000 - 200, f"only {len(stamps)} of 2000 messages readable after SIGKILL"
+    assert stamps == list(range(len(stamps)))  # every message up to the cut, in order, intact
+
+
+def test_replay_publishes_with_recorded_timing_and_qos(tmp_path):
+    bag = tmp_path / "src.mcap"
+    domain = next_domain()
+    tn = RosTestNode(domain)
+    pubs = [tn.node.create_publisher(JointState, "/joint_states", qos_profile_sensor_data),
+            tn.node.create_publisher(Imu, "/imu/data", qos_profile_sensor_data),
+            tn.node.create_publisher(String, "/policy/state", 10)]
+    rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
+    try:
+        tn.spin_until(lambda: all(tn.node.count_subscribers(p.topic_name) > 0 for p in pubs), 30, "recorder")
+        t_end = time.monotonic() + 1.0
+        i = 0
+        while time.monotonic() < t_end:  # 1 s of data at ~100 Hz
+            pubs[0].publish(_js(i))
+            pubs[1].publish(_imu(i))
+            i += 1
+            tn.spin_for(0.01)
+    finally:
+        rec.stop()
+        tn.close()
+    domain2 = next_domain()
+    tn2 = RosTestNode(domain2)
+    arrivals = []
+    tn2.node.create_subscription(JointState, "/joint_states", lambda m: arrivals.append((time.monotonic(), m)),
+                                 qos_profile_sensor_data)
+    rep = Proc("efgcl_policy_node", "mcap_replay", domain2, {"bag": str(bag), "rate": 2.0, "topics": ["/joint_states"],
+                                                        "wait_for_subscribers": 1},
+               tmp_path)
+    try:
+        tn2.spin_until(lambda: rep.popen.poll() is not None, 60, "the replay to finish")
+        tn2.spin_for(0.2)
+        infos = tn2.node.get_publishers_info_by_topic("/joint_states")
+    finally:
+        rep.stop()
+        tn2.close()
+    assert rep.popen.returncode == 0, rep.output()
+    assert len(arrivals) >= 0.9 * i, f"{len(arrivals)} of {i} replayed messages arrived"
+    span = arrivals[-1][0] - arrivals[0][0]
+    assert 0.3 < span < 0.8, f"1 s recorded at rate 2 replayed over {span:.2f} s"
+    stamps = [m.header.stamp.sec for _, m in arrivals]
+    assert stamps == sorted(stamps)
+
+
+@pytest.mark.parametrize("tool", ["compare", "mcap_replay"])
+def test_corrupt_recordings_give_a_clear_error(tmp_path, tool):
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(b"\x89MCAP0\r\n" + b"\x99" * 500)
+    if tool == "compare":
+        cmd = [executable("efgcl_policy_node", "compare"), str(bad), str(bad), "--out", str(tmp_path / "r")]
+    else:
+        cmd = [executable("efgcl_policy_node", "mcap_replay"), "--ros-args", "-p", f"bag:={bad}"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert "corrupt or truncated" in proc.stderr and "Traceback" not in proc.stderr + proc.stdout
+    missing = subprocess.run(cmd[:1] + [a.replace(str(bad), str(tmp_path / "none.mcap")) for a in cmd[1:]],
+                             capture_output=True, text=True, timeout=60)
+    assert missing.returncode == 2 and "does not exist" in missing.stderr
