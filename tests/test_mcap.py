@@ -158,13 +158,15 @@ def test_replay_publishes_with_recorded_timing_and_qos(tmp_path):
                                                         "wait_for_subscribers": 1},
                tmp_path)
     try:
+        tn2.spin_until(lambda: tn2.node.count_publishers("/joint_states") > 0, 30, "the replay's publisher")
+        infos = tn2.node.get_publishers_info_by_topic("/joint_states")
         tn2.spin_until(lambda: rep.popen.poll() is not None, 60, "the replay to finish")
         tn2.spin_for(0.2)
-        infos = tn2.node.get_publishers_info_by_topic("/joint_states")
     finally:
         rep.stop()
         tn2.close()
     assert rep.popen.returncode == 0, rep.output()
+    assert [i.qos_profile.reliability for i in infos] == [ReliabilityPolicy.BEST_EFFORT]  # as recorded
     assert len(arrivals) >= 0.9 * i, f"{len(arrivals)} of {i} replayed messages arrived"
     span = arrivals[-1][0] - arrivals[0][0]
     assert 0.3 < span < 0.8, f"1 s recorded at rate 2 replayed over {span:.2f} s"

@@ -1,11 +1,7 @@
 """ROS 2 nodes as separate processes over real DDS (loopback, one domain per test)."""
 import math
-import time
 
-import numpy as np
 import pytest
-from rcl_interfaces.msg import ParameterDescriptor  # noqa: F401  (message package must resolve)
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String

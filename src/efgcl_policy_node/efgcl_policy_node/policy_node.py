@@ -9,12 +9,9 @@ differ from the gains the policy was trained with.
 """
 from __future__ import annotations
 
-import sys
 from collections import deque
 
 import numpy as np
-import rclpy
-from rclpy._rclpy_pybind11 import RCLError
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
@@ -25,6 +22,7 @@ from std_srvs.srv import Trigger
 
 from kleiyn_description import robot
 
+from .node_main import run_node
 from .artifact import ArtifactError, load_artifact
 from .controller import Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
 
@@ -187,30 +185,9 @@ class PolicyNode(Node):
 
 
 def main(argv=None) -> int:
-    args = sys.argv if argv is None else argv
-    if "--help" in args or "-h" in args:
-        print("usage: ros2 run efgcl_policy_node policy_node [--ros-args -p policy:=FILE -p command:=VALUE ...]\n\n"
-              + __doc__)
-        return 0
-    rclpy.init(args=args)
-    try:
-        node = PolicyNode()
-    except (ArtifactError, ValueError) as exc:
-        print(f"policy_node: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)  # single-threaded executor (rclpy 7.1.6's multi-threaded one stalls under load)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    except RCLError:
-        if rclpy.ok():  # a real failure, not a callback racing the SIGINT/SIGTERM shutdown
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
-
+    usage = ("usage: ros2 run efgcl_policy_node policy_node [--ros-args -p policy:=FILE -p command:=VALUE ...]\n\n"
+             + __doc__)
+    return run_node("policy_node", usage, PolicyNode, argv, build_errors=(ArtifactError, ValueError))
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -12,17 +12,15 @@ Topics that appear later are picked up while recording.
 from __future__ import annotations
 
 import importlib
-import sys
 import time
 from pathlib import Path
 from typing import Dict
 
-import rclpy
 from mcap.writer import CompressionType, Writer
-from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from .node_main import run_node
 from .mcap_io import qos_metadata, ros2msg_schema
 
 DEFAULT_TOPICS = ["/joint_states", "/imu/data", "/joint_commands", "/policy/state", "/diagnostics",
@@ -102,26 +100,10 @@ class McapRecorder(Node):
 
 
 def main(argv=None) -> int:
-    args = sys.argv if argv is None else argv
-    if "--help" in args or "-h" in args:
-        print("usage: ros2 run efgcl_policy_node mcap_recorder [--ros-args -p output:=FILE -p topics:=[...]]\n\n"
-              + __doc__)
-        return 0
-    rclpy.init(args=args)
-    node = McapRecorder()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    except RCLError:
-        if rclpy.ok():
-            raise
-    finally:
-        node.finish()  # SIGINT and SIGTERM both end here: the file gets its summary
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
-
+    usage = "usage: ros2 run efgcl_policy_node mcap_recorder [--ros-args -p output:=FILE -p topics:=[...]]\n\n" + __doc__
+    # SIGINT and SIGTERM both end in finish(): the file gets its summary and index
+    return run_node("mcap_recorder", usage, McapRecorder, argv, build_errors=(OSError, ValueError),
+                    on_exit=lambda node: node.finish())
 
 if __name__ == "__main__":
     raise SystemExit(main())

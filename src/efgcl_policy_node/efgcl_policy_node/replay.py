@@ -10,16 +10,14 @@ factor), `start_offset` (s into the recording), `topics` (empty: all),
 """
 from __future__ import annotations
 
-import sys
 import time
 from typing import Dict, List, Tuple
 
-import rclpy
-from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
+from .node_main import run_node
 from .recorder import message_class
 
 
@@ -127,31 +125,9 @@ class McapReplay(Node):
 
 
 def main(argv=None) -> int:
-    args = sys.argv if argv is None else argv
-    if "--help" in args or "-h" in args:
-        print("usage: ros2 run efgcl_policy_node mcap_replay --ros-args -p bag:=FILE [-p rate:=1.0 ...]\n\n" + __doc__)
-        return 0
-    rclpy.init(args=args)
-    try:
-        node = McapReplay()
-    except ReplayError as exc:
-        print(f"mcap_replay: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    code = 0
-    try:
-        while rclpy.ok() and not node.done:
-            rclpy.spin_once(node, timeout_sec=0.01)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    except RCLError:
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return code
-
+    usage = "usage: ros2 run efgcl_policy_node mcap_replay --ros-args -p bag:=FILE [-p rate:=1.0 ...]\n\n" + __doc__
+    return run_node("mcap_replay", usage, McapReplay, argv, build_errors=(ReplayError,),
+                    until=lambda node: node.done)
 
 if __name__ == "__main__":
     raise SystemExit(main())

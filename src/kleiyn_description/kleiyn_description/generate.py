@@ -162,7 +162,7 @@ def _urdf_geometry(body: spec.BodySpec) -> List[str]:
 
 
 def urdf() -> str:
-    lines = [f'<?xml version="1.0"?>', f"<!-- {HEADER} -->", '<robot name="kleiyn">']
+    lines = ['<?xml version="1.0"?>', f"<!-- {HEADER} -->", '<robot name="kleiyn">']
     # MuJoCo reads this extension when it loads the URDF (ROS tools skip it):
     # massless frames (feet, IMU) stay massless instead of getting geom mass.
     lines.append('  <mujoco><compiler inertiafromgeom="false" discardvisual="true"/></mujoco>')
