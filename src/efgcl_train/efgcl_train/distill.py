@@ -170,6 +170,19 @@ def distill(teacher_ckpt: str, out_dir: str, cfg: DistillConfig = DistillConfig(
             "code_revision": code_revision(), "wall_s": time.time() - t0}
 
 
+def record_pairs(teacher_ckpt: str, student: StudentPolicy, history: int, path: str, steps: int = 100,
+                 num_envs: int = 16, keep: int = 256, seed: int = 99) -> None:
+    """Save (observation history, action) pairs of the training-time student on its own rollouts,
+    so a test can check that the exported file computes the same actions elsewhere."""
+    env, _, _ = load_teacher(teacher_ckpt, num_envs, seed)
+    agent = StudentAgent(student, num_envs, env.interface.obs_dim, history)
+    hist, _, _ = rollout_student(env, agent, steps)
+    with torch.inference_mode():
+        actions = student(hist)
+    pick = np.random.default_rng(seed).choice(len(hist), size=min(keep, len(hist)), replace=False)
+    np.savez_compressed(path, obs_history=hist[pick].numpy(), actions=actions[pick].numpy())
+
+
 def distill_and_export(teacher_ckpt: str, artifact_path: str, cfg: DistillConfig, work_dir: Optional[str] = None,
                        threads: int = 2, eval_episodes: int = 200) -> Dict:
     """Distil, evaluate teacher and student the same way (assist off), export, and write a summary."""
@@ -193,6 +206,7 @@ def distill_and_export(teacher_ckpt: str, artifact_path: str, cfg: DistillConfig
     export_student(student, iface, cfg.history, artifact_path, {k: v for k, v in summary.items()
                                                                if k not in ("student", "student_randomized", "teacher_eval")})
     Path(artifact_path).with_suffix(".json").write_text(json.dumps(summary, indent=2, default=str))
+    record_pairs(teacher_ckpt, student, cfg.history, str(Path(artifact_path).with_suffix(".pairs.npz")))
     print(f"teacher {summary['teacher_success_rate']:.3f} | student {summary['student_success_rate']:.3f} "
           f"(randomized {summary['student_success_rate_randomized']:.3f}) over {eval_episodes} episodes; "
           f"exported {artifact_path}")

@@ -1,0 +1,53 @@
+"""The committed Jump student: self-describing, and the same actions outside training."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from efgcl_policy_node.artifact import load_artifact
+from kleiyn_description import robot
+
+ROOT = Path(__file__).resolve().parents[1]
+STUDENT = ROOT / "policies" / "jump_student.pt"
+
+# Runs in a fresh interpreter where rsl_rl, MuJoCo, tensordict and rclpy cannot be imported:
+# only torch, numpy and the artifact loader (efgcl_policy_node.artifact/interface).
+FRESH = r"""
+import sys
+for blocked in ("mujoco", "rsl_rl", "tensordict", "rclpy", "efgcl_train"):
+    sys.modules[blocked] = None  # any import of these now raises ImportError
+sys.path.insert(0, sys.argv[3])
+import numpy as np, torch
+from efgcl_policy_node.artifact import load_artifact
+art = load_artifact(sys.argv[1])
+pairs = np.load(sys.argv[2])
+with torch.inference_mode():
+    out = art.module(torch.from_numpy(pairs["obs_history"])).numpy()
+print(float(np.abs(out - pairs["actions"]).max()))
+print(sorted(m for m in sys.modules if m.split(".")[0] in ("mujoco", "rsl_rl", "tensordict", "rclpy") and sys.modules[m]))
+"""
+
+
+def test_fresh_process_with_torch_and_numpy_reproduces_training_actions():
+    proc = subprocess.run([sys.executable, "-c", FRESH, str(STUDENT), str(STUDENT.with_suffix(".pairs.npz")),
+                           str(ROOT / "src" / "efgcl_policy_node")], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    max_err, loaded = proc.stdout.strip().splitlines()[-2:]
+    assert float(max_err) < 1e-5
+    assert loaded == "[]"
+    assert len(np.load(STUDENT.with_suffix(".pairs.npz"))["actions"]) >= 100
+
+
+def test_committed_student_carries_its_interface_and_summary():
+    art = load_artifact(str(STUDENT), robot.description())
+    iface = art.interface
+    assert iface.task == "jump" and iface.history_length == 5 and iface.obs_dim == 170
+    assert iface.joint_names == list(robot.JOINT_NAMES) and iface.control_dt == 0.02
+    assert iface.command_range == (0.1, 0.4) and iface.tau_lambda == 1.0
+    summary = json.loads(STUDENT.with_suffix(".json").read_text())
+    assert summary["episodes"] >= 100
+    assert summary["student_success_rate"] >= 0.85
+    assert abs(summary["student_success_rate"] - summary["teacher_success_rate"]) <= 0.05
+    assert art.training["student_success_rate"] == summary["student_success_rate"]
