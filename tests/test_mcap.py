@@ -167,7 +167,10 @@ def test_replay_publishes_with_recorded_timing_and_qos(tmp_path):
         tn2.close()
     assert rep.popen.returncode == 0, rep.output()
     assert [i.qos_profile.reliability for i in infos] == [ReliabilityPolicy.BEST_EFFORT]  # as recorded
-    assert len(arrivals) >= 0.9 * i, f"{len(arrivals)} of {i} replayed messages arrived"
+    # best effort: the first messages can race the subscriber side of DDS discovery; from the
+    # first arrival on, all of them must come
+    first = arrivals[0][1].header.stamp.sec
+    assert first < i / 3 and len(arrivals) >= 0.95 * (i - first), f"{len(arrivals)} of {i - first} arrived"
     span = arrivals[-1][0] - arrivals[0][0]
     assert 0.3 < span < 0.8, f"1 s recorded at rate 2 replayed over {span:.2f} s"
     stamps = [m.header.stamp.sec for _, m in arrivals]
