@@ -67,7 +67,10 @@ def load_artifact(path: str, robot_description: Optional[Dict] = None) -> Policy
     module.eval()
     try:
         with torch.inference_mode():
-            out = module(torch.zeros(1, interface.obs_dim))
+            # a few calls also warm TorchScript's profiling executor, so the
+            # first control ticks are not the slow ones
+            for _ in range(3):
+                out = module(torch.zeros(1, interface.obs_dim))
     except Exception as exc:
         raise ArtifactError(f"policy file {p} does not accept its declared input of {interface.obs_dim} values: {exc}") from None
     if tuple(out.shape) != (1, interface.num_joints):

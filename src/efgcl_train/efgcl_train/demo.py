@@ -67,7 +67,7 @@ def main(argv=None) -> int:
         probe = KleiynEnv(EnvConfig(num_envs=1, truncate_first_episode=False))
         renderer = mujoco.Renderer(probe.model, 240, 320)
         camera = mujoco.MjvCamera()
-        camera.distance, camera.azimuth, camera.elevation = 1.8, 90.0, -10.0
+        camera.distance, camera.azimuth, camera.elevation = 1.2, 90.0, -5.0
     except Exception as exc:  # no OpenGL: the demo still prints and plots
         print(f"(no offscreen rendering: {exc}; plotting only)")
 
