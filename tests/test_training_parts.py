@@ -186,3 +186,25 @@ def test_tiny_training_run_writes_checkpoint_that_resumes(tmp_path):
     for a, b in zip(fresh.alg.get_policy().parameters(), resumed.alg.get_policy().parameters()):
         torch.testing.assert_close(a, b)
     assert len((tmp_path / "metrics.csv").read_text().strip().splitlines()) == 4
+
+
+@pytest.mark.parametrize("task,links,axis", [("backflip", ("FL_scapula", "FR_scapula"), "pitch"),
+                                            ("lateral_flip", ("FR_scapula", "BR_scapula"), "roll")])
+def test_flip_assist_turns_the_robot_about_its_task_axis(task, links, axis):
+    """The paper's flip pushes, alone (zero action), turn KLEIYN the right way about the right axis."""
+    from efgcl_train.evaluate import run_episodes
+
+    env = KleiynEnv(EnvConfig(task=task, num_envs=8, seed=2, truncate_first_episode=False))
+    assert tuple(env.model.body(int(b)).name for b in env.assist_bodies) == links
+    assert env.max_episode_length == 125 and env.task.command_range == (2 * math.pi, 2 * math.pi)
+    env.set_alpha(1.0)
+    rot = {"pitch": [], "roll": []}
+    obs = env.get_observations()
+    for _ in range(75):  # to t = 1.5 s
+        obs, *_ = env.step(torch.zeros(8, 13))
+    rot["pitch"], rot["roll"] = env.rot_pitch.copy(), env.rot_roll.copy()
+    other = "roll" if axis == "pitch" else "pitch"
+    assert np.all(rot[axis] > 1.0), rot
+    assert np.all(np.abs(rot[other]) < 0.5), rot
+    stats = run_episodes(env, lambda o: torch.zeros(8, 13))
+    assert stats["success"].mean() == 0.0  # the push alone does not complete a landed flip

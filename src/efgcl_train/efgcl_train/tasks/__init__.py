@@ -1,7 +1,7 @@
 """Task registry: one task a file on the shared env."""
-from . import jump
+from . import backflip, jump, lateral_flip
 
-TASKS = {"jump": jump.make}
+TASKS = {"jump": jump.make, "backflip": backflip.make, "lateral_flip": lateral_flip.make}
 
 
 def make_task(name: str):
