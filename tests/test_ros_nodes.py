@@ -154,16 +154,16 @@ def test_policy_node_on_sim_time_and_the_bridge_reset_service(domain, procs, tmp
     """use_sim_time: the node's 50 Hz loop and staleness run on the bridge's /clock; /sim/reset works."""
     from std_srvs.srv import Trigger
 
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    tn = RosTestNode(domain)
+    states, diag_stamps = [], []
+    tn.node.create_subscription(String, "/policy/state", lambda m: states.append(m.data), STATE_QOS)
+    tn.node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: diag_stamps.append(m.header.stamp.sec), 10)
     procs.append(Proc("efgcl_sim_bridge", "sim_bridge", domain, {}, tmp_path))
     node = start_policy(domain, tmp_path, untrained_artifact, use_sim_time=True)
     procs.append(node)
-    tn = RosTestNode(domain)
     try:
-        from diagnostic_msgs.msg import DiagnosticArray
-
-        states, diag_stamps = [], []
-        tn.node.create_subscription(String, "/policy/state", lambda m: states.append(m.data), STATE_QOS)
-        tn.node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: diag_stamps.append(m.header.stamp.sec), 10)
         tn.spin_until(lambda: states and states[-1] == "READY", 60, f"READY on sim time (seen {states})")
         tn.spin_until(lambda: len(diag_stamps) >= 2, 20, "diagnostics")
         assert max(diag_stamps) < 1000, "the node's clock is not the bridge's simulation time"

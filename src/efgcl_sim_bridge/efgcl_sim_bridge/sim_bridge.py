@@ -108,17 +108,18 @@ class SimBridge(Node):
     def tick(self) -> None:
         if self.real_time_factor > 0:
             target = self.sim_start + (time.monotonic() - self.wall_start) * self.real_time_factor
-            n = int((target - self.sim.time) / self.sim.physics_dt)
-            n = min(n, 50 * self.steps_per_publish)  # after a stall, catch up gradually
-            if n <= 0:
-                return
+            chunks = int((target - self.sim.time) / (self.sim.physics_dt * self.steps_per_publish))
+            chunks = min(chunks, 50)  # after a stall, catch up gradually
         else:
-            n = self.steps_per_publish
-        self.sim.step(n)
-        if self.gate.check_timeout(self.sim.time):
-            self.sim.set_damping()
-            self.get_logger().warn(f"no valid /joint_commands for {self.gate.timeout_s} s: damping")
-        self.publish_state()
+            chunks = 1
+        # one state message per publish period of simulated time, also while catching up:
+        # consumers on /clock see the same 500 Hz stream whatever the wall clock did
+        for _ in range(chunks):
+            self.sim.step(self.steps_per_publish)
+            if self.gate.check_timeout(self.sim.time):
+                self.sim.set_damping()
+                self.get_logger().warn(f"no valid /joint_commands for {self.gate.timeout_s} s: damping")
+            self.publish_state()
 
     def publish_state(self) -> None:
         stamp = to_time(self.sim.time)
