@@ -1,5 +1,6 @@
 """MCAP recorder, replay and comparison: real processes, read back by independent readers."""
 import signal
+from pathlib import Path
 import subprocess
 import time
 
@@ -191,3 +192,23 @@ def test_corrupt_recordings_give_a_clear_error(tmp_path, tool):
     missing = subprocess.run(cmd[:1] + [a.replace(str(bad), str(tmp_path / "none.mcap")) for a in cmd[1:]],
                              capture_output=True, text=True, timeout=60)
     assert missing.returncode == 2 and "does not exist" in missing.stderr
+
+
+def test_compare_report_on_the_shipped_recordings(tmp_path):
+    from efgcl_policy_node.compare import compare
+
+    root = Path(__file__).resolve().parents[1]
+    report = compare(str(root / "bags" / "jump_nominal.mcap"), str(root / "bags" / "jump_gap.mcap"),
+                     str(tmp_path / "report"), target=0.25)
+    assert report["verdict"].startswith("CONSISTENT")
+    rmse = np.asarray(report["joint_rmse_rad"])
+    assert rmse.shape == (13,) and np.all(np.isfinite(rmse)) and 0 < rmse.mean() < 0.1
+    assert np.all(np.asarray(report["joint_max_error_rad"]) >= rmse)
+    for run in ("sim_jump", "real_jump"):
+        assert report[run]["success"] and abs(report[run]["apex_m"] - 0.25) < 0.1
+    md = (tmp_path / "report" / "report.md").read_text()
+    assert "FL_thigh_joint" in md and (tmp_path / "report" / "joints_imu_com.png").stat().st_size > 10000
+    # a run compared with itself is identical
+    same = compare(str(root / "bags" / "jump_nominal.mcap"), str(root / "bags" / "jump_nominal.mcap"),
+                   str(tmp_path / "self"), target=0.25)
+    assert max(same["joint_rmse_rad"]) == 0.0
