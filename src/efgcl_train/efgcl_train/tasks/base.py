@@ -31,3 +31,24 @@ class TaskConfig:
     # initial joint offsets, uniform +-, rad (episodes must differ)
     init_joint_noise: float = 0.1
     extra: dict = field(default_factory=dict)
+
+
+def flip_task(name: str, axis: str, links: Tuple[str, ...], force_z: float) -> TaskConfig:
+    """A full turn (2 pi) about `axis` ('pitch' or 'roll'), pushed by `force_z` N up on `links`:
+    the flips differ only in the axis and the assist, as in the paper."""
+    import math
+
+    rates_penalised = {"pitch": (1.0, 0.0, 1.0), "roll": (0.0, 1.0, 1.0)}[axis]
+    return TaskConfig(
+        name=name,
+        target_variable=axis,
+        command_name="target_angle",
+        command_range=(2 * math.pi, 2 * math.pi),
+        command_scale=1.0 / (2 * math.pi),
+        s_x=math.pi**2,  # [paper]
+        non_target_axes=rates_penalised,
+        assist=AssistPattern(links=links, force=(0.0, 0.0, force_z), window=(1.0, 1.1)),
+        privileged=("height", axis),
+        episode_length_s=2.5,
+        target_tol=0.3,  # |theta - 2 pi| < 0.3 [paper]
+    )
