@@ -50,6 +50,7 @@ class ControllerConfig:
     stand_up_duration: float = 2.0  # s, interpolation to the default pose
     ready_duration: float = 1.0  # s in READY before auto_start fires
     auto_start: bool = False
+    start_at: float = -1.0  # >= 0: begin RUNNING at the first tick at or after this time (replays)
     sensor_timeout_periods: float = 2.0  # stale after this many control periods
     max_tilt: float = 0.8  # rad between base z and world z outside RUNNING
     max_tilt_running: float = 1.2  # rad during RUNNING; None/<=0 disables (flips turn over)
@@ -188,7 +189,9 @@ class Controller:
                 self._enter(State.READY, now, "standing at the default pose")
             return self._out(target)
         if self.state == State.READY:
-            if self.cfg.auto_start and elapsed >= self.cfg.ready_duration:
+            if self.cfg.start_at >= 0 and now >= self.cfg.start_at - 1e-6:
+                self._enter(State.RUNNING, now, f"start_at {self.cfg.start_at:.3f} s")
+            elif self.cfg.auto_start and elapsed >= self.cfg.ready_duration:
                 self._enter(State.RUNNING, now, "auto start")
             else:
                 return self._out(self.default)

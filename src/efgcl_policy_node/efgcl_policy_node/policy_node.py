@@ -6,12 +6,22 @@ Subscribes /joint_states, /imu/data; publishes /joint_commands, /policy/state
 and /diagnostics; serves /policy/start (std_srvs/Trigger). Before it leaves
 PASSIVE it reads the driver's `kp`/`kd` parameters and refuses to run if they
 differ from the gains the policy was trained with.
+
+`tick_on_sensors:=true` runs each control step on the sensors instead of a
+timer: at the first joint state + IMU pair stamped at or after each multiple
+of the control period, with that stamp as the node's time. The node is then a
+function of its input stream: replaying a recording's sensor topics into a
+fresh node (with `start_at` set to the recorded policy start) reproduces the
+recorded commands. A wall-clock watchdog still faults if the sensors stop.
 """
 from __future__ import annotations
 
+import math
+import time
 from collections import deque
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
@@ -46,19 +56,32 @@ class PolicyNode(Node):
             command=float(p("command", 0.5 * (lo + hi)).value),
             stand_up_duration=p("stand_up_duration", 2.0).value, ready_duration=p("ready_duration", 1.0).value,
             auto_start=p("auto_start", False).value, sensor_timeout_periods=p("sensor_timeout_periods", 2.0).value,
+            start_at=float(p("start_at", -1.0).value),
             max_tilt=p("max_tilt", 0.8).value, max_tilt_running=p("max_tilt_running", 1.2).value,
         )
         self.controller = Controller(self.artifact, cfg)
         self.driver_node = p("driver_node", "sim_bridge").value
         self.allow_unverified = p("allow_unverified_gains", False).value
         self.names = list(iface.joint_names)
-        self.create_subscription(JointState, "/joint_states", self.on_joint_state, qos_profile_sensor_data)
-        self.create_subscription(Imu, "/imu/data", self.on_imu, qos_profile_sensor_data)
+        # sensor-data QoS (best effort) with a deeper queue than its default 5: a briefly starved
+        # process must not lose the messages a sensor-synchronous tick is made of
+        sensor_qos = QoSProfile(depth=50, reliability=qos_profile_sensor_data.reliability,
+                                durability=qos_profile_sensor_data.durability)
+        self.create_subscription(JointState, "/joint_states", self.on_joint_state, sensor_qos)
+        self.create_subscription(Imu, "/imu/data", self.on_imu, sensor_qos)
         self.pub_cmd = self.create_publisher(JointState, "/joint_commands", COMMAND_QOS)
         self.pub_state = self.create_publisher(String, "/policy/state", STATE_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_service(Trigger, "/policy/start", self.on_start)
-        self.timer = self.create_timer(iface.control_dt, self.on_tick)
+        self.tick_on_sensors = p("tick_on_sensors", False).value
+        self._sensor_now = None  # in tick_on_sensors mode: the stamp of the sensor pair being processed
+        self._pending = {"js": {}, "imu": {}}  # sensor messages by stamp (us) awaiting their pair
+        self._next_tick_index = None
+        self._last_sensor_wall = None
+        if self.tick_on_sensors:
+            self.timer = self.create_timer(iface.control_dt, self.sensor_watchdog)
+        else:
+            self.timer = self.create_timer(iface.control_dt, self.on_tick)
         self.create_timer(1.0, self.publish_diagnostics)
         self._last_state = None
         self._last_warn = {}
@@ -77,7 +100,51 @@ class PolicyNode(Node):
             f"{1 / iface.control_dt:.0f} Hz, history {iface.history_length}, auto_start {cfg.auto_start}")
 
     def now(self) -> float:
+        if self._sensor_now is not None:
+            return self._sensor_now
         return self.get_clock().now().nanoseconds * 1e-9
+
+    def stamp(self) -> Time:
+        t = self.now()
+        ns = int(round(t * 1e9))
+        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+    # ------------------------------------------------- sensor-synchronous ticks
+    def _sensor_arrived(self, kind: str, msg, stamp: float) -> None:
+        """Pair joint states and IMU messages by stamp (topics may arrive out of order) and tick on
+        the first complete pair at or after each multiple of the control period."""
+        self._last_sensor_wall = time.monotonic()
+        key = int(round(stamp * 1e6))  # microseconds: exact for stamps on a 1 kHz grid
+        self._pending[kind][key] = msg
+        if key not in self._pending["js" if kind == "imu" else "imu"]:
+            return
+        js, imu = self._pending["js"].pop(key), self._pending["imu"].pop(key)
+        for buf in self._pending.values():  # anything older can no longer complete a newer tick
+            for old in [k for k in buf if k < key]:
+                del buf[old]
+        dt = self.artifact.interface.control_dt
+        k = int(math.floor(stamp / dt + 1e-6))  # ticks sit on multiples of the control period
+        if self._next_tick_index is not None and k < self._next_tick_index:
+            return
+        self._next_tick_index = k + 1
+        c = self.controller
+        for reason, topic in ((c.on_joint_state(*joint_state_arrays(js), stamp), "/joint_states"),
+                              (c.on_imu(*imu_arrays(imu), stamp), "/imu/data")):
+            if reason:
+                self._warn(topic, f"ignored {topic}: {reason}")
+        self._sensor_now = stamp
+        try:
+            self.on_tick()
+        finally:
+            self._sensor_now = None
+
+    def sensor_watchdog(self) -> None:
+        c = self.controller
+        limit = c.cfg.sensor_timeout_periods * c.period
+        if c.state not in (State.PASSIVE, State.FAULT) and self._last_sensor_wall is not None \
+                and time.monotonic() - self._last_sensor_wall > limit:
+            c.fault(c.t_state, f"sensors stopped ({limit:.3f} s without a joint state + IMU pair)")
+            self.on_tick()
 
     def _warn(self, key: str, text: str) -> None:
         t = self.now()
@@ -121,11 +188,17 @@ class PolicyNode(Node):
 
     # -------------------------------------------------------- callbacks
     def on_joint_state(self, msg: JointState) -> None:
+        if self.tick_on_sensors:
+            self._sensor_arrived("js", msg, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+            return
         reason = self.controller.on_joint_state(*joint_state_arrays(msg), self.now())
         if reason:
             self._warn("js", f"ignored /joint_states: {reason}")
 
     def on_imu(self, msg: Imu) -> None:
+        if self.tick_on_sensors:
+            self._sensor_arrived("imu", msg, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+            return
         reason = self.controller.on_imu(*imu_arrays(msg), self.now())
         if reason:
             self._warn("imu", f"ignored /imu/data: {reason}")
@@ -136,10 +209,10 @@ class PolicyNode(Node):
         return response
 
     def on_tick(self) -> None:
-        t_tick = self.now()
+        t_tick, wall0 = self.now(), time.perf_counter()
         cmd = self.controller.tick(t_tick)
         msg = JointState()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = self.stamp()  # in tick_on_sensors mode: the sensor time it was computed from
         msg.name = self.names
         if cmd.position is None:  # damping: no position targets, zero velocity targets
             msg.velocity = [0.0] * len(self.names)
@@ -148,9 +221,9 @@ class PolicyNode(Node):
         if cmd.state != State.PASSIVE or self.controller.gains_verified:
             self.pub_cmd.publish(msg)
         if cmd.state == State.RUNNING:  # timing of the policy loop, reported in /diagnostics
-            done = self.now()
-            self.latency.append(done - self.controller.t_js)  # newest joint state used -> command out
-            self.compute.append(done - t_tick)
+            self.compute.append(time.perf_counter() - wall0)
+            if not self.tick_on_sensors:
+                self.latency.append(self.now() - self.controller.t_js)  # newest joint state used -> command out
             if self._last_tick is not None:
                 self.period.append(t_tick - self._last_tick)
             self._last_tick = t_tick
@@ -180,7 +253,7 @@ class PolicyNode(Node):
                                   KeyValue(key=f"{name}_p99", value=f"{np.percentile(v, 99):.3f}"),
                                   KeyValue(key=f"{name}_n", value=str(len(v)))]
         arr = DiagnosticArray(status=[status])
-        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.header.stamp = self.stamp()
         self.pub_diag.publish(arr)
 
 

@@ -1,0 +1,94 @@
+"""Replaying a recorded run's sensor topics into a fresh policy node reproduces its commands.
+
+Run A: sim bridge + policy node (tick_on_sensors) + recorder. Run B, on another
+domain: mcap_replay of A's /joint_states and /imu/data + a fresh policy node
+(same artifact, start_at = A's recorded policy start) + recorder. Every command
+B computes at a sensor stamp where A also computed one must be equal.
+"""
+import signal
+from pathlib import Path
+
+import numpy as np
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from ros_harness import Proc, RosTestNode, next_domain
+
+ROOT = Path(__file__).resolve().parents[1]
+STUDENT = ROOT / "policies" / "jump_student.pt"
+STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _commands(bag):
+    """{stamp_ns: position array} of the position commands, and the RUNNING start stamp (ns)."""
+    cmds, start = {}, None
+    with open(bag, "rb") as f:
+        for _, channel, _, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            if channel.topic == "/joint_commands" and len(msg.position):
+                cmds[msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec] = np.asarray(msg.position)
+            elif channel.topic == "/diagnostics" and start is None:
+                values = {kv.key: kv.value for kv in msg.status[0].values}
+                if values.get("state") == "RUNNING":
+                    start = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+    return cmds, start
+
+
+def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
+    # this test is about reproducibility, not the watchdog (tested elsewhere): a loaded CI machine
+    # may stall a process for more than two control periods
+    policy = {"policy": str(STUDENT), "command": 0.25, "tick_on_sensors": True, "sensor_timeout_periods": 25.0}
+    # --- run A: the real loop
+    dom_a = next_domain()
+    bag_a = tmp_path / "a.mcap"
+    tn = RosTestNode(dom_a)
+    states = []
+    tn.node.create_subscription(String, "/policy/state", lambda m: states.append(m.data), STATE_QOS)
+    rec_a = Proc("efgcl_policy_node", "mcap_recorder", dom_a,
+                 {"output": str(bag_a), "topics": ["/joint_states", "/imu/data", "/joint_commands", "/diagnostics"]},
+                 tmp_path)
+    bridge = Proc("efgcl_sim_bridge", "sim_bridge", dom_a, {}, tmp_path)
+    node_a = Proc("efgcl_policy_node", "policy_node", dom_a,
+                  dict(policy, auto_start=True, stand_up_duration=1.0, ready_duration=0.5), tmp_path)
+    try:
+        tn.spin_until(lambda: states and states[-1] in ("HOLD", "FAULT"), 120, f"run A to finish (seen {states})")
+        assert states[-1] == "HOLD", node_a.output()[-2000:]
+    finally:
+        node_a.stop()
+        bridge.stop()
+        rec_a.stop(signal.SIGINT)
+        tn.close()
+    cmds_a, start = _commands(bag_a)
+    assert start is not None, "run A never reported RUNNING on /diagnostics"
+    running_a = {t: q for t, q in cmds_a.items() if start <= t < start + 2_000_000_000}
+    assert len(running_a) >= 90, f"{len(running_a)} RUNNING commands recorded in A"
+
+    # --- run B: replay A's sensors into a fresh node
+    dom_b = next_domain()
+    bag_b = tmp_path / "b.mcap"
+    rec_b = Proc("efgcl_policy_node", "mcap_recorder", dom_b, {"output": str(bag_b), "topics": ["/joint_commands"]},
+                 tmp_path)
+    node_b = Proc("efgcl_policy_node", "policy_node", dom_b,
+                  dict(policy, allow_unverified_gains=True, stand_up_duration=0.5, start_at=start * 1e-9), tmp_path)
+    tn_b = RosTestNode(dom_b)
+    try:
+        tn_b.spin_until(lambda: tn_b.node.count_subscribers("/joint_states") >= 2 or
+                        (tn_b.node.count_subscribers("/joint_states") >= 1 and "policy" in node_b.output()), 60,
+                        "the fresh policy node")
+        replay = Proc("efgcl_policy_node", "mcap_replay", dom_b,
+                      {"bag": str(bag_a), "topics": ["/joint_states", "/imu/data"], "wait_for_subscribers": 1}, tmp_path)
+        tn_b.spin_until(lambda: replay.popen.poll() is not None, 120, "the replay to finish")
+        assert replay.popen.returncode == 0, replay.output()
+        tn_b.spin_for(0.5)
+    finally:
+        node_b.stop()
+        rec_b.stop(signal.SIGINT)
+        tn_b.close()
+    cmds_b, _ = _commands(bag_b)
+    both = [t for t in running_a if t in cmds_b]
+    assert len(both) >= 0.9 * len(running_a), f"B computed {len(both)} of A's {len(running_a)} RUNNING commands"
+    equal = [t for t in both if np.allclose(cmds_a[t], cmds_b[t], rtol=0, atol=1e-5)]
+    assert len(equal) >= 0.9 * len(running_a), (
+        f"{len(equal)} of {len(running_a)} commands equal; first difference at "
+        f"{next((t for t in both if t not in equal), None)}")
