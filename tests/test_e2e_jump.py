@@ -55,3 +55,14 @@ def test_recording_reads_back_with_rosbags(jump_run):
     assert states[-1] == "HOLD" and "RUNNING" in states
     rise = np.max(com_z) - np.median(com_z[:100])
     assert rise > 0.1, "the recorded CoM never rose: no jump in the recording"
+
+
+def test_backflip_student_flips_through_the_bridge(tmp_path):
+    bag = tmp_path / "backflip.mcap"
+    proc = subprocess.run(
+        [executable("efgcl_policy_node", "demo"), "--task", "backflip", "--bag", str(bag), "--domain", str(next_domain())],
+        capture_output=True, text=True, timeout=240,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    m = json.loads(bag.with_suffix(".json").read_text())
+    assert abs(m["rotation_rad"] - 2 * np.pi) < 0.3 and m["landed_upright"] and abs(m["landing_height_error_m"]) < 0.1, m

@@ -51,3 +51,12 @@ def test_committed_student_carries_its_interface_and_summary():
     assert summary["student_success_rate"] >= 0.85
     assert abs(summary["student_success_rate"] - summary["teacher_success_rate"]) <= 0.05
     assert art.training["student_success_rate"] == summary["student_success_rate"]
+
+
+def test_committed_backflip_student_matches_its_teacher():
+    path = ROOT / "policies" / "backflip_student.pt"
+    art = load_artifact(str(path), robot.description())
+    assert art.interface.task == "backflip" and art.interface.privileged_names == ["height", "pitch"]
+    summary = json.loads(path.with_suffix(".json").read_text())
+    assert summary["episodes"] >= 100 and summary["student_success_rate"] >= 0.85
+    assert abs(summary["student_success_rate"] - summary["teacher_success_rate"]) <= 0.05

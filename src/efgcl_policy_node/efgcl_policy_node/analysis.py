@@ -35,6 +35,7 @@ class Run:
     com: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     t_gt: np.ndarray = field(default_factory=lambda: np.zeros(0))
     gt_quat: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    gt_ang_vel: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # base frame
     states: List = field(default_factory=list)  # (t, state)
 
     def state_time(self, state: str) -> Optional[float]:
@@ -71,8 +72,8 @@ def load_run(path: str) -> Run:
                 elif topic == "/sim/com":
                     com.append((_stamp(msg), [msg.point.x, msg.point.y, msg.point.z]))
                 elif topic == "/sim/ground_truth":
-                    o = msg.pose.pose.orientation
-                    gt.append((_stamp(msg), [o.w, o.x, o.y, o.z]))
+                    o, w = msg.pose.pose.orientation, msg.twist.twist.angular
+                    gt.append((_stamp(msg), [o.w, o.x, o.y, o.z], [w.x, w.y, w.z]))
                 elif topic == "/policy/state":
                     run.states.append((log_t, msg.data))
     except (McapError, EOFError, ValueError, OSError, AssertionError, KeyError) as exc:
@@ -98,6 +99,7 @@ def load_run(path: str) -> Run:
     if gt:
         run.t_gt = np.array([x[0] for x in gt])
         run.gt_quat = np.array([x[1] for x in gt])
+        run.gt_ang_vel = np.array([x[2] for x in gt])
     return run
 
 
@@ -130,6 +132,32 @@ def jump_metrics(run: Run, target: float, episode_length: float = 2.0) -> Dict:
         "target_m": target, "apex_m": apex, "apex_error_m": apex - target, "landing_height_error_m": h_end,
         "tilt_at_end_rad": tilt_end, "landed_upright": bool(tilt_end < 0.35),
         "success": bool(abs(apex - target) < 0.1 and abs(h_end) < 0.1 and tilt_end < 0.35),
+        "policy_start_driver_time_s": t0,
+    }
+
+
+def flip_metrics(run: Run, axis: str, target: float = 2 * math.pi, episode_length: float = 2.5) -> Dict:
+    """Rotation accumulated from the ground-truth base rate during the motion (as in training:
+    backflip = nose up = -y, lateral flip = right side up = -x), landing height and uprightness."""
+    if not len(run.t_gt) or not len(run.t_com):
+        raise RecordingError(f"{run.path} has no ground truth (/sim/ground_truth, /sim/com)")
+    start = run.state_time("RUNNING")
+    if start is None:
+        raise RecordingError(f"{run.path}: the policy never reached RUNNING")
+    t0 = driver_time_at(run, start)
+    sel = (run.t_gt >= t0) & (run.t_gt <= t0 + episode_length)
+    t, w = run.t_gt[sel], run.gt_ang_vel[sel]
+    component = {"pitch": 1, "roll": 0}[axis]
+    rotation = float(-np.sum(0.5 * (w[1:, component] + w[:-1, component]) * np.diff(t)))
+    before = (run.t_com >= t0 - 0.5) & (run.t_com < t0)
+    base = float(np.median(run.com[before, 2])) if before.any() else float(run.com[0, 2])
+    end = run.t_com <= t0 + episode_length
+    h_end = float(run.com[end][-1, 2] - base)
+    tilt_end = float(tilt_of(run.gt_quat[sel][-1:])[0])
+    return {
+        "axis": axis, "target_rad": target, "rotation_rad": rotation, "rotation_error_rad": rotation - target,
+        "landing_height_error_m": h_end, "tilt_at_end_rad": tilt_end, "landed_upright": bool(tilt_end < 0.35),
+        "success": bool(abs(rotation - target) < 0.3 and abs(h_end) < 0.1 and tilt_end < 0.35),
         "policy_start_driver_time_s": t0,
     }
 

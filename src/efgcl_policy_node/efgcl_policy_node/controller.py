@@ -69,8 +69,9 @@ class Controller:
         self.iface = artifact.interface
         self.cfg = cfg
         lo, hi = self.iface.command_range
-        if not (lo - 1e-9 <= cfg.command <= hi + 1e-9):
+        if not (lo - 1e-3 <= cfg.command <= hi + 1e-3):  # 1e-3: a rounded 2 pi is still 2 pi
             raise ValueError(f"command {cfg.command} is outside the policy's trained range [{lo}, {hi}]")
+        cfg.command = float(min(max(cfg.command, lo), hi))
         self.names: List[str] = list(self.iface.joint_names)
         self.index = {n: i for i, n in enumerate(self.names)}
         self.default = np.asarray(self.iface.default_pose, dtype=np.float64)

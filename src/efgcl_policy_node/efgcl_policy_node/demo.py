@@ -76,7 +76,7 @@ def main(argv=None) -> int:
     from .artifact import load_artifact
 
     iface = load_artifact(str(policy)).interface
-    command = args.command if args.command is not None else round(sum(iface.command_range) / 2, 3)
+    command = args.command if args.command is not None else sum(iface.command_range) / 2
     bag = Path(args.bag or root / "bags" / f"demo_{args.task}.mcap")
     bag.parent.mkdir(parents=True, exist_ok=True)
     logs = root / "out" / "demo_logs"
@@ -95,9 +95,11 @@ def main(argv=None) -> int:
         procs["policy_node"] = ros2_run(
             "efgcl_policy_node", "policy_node",
             ["--ros-args", "--params-file", str(params / "policy_node.yaml"), "-p", f"policy:={policy}",
-             "-p", f"command:={command}", "-p", "auto_start:=true"],
+             "-p", f"command:={command}", "-p", "auto_start:=true"]
+            # a flip turns the base over: no tilt limit while the motion runs
+            + ([] if args.task == "jump" else ["-p", "max_tilt_running:=0.0"]),
             env, open(logs / "policy_node.log", "w"))
-        print(f"[demo] {args.task}, command {command}, policy {policy}, recording {bag} (logs in {logs})")
+        print(f"[demo] {args.task}, command {command:.4g}, policy {policy}, recording {bag} (logs in {logs})")
         seen = wait_for_state(args.domain, "HOLD", args.timeout, list(procs.values()))
         print(f"[demo] policy states: {' -> '.join(dict.fromkeys(seen))}")
         time.sleep(1.0)  # record the landing's aftermath on the driver clock's next second
@@ -113,18 +115,20 @@ def main(argv=None) -> int:
     if not seen or seen[-1] != "HOLD":
         print(f"[demo] the motion did not complete (last state {seen[-1] if seen else None}); see {logs}")
         return 1
-    from .analysis import jump_metrics, load_run
+    from .analysis import flip_metrics, jump_metrics, load_run
 
     run = load_run(str(bag))
     if args.task == "jump":
         m = jump_metrics(run, command, iface.episode_length_s)
-        print(f"[demo] apex {m['apex_m']:.3f} m vs target {command:.3f} m (error {m['apex_error_m']:+.3f} m), "
-              f"landing height error {m['landing_height_error_m']:+.3f} m, "
-              f"{'landed upright' if m['landed_upright'] else 'did NOT land upright'} "
-              f"(tilt {m['tilt_at_end_rad']:.2f} rad): {'SUCCESS' if m['success'] else 'FAILURE'}")
-        (bag.with_suffix(".json")).write_text(json.dumps(m, indent=2))
-        return 0 if m["success"] else 1
-    return 0
+        what = f"apex {m['apex_m']:.3f} m vs target {command:.3f} m (error {m['apex_error_m']:+.3f} m)"
+    else:
+        m = flip_metrics(run, "pitch" if args.task == "backflip" else "roll", command, iface.episode_length_s)
+        what = f"rotation {m['rotation_rad']:.2f} rad vs target {command:.2f} rad (error {m['rotation_error_rad']:+.2f})"
+    print(f"[demo] {what}, landing height error {m['landing_height_error_m']:+.3f} m, "
+          f"{'landed upright' if m['landed_upright'] else 'did NOT land upright'} "
+          f"(tilt {m['tilt_at_end_rad']:.2f} rad): {'SUCCESS' if m['success'] else 'FAILURE'}")
+    (bag.with_suffix(".json")).write_text(json.dumps(m, indent=2))
+    return 0 if m["success"] else 1
 
 
 if __name__ == "__main__":
