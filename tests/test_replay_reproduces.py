@@ -30,8 +30,8 @@ def _commands(bag):
                 cmds[msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec] = np.asarray(msg.position)
             elif channel.topic == "/diagnostics" and start is None:
                 values = {kv.key: kv.value for kv in msg.status[0].values}
-                if values.get("state") == "RUNNING":
-                    start = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+                if "run_start" in values:  # in every diagnostics message from the policy start on
+                    start = int(round(float(values["run_start"]) * 1e6)) * 1000
     return cmds, start
 
 
@@ -60,7 +60,7 @@ def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
         rec_a.stop(signal.SIGINT)
         tn.close()
     cmds_a, start = _commands(bag_a)
-    assert start is not None, "run A never reported RUNNING on /diagnostics"
+    assert start is not None, "run A never reported its run_start on /diagnostics"
     running_a = {t: q for t, q in cmds_a.items() if start <= t < start + 2_000_000_000}
     assert len(running_a) >= 90, f"{len(running_a)} RUNNING commands recorded in A"
 

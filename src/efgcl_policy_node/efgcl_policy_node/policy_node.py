@@ -75,6 +75,7 @@ class PolicyNode(Node):
         self.create_service(Trigger, "/policy/start", self.on_start)
         self.tick_on_sensors = p("tick_on_sensors", False).value
         self._sensor_now = None  # in tick_on_sensors mode: the stamp of the sensor pair being processed
+        self._last_sensor_stamp = None
         self._pending = {"js": {}, "imu": {}}  # sensor messages by stamp (us) awaiting their pair
         self._next_tick_index = None
         self._last_sensor_wall = None
@@ -100,8 +101,11 @@ class PolicyNode(Node):
             f"{1 / iface.control_dt:.0f} Hz, history {iface.history_length}, auto_start {cfg.auto_start}")
 
     def now(self) -> float:
-        if self._sensor_now is not None:
-            return self._sensor_now
+        if self.tick_on_sensors:  # the driver's time: the sensor stamp being (or last) processed
+            if self._sensor_now is not None:
+                return self._sensor_now
+            if self._last_sensor_stamp is not None:
+                return self._last_sensor_stamp
         return self.get_clock().now().nanoseconds * 1e-9
 
     def stamp(self) -> Time:
@@ -132,7 +136,7 @@ class PolicyNode(Node):
                               (c.on_imu(*imu_arrays(imu), stamp), "/imu/data")):
             if reason:
                 self._warn(topic, f"ignored {topic}: {reason}")
-        self._sensor_now = stamp
+        self._sensor_now = self._last_sensor_stamp = stamp
         try:
             self.on_tick()
         finally:
@@ -245,6 +249,8 @@ class PolicyNode(Node):
         status.values = [KeyValue(key="state", value=c.state.value), KeyValue(key="reason", value=c.reason),
                          KeyValue(key="gains_verified", value=str(c.gains_verified)),
                          KeyValue(key="policy", value=self.artifact.path)]
+        if c.run_start is not None:  # the policy start on this node's clock (the driver's with tick_on_sensors)
+            status.values.append(KeyValue(key="run_start", value=f"{c.run_start:.6f}"))
         for name, values in (("obs_to_command_ms", self.latency), ("compute_ms", self.compute),
                              ("period_ms", self.period)):
             if values:
