@@ -59,7 +59,7 @@ def trial(rate_hz: float, seconds: float, domain: int) -> tuple:
 
 
 def main():
-    for k, rate in enumerate((500, 1000, 2000, 4000)):
+    for k, rate in enumerate((500, 1000, 2000, 4000, 8000, 16000)):
         n, achieved, recorded = trial(rate, 3.0, 120 + k)
         print(f"{rate:5d} Hz x 3 topics (achieved {achieved:6.0f} Hz): published {3 * n}, recorded {recorded}, "
               f"dropped {3 * n - recorded}")

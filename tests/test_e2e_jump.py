@@ -57,10 +57,11 @@ def test_recording_reads_back_with_rosbags(jump_run):
     assert rise > 0.1, "the recorded CoM never rose: no jump in the recording"
 
 
-def test_backflip_student_flips_through_the_bridge(tmp_path):
-    bag = tmp_path / "backflip.mcap"
+@pytest.mark.parametrize("task", ["backflip", "lateral_flip"])
+def test_flip_students_flip_through_the_bridge(tmp_path, task):
+    bag = tmp_path / f"{task}.mcap"
     proc = subprocess.run(
-        [executable("efgcl_policy_node", "demo"), "--task", "backflip", "--bag", str(bag), "--domain", str(next_domain())],
+        [executable("efgcl_policy_node", "demo"), "--task", task, "--bag", str(bag), "--domain", str(next_domain())],
         capture_output=True, text=True, timeout=240,
     )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]

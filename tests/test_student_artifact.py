@@ -5,6 +5,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from efgcl_policy_node.artifact import load_artifact
 from kleiyn_description import robot
@@ -53,10 +54,11 @@ def test_committed_student_carries_its_interface_and_summary():
     assert art.training["student_success_rate"] == summary["student_success_rate"]
 
 
-def test_committed_backflip_student_matches_its_teacher():
-    path = ROOT / "policies" / "backflip_student.pt"
+@pytest.mark.parametrize("task,axis", [("backflip", "pitch"), ("lateral_flip", "roll")])
+def test_committed_flip_students_match_their_teachers(task, axis):
+    path = ROOT / "policies" / f"{task}_student.pt"
     art = load_artifact(str(path), robot.description())
-    assert art.interface.task == "backflip" and art.interface.privileged_names == ["height", "pitch"]
+    assert art.interface.task == task and art.interface.privileged_names == ["height", axis]
     summary = json.loads(path.with_suffix(".json").read_text())
     assert summary["episodes"] >= 100 and summary["student_success_rate"] >= 0.85
     assert abs(summary["student_success_rate"] - summary["teacher_success_rate"]) <= 0.05
