@@ -109,57 +109,59 @@ def tilt_of(quat_wxyz: np.ndarray) -> np.ndarray:
     return np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0))
 
 
+UPRIGHT_TILT = 0.35  # rad: landed upright below this tilt of the base
+
+
+@dataclass
+class Motion:
+    """The policy's motion window on the driver clock, with the ground truth around it."""
+
+    t0: float  # policy start
+    base_com_z: float  # CoM height while standing before the start (median of the last 0.5 s)
+    h_end: float  # CoM height error at the end of the motion
+    tilt_end: float  # base tilt at the end of the motion
+
+
+def motion_window(run: Run, episode_length: float) -> Motion:
+    if not len(run.t_gt) or not len(run.t_com):
+        raise RecordingError(f"{run.path} has no ground truth (/sim/ground_truth, /sim/com)")
+    start = run.state_time("RUNNING")
+    if start is None:
+        raise RecordingError(f"{run.path}: the policy never reached RUNNING (states {[s for _, s in run.states]})")
+    t0 = driver_time_at(run, start)
+    if not np.any((run.t_com >= t0) & (run.t_com <= t0 + episode_length)):
+        raise RecordingError(f"{run.path}: no ground truth during the motion")
+    before = (run.t_com >= t0 - 0.5) & (run.t_com < t0)
+    base = float(np.median(run.com[before, 2])) if before.any() else float(run.com[run.t_com >= t0][0, 2])
+    h_end = float(run.com[run.t_com <= t0 + episode_length][-1, 2] - base)
+    tilt_end = float(tilt_of(run.gt_quat[run.t_gt <= t0 + episode_length][-1:])[0])
+    return Motion(t0, base, h_end, tilt_end)
+
+
+def _landing(m: Motion) -> Dict:
+    return {"landing_height_error_m": m.h_end, "tilt_at_end_rad": m.tilt_end,
+            "landed_upright": bool(m.tilt_end < UPRIGHT_TILT), "policy_start_driver_time_s": m.t0}
+
+
 def jump_metrics(run: Run, target: float, episode_length: float = 2.0) -> Dict:
     """Apex of the CoM rise after the policy start, landing height and uprightness (ground truth)."""
-    if not len(run.t_com):
-        raise RecordingError(f"{run.path} has no /sim/com ground truth")
-    start_wall = run.state_time("RUNNING")
-    if start_wall is None:
-        raise RecordingError(f"{run.path}: the policy never reached RUNNING (states {[s for _, s in run.states]})")
-    t0 = driver_time_at(run, start_wall)
-    sel = (run.t_com >= t0) & (run.t_com <= t0 + episode_length)
-    if not sel.any():
-        raise RecordingError(f"{run.path}: no ground truth during the motion")
-    base = float(np.median(run.com[(run.t_com >= t0 - 0.5) & (run.t_com < t0), 2])) if np.any(
-        (run.t_com >= t0 - 0.5) & (run.t_com < t0)) else float(run.com[sel][0, 2])
-    rise = run.com[sel, 2] - base
-    end = run.t_com <= t0 + episode_length
-    h_end = float(run.com[end][-1, 2] - base)
-    gsel = run.t_gt <= t0 + episode_length
-    tilt_end = float(tilt_of(run.gt_quat[gsel][-1:])[0]) if np.any(gsel) else math.nan
-    apex = float(rise.max())
-    return {
-        "target_m": target, "apex_m": apex, "apex_error_m": apex - target, "landing_height_error_m": h_end,
-        "tilt_at_end_rad": tilt_end, "landed_upright": bool(tilt_end < 0.35),
-        "success": bool(abs(apex - target) < 0.1 and abs(h_end) < 0.1 and tilt_end < 0.35),
-        "policy_start_driver_time_s": t0,
-    }
+    m = motion_window(run, episode_length)
+    sel = (run.t_com >= m.t0) & (run.t_com <= m.t0 + episode_length)
+    apex = float(run.com[sel, 2].max() - m.base_com_z)
+    ok = abs(apex - target) < 0.1 and abs(m.h_end) < 0.1 and m.tilt_end < UPRIGHT_TILT
+    return {"target_m": target, "apex_m": apex, "apex_error_m": apex - target, **_landing(m), "success": bool(ok)}
 
 
 def flip_metrics(run: Run, axis: str, target: float = 2 * math.pi, episode_length: float = 2.5) -> Dict:
     """Rotation accumulated from the ground-truth base rate during the motion (as in training:
     backflip = nose up = -y, lateral flip = right side up = -x), landing height and uprightness."""
-    if not len(run.t_gt) or not len(run.t_com):
-        raise RecordingError(f"{run.path} has no ground truth (/sim/ground_truth, /sim/com)")
-    start = run.state_time("RUNNING")
-    if start is None:
-        raise RecordingError(f"{run.path}: the policy never reached RUNNING")
-    t0 = driver_time_at(run, start)
-    sel = (run.t_gt >= t0) & (run.t_gt <= t0 + episode_length)
-    t, w = run.t_gt[sel], run.gt_ang_vel[sel]
-    component = {"pitch": 1, "roll": 0}[axis]
-    rotation = float(-np.sum(0.5 * (w[1:, component] + w[:-1, component]) * np.diff(t)))
-    before = (run.t_com >= t0 - 0.5) & (run.t_com < t0)
-    base = float(np.median(run.com[before, 2])) if before.any() else float(run.com[0, 2])
-    end = run.t_com <= t0 + episode_length
-    h_end = float(run.com[end][-1, 2] - base)
-    tilt_end = float(tilt_of(run.gt_quat[sel][-1:])[0])
-    return {
-        "axis": axis, "target_rad": target, "rotation_rad": rotation, "rotation_error_rad": rotation - target,
-        "landing_height_error_m": h_end, "tilt_at_end_rad": tilt_end, "landed_upright": bool(tilt_end < 0.35),
-        "success": bool(abs(rotation - target) < 0.3 and abs(h_end) < 0.1 and tilt_end < 0.35),
-        "policy_start_driver_time_s": t0,
-    }
+    m = motion_window(run, episode_length)
+    sel = (run.t_gt >= m.t0) & (run.t_gt <= m.t0 + episode_length)
+    t, w = run.t_gt[sel], run.gt_ang_vel[sel, {"pitch": 1, "roll": 0}[axis]]
+    rotation = float(-np.sum(0.5 * (w[1:] + w[:-1]) * np.diff(t)))
+    ok = abs(rotation - target) < 0.3 and abs(m.h_end) < 0.1 and m.tilt_end < UPRIGHT_TILT
+    return {"axis": axis, "target_rad": target, "rotation_rad": rotation, "rotation_error_rad": rotation - target,
+            **_landing(m), "success": bool(ok)}
 
 
 def driver_time_at(run: Run, recorder_time: float) -> float:
