@@ -89,6 +89,7 @@ def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
     both = [t for t in running_a if t in cmds_b]
     assert len(both) >= 0.9 * len(running_a), f"B computed {len(both)} of A's {len(running_a)} RUNNING commands"
     equal = [t for t in both if np.allclose(cmds_a[t], cmds_b[t], rtol=0, atol=1e-5)]
+    print(f"replay reproduced {len(equal)} of {len(running_a)} RUNNING commands exactly ({len(both)} computed)")
     assert len(equal) >= 0.9 * len(running_a), (
         f"{len(equal)} of {len(running_a)} commands equal; first difference at "
         f"{next((t for t in both if t not in equal), None)}")
