@@ -88,6 +88,7 @@ class Controller:
         self.last_target = self.default.copy()
         base_dim = self.iface.obs_dim // self.iface.history_length
         self.history = ObservationHistory(1, base_dim, self.iface.history_length)
+        self._history_started = False  # the first RUNNING observation fills the whole history
         self.last_obs = None
         self.last_action = None
         self.transitions: List[str] = []

@@ -59,11 +59,3 @@ class AssistPattern:
     @property
     def duration(self) -> float:
         return self.window[1] - self.window[0]
-
-
-def jump_apex_of_free_body(force_total: float, mass: float, duration: float, g: float = GRAVITY) -> float:
-    """Closed-form apex of the free mass under the push (for checks)."""
-    a = force_total / mass - g
-    v = a * duration
-    return 0.5 * a * duration**2 + v * v / (2 * g) if v > 0 else 0.0
-

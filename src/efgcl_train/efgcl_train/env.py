@@ -46,7 +46,6 @@ class Randomization:
     joint_vel_noise: float = 0.0  # rad/s
     gyro_noise: float = 0.0  # rad/s
     gyro_bias: float = 0.0  # rad/s, per-episode constant
-    gravity_noise: float = 0.0  # per component of the unit gravity
 
 
 @dataclass
@@ -150,8 +149,6 @@ class KleiynEnv:
         self.s_links = np.concatenate([sens(f"{link}_touch") for link in robot.COLLISION_LINKS])
         self.s_feet = np.concatenate([sens(f"{foot}_touch") for foot in robot.FOOT_NAMES])
         self.assist_bodies = np.array([m.body(name).id for name in self.task.assist.links])
-        self.floor_geom = m.geom("floor").id
-        self.foot_geoms = np.array([m.geom(f).id for f in robot.FOOT_NAMES])
         self.q_stand = robot.DEFAULT_POSE.copy()
         self.non_target_axes = np.asarray(self.task.non_target_axes, dtype=np.float64)
 
