@@ -22,7 +22,7 @@ test: setup
 
 bench: setup
 	@. ./env.sh && python benchmarks/physics_rollout.py && python benchmarks/env_throughput.py \
-		&& python benchmarks/ros_latency.py
+		&& python benchmarks/ros_latency.py && python benchmarks/recorder_ceiling.py
 
 clean:
 	rm -rf build install log env.sh
