@@ -63,9 +63,11 @@ class PolicyNode(Node):
         self.driver_node = p("driver_node", "sim_bridge").value
         self.allow_unverified = p("allow_unverified_gains", False).value
         self.names = list(iface.joint_names)
-        # sensor-data QoS (best effort) with a deeper queue than its default 5: a briefly starved
-        # process must not lose the messages a sensor-synchronous tick is made of
-        sensor_qos = QoSProfile(depth=50, reliability=qos_profile_sensor_data.reliability,
+        self.tick_on_sensors = p("tick_on_sensors", False).value
+        # sensor-data QoS (best effort) with a deeper queue than its default 5: a starved process
+        # must not lose the messages a sensor-synchronous tick is made of (1000 = 1 s per topic at 1 kHz)
+        sensor_qos = QoSProfile(depth=1000 if self.tick_on_sensors else 50,
+                                reliability=qos_profile_sensor_data.reliability,
                                 durability=qos_profile_sensor_data.durability)
         self.create_subscription(JointState, "/joint_states", self.on_joint_state, sensor_qos)
         self.create_subscription(Imu, "/imu/data", self.on_imu, sensor_qos)
@@ -73,7 +75,6 @@ class PolicyNode(Node):
         self.pub_state = self.create_publisher(String, "/policy/state", STATE_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_service(Trigger, "/policy/start", self.on_start)
-        self.tick_on_sensors = p("tick_on_sensors", False).value
         self._sensor_now = None  # in tick_on_sensors mode: the stamp of the sensor pair being processed
         self._last_sensor_stamp = None
         self._pending = {"js": {}, "imu": {}}  # sensor messages by stamp (us) awaiting their pair
