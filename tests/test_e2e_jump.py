@@ -24,7 +24,10 @@ def jump_run(tmp_path_factory):
     bag = tmp_path_factory.mktemp("e2e") / "jump.mcap"
     proc = subprocess.run(
         [executable("efgcl_policy_node", "demo"), "--task", "jump", "--policy", str(STUDENT), "--command", str(TARGET),
-         "--bag", str(bag), "--domain", str(next_domain())],
+         "--bag", str(bag), "--domain", str(next_domain()),
+         # a stall of the loaded 2-core CI machine must not fault this end-to-end check:
+         # the stale-sensor fault itself is tested in test_ros_nodes
+         "--sensor-timeout-periods", "10"],
         capture_output=True, text=True, timeout=240,
     )
     return proc, bag
@@ -63,7 +66,8 @@ def test_recording_reads_back_with_rosbags(jump_run):
 def test_flip_students_flip_through_the_bridge(tmp_path, task):
     bag = tmp_path / f"{task}.mcap"
     proc = subprocess.run(
-        [executable("efgcl_policy_node", "demo"), "--task", task, "--bag", str(bag), "--domain", str(next_domain())],
+        [executable("efgcl_policy_node", "demo"), "--task", task, "--bag", str(bag), "--domain", str(next_domain()),
+         "--sensor-timeout-periods", "10"],  # the stale-sensor fault is tested in test_ros_nodes
         capture_output=True, text=True, timeout=240,
     )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]

@@ -67,6 +67,8 @@ def main(argv=None) -> int:
     parser.add_argument("--gap", action="store_true", help="turn the bridge's reality-gap parameters on")
     parser.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "17")))
     parser.add_argument("--timeout", type=float, default=90.0)
+    parser.add_argument("--sensor-timeout-periods", type=float, default=2.0,
+                        help="the policy node's stale-sensor limit in control periods (tests on a loaded machine raise it)")
     args = parser.parse_args(argv)
     root = Path(os.environ.get("EFGCL_ROOT", Path.cwd()))
     policy = Path(args.policy or root / "policies" / POLICIES[args.task])
@@ -79,7 +81,7 @@ def main(argv=None) -> int:
     command = args.command if args.command is not None else sum(iface.command_range) / 2
     bag = Path(args.bag or root / "bags" / f"demo_{args.task}.mcap")
     bag.parent.mkdir(parents=True, exist_ok=True)
-    logs = root / "out" / "demo_logs"
+    logs = root / "out" / "demo_logs" / bag.stem
     logs.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
     params = root / "config" / "nodes"
@@ -95,7 +97,8 @@ def main(argv=None) -> int:
         procs["policy_node"] = ros2_run(
             "efgcl_policy_node", "policy_node",
             ["--ros-args", "--params-file", str(params / "policy_node.yaml"), "-p", f"policy:={policy}",
-             "-p", f"command:={command}", "-p", "auto_start:=true"]
+             "-p", f"command:={command}", "-p", "auto_start:=true",
+             "-p", f"sensor_timeout_periods:={args.sensor_timeout_periods}"]
             # a flip turns the base over: no tilt limit while the motion runs
             + ([] if args.task == "jump" else ["-p", "max_tilt_running:=0.0"]),
             env, open(logs / "policy_node.log", "w"))
