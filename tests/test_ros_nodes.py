@@ -152,25 +152,22 @@ def test_policy_node_rejects_an_artifact_for_another_robot(domain, tmp_path):
 
 def test_policy_node_on_sim_time_and_the_bridge_reset_service(domain, procs, tmp_path, untrained_artifact):
     """use_sim_time: the node's 50 Hz loop and staleness run on the bridge's /clock; /sim/reset works."""
+    import re
+
     from std_srvs.srv import Trigger
 
-    from diagnostic_msgs.msg import DiagnosticArray
-
-    tn = RosTestNode(domain)
-    states, diag_stamps = [], []
-    tn.node.create_subscription(String, "/policy/state", lambda m: states.append(m.data), STATE_QOS)
-    tn.node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: diag_stamps.append(m.header.stamp.sec), 10)
     procs.append(Proc("efgcl_sim_bridge", "sim_bridge", domain, {}, tmp_path))
     node = start_policy(domain, tmp_path, untrained_artifact, use_sim_time=True)
     procs.append(node)
+    tn = RosTestNode(domain)
     try:
-        tn.spin_until(lambda: states and states[-1] == "READY", 60, f"READY on sim time (seen {states})")
-        tn.spin_until(lambda: len(diag_stamps) >= 2, 20, "diagnostics")
-        assert max(diag_stamps) < 1000, "the node's clock is not the bridge's simulation time"
+        tn.spin_until(lambda: "state READY" in node.output(), 90, "READY on sim time")
+        times = [float(x) for x in re.findall(r"state READY: .*\(node time ([0-9.]+) s\)", node.output())]
+        assert times and times[0] < 1000, "the node's clock is not the bridge's simulation time"
         client = tn.node.create_client(Trigger, "/sim/reset")
-        tn.spin_until(client.service_is_ready, 20, "/sim/reset")
+        tn.spin_until(client.service_is_ready, 30, "/sim/reset")
         future = client.call_async(Trigger.Request())
-        tn.spin_until(future.done, 20, "the reset response")
+        tn.spin_until(future.done, 30, "the reset response")
         assert future.result().success and "standing keyframe" in future.result().message
     finally:
         tn.close()

@@ -235,7 +235,7 @@ class PolicyNode(Node):
         if cmd.state != self._last_state:
             self._last_state = cmd.state
             self.pub_state.publish(String(data=cmd.state.value))
-            text = f"state {cmd.state.value}: {self.controller.reason}"
+            text = f"state {cmd.state.value}: {self.controller.reason} (node time {t_tick:.3f} s)"
             if cmd.state == State.FAULT:  # rclpy wants one severity per call site
                 self.get_logger().error(text)
             else:
