@@ -24,6 +24,7 @@ setup(
             "benchmark = efgcl_train.cli:benchmark_main",
             "distill = efgcl_train.cli:distill_main",
             "demo = efgcl_train.demo:main",
+            "study = efgcl_train.study:main",
         ],
     },
 )

@@ -8,8 +8,8 @@ added to apply the force at the link's frame point.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Tuple
+from dataclasses import dataclass, replace
+from typing import Dict, Optional, Tuple
 
 import numpy as np
 
@@ -40,6 +40,8 @@ class AssistPattern:
     force: Tuple[float, float, float] = (0.0, 0.0, 0.0)
     window: Tuple[float, float] = (1.0, 1.1)
     jump_height_force: bool = False  # force from f_jump(command) instead of `force`
+    # multiplies the force (1 = as designed); calibration.py sets it from the task target
+    scale: float = 1.0
 
     def active(self, t: np.ndarray) -> np.ndarray:
         """Which envs are inside the window, for times t since their reset."""
@@ -54,8 +56,43 @@ class AssistPattern:
             out[:, 2] = f_jump(command, mass, duration) / len(self.links)
         else:
             out[:] = np.asarray(self.force, dtype=np.float64)
-        return out
+        return out * self.scale
 
     @property
     def duration(self) -> float:
         return self.window[1] - self.window[0]
+
+    def describe(self) -> str:
+        force = "f_jump(command)" if self.jump_height_force else f"{self.force[2]:.0f} N up"
+        scale = "" if self.scale == 1.0 else f" x {self.scale:.3f}"
+        return f"{force}{scale} on each of {', '.join(self.links)}, t = {self.window[0]:.2f}-{self.window[1]:.2f} s"
+
+
+def apply_overrides(pattern: AssistPattern, overrides: Optional[Dict]) -> AssistPattern:
+    """The pattern with a training config's ``assist:`` section applied (ablations, calibration).
+
+    Keys: ``links`` (body names), ``force_z`` (N up on each link), ``window`` ([start, end] s),
+    ``scale`` (multiplier); ``auto_magnitude`` is resolved into ``scale`` by calibration.py first.
+    """
+    if not overrides:
+        return pattern
+    unknown = set(overrides) - {"links", "force_z", "window", "scale", "auto_magnitude", "calibration"}
+    if unknown:
+        raise ValueError(f"unknown assist override(s) {sorted(unknown)}")
+    if overrides.get("auto_magnitude") and "scale" not in overrides:
+        raise ValueError("assist.auto_magnitude is set but not resolved: call calibration.resolve_auto_magnitude(cfg)")
+    changes: Dict = {}
+    if "links" in overrides:
+        changes["links"] = tuple(overrides["links"])
+    if "force_z" in overrides:
+        if pattern.jump_height_force:
+            raise ValueError("force_z does not apply to a pattern whose force comes from f_jump(command)")
+        changes["force"] = (0.0, 0.0, float(overrides["force_z"]))
+    if "window" in overrides:
+        start, end = (float(v) for v in overrides["window"])
+        if not end > start:
+            raise ValueError(f"assist window {overrides['window']} must end after it starts")
+        changes["window"] = (start, end)
+    if "scale" in overrides:
+        changes["scale"] = float(overrides["scale"])
+    return replace(pattern, **changes)

@@ -16,13 +16,22 @@ class AdaptiveCurriculum:
     zeta: float = 0.6  # success-rate threshold [paper]
     eps: float = 0.01  # decay step [paper]
     enabled: bool = True  # False: the baseline (alpha stays 0)
+    schedule: str = "paper"  # "paper" | "margin"
+    margin_gain: float = 4.0  # margin schedule: step at success rate 1 = eps * (1 + margin_gain)
     stage: int = 0
+    decay: float = 0.0  # margin schedule: total alpha removed so far
+
+    def __post_init__(self) -> None:
+        if self.schedule not in ("paper", "margin"):
+            raise ValueError(f"unknown curriculum schedule {self.schedule!r} (paper | margin)")
 
     @property
     def alpha(self) -> float:
         if not self.enabled:
             return 0.0
-        return max(0.0, 1.0 - self.eps * self.stage)
+        if self.schedule == "margin":
+            return max(0.0, 1.0 - self.decay)
+        return max(0.0, 1.0 - self.eps * self.stage)  # from the integer stage: exactly 0 after 1/eps stages
 
     @property
     def finished(self) -> bool:
@@ -35,6 +44,8 @@ class AdaptiveCurriculum:
             return False
         if success_rate >= self.zeta:
             self.stage += 1
+            margin = (success_rate - self.zeta) / max(1e-9, 1.0 - self.zeta)
+            self.decay += self.eps * (1.0 + self.margin_gain * min(1.0, margin))
             return True
         return False
 

@@ -104,6 +104,8 @@ class KleiynEnv:
         self._forcerange = self.batch.expand("actuator_forcerange")
         self._settle()
         self.alpha = 1.0 if cfg.assist_enabled else 0.0
+        # per-env multiplier of the assist (1 in training; calibration.py sweeps magnitudes with it)
+        self.assist_gain = np.ones(n)
         # per-env episode state
         self.t = np.zeros(n)
         self.episode_length_buf = torch.zeros(n, dtype=torch.long)
@@ -265,7 +267,7 @@ class KleiynEnv:
         active = pattern.active(self.t) & (self.alpha > 0.0)
         if active.any():
             ids = np.nonzero(active)[0]
-            force = self.alpha * pattern.forces(self.command[ids], robot.TOTAL_MASS)  # (k, 3)
+            force = self.alpha * self.assist_gain[ids, None] * pattern.forces(self.command[ids], robot.TOTAL_MASS)
             for j, body in enumerate(self.assist_bodies):
                 # xfrc_applied acts at the body's com; the torque moves it to the frame origin
                 arm = self.xpos[ids, body] - self.xipos[ids, body]

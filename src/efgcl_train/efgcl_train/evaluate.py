@@ -20,7 +20,7 @@ def load_teacher(checkpoint: str, num_envs: int, seed: int, assist: bool = False
     env_overrides.setdefault("truncate_first_episode", False)
     env = make_env(cfg, num_envs=num_envs, seed=seed, assist=assist or None, **env_overrides)
     runner = make_runner(cfg, None, env=env, verbose=False)
-    runner.load(checkpoint)
+    runner.load(checkpoint, restore_rng=False)  # episodes from the evaluation seed
     if not assist:
         env.set_alpha(0.0)
     runner.alg.eval_mode()

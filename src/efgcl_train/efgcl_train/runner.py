@@ -74,15 +74,17 @@ class EfgclRunner:
         torch.save(state, tmp)
         os.replace(tmp, path)  # never a half-written checkpoint
 
-    def load(self, path: Path) -> None:
+    def load(self, path: Path, restore_rng: bool = True) -> None:
+        """Restore a checkpoint; ``restore_rng=False`` keeps this env's own RNG (evaluation seeds)."""
         state = torch.load(path, weights_only=False, map_location="cpu")
         self.alg.load(state, None, strict=True)
         self.iteration = int(state["iter"])
         self.curriculum.load_state_dict(state["curriculum"])
         self.wall_offset = float(state.get("wall_s", 0.0))
         self.env_steps = int(state.get("env_steps", 0))
-        torch.set_rng_state(state["torch_rng"])
-        self.env.rng.bit_generator.state = state["np_rng"]
+        if restore_rng:
+            torch.set_rng_state(state["torch_rng"])
+            self.env.rng.bit_generator.state = state["np_rng"]
         self.env.set_alpha(self.curriculum.alpha)
 
     # ------------------------------------------------------------------ loop

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import os
 import random
 from pathlib import Path
@@ -11,9 +12,13 @@ import numpy as np
 import torch
 import yaml
 
+from .assist import apply_overrides
 from .curriculum import AdaptiveCurriculum
 from .env import EnvConfig, KleiynEnv
 from .runner import EfgclRunner
+from .tasks import make_task
+from .tasks.base import TaskConfig
+
 
 def repo_root() -> Path:
     """The workspace root: $EFGCL_ROOT (env.sh sets it), else the source tree."""
@@ -52,7 +57,13 @@ def make_env(cfg: Dict, num_envs: Optional[int] = None, seed: Optional[int] = No
         nthread=cfg.get("threads", 1), action_scale=cfg["env"]["action_scale"], action_clip=cfg["env"]["action_clip"],
         assist_enabled=(cfg["method"] == "efgcl") if assist is None else assist, **overrides,
     )
-    return KleiynEnv(env_cfg)
+    return KleiynEnv(env_cfg, task=task_for(cfg))
+
+
+def task_for(cfg: Dict) -> TaskConfig:
+    """The config's task with its ``assist:`` overrides (ablations, calibrated magnitude) applied."""
+    task = make_task(cfg["task"])
+    return dataclasses.replace(task, assist=apply_overrides(task.assist, cfg.get("assist")))
 
 
 def make_runner(cfg: Dict, log_dir: Optional[str], env: Optional[KleiynEnv] = None, verbose: bool = True) -> EfgclRunner:
@@ -60,17 +71,45 @@ def make_runner(cfg: Dict, log_dir: Optional[str], env: Optional[KleiynEnv] = No
     set_threads(cfg.get("threads", 1))
     env = env or make_env(cfg)
     cur = cfg["curriculum"]
-    curriculum = AdaptiveCurriculum(zeta=cur["zeta"], eps=cur["eps"], enabled=cfg["method"] == "efgcl")
+    curriculum = AdaptiveCurriculum(zeta=cur["zeta"], eps=cur["eps"], enabled=cfg["method"] == "efgcl",
+                                    schedule=cur.get("schedule", "paper"), margin_gain=cur.get("margin_gain", 4.0))
     return EfgclRunner(env, cfg, log_dir, curriculum, min_episodes=cur.get("min_episodes", 64), verbose=verbose)
+
+
+def early_stop_rule(cfg: Dict):
+    """``early_stop: {success_rate: S, iterations: K}``: stop once the assist is gone (alpha 0) and
+    the training success rate (stochastic policy, assist off) has been >= S for K iterations in a row.
+    Studies use it to save compute; the assist-off evaluation of checkpoints stays the judge."""
+    rule = cfg.get("early_stop")
+    if not rule:
+        return None
+    streak = {"n": 0}
+
+    def stop(row: Dict) -> bool:
+        ok = row.get("alpha", 1.0) == 0.0 and row.get("success_rate", "") != "" and row["success_rate"] >= rule["success_rate"]
+        streak["n"] = streak["n"] + 1 if ok else 0
+        return streak["n"] >= rule["iterations"]
+
+    return stop
 
 
 def train(cfg: Dict, log_dir: str, resume: bool = True, max_iterations: Optional[int] = None,
           wall_budget_s: Optional[float] = None) -> EfgclRunner:
+    from .calibration import resolve_auto_magnitude
+
     cfg = copy.deepcopy(cfg)
-    runner = make_runner(cfg, log_dir)
     latest = Path(log_dir) / "model_latest.pt"
+    if resume and latest.exists():
+        # the run's own config (with its calibrated assist), not a fresh calibration
+        saved = torch.load(latest, weights_only=False, map_location="cpu")["config"]
+        if saved.get("assist"):
+            cfg["assist"] = saved["assist"]
+    set_threads(cfg.get("threads", 1))
+    resolve_auto_magnitude(cfg)
+    runner = make_runner(cfg, log_dir)
     if resume and latest.exists():
         runner.load(latest)
         print(f"resumed from {latest} at iteration {runner.iteration}, alpha {runner.curriculum.alpha:.2f}")
-    runner.learn(max_iterations or cfg["max_iterations"], wall_budget_s or cfg.get("wall_budget_s", float("inf")))
+    runner.learn(max_iterations or cfg["max_iterations"], wall_budget_s or cfg.get("wall_budget_s", float("inf")),
+                 stop_when=early_stop_rule(cfg))
     return runner

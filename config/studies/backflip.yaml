@@ -1,0 +1,20 @@
+# Backflip: EFGCL vs plain PPO, the paper's hand-set assist vs the automatic magnitude,
+# and the margin curriculum schedule (beyond the paper). `study config/studies/backflip.yaml`
+task: backflip
+out: runs/compare_backflip
+iterations: 600          # the same budget for every run (~17 min at one thread on a shared 2-core machine)
+budget_s: 2400
+seeds: [0, 1, 2]
+set:
+  early_stop: {success_rate: 0.8, iterations: 10}   # saves compute; the assist-off evaluation judges
+eval: {every: 20, episodes: 100, final_episodes: 200, seed: 999, threshold: 0.8}
+variants:
+  efgcl_auto:            # assist magnitude calibrated from the target: 175 N x 1.771 = 310 N
+    set: {method: efgcl, assist.auto_magnitude: true}
+  baseline:              # plain PPO, same config and seeds, no assist
+    set: {method: baseline}
+  efgcl_auto_margin:     # the same, with the margin schedule instead of the paper's floor
+    set: {method: efgcl, assist.auto_magnitude: true, curriculum.schedule: margin}
+  efgcl_paper:           # the paper's 175 N on each front scapula (seed 0: the first run, 1100 iterations)
+    set: {method: efgcl}
+    seeds: [0]

@@ -1,0 +1,381 @@
+"""Studies: named variants of a task's training config x seeds, run as a queue of
+training processes and judged the same way (assist off, fixed evaluation seed).
+
+A study is a YAML file (config/studies/*.yaml)::
+
+    task: backflip
+    out: runs/compare_backflip     # runs go to OUT/VARIANT_sSEED
+    iterations: 600                # the same iteration budget for every run
+    budget_s: 2400                 # and a wall-time cap
+    seeds: [0, 1, 2]               # default seeds of a variant
+    set: {early_stop: {success_rate: 0.9, iterations: 10}}   # overrides for every run
+    eval: {every: 20, episodes: 100, final_episodes: 200, seed: 999, threshold: 0.8}
+    variants:
+      efgcl_auto: {set: {method: efgcl, assist.auto_magnitude: true}}
+      baseline: {set: {method: baseline}, seeds: [0, 1, 2]}
+
+Each run is one ``train`` process with one thread, ``--jobs`` at a time (two on a
+2-core machine); a run folder with checkpoints resumes, a finished one (done.json)
+is skipped. The report evaluates every ``eval.every``-th checkpoint up to the
+iteration budget with the assist off, the last one with ``final_episodes``
+episodes, and writes summary.json, summary.md and PNG plots.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Dict, List, Optional
+
+import numpy as np
+import yaml
+
+from .experiments import read_metrics
+
+
+# ------------------------------------------------------------------ the spec
+def load_study(path: str) -> Dict:
+    spec = yaml.safe_load(Path(path).read_text())
+    for key in ("task", "out", "iterations", "variants"):
+        if key not in spec:
+            raise ValueError(f"study {path}: missing {key!r}")
+    spec.setdefault("seeds", [0])
+    spec.setdefault("budget_s", 3600)
+    spec.setdefault("set", {})
+    ev = {"every": 20, "episodes": 100, "final_episodes": 200, "seed": 999, "threshold": 0.8}
+    ev.update(spec.get("eval") or {})
+    spec["eval"] = ev
+    spec["name"] = spec.get("name", Path(path).stem)
+    spec["path"] = str(path)
+    return spec
+
+
+def runs_of(spec: Dict) -> List[Dict]:
+    """One dict per (variant, seed): its folder and the train command's overrides."""
+    out = []
+    for variant, v in spec["variants"].items():
+        v = v or {}
+        # a variant may name a run of another study (same config) instead of training its own copy
+        out_dir, run_name = Path(v.get("out", spec["out"])), v.get("run_name", variant)
+        for seed in v.get("seeds", spec["seeds"]):
+            overrides = {**spec["set"], **(v.get("set") or {})}
+            out.append({"variant": variant, "seed": int(seed), "dir": out_dir / f"{run_name}_s{seed}",
+                        "set": overrides, "label": v.get("label", variant)})
+    return out
+
+
+def train_command(spec: Dict, run: Dict) -> List[str]:
+    cmd = [sys.executable, "-u", "-m", "efgcl_train.cli", "--task", spec["task"], "--seed", str(run["seed"]),
+           "--iterations", str(spec["iterations"]), "--budget", str(spec["budget_s"]), "--log-dir", str(run["dir"]),
+           "--set", "threads=1"]
+    for key, value in run["set"].items():
+        cmd += ["--set", f"{key}={json.dumps(value)}"]  # JSON is YAML: cli parses it back
+    return cmd
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+        return True
+    except OSError:
+        return False
+
+
+# ------------------------------------------------------------------ the queue
+def run_queue(specs: List[Dict], jobs: int = 2, only: Optional[List[str]] = None) -> None:
+    """Train (then evaluate) every run not yet done, in the specs' order, `jobs` processes at a time.
+
+    A run being trained by a process outside this queue (a live running.pid) is skipped and
+    counts against `jobs`, so two queues, or a queue and a hand-started run, share the cores."""
+    pending, watched = [], []
+    for spec in specs:
+        for run in runs_of(spec):
+            rank = _rank(spec, run, only)
+            if rank is None:
+                continue
+            d = run["dir"]
+            if (d / "done.json").exists() or any(r["dir"] == d for _, r, _ in pending):
+                continue
+            watched.append(d)
+            pending.append((spec, run, rank))
+    pending.sort(key=lambda item: item[2])  # --only's order is the queue's order
+    active: List = []
+    env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+
+    def external() -> int:
+        ours = {p.pid for p, *_ in active}
+        n = 0
+        for d in watched:
+            f = d / "running.pid"
+            if f.exists() and int(f.read_text()) not in ours and _alive(int(f.read_text())):
+                n += 1
+        return n
+
+    while pending or active:
+        i = 0
+        while i < len(pending) and len(active) + external() < jobs:
+            spec, run, _ = pending[i]
+            pid_file = run["dir"] / "running.pid"
+            if pid_file.exists() and _alive(int(pid_file.read_text())):
+                i += 1  # someone else trains it: look again later
+                continue
+            pending.pop(i)
+            run["dir"].mkdir(parents=True, exist_ok=True)
+            log = open(run["dir"] / "train.log", "a")
+            cmd = " ".join(_quote(c) for c in train_command(spec, run))
+            evaluate = " ".join(_quote(c) for c in [sys.executable, "-u", "-m", "efgcl_train.study", spec["path"],
+                                                     "--eval-run", str(run["dir"])])
+            proc = subprocess.Popen(["bash", "-c", f"{cmd} && {evaluate}"], stdout=log, stderr=subprocess.STDOUT, env=env)
+            pid_file.write_text(str(proc.pid))
+            print(f"[study] started {run['dir']} (pid {proc.pid})", flush=True)
+            active.append((proc, run, log, time.time()))
+        if not active and pending and all((r["dir"] / "running.pid").exists() for _, r, _ in pending):
+            time.sleep(30)  # only runs owned by others are left
+        time.sleep(5)
+        for item in list(active):
+            proc, run, log, t0 = item
+            if proc.poll() is None:
+                continue
+            log.close()
+            active.remove(item)
+            (run["dir"] / "running.pid").unlink(missing_ok=True)
+            if proc.returncode == 0:
+                (run["dir"] / "done.json").write_text(json.dumps({"returncode": 0, "wall_s": time.time() - t0}))
+                print(f"[study] finished {run['dir']} in {time.time() - t0:.0f} s", flush=True)
+            else:
+                print(f"[study] FAILED {run['dir']} (exit {proc.returncode}); see {run['dir'] / 'train.log'}", flush=True)
+
+
+def _rank(spec: Dict, run: Dict, only: Optional[List[str]]) -> Optional[int]:
+    """Position of the run in --only (entries VARIANT, VARIANT_sSEED, or STUDY:either), None if left out."""
+    if not only:
+        return 0
+    name = f"{run['variant']}_s{run['seed']}"
+    for i, entry in enumerate(only):
+        study, _, target = entry.rpartition(":")
+        if study and study != spec["name"]:
+            continue
+        if target in (name, run["variant"]):
+            return i
+    return None
+
+
+def _quote(text: str) -> str:
+    import shlex
+
+    return shlex.quote(text)
+
+
+# ---------------------------------------------------------------- evaluation
+def checkpoint_iterations(folder: Path, every: int, cap: int) -> List[int]:
+    its = sorted(int(m.group(1)) for p in folder.glob("model_*.pt") if (m := re.match(r"model_(\d+)\.pt$", p.name)))
+    its = [i for i in its if i <= cap]
+    if not its:
+        return []
+    chosen = [i for i in its if i % every == 0]
+    if its[-1] not in chosen:
+        chosen.append(its[-1])  # the run's last checkpoint (early stop, budget)
+    return chosen
+
+
+def evaluate_run(folder: Path, ev: Dict, cap: int) -> List[Dict]:
+    """Assist-off evaluation of the chosen checkpoints, cached in study_eval.json; one env for all of them,
+    re-seeded before each checkpoint so every checkpoint meets the same episodes."""
+    from .evaluate import load_teacher, run_episodes, summarize
+
+    cache_path = folder / "study_eval.json"
+    cache = {r["iteration"]: r for r in (json.loads(cache_path.read_text()) if cache_path.exists() else [])}
+    its = checkpoint_iterations(folder, ev["every"], cap)
+    env = runner = policy = None
+    for k, it in enumerate(its):
+        episodes = ev["final_episodes"] if k == len(its) - 1 else ev["episodes"]
+        if it in cache and cache[it]["episodes"] >= episodes:
+            continue
+        ckpt = folder / f"model_{it}.pt"
+        if env is None or env.num_envs != episodes:
+            env, policy, runner = load_teacher(str(ckpt), episodes, ev["seed"])
+        else:
+            runner.load(ckpt, restore_rng=False)
+            runner.alg.eval_mode()
+            policy = runner.alg.get_policy()
+        env.set_alpha(0.0)
+        env.rng = np.random.default_rng(ev["seed"])
+        r = summarize(run_episodes(env, policy), env.task.name)
+        cache[it] = {"iteration": it, "episodes": r["episodes"], "success_rate": r["success_rate"],
+                     "fall_rate": r["fall_rate"], "train_alpha": runner.curriculum.alpha,
+                     "mean_x": r.get("mean_rotation_rad", r.get("mean_apex_m"))}
+        cache_path.write_text(json.dumps([cache[i] for i in sorted(cache)], indent=1))
+    return [cache[i] for i in its if i in cache]
+
+
+def summarize_run(run: Dict, curve: List[Dict], cap: int, threshold: float) -> Dict:
+    m = read_metrics(run["dir"])
+    keep = m["iteration"] <= cap
+    wall = dict(zip(m["iteration"][keep].astype(int), m["wall_s"][keep]))
+    first = next((c for c in curve if c["success_rate"] >= threshold), None)
+    cfg = json.loads((run["dir"] / "config.json").read_text())
+    last = curve[-1] if curve else None
+    return {
+        "variant": run["variant"], "seed": run["seed"], "task": cfg["task"], "iterations": int(m["iteration"][keep][-1]),
+        "wall_s": float(m["wall_s"][keep][-1]), "assist": cfg.get("assist"), "method": cfg["method"],
+        "schedule": cfg["curriculum"].get("schedule", "paper"),
+        f"iters_to_{int(threshold * 100)}": first["iteration"] if first else None,
+        f"wall_s_to_{int(threshold * 100)}": float(wall[first["iteration"]]) if first else None,
+        "final_success": last["success_rate"] if last else None, "final_episodes": last["episodes"] if last else None,
+        "final_mean_x": last["mean_x"] if last else None, "final_alpha": float(m["alpha"][keep][-1]),
+        "alpha_zero_at": int(m["iteration"][keep][np.argmax(m["alpha"][keep] <= 0.0)]) if (m["alpha"][keep] <= 0).any() else None,
+    }
+
+
+def report(spec: Dict) -> Dict:
+    ev, cap, thr = spec["eval"], spec["iterations"], spec["eval"]["threshold"]
+    key_it, key_wall = f"iters_to_{int(thr * 100)}", f"wall_s_to_{int(thr * 100)}"
+    rows, curves = [], {}
+    for run in runs_of(spec):
+        if not (run["dir"] / "metrics.csv").exists():
+            continue
+        curve = evaluate_run(run["dir"], ev, cap)
+        curves[(run["variant"], run["seed"])] = curve
+        rows.append(summarize_run(run, curve, cap, thr))
+    variants = {}
+    for variant in spec["variants"]:
+        vr = [r for r in rows if r["variant"] == variant]
+        if not vr:
+            continue
+        reach = [r[key_it] for r in vr if r[key_it] is not None]
+        walls = [r[key_wall] for r in vr if r[key_wall] is not None]
+        finals = [r["final_success"] for r in vr if r["final_success"] is not None]
+        variants[variant] = {
+            "runs": len(vr), "seeds": [r["seed"] for r in vr], "reached": len(reach),
+            f"mean_{key_it}": float(np.mean(reach)) if reach else None, f"std_{key_it}": float(np.std(reach)) if reach else None,
+            f"mean_{key_wall}": float(np.mean(walls)) if walls else None,
+            "mean_final_success": float(np.mean(finals)) if finals else None,
+            "std_final_success": float(np.std(finals)) if finals else None,
+        }
+    summary = {"study": spec["name"], "task": spec["task"], "iterations": cap, "budget_s": spec["budget_s"],
+               "eval": ev, "variants": variants, "runs": rows}
+    out = Path(spec["out"])
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_markdown(summary, spec, out / "summary.md")
+    plot(spec, curves, out / f"{spec['name']}.png")
+    return summary
+
+
+def write_markdown(summary: Dict, spec: Dict, path: Path) -> None:
+    thr = int(spec["eval"]["threshold"] * 100)
+    ev = spec["eval"]
+    lines = [f"# Study {summary['study']}: {summary['task']}, up to {summary['iterations']} PPO iterations a run", "",
+             f"Assist-off success of every {ev['every']}th checkpoint ({ev['episodes']} episodes, the last checkpoint "
+             f"{ev['final_episodes']}, evaluation seed {ev['seed']}); 'iterations to {thr} %' is the first such checkpoint "
+             f"at or above {thr} %.", "",
+             f"| variant | seeds | reached {thr} % | iterations to {thr} % (mean +- std) | wall s to {thr} % | final success (mean +- std) |",
+             "|---|---|---|---|---|---|"]
+    for name, v in summary["variants"].items():
+        it_mean, it_std = v[f"mean_iters_to_{thr}"], v[f"std_iters_to_{thr}"]
+        wall = v[f"mean_wall_s_to_{thr}"]
+        lines.append(f"| {name} | {v['seeds']} | {v['reached']}/{v['runs']} | "
+                     f"{'-' if it_mean is None else f'{it_mean:.0f} +- {it_std:.0f}'} | {'-' if wall is None else f'{wall:.0f}'} | "
+                     f"{v['mean_final_success']:.2f} +- {v['std_final_success']:.2f} |")
+    lines += ["", "| run | assist | iterations run | wall s | alpha 0 at | iterations to %d %% | final success | final mean x |" % thr,
+              "|---|---|---|---|---|---|---|---|"]
+    for r in summary["runs"]:
+        lines.append(f"| {r['variant']}_s{r['seed']} | {_assist_text(r)} | {r['iterations']} | {r['wall_s']:.0f} | "
+                     f"{r['alpha_zero_at']} | {r[f'iters_to_{thr}']} | {r['final_success']} ({r['final_episodes']} ep.) | "
+                     f"{'-' if r['final_mean_x'] is None else round(r['final_mean_x'], 3)} |")
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _assist_text(r: Dict) -> str:
+    if r["method"] == "baseline":
+        return "none (plain PPO)"
+    from .train import task_for
+
+    text = task_for({"task": r["task"], "assist": r["assist"]}).assist.describe()
+    return text + ("; margin schedule" if r["schedule"] == "margin" else "")
+
+
+def plot(spec: Dict, curves: Dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.2))
+    for k, variant in enumerate(spec["variants"]):
+        color = f"C{k % 10}"
+        seeds = [s for (v, s) in curves if v == variant]
+        if not seeds:
+            continue
+        xs = [np.array([c["iteration"] for c in curves[(variant, s)]]) for s in seeds]
+        ys = [np.array([c["success_rate"] for c in curves[(variant, s)]]) for s in seeds]
+        grid = np.arange(0, spec["iterations"] + 1, spec["eval"]["every"])
+        # a run that stopped early keeps its last success rate to the budget's end
+        interp = np.array([np.interp(grid, x, y, left=0.0) for x, y in zip(xs, ys)])
+        mean, std = interp.mean(axis=0), interp.std(axis=0)
+        axes[0].plot(grid, mean, color=color, label=f"{variant} ({len(seeds)} seed{'s' if len(seeds) > 1 else ''})")
+        if len(seeds) > 1:
+            axes[0].fill_between(grid, mean - std, mean + std, color=color, alpha=0.15)
+        for s in seeds:
+            m = read_metrics(next(r["dir"] for r in runs_of(spec) if r["variant"] == variant and r["seed"] == s))
+            keep = m["iteration"] <= spec["iterations"]
+            axes[1].plot(m["iteration"][keep], m["alpha"][keep], color=color, lw=1, alpha=0.8,
+                         label=variant if s == seeds[0] else None)
+            sr = m["success_rate"][keep]
+            ok = ~np.isnan(sr)
+            axes[2].plot(m["iteration"][keep][ok], _smooth(sr[ok]), color=color, lw=1, alpha=0.8,
+                         label=variant if s == seeds[0] else None)
+    axes[0].set(title=f"{spec['task']}: success rate, assist off (mean +- std over seeds)", xlabel="PPO iteration",
+                ylabel="success rate", ylim=(-0.02, 1.05))
+    axes[0].axhline(spec["eval"]["threshold"], color="gray", lw=0.5, ls="--")
+    axes[1].set(title="curriculum alpha (each seed)", xlabel="PPO iteration", ylabel="alpha", ylim=(-0.02, 1.05))
+    axes[2].set(title="training success rate with the current assist (10-it mean)", xlabel="PPO iteration",
+                ylim=(-0.02, 1.05))
+    axes[2].axhline(0.6, color="gray", lw=0.5, ls="--")
+    for ax in axes:
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def _smooth(y: np.ndarray, n: int = 10) -> np.ndarray:
+    if len(y) < n:
+        return y
+    c = np.cumsum(np.insert(y, 0, 0.0))
+    head = c[1:n] / np.arange(1, n)
+    return np.concatenate([head, (c[n:] - c[:-n]) / n])
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="study", description="Run a study's training queue and/or report it.")
+    parser.add_argument("spec", nargs="+", help="study YAML(s) (config/studies/*.yaml); several share one queue")
+    parser.add_argument("--jobs", type=int, default=2, help="training processes at a time (one thread each)")
+    parser.add_argument("--only", nargs="+", help="what to train, in this order: VARIANT, VARIANT_sSEED or STUDY:either")
+    parser.add_argument("--report-only", action="store_true", help="evaluate and report what exists; train nothing")
+    parser.add_argument("--no-report", action="store_true")
+    parser.add_argument("--eval-run", help="only evaluate this run folder's checkpoints (the queue calls it)")
+    args = parser.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(1)
+    specs = [load_study(p) for p in args.spec]
+    if args.eval_run:
+        curve = evaluate_run(Path(args.eval_run), specs[0]["eval"], specs[0]["iterations"])
+        print(json.dumps(curve[-1] if curve else {}, indent=1))
+        return 0
+    if not args.report_only:
+        run_queue(specs, args.jobs, args.only)
+    if not args.no_report:
+        for spec in specs:
+            summary = report(spec)
+            print(json.dumps(summary["variants"], indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
