@@ -53,5 +53,7 @@ export PYTHONPATH="\$(ls -d "$ROOT"/install/*/lib/python3*/site-packages 2>/dev/
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 export EFGCL_ROOT="$ROOT"
+# offscreen MuJoCo rendering (render, demo-mujoco) without a display
+export MUJOCO_GL=\${MUJOCO_GL:-egl}
 ENV
 echo "[setup] ready: . ./env.sh"

@@ -1,6 +1,9 @@
 """Shared test set-up: one torch thread (CI has 2 cores and runs DDS processes)."""
 import os
 
+# offscreen rendering (EGL, no display): MuJoCo reads this when it is first imported
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 import torch
 
 torch.set_num_threads(1)

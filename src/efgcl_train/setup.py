@@ -25,6 +25,9 @@ setup(
             "distill = efgcl_train.cli:distill_main",
             "demo = efgcl_train.demo:main",
             "study = efgcl_train.study:main",
+            "value_analysis = efgcl_train.value_analysis:main",
+            "render = efgcl_train.render:main",
+            "calibrate = efgcl_train.calibration:main",
         ],
     },
 )

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Dict, List, Optional
 
 import numpy as np
+from .stamps import stamp_seconds
 
 
 class RecordingError(ValueError):
@@ -43,7 +44,7 @@ class Run:
 
 
 def _stamp(msg) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    return stamp_seconds(msg.header.stamp)
 
 
 def load_run(path: str) -> Run:

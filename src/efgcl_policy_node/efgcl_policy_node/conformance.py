@@ -25,6 +25,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 
 from kleiyn_description import robot
+from .stamps import stamp_seconds
 
 COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -56,7 +57,7 @@ class Checker:
         return ok
 
     def stamp(self, msg) -> float:
-        return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        return stamp_seconds(msg.header.stamp)
 
     def stream(self, seconds_sim: float, position, extra=None) -> None:
         """Send position commands at 50 Hz (by driver stamps) for a span of driver time."""

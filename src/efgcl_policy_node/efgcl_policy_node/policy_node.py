@@ -35,6 +35,7 @@ from kleiyn_description import robot
 from .node_main import run_node
 from .artifact import ArtifactError, load_artifact
 from .controller import Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
+from .stamps import stamp_seconds
 
 COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -194,7 +195,7 @@ class PolicyNode(Node):
     # -------------------------------------------------------- callbacks
     def on_joint_state(self, msg: JointState) -> None:
         if self.tick_on_sensors:
-            self._sensor_arrived("js", msg, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+            self._sensor_arrived("js", msg, stamp_seconds(msg.header.stamp))
             return
         reason = self.controller.on_joint_state(*joint_state_arrays(msg), self.now())
         if reason:
@@ -202,7 +203,7 @@ class PolicyNode(Node):
 
     def on_imu(self, msg: Imu) -> None:
         if self.tick_on_sensors:
-            self._sensor_arrived("imu", msg, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+            self._sensor_arrived("imu", msg, stamp_seconds(msg.header.stamp))
             return
         reason = self.controller.on_imu(*imu_arrays(msg), self.now())
         if reason:

@@ -87,3 +87,41 @@ def resolve_auto_magnitude(cfg: Dict, verbose: bool = True) -> Dict:
 
         print(f"auto assist magnitude: x{assist['scale']:.3f}: {task_for(cfg).assist.describe()}", flush=True)
     return cfg
+
+
+def main(argv=None) -> int:
+    import argparse
+    import json
+
+    from .train import load_config, task_for
+
+    parser = argparse.ArgumentParser(prog="calibrate", description="What the assist alone does, and the automatic magnitude.")
+    parser.add_argument("--task", default="backflip", help="task name or training config")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override, e.g. assist.links=[FL_calf,FR_calf]")
+    parser.add_argument("--scales", type=float, nargs="*", default=[], help="multipliers of the task's assist to sweep")
+    parser.add_argument("--reps", type=int, default=16, help="randomised episodes per multiplier")
+    parser.add_argument("--auto", action="store_true", help="also run the automatic choice (as training does)")
+    args = parser.parse_args(argv)
+    from .cli import _set
+
+    torch.set_num_threads(1)
+    cfg = dict(load_config(args.task), threads=1)
+    for item in args.set:
+        _set(cfg, item)
+    print(f"assist: {task_for(cfg).assist.describe()}")
+    if args.scales:
+        r = assist_alone(cfg, args.scales, reps=args.reps)
+        print(f"{'multiplier':>10} {'task x':>8} {'x - target':>10} {'fell':>5}   ({args.reps} episodes each, zero actions, alpha 1)")
+        for s, x, m, f in zip(r["scale"], r["x"], r["margin"], r["fell"]):
+            print(f"{s:10.3f} {x:8.3f} {m:10.3f} {f:5.2f}")
+    if args.auto:
+        result = calibrate_scale(cfg)
+        print(json.dumps({k: v for k, v in result.items() if k != "sweeps"}))
+        print(f"automatic: {task_for(dict(cfg, assist={**(cfg.get('assist') or {}), 'scale': result['scale']})).assist.describe()}")
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())

@@ -130,7 +130,10 @@ def run_queue(specs: List[Dict], jobs: int = 2, only: Optional[List[str]] = None
             cmd = " ".join(_quote(c) for c in train_command(spec, run))
             evaluate = " ".join(_quote(c) for c in [sys.executable, "-u", "-m", "efgcl_train.study", spec["path"],
                                                      "--eval-run", str(run["dir"])])
-            proc = subprocess.Popen(["bash", "-c", f"{cmd} && {evaluate}"], stdout=log, stderr=subprocess.STDOUT, env=env)
+            # the job itself marks the run done, so a restarted queue never re-runs a finished one
+            done = _quote(str(run["dir"] / "done.json"))
+            job = f"{cmd} && {evaluate} && echo '{{\"returncode\": 0}}' > {done}"
+            proc = subprocess.Popen(["bash", "-c", job], stdout=log, stderr=subprocess.STDOUT, env=env)
             pid_file.write_text(str(proc.pid))
             print(f"[study] started {run['dir']} (pid {proc.pid})", flush=True)
             active.append((proc, run, log, time.time()))
@@ -145,7 +148,6 @@ def run_queue(specs: List[Dict], jobs: int = 2, only: Optional[List[str]] = None
             active.remove(item)
             (run["dir"] / "running.pid").unlink(missing_ok=True)
             if proc.returncode == 0:
-                (run["dir"] / "done.json").write_text(json.dumps({"returncode": 0, "wall_s": time.time() - t0}))
                 print(f"[study] finished {run['dir']} in {time.time() - t0:.0f} s", flush=True)
             else:
                 print(f"[study] FAILED {run['dir']} (exit {proc.returncode}); see {run['dir'] / 'train.log'}", flush=True)

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import json
 import os
 import random
 from pathlib import Path
@@ -85,9 +86,11 @@ def early_stop_rule(cfg: Dict):
         return None
     streak = {"n": 0}
 
-    def stop(row: Dict) -> bool:
-        ok = row.get("alpha", 1.0) == 0.0 and row.get("success_rate", "") != "" and row["success_rate"] >= rule["success_rate"]
-        streak["n"] = streak["n"] + 1 if ok else 0
+    def stop(row: Dict, peek: bool = False) -> bool:
+        """Feed one iteration's row; `peek` only asks whether the rule has fired."""
+        if not peek:
+            ok = row.get("alpha", 1.0) == 0.0 and row.get("success_rate", "") != "" and row["success_rate"] >= rule["success_rate"]
+            streak["n"] = streak["n"] + 1 if ok else 0
         return streak["n"] >= rule["iterations"]
 
     return stop
@@ -110,6 +113,13 @@ def train(cfg: Dict, log_dir: str, resume: bool = True, max_iterations: Optional
     if resume and latest.exists():
         runner.load(latest)
         print(f"resumed from {latest} at iteration {runner.iteration}, alpha {runner.curriculum.alpha:.2f}")
-    runner.learn(max_iterations or cfg["max_iterations"], wall_budget_s or cfg.get("wall_budget_s", float("inf")),
-                 stop_when=early_stop_rule(cfg))
+    marker = Path(log_dir) / "early_stop.json"
+    if resume and marker.exists():
+        print(f"{log_dir} stopped early ({marker.read_text().strip()}): not trained further")
+        return runner
+    stop = early_stop_rule(cfg)
+    row = runner.learn(max_iterations or cfg["max_iterations"], wall_budget_s or cfg.get("wall_budget_s", float("inf")),
+                       stop_when=stop)
+    if stop is not None and stop(row, peek=True):
+        marker.write_text(json.dumps({"iteration": runner.iteration, "rule": cfg["early_stop"]}))
     return runner
