@@ -2,7 +2,7 @@
 # and the margin curriculum schedule (beyond the paper). `study config/studies/backflip.yaml`
 task: backflip
 out: runs/compare_backflip
-iterations: 600          # the same budget for every run (~17 min at one thread on a shared 2-core machine)
+iterations: 800          # the same budget for every run (600 was too few: EFGCL at 10 % assist-off at 600)
 budget_s: 2400
 seeds: [0, 1, 2]
 set:

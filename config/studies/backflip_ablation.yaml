@@ -2,7 +2,7 @@
 # window at the calibrated 310 N. `study config/studies/backflip_ablation.yaml`
 task: backflip
 out: runs/ablation_backflip
-iterations: 600
+iterations: 800
 budget_s: 2400
 seeds: [0]
 set:

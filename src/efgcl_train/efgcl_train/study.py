@@ -16,7 +16,8 @@ A study is a YAML file (config/studies/*.yaml)::
 
 Each run is one ``train`` process with one thread, ``--jobs`` at a time (two on a
 2-core machine); a run folder with checkpoints resumes, a finished one (done.json)
-is skipped. The report evaluates every ``eval.every``-th checkpoint up to the
+is skipped. Each job leads its own process group (its id is in running.pid): stop
+the queue and its jobs with ``kill -- -PGID`` for each, or let a new queue wait for them. The report evaluates every ``eval.every``-th checkpoint up to the
 iteration budget with the assist off, the last one with ``final_episodes``
 episodes, and writes summary.json, summary.md and PNG plots.
 """
@@ -79,11 +80,15 @@ def train_command(spec: Dict, run: Dict) -> List[str]:
 
 
 def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-        return True
-    except OSError:
-        return False
+    """Whether a run's job still lives. Jobs lead their own process group (train, then evaluate),
+    so the group outlives a killed wrapper and a restarted queue never trains the same folder twice."""
+    for probe in (os.killpg, os.kill):
+        try:
+            probe(pid, 0)
+            return True
+        except OSError:
+            continue
+    return False
 
 
 # ------------------------------------------------------------------ the queue
@@ -133,7 +138,8 @@ def run_queue(specs: List[Dict], jobs: int = 2, only: Optional[List[str]] = None
             # the job itself marks the run done, so a restarted queue never re-runs a finished one
             done = _quote(str(run["dir"] / "done.json"))
             job = f"{cmd} && {evaluate} && echo '{{\"returncode\": 0}}' > {done}"
-            proc = subprocess.Popen(["bash", "-c", job], stdout=log, stderr=subprocess.STDOUT, env=env)
+            proc = subprocess.Popen(["bash", "-c", job], stdout=log, stderr=subprocess.STDOUT, env=env,
+                                    start_new_session=True)
             pid_file.write_text(str(proc.pid))
             print(f"[study] started {run['dir']} (pid {proc.pid})", flush=True)
             active.append((proc, run, log, time.time()))
