@@ -236,7 +236,10 @@ def summarize_run(run: Dict, curve: List[Dict], cap: int, threshold: float) -> D
         f"wall_s_to_{int(threshold * 100)}": float(wall[first["iteration"]]) if first else None,
         "final_success": last["success_rate"] if last else None, "final_episodes": last["episodes"] if last else None,
         "final_mean_x": last["mean_x"] if last else None, "final_alpha": float(m["alpha"][keep][-1]),
-        "alpha_zero_at": int(m["iteration"][keep][np.argmax(m["alpha"][keep] <= 0.0)]) if (m["alpha"][keep] <= 0).any() else None,
+        "alpha_zero_at": (int(m["iteration"][keep][np.argmax(m["alpha"][keep] <= 0.0)])
+                          if cfg["method"] == "efgcl" and (m["alpha"][keep] <= 0).any() else None),
+        "best_success": max(c["success_rate"] for c in curve) if curve else None,
+        "best_iteration": max(curve, key=lambda c: c["success_rate"])["iteration"] if curve else None,
     }
 
 
@@ -289,13 +292,20 @@ def write_markdown(summary: Dict, spec: Dict, path: Path) -> None:
         lines.append(f"| {name} | {v['seeds']} | {v['reached']}/{v['runs']} | "
                      f"{'-' if it_mean is None else f'{it_mean:.0f} +- {it_std:.0f}'} | {'-' if wall is None else f'{wall:.0f}'} | "
                      f"{v['mean_final_success']:.2f} +- {v['std_final_success']:.2f} |")
-    lines += ["", "| run | assist | iterations run | wall s | alpha 0 at | iterations to %d %% | final success | final mean x |" % thr,
-              "|---|---|---|---|---|---|---|---|"]
+    lines += ["", f"| run | assist | iterations run | wall s | alpha 0 at | iterations to {thr} % | wall s to {thr} % | "
+              "final success | final mean x | best checkpoint |", "|---|---|---|---|---|---|---|---|---|---|"]
     for r in summary["runs"]:
+        wall = r[f"wall_s_to_{thr}"]
         lines.append(f"| {r['variant']}_s{r['seed']} | {_assist_text(r)} | {r['iterations']} | {r['wall_s']:.0f} | "
-                     f"{r['alpha_zero_at']} | {r[f'iters_to_{thr}']} | {r['final_success']} ({r['final_episodes']} ep.) | "
-                     f"{'-' if r['final_mean_x'] is None else round(r['final_mean_x'], 3)} |")
+                     f"{_dash(r['alpha_zero_at'])} | {_dash(r[f'iters_to_{thr}'])} | {'-' if wall is None else f'{wall:.0f}'} | "
+                     f"{r['final_success']} ({r['final_episodes']} ep.) | "
+                     f"{'-' if r['final_mean_x'] is None else round(r['final_mean_x'], 3)} | "
+                     f"{r['best_success']} at {r['best_iteration']} |")
     path.write_text("\n".join(lines) + "\n")
+
+
+def _dash(value) -> str:
+    return "-" if value is None else str(value)
 
 
 def _assist_text(r: Dict) -> str:
@@ -322,12 +332,12 @@ def plot(spec: Dict, curves: Dict, path: Path) -> None:
         xs = [np.array([c["iteration"] for c in curves[(variant, s)]]) for s in seeds]
         ys = [np.array([c["success_rate"] for c in curves[(variant, s)]]) for s in seeds]
         grid = np.arange(0, spec["iterations"] + 1, spec["eval"]["every"])
-        # a run that stopped early keeps its last success rate to the budget's end
+        # a run that stopped early keeps its last evaluated success rate to the budget's end
         interp = np.array([np.interp(grid, x, y, left=0.0) for x, y in zip(xs, ys)])
         mean, std = interp.mean(axis=0), interp.std(axis=0)
         axes[0].plot(grid, mean, color=color, label=f"{variant} ({len(seeds)} seed{'s' if len(seeds) > 1 else ''})")
         if len(seeds) > 1:
-            axes[0].fill_between(grid, mean - std, mean + std, color=color, alpha=0.15)
+            axes[0].fill_between(grid, np.clip(mean - std, 0, 1), np.clip(mean + std, 0, 1), color=color, alpha=0.15)
         for s in seeds:
             m = read_metrics(next(r["dir"] for r in runs_of(spec) if r["variant"] == variant and r["seed"] == s))
             keep = m["iteration"] <= spec["iterations"]

@@ -79,7 +79,10 @@ def checkpoint_values(folder: Path, reference: Dict, iterations: List[int]) -> D
 
 def run_iterations(folder: Path, every: int) -> List[int]:
     its = sorted(int(m.group(1)) for p in folder.glob("model_*.pt") if (m := re.match(r"model_(\d+)\.pt$", p.name)))
-    return [i for i in its if i % every == 0] or its
+    chosen = [i for i in its if i % every == 0]
+    if its and its[-1] not in chosen:
+        chosen.append(its[-1])  # the run's last checkpoint is its "final" critic
+    return chosen
 
 
 def analyse(reference_ckpt: str, runs: List[Path], command: Optional[float], every: int, out: Path) -> Dict:
@@ -136,11 +139,14 @@ def plot(result: Dict, values: Dict, reference: Dict, path: Path) -> None:
             runs = [r for r in result["runs"].values() if r["method"] == method]
             if not runs:
                 continue
-            n = min(len(r["iterations"]) for r in runs)
-            its = np.array(runs[0]["iterations"][:n])
-            d = np.array([r[key][:n] for r in runs])
-            ax.plot(its, d.mean(axis=0), color=color, label=f"{method} ({len(runs)} seeds, min-max band)")
-            ax.fill_between(its, d.min(axis=0), d.max(axis=0), color=color, alpha=0.2)
+            # runs may end at different iterations (early stops): statistics over the runs that reached each one
+            its = np.array(sorted({i for r in runs for i in r["iterations"]}))
+            d = np.full((len(runs), len(its)), np.nan)
+            for k, r in enumerate(runs):
+                d[k, np.searchsorted(its, r["iterations"])] = r[key]
+            ax.plot(its, np.nanmean(d, axis=0), color=color, marker=".", ms=3,
+                    label=f"{method} ({len(runs)} seeds, min-max band)")
+            ax.fill_between(its, np.nanmin(d, axis=0), np.nanmax(d, axis=0), color=color, alpha=0.2)
         ax.set(title=title, xlabel="PPO iteration", ylabel="mean |V_k - V| / mean |V|")
         ax.axhline(0.1, color="gray", lw=0.5, ls="--")
         ax.legend(fontsize=8)
