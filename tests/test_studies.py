@@ -193,3 +193,20 @@ def test_render_writes_an_animated_gif_and_a_strip(tmp_path):
     gif = Image.open(tmp_path / "jump.gif")
     assert gif.n_frames == 10
     assert Image.open(tmp_path / "jump_strip.png").size[0] > 300
+
+
+def test_resume_drops_metrics_rows_logged_after_the_last_checkpoint(tmp_path):
+    from efgcl_train.train import train
+
+    cfg = load_config("jump")
+    cfg.update(threads=1)
+    cfg["env"]["num_envs"] = 16
+    cfg["runner"].update(num_steps_per_env=8, save_interval=1)
+    train(cfg, str(tmp_path), max_iterations=2)
+    metrics = tmp_path / "metrics.csv"
+    row2 = metrics.read_text().splitlines()[-1]
+    with open(metrics, "a") as f:  # a run killed after logging iteration 3 but before its checkpoint
+        f.write("3" + row2[row2.index(","):] + "\n")
+    train(cfg, str(tmp_path), max_iterations=4)
+    iterations = [int(line.split(",")[0]) for line in metrics.read_text().splitlines()[1:]]
+    assert iterations == [1, 2, 3, 4]

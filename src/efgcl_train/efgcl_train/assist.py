@@ -63,9 +63,13 @@ class AssistPattern:
         return self.window[1] - self.window[0]
 
     def describe(self) -> str:
-        force = "f_jump(command)" if self.jump_height_force else f"{self.force[2]:.0f} N up"
-        scale = "" if self.scale == 1.0 else f" x {self.scale:.3f}"
-        return f"{force}{scale} on each of {', '.join(self.links)}, t = {self.window[0]:.2f}-{self.window[1]:.2f} s"
+        if self.jump_height_force:
+            force = "f_jump(command)" + ("" if self.scale == 1.0 else f" x {self.scale:.3f}")
+        elif self.scale == 1.0:
+            force = f"{self.force[2]:.0f} N up"
+        else:
+            force = f"{self.force[2] * self.scale:.0f} N up ({self.force[2]:.0f} N x {self.scale:.3f})"
+        return f"{force} on each of {', '.join(self.links)}, t = {self.window[0]:.2f}-{self.window[1]:.2f} s"
 
 
 def apply_overrides(pattern: AssistPattern, overrides: Optional[Dict]) -> AssistPattern:

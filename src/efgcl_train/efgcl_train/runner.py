@@ -94,6 +94,8 @@ class EfgclRunner:
         csv_file = None
         if csv_path:
             new = not csv_path.exists()
+            if not new:
+                _drop_rows_after(csv_path, self.iteration)  # a killed run logged past its last checkpoint
             csv_file = open(csv_path, "a", newline="")
             writer = csv.DictWriter(csv_file, fieldnames=CSV_FIELDS)
             if new:
@@ -174,3 +176,11 @@ class EfgclRunner:
         self.save(self.log_dir / f"model_{self.iteration}.pt")
         self.save(self.log_dir / "model_latest.pt")
         self.wall_offset = saved_offset
+
+
+def _drop_rows_after(csv_path: Path, iteration: int) -> None:
+    """Keep the metrics rows up to `iteration` (the checkpoint a resumed run starts from)."""
+    lines = csv_path.read_text().splitlines()
+    kept = lines[:1] + [line for line in lines[1:] if int(line.split(",", 1)[0]) <= iteration]
+    if len(kept) != len(lines):
+        csv_path.write_text("\n".join(kept) + "\n")
