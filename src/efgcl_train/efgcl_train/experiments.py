@@ -35,11 +35,25 @@ def read_metrics(folder: Path) -> Dict[str, np.ndarray]:
     return out
 
 
+def saved_iterations(folder: Path) -> List[int]:
+    """Iterations of the periodic checkpoints model_<N>.pt in a run folder, ascending."""
+    return sorted(int(m.group(1)) for p in folder.glob("model_*.pt") if (m := re.match(r"model_(\d+)\.pt$", p.name)))
+
+
+def checkpoint_iterations(folder: Path, every: int, cap: Optional[int] = None) -> List[int]:
+    """Every `every`-th saved iteration up to `cap`, and the run's last one (early stop, budget)."""
+    its = [i for i in saved_iterations(folder) if cap is None or i <= cap]
+    chosen = [i for i in its if i % every == 0]
+    if its and its[-1] not in chosen:
+        chosen.append(its[-1])
+    return chosen
+
+
 def eval_curve(folder: Path, episodes: int = 128, seed: int = 999) -> List[Dict]:
     """Assist-off success of every periodic checkpoint, cached in eval_curve.json."""
     cache = folder / "eval_curve.json"
     done = {r["iteration"]: r for r in (json.loads(cache.read_text()) if cache.exists() else [])}
-    its = sorted(int(m.group(1)) for p in folder.glob("model_*.pt") if (m := re.match(r"model_(\d+)\.pt", p.name)))
+    its = saved_iterations(folder)
     for it in its:
         if it not in done:
             r = evaluate_checkpoint(str(folder / f"model_{it}.pt"), episodes=episodes, seed=seed)

@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import subprocess
 import sys
 import time
@@ -36,7 +35,7 @@ from typing import Dict, List, Optional
 import numpy as np
 import yaml
 
-from .experiments import read_metrics
+from .experiments import checkpoint_iterations, read_metrics
 
 
 # ------------------------------------------------------------------ the spec
@@ -180,17 +179,6 @@ def _quote(text: str) -> str:
 
 
 # ---------------------------------------------------------------- evaluation
-def checkpoint_iterations(folder: Path, every: int, cap: int) -> List[int]:
-    its = sorted(int(m.group(1)) for p in folder.glob("model_*.pt") if (m := re.match(r"model_(\d+)\.pt$", p.name)))
-    its = [i for i in its if i <= cap]
-    if not its:
-        return []
-    chosen = [i for i in its if i % every == 0]
-    if its[-1] not in chosen:
-        chosen.append(its[-1])  # the run's last checkpoint (early stop, budget)
-    return chosen
-
-
 def evaluate_run(folder: Path, ev: Dict, cap: int) -> List[Dict]:
     """Assist-off evaluation of the chosen checkpoints, cached in study_eval.json; one env for all of them,
     re-seeded before each checkpoint so every checkpoint meets the same episodes."""

@@ -25,6 +25,7 @@ import torch
 from tensordict import TensorDict
 
 from .evaluate import load_teacher
+from .experiments import checkpoint_iterations
 from .train import make_env, make_runner
 
 
@@ -77,14 +78,6 @@ def checkpoint_values(folder: Path, reference: Dict, iterations: List[int]) -> D
     return out
 
 
-def run_iterations(folder: Path, every: int) -> List[int]:
-    its = sorted(int(m.group(1)) for p in folder.glob("model_*.pt") if (m := re.match(r"model_(\d+)\.pt$", p.name)))
-    chosen = [i for i in its if i % every == 0]
-    if its and its[-1] not in chosen:
-        chosen.append(its[-1])  # the run's last checkpoint is its "final" critic
-    return chosen
-
-
 def analyse(reference_ckpt: str, runs: List[Path], command: Optional[float], every: int, out: Path) -> Dict:
     reference = record_reference(reference_ckpt, command)
     result = {"reference": {"checkpoint": reference_ckpt, "command": command, "x": reference["x"],
@@ -94,7 +87,7 @@ def analyse(reference_ckpt: str, runs: List[Path], command: Optional[float], eve
     ref_scale = float(np.mean(np.abs(v_ref)))
     values = {}
     for folder in runs:
-        its = run_iterations(folder, every)
+        its = checkpoint_iterations(folder, every)  # the last one is the run's "final" critic
         v = checkpoint_values(folder, reference, its)
         final = v[its[-1]]
         scale = float(np.mean(np.abs(final)))
