@@ -11,7 +11,7 @@ from efgcl_train.assist import AssistPattern, apply_overrides
 from efgcl_train.calibration import assist_alone, calibrate_scale, resolve_auto_magnitude
 from efgcl_train.curriculum import AdaptiveCurriculum
 from efgcl_train.evaluate import load_teacher, run_episodes
-from efgcl_train.study import _rank, load_study, runs_of, train_command
+from efgcl_train.study import _rank, load_study, report, runs_of, train_command
 from efgcl_train.train import early_stop_rule, load_config, make_env, repo_root, task_for
 from kleiyn_description import robot
 
@@ -149,6 +149,51 @@ def test_study_runs_commands_and_queue_order(tmp_path):
     # --only is the queue's order; a STUDY: prefix restricts to that study
     only = ["b_s2", "s:a_s1", "other:a_s0"]
     assert [_rank(spec, r, only) for r in runs] == [None, 1, 0, None]
+
+
+def _fake_run(folder, method, alphas, successes):
+    """A finished run folder: config, metrics, empty checkpoints every 20 iterations and a filled evaluation
+    cache (so report() reads the cache and loads no weights)."""
+    folder.mkdir(parents=True)
+    cfg = load_config("backflip")
+    cfg["method"] = method
+    (folder / "config.json").write_text(json.dumps(cfg))
+    n = len(alphas)
+    rows = ["iteration,wall_s,alpha,success_rate"] + [f"{i + 1},{2.0 * (i + 1)},{a},0.5" for i, a in enumerate(alphas)]
+    (folder / "metrics.csv").write_text("\n".join(rows) + "\n")
+    cache = []
+    for it, rate in zip(range(20, n + 1, 20), successes):
+        (folder / f"model_{it}.pt").write_bytes(b"")
+        cache.append({"iteration": it, "episodes": 200, "success_rate": rate, "fall_rate": 0.0, "train_alpha": 0.0,
+                      "mean_x": 6.0 * rate})
+    (folder / "study_eval.json").write_text(json.dumps(cache))
+
+
+def test_report_counts_seeds_that_reach_the_threshold_and_plots_outcomes(tmp_path):
+    out = tmp_path / "out"
+    spec_path = tmp_path / "s.yaml"
+    spec_path.write_text(f"task: backflip\nout: {out}\niterations: 60\nseeds: [0, 1]\n"
+                         "eval: {every: 20, episodes: 100, final_episodes: 200, seed: 999, threshold: 0.8}\n"
+                         "variants:\n  efgcl: {set: {method: efgcl}}\n  baseline: {set: {method: baseline}}\n")
+    spec = load_study(str(spec_path))
+    ramp = list(np.linspace(1.0, 0.0, 40)) + [0.0] * 20          # alpha reaches 0 at iteration 40
+    _fake_run(out / "efgcl_s0", "efgcl", ramp, [0.1, 0.85, 0.9])
+    _fake_run(out / "efgcl_s1", "efgcl", ramp, [0.0, 0.5, 0.95])
+    _fake_run(out / "baseline_s0", "baseline", [1.0] * 60, [0.0, 0.0, 0.0])
+    _fake_run(out / "baseline_s1", "baseline", [1.0] * 60, [0.0, 0.02, 0.0])
+    summary = report(spec)
+    efgcl, base = summary["variants"]["efgcl"], summary["variants"]["baseline"]
+    assert efgcl["reached"] == 2 and efgcl["mean_iters_to_80"] == 50.0 and efgcl["std_iters_to_80"] == 10.0
+    assert efgcl["mean_final_success"] == pytest.approx(0.925)
+    assert base["reached"] == 0 and base["mean_iters_to_80"] is None
+    runs = {f"{r['variant']}_s{r['seed']}": r for r in summary["runs"]}
+    assert runs["efgcl_s0"]["alpha_zero_at"] == 40 and runs["efgcl_s0"]["wall_s_to_80"] == 80.0
+    assert runs["baseline_s1"]["alpha_zero_at"] is None and runs["baseline_s1"]["best_iteration"] == 40
+    table = (out / "summary.md").read_text()
+    assert "| efgcl | [0, 1] | 2/2 | 50 +- 10 |" in table and "| baseline | [0, 1] | 0/2 | - |" in table
+    from PIL import Image
+    for name in ("s.png", "s_outcomes.png"):
+        assert Image.open(out / name).size[0] > 500
 
 
 # -------------------------------------------------------------- evaluation

@@ -262,6 +262,7 @@ def report(spec: Dict) -> Dict:
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     write_markdown(summary, spec, out / "summary.md")
     plot(spec, curves, out / f"{spec['name']}.png")
+    plot_outcomes(summary, out / f"{spec['name']}_outcomes.png")
     return summary
 
 
@@ -344,6 +345,46 @@ def plot(spec: Dict, curves: Dict, path: Path) -> None:
     axes[2].axhline(0.6, color="gray", lw=0.5, ls="--")
     for ax in axes:
         ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def plot_outcomes(summary: Dict, path: Path) -> None:
+    """One row a variant: final and best assist-off success, and iterations to the threshold (each seed a dot;
+    a seed that never reached it is an x at the iteration cap)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    thr = int(summary["eval"]["threshold"] * 100)
+    names = list(summary["variants"])
+    cap = summary["iterations"]
+    fig, axes = plt.subplots(1, 2, figsize=(12, 0.45 * len(names) + 1.4), sharey=True)
+    for row, name in enumerate(names):
+        runs = [r for r in summary["runs"] if r["variant"] == name]
+        finals = [r["final_success"] for r in runs]
+        bests = [r["best_success"] for r in runs]
+        axes[0].barh(row + 0.2, np.mean(bests), height=0.38, color="C0", alpha=0.35, label="best checkpoint" if row == 0 else None)
+        axes[0].barh(row - 0.2, np.mean(finals), height=0.38, color="C0", label="last checkpoint" if row == 0 else None)
+        axes[0].plot(finals, [row - 0.2] * len(finals), "k.", ms=4)
+        axes[0].plot(bests, [row + 0.2] * len(bests), "k.", ms=4)
+        reached = [r[f"iters_to_{thr}"] for r in runs if r[f"iters_to_{thr}"] is not None]
+        missed = len(runs) - len(reached)
+        if reached:
+            axes[1].barh(row, np.mean(reached), height=0.5, color="C2")
+            axes[1].plot(reached, [row] * len(reached), "k.", ms=4)
+        if missed:
+            axes[1].plot([cap] * missed, [row] * missed, "rx", ms=7)
+        axes[1].text(cap * 1.02, row, f"{len(reached)}/{len(runs)}", va="center", fontsize=8)
+    axes[0].set(yticks=range(len(names)), yticklabels=names, xlim=(0, 1.02),
+                xlabel=f"assist-off success ({summary['eval']['final_episodes']} episodes at the last checkpoint)")
+    axes[0].axvline(summary["eval"]["threshold"], color="gray", lw=0.5, ls="--")
+    axes[0].legend(fontsize=7, loc="lower right")
+    axes[1].set(xlim=(0, cap * 1.12), xlabel=f"PPO iterations to {thr} % assist-off (x: not within {cap}; seeds reached)")
+    axes[0].invert_yaxis()
+    fig.suptitle(f"{summary['study']}: outcome per variant (bars: mean over seeds, dots: seeds)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
