@@ -15,6 +15,5 @@ variants:
     set: {method: baseline}
   efgcl_auto_margin:     # the same, with the margin schedule instead of the paper's floor
     set: {method: efgcl, assist.auto_magnitude: true, curriculum.schedule: margin}
-  efgcl_paper:           # the paper's 175 N on each front scapula (seed 0: the first run, 1100 iterations)
+  efgcl_paper:           # the paper's 175 N on each front scapula, the same seeds as efgcl_auto
     set: {method: efgcl}
-    seeds: [0]
