@@ -364,8 +364,10 @@ def plot_outcomes(summary: Dict, path: Path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(12, 0.45 * len(names) + 1.4), sharey=True)
     for row, name in enumerate(names):
         runs = [r for r in summary["runs"] if r["variant"] == name]
-        finals = [r["final_success"] for r in runs]
-        bests = [r["best_success"] for r in runs]
+        finals = [r["final_success"] for r in runs if r["final_success"] is not None]
+        bests = [r["best_success"] for r in runs if r["best_success"] is not None]
+        if not finals:  # no checkpoint evaluated yet
+            continue
         axes[0].barh(row + 0.2, np.mean(bests), height=0.38, color="C0", alpha=0.35, label="best checkpoint" if row == 0 else None)
         axes[0].barh(row - 0.2, np.mean(finals), height=0.38, color="C0", label="last checkpoint" if row == 0 else None)
         axes[0].plot(finals, [row - 0.2] * len(finals), "k.", ms=4)
