@@ -278,9 +278,11 @@ def write_markdown(summary: Dict, spec: Dict, path: Path) -> None:
     for name, v in summary["variants"].items():
         it_mean, it_std = v[f"mean_iters_to_{thr}"], v[f"std_iters_to_{thr}"]
         wall = v[f"mean_wall_s_to_{thr}"]
+        final = ("-" if v["mean_final_success"] is None  # no checkpoint evaluated yet
+                 else f"{v['mean_final_success']:.2f} +- {v['std_final_success']:.2f}")
         lines.append(f"| {name} | {v['seeds']} | {v['reached']}/{v['runs']} | "
                      f"{'-' if it_mean is None else f'{it_mean:.0f} +- {it_std:.0f}'} | {'-' if wall is None else f'{wall:.0f}'} | "
-                     f"{v['mean_final_success']:.2f} +- {v['std_final_success']:.2f} |")
+                     f"{final} |")
     lines += ["", f"| run | assist | iterations run | wall s | alpha 0 at | iterations to {thr} % | wall s to {thr} % | "
               "final success | final mean x | best checkpoint |", "|---|---|---|---|---|---|---|---|---|---|"]
     for r in summary["runs"]:
