@@ -370,8 +370,9 @@ def plot_outcomes(summary: Dict, path: Path) -> None:
         bests = [r["best_success"] for r in runs if r["best_success"] is not None]
         if not finals:  # no checkpoint evaluated yet
             continue
-        axes[0].barh(row + 0.2, np.mean(bests), height=0.38, color="C0", alpha=0.35, label="best checkpoint" if row == 0 else None)
-        axes[0].barh(row - 0.2, np.mean(finals), height=0.38, color="C0", label="last checkpoint" if row == 0 else None)
+        first = not axes[0].patches  # label the bars once, for the legend
+        axes[0].barh(row + 0.2, np.mean(bests), height=0.38, color="C0", alpha=0.35, label="best checkpoint" if first else None)
+        axes[0].barh(row - 0.2, np.mean(finals), height=0.38, color="C0", label="last checkpoint" if first else None)
         axes[0].plot(finals, [row - 0.2] * len(finals), "k.", ms=4)
         axes[0].plot(bests, [row + 0.2] * len(bests), "k.", ms=4)
         reached = [r[f"iters_to_{thr}"] for r in runs if r[f"iters_to_{thr}"] is not None]
