@@ -43,3 +43,13 @@ def test_executable_runs_like_ros2_run(package, executable):
     proc = subprocess.run([str(path), "--help"], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "usage" in proc.stdout.lower()
+
+
+def test_env_sh_puts_the_training_tools_on_path():
+    """The README's training commands are bare names after `. ./env.sh`."""
+    tools = declared_executables("efgcl_train")
+    out = subprocess.run(["bash", "-c", ". ./env.sh && for t in " + " ".join(tools) + "; do command -v $t; done"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=30)
+    found = out.stdout.split()
+    assert [Path(f).name for f in found] == tools, out.stderr
+    assert all(Path(f).parent == Path(get_package_prefix("efgcl_train")) / "lib" / "efgcl_train" for f in found)
