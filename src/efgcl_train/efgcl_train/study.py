@@ -216,6 +216,7 @@ def summarize_run(run: Dict, curve: List[Dict], cap: int, threshold: float) -> D
     first = next((c for c in curve if c["success_rate"] >= threshold), None)
     cfg = json.loads((run["dir"] / "config.json").read_text())
     last = curve[-1] if curve else None
+    best = max(curve, key=lambda c: c["success_rate"]) if curve else None  # the first of equal rates
     return {
         "variant": run["variant"], "seed": run["seed"], "task": cfg["task"], "iterations": int(m["iteration"][keep][-1]),
         "wall_s": float(m["wall_s"][keep][-1]), "assist": cfg.get("assist"), "method": cfg["method"],
@@ -226,8 +227,8 @@ def summarize_run(run: Dict, curve: List[Dict], cap: int, threshold: float) -> D
         "final_mean_x": last["mean_x"] if last else None, "final_alpha": float(m["alpha"][keep][-1]),
         "alpha_zero_at": (int(m["iteration"][keep][np.argmax(m["alpha"][keep] <= 0.0)])
                           if cfg["method"] == "efgcl" and (m["alpha"][keep] <= 0).any() else None),
-        "best_success": max(c["success_rate"] for c in curve) if curve else None,
-        "best_iteration": max(curve, key=lambda c: c["success_rate"])["iteration"] if curve else None,
+        "best_success": best["success_rate"] if best else None,
+        "best_iteration": best["iteration"] if best else None,
     }
 
 
