@@ -25,8 +25,22 @@ def declared_executables(package: str):
 CASES = [(pkg, exe) for pkg in PACKAGES for exe in declared_executables(pkg)]
 
 
-def test_all_four_packages_exist():
-    assert PACKAGES == ["efgcl_policy_node", "efgcl_sim_bridge", "efgcl_train", "kleiyn_description"]
+def test_contract_package_imports_without_ros_or_mujoco():
+    """efgcl_interface is the contract: importable with numpy and torch alone."""
+    code = ("import sys, efgcl_interface.policy, efgcl_interface.timebase, efgcl_interface.topics, "
+            "efgcl_interface.success, efgcl_interface.artifact; "
+            "bad = sorted(m for m in ('rclpy', 'mujoco', 'efgcl_policy_node', 'efgcl_train', 'efgcl_sim_bridge') "
+            "if m in sys.modules); print(bad); sys.exit(1 if bad else 0)")
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src" / "efgcl_interface"))
+    proc = subprocess.run(["python", "-c", code], capture_output=True, text=True, env=env)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_training_does_not_depend_on_the_node_package():
+    """Dependencies point from the nodes and training to the contract, never training -> nodes."""
+    for path in (ROOT / "src" / "efgcl_train").rglob("*.py"):
+        assert "efgcl_policy_node" not in path.read_text(), path
+    assert "<exec_depend>efgcl_policy_node</exec_depend>" not in (ROOT / "src/efgcl_train/package.xml").read_text()
 
 
 def test_packages_are_in_the_ament_index():

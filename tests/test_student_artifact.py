@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from efgcl_policy_node.artifact import load_artifact
+from efgcl_interface.artifact import load_artifact
 from kleiyn_description import robot
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -21,7 +21,7 @@ for blocked in ("mujoco", "rsl_rl", "tensordict", "rclpy", "efgcl_train"):
     sys.modules[blocked] = None  # any import of these now raises ImportError
 sys.path.insert(0, sys.argv[3])
 import numpy as np, torch
-from efgcl_policy_node.artifact import load_artifact
+from efgcl_interface.artifact import load_artifact
 art = load_artifact(sys.argv[1])
 pairs = np.load(sys.argv[2])
 with torch.inference_mode():

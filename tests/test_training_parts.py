@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import torch
 
-from efgcl_policy_node.interface import gravity_in_base, time_encoding
+from efgcl_interface.policy import gravity_in_base, time_encoding
 from efgcl_train import rewards
 from efgcl_train.assist import f_jump
 from efgcl_train.curriculum import AdaptiveCurriculum

@@ -7,6 +7,7 @@
   <maintainer email="dev@efgcl.local">EFGCL developers</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>kleiyn_description</exec_depend>
+  <exec_depend>efgcl_interface</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>

@@ -7,7 +7,7 @@
   <maintainer email="dev@efgcl.local">EFGCL developers</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>kleiyn_description</exec_depend>
-  <exec_depend>efgcl_policy_node</exec_depend>
+  <exec_depend>efgcl_interface</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-torch</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -6,13 +6,15 @@ simulator's /sim/com and /sim/ground_truth.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, List, Optional
 
 import numpy as np
-from .stamps import stamp_seconds
+
+from efgcl_interface import topics
+from efgcl_interface.success import SuccessTest, tilt
+from efgcl_interface.timebase import StampOrderError, check_increasing, ns_to_seconds, stamp_ns
 
 
 class RecordingError(ValueError):
@@ -38,16 +40,14 @@ class Run:
     gt_quat: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     gt_ang_vel: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # base frame
     states: List = field(default_factory=list)  # (t, state)
+    run_start: Optional[float] = None  # policy start on the driver clock, from /diagnostics
 
     def state_time(self, state: str) -> Optional[float]:
         return next((t for t, s in self.states if s == state), None)
 
 
-def _stamp(msg) -> float:
-    return stamp_seconds(msg.header.stamp)
-
-
 def load_run(path: str) -> Run:
+    """Read a recording; refuses one whose sensor or /clock stamps do not strictly increase."""
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
@@ -56,34 +56,50 @@ def load_run(path: str) -> Run:
     if not p.is_file():
         raise RecordingError(f"recording {p} does not exist")
     run = Run(str(p))
-    js, cmd, imu, com, gt = [], [], [], [], []
+    js, cmd, imu, com, gt, clock = [], [], [], [], [], []
     try:
         with open(p, "rb") as f:
             reader = make_reader(f, decoder_factories=[DecoderFactory()])
             for _, channel, message, msg in reader.iter_decoded_messages():
-                topic = channel.topic
+                topic = topics.base_name(channel.topic)
                 log_t = message.log_time * 1e-9
-                if topic == "/joint_states":
-                    js.append((_stamp(msg), list(msg.name), list(msg.position), list(msg.velocity), log_t))
-                elif topic == "/joint_commands" and len(msg.position):
+                if topic == topics.JOINT_STATES:
+                    js.append((stamp_ns(msg.header.stamp), list(msg.name), list(msg.position), list(msg.velocity), log_t))
+                elif topic == topics.JOINT_COMMANDS and len(msg.position):
                     cmd.append((log_t, list(msg.name), list(msg.position)))
-                elif topic == "/imu/data":
+                elif topic == topics.IMU:
                     o, w = msg.orientation, msg.angular_velocity
-                    imu.append((_stamp(msg), [o.w, o.x, o.y, o.z], [w.x, w.y, w.z]))
-                elif topic == "/sim/com":
-                    com.append((_stamp(msg), [msg.point.x, msg.point.y, msg.point.z]))
-                elif topic == "/sim/ground_truth":
+                    imu.append((stamp_ns(msg.header.stamp), [o.w, o.x, o.y, o.z], [w.x, w.y, w.z]))
+                elif topic == topics.COM:
+                    com.append((stamp_ns(msg.header.stamp), [msg.point.x, msg.point.y, msg.point.z]))
+                elif topic == topics.GROUND_TRUTH:
                     o, w = msg.pose.pose.orientation, msg.twist.twist.angular
-                    gt.append((_stamp(msg), [o.w, o.x, o.y, o.z], [w.x, w.y, w.z]))
-                elif topic == "/policy/state":
+                    gt.append((stamp_ns(msg.header.stamp), [o.w, o.x, o.y, o.z], [w.x, w.y, w.z]))
+                elif topic == topics.CLOCK:
+                    clock.append(stamp_ns(msg.clock))
+                elif topic == topics.POLICY_STATE:
                     run.states.append((log_t, msg.data))
+                elif topic == topics.DIAGNOSTICS:
+                    for status in msg.status:
+                        for kv in status.values:
+                            if kv.key == "run_start_driver_time" and run.run_start is None:
+                                run.run_start = float(kv.value)
     except (McapError, EOFError, ValueError, OSError, AssertionError, KeyError) as exc:
-        raise RecordingError(f"recording {p} is corrupt or truncated: {type(exc).__name__}: {exc}") from None
+        raise RecordingError(f"recording {p} is corrupt or truncated: {type(exc).__name__}: {exc}"
+                             f" (a recording whose recorder was killed can be repaired: mcap_repair {p})") from None
     if not js:
-        raise RecordingError(f"recording {p} has no /joint_states: not a driver-contract recording")
+        raise RecordingError(f"recording {p} has no {topics.JOINT_STATES}: not a driver-contract recording")
+    for name, stamps in ((topics.JOINT_STATES, [x[0] for x in js]), (topics.IMU, [x[0] for x in imu]),
+                         (topics.COM, [x[0] for x in com]), (topics.GROUND_TRUTH, [x[0] for x in gt]),
+                         (topics.CLOCK, clock)):
+        try:
+            check_increasing(stamps, f"{name} stamps")
+        except StampOrderError as exc:
+            raise RecordingError(f"recording {p}: {exc}; the driver clock stepped back, so the run cannot be "
+                                 "integrated or judged") from None
     run.joint_names = js[0][1]
     order = lambda names: [names.index(n) for n in run.joint_names]  # noqa: E731
-    run.t_js = np.array([x[0] for x in js])
+    run.t_js = ns_to_seconds(np.array([x[0] for x in js], dtype=np.int64))
     run.js_log_t = np.array([x[4] for x in js])
     run.q = np.array([np.asarray(x[2])[order(x[1])] for x in js])
     run.dq = np.array([np.asarray(x[3])[order(x[1])] for x in js])
@@ -91,26 +107,21 @@ def load_run(path: str) -> Run:
         run.t_cmd = np.array([x[0] for x in cmd])
         run.q_cmd = np.array([np.asarray(x[2])[order(x[1])] for x in cmd])
     if imu:
-        run.t_imu = np.array([x[0] for x in imu])
+        run.t_imu = ns_to_seconds(np.array([x[0] for x in imu], dtype=np.int64))
         run.imu_quat = np.array([x[1] for x in imu])
         run.imu_gyro = np.array([x[2] for x in imu])
     if com:
-        run.t_com = np.array([x[0] for x in com])
+        run.t_com = ns_to_seconds(np.array([x[0] for x in com], dtype=np.int64))
         run.com = np.array([x[1] for x in com])
     if gt:
-        run.t_gt = np.array([x[0] for x in gt])
+        run.t_gt = ns_to_seconds(np.array([x[0] for x in gt], dtype=np.int64))
         run.gt_quat = np.array([x[1] for x in gt])
         run.gt_ang_vel = np.array([x[2] for x in gt])
     return run
 
 
-def tilt_of(quat_wxyz: np.ndarray) -> np.ndarray:
-    """Angle between the body z axis and world z, for (N, 4) quaternions."""
-    w, x, y, z = quat_wxyz.T
-    return np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0))
-
-
-UPRIGHT_TILT = 0.35  # rad: landed upright below this tilt of the base
+GRAVITY = 9.81
+BALLISTIC_TOL = 1.0  # m/s^2: the CoM is in free flight while its vertical acceleration is within this of -g
 
 
 @dataclass
@@ -123,46 +134,69 @@ class Motion:
     tilt_end: float  # base tilt at the end of the motion
 
 
-def motion_window(run: Run, episode_length: float) -> Motion:
-    if not len(run.t_gt) or not len(run.t_com):
-        raise RecordingError(f"{run.path} has no ground truth (/sim/ground_truth, /sim/com)")
+def policy_start(run: Run) -> float:
+    """The policy start on the driver clock: the node's own report (/diagnostics run_start, the driver's
+    stamp in sensor-synchronous mode) when present, else the RUNNING event mapped onto the driver clock."""
+    if run.run_start is not None:
+        return run.run_start
     start = run.state_time("RUNNING")
     if start is None:
         raise RecordingError(f"{run.path}: the policy never reached RUNNING (states {[s for _, s in run.states]})")
-    t0 = driver_time_at(run, start)
+    return driver_time_at(run, start)
+
+
+def motion_window(run: Run, episode_length: float) -> Motion:
+    if not len(run.t_gt) or not len(run.t_com):
+        raise RecordingError(f"{run.path} has no ground truth ({topics.GROUND_TRUTH}, {topics.COM})")
+    t0 = policy_start(run)
     if not np.any((run.t_com >= t0) & (run.t_com <= t0 + episode_length)):
         raise RecordingError(f"{run.path}: no ground truth during the motion")
     before = (run.t_com >= t0 - 0.5) & (run.t_com < t0)
     base = float(np.median(run.com[before, 2])) if before.any() else float(run.com[run.t_com >= t0][0, 2])
     h_end = float(run.com[run.t_com <= t0 + episode_length][-1, 2] - base)
-    tilt_end = float(tilt_of(run.gt_quat[run.t_gt <= t0 + episode_length][-1:])[0])
+    tilt_end = float(tilt(run.gt_quat[run.t_gt <= t0 + episode_length][-1]))
     return Motion(t0, base, h_end, tilt_end)
 
 
-def _landing(m: Motion) -> Dict:
-    return {"landing_height_error_m": m.h_end, "tilt_at_end_rad": m.tilt_end,
-            "landed_upright": bool(m.tilt_end < UPRIGHT_TILT), "policy_start_driver_time_s": m.t0}
+def ballistic_time(t: np.ndarray, z: np.ndarray) -> float:
+    """Seconds in which the CoM falls freely (vertical acceleration within BALLISTIC_TOL of -g)."""
+    if len(t) < 3:
+        return 0.0
+    dt = np.diff(t)
+    acc = np.diff(np.diff(z) / dt) / dt[1:]
+    free = np.abs(acc + GRAVITY) < BALLISTIC_TOL
+    return float(np.sum(dt[1:][free]))
 
 
-def jump_metrics(run: Run, target: float, episode_length: float = 2.0) -> Dict:
-    """Apex of the CoM rise after the policy start, landing height and uprightness (ground truth)."""
+def motion_metrics(run: Run, test: SuccessTest, target: float, episode_length: float) -> Dict:
+    """The task metrics of a recorded motion, judged by the student's own success test (ground truth)."""
     m = motion_window(run, episode_length)
     sel = (run.t_com >= m.t0) & (run.t_com <= m.t0 + episode_length)
-    apex = float(run.com[sel, 2].max() - m.base_com_z)
-    ok = abs(apex - target) < 0.1 and abs(m.h_end) < 0.1 and m.tilt_end < UPRIGHT_TILT
-    return {"target_m": target, "apex_m": apex, "apex_error_m": apex - target, **_landing(m), "success": bool(ok)}
+    flight = ballistic_time(run.t_com[sel], run.com[sel, 2])
+    out = {"target": target, "landing_height_error_m": m.h_end, "tilt_at_end_rad": m.tilt_end,
+           "landed_upright": bool(m.tilt_end < test.upright_tilt), "ballistic_time_s": flight,
+           "policy_start_driver_time_s": m.t0, "success_test": test.describe()}
+    if test.kind == "jump_height":
+        x = float(run.com[sel, 2].max() - m.base_com_z)
+        out.update({"apex_m": x, "apex_error_m": x - target})
+    else:
+        g = (run.t_gt >= m.t0) & (run.t_gt <= m.t0 + episode_length)
+        t, w = run.t_gt[g], run.gt_ang_vel[g, test.axis_index]
+        x = float(test.rotation_sign * np.sum(0.5 * (w[1:] + w[:-1]) * np.diff(t)))
+        out.update({"axis": test.rotation_axis, "rotation_rad": x, "rotation_error_rad": x - target})
+    out["success"] = bool(test.judge(target, x, m.h_end, m.tilt_end, flight))
+    return out
 
 
-def flip_metrics(run: Run, axis: str, target: float = 2 * math.pi, episode_length: float = 2.5) -> Dict:
-    """Rotation accumulated from the ground-truth base rate during the motion (as in training:
-    backflip = nose up = -y, lateral flip = right side up = -x), landing height and uprightness."""
-    m = motion_window(run, episode_length)
-    sel = (run.t_gt >= m.t0) & (run.t_gt <= m.t0 + episode_length)
-    t, w = run.t_gt[sel], run.gt_ang_vel[sel, {"pitch": 1, "roll": 0}[axis]]
-    rotation = float(-np.sum(0.5 * (w[1:] + w[:-1]) * np.diff(t)))
-    ok = abs(rotation - target) < 0.3 and abs(m.h_end) < 0.1 and m.tilt_end < UPRIGHT_TILT
-    return {"axis": axis, "target_rad": target, "rotation_rad": rotation, "rotation_error_rad": rotation - target,
-            **_landing(m), "success": bool(ok)}
+def describe_metrics(m: Dict) -> str:
+    """One line: the task variable against its target, the landing, the verdict."""
+    if "apex_m" in m:
+        what = f"apex {m['apex_m']:.3f} m vs target {m['target']:.3f} m (error {m['apex_error_m']:+.3f} m)"
+    else:
+        what = f"rotation {m['rotation_rad']:.2f} rad vs target {m['target']:.2f} rad (error {m['rotation_error_rad']:+.2f})"
+    return (f"{what}, landing height error {m['landing_height_error_m']:+.3f} m, "
+            f"{'landed upright' if m['landed_upright'] else 'did NOT land upright'} (tilt {m['tilt_at_end_rad']:.2f} rad), "
+            f"{m['ballistic_time_s']:.2f} s ballistic: {'SUCCESS' if m['success'] else 'FAILURE'}")
 
 
 def driver_time_at(run: Run, recorder_time: float) -> float:

@@ -18,32 +18,38 @@ from typing import Dict
 
 import numpy as np
 
-from .analysis import RecordingError, Run, driver_time_at, jump_metrics, load_run, tilt_of
+from efgcl_interface.artifact import ArtifactError, load_artifact
+from efgcl_interface.success import tilt
+
+from .analysis import RecordingError, Run, driver_time_at, load_run, motion_metrics, policy_start
 
 RATE = 500.0
 JOINT_RMSE_LIMIT = 0.1  # rad: above this mean per-joint RMSE the runs are called different
 
 
 def aligned(run: Run, before: float, after: float) -> Dict[str, np.ndarray]:
-    start = run.state_time("RUNNING")
-    if start is None:
-        raise RecordingError(f"{run.path}: no policy start (no RUNNING on /policy/state)")
-    t0 = driver_time_at(run, start)
+    t0 = policy_start(run)
     grid = np.arange(-before, after, 1.0 / RATE)
     out = {"t": grid, "q": np.stack([np.interp(grid, run.t_js - t0, run.q[:, j]) for j in range(run.q.shape[1])], 1)}
     if len(run.t_cmd):
         t_cmd = np.array([driver_time_at(run, t) for t in run.t_cmd]) - t0
         out["q_cmd"] = np.stack([np.interp(grid, t_cmd, run.q_cmd[:, j]) for j in range(run.q_cmd.shape[1])], 1)
     if len(run.t_imu):
-        out["tilt"] = np.interp(grid, run.t_imu - t0, tilt_of(run.imu_quat))
+        out["tilt"] = np.interp(grid, run.t_imu - t0, tilt(run.imu_quat))
         out["gyro"] = np.stack([np.interp(grid, run.t_imu - t0, run.imu_gyro[:, k]) for k in range(3)], 1)
     if len(run.t_com):
         out["com_z"] = np.interp(grid, run.t_com - t0, run.com[:, 2])
     return out
 
 
-def compare(sim_path: str, real_path: str, out_dir: str, target: float = None, episode: float = 2.0) -> Dict:
+def compare(sim_path: str, real_path: str, out_dir: str, target: float = None, policy: str = None) -> Dict:
+    """Compare two runs; with the student (``policy``) both are also judged by its success test over
+    its episode length (target: its command range's middle unless given)."""
     sim, real = load_run(sim_path), load_run(real_path)
+    iface = load_artifact(policy).interface if policy else None
+    episode = iface.episode_length_s if iface else 2.0
+    if iface is not None and target is None:
+        target = sum(iface.command_range) / 2
     if sim.joint_names != real.joint_names and sorted(sim.joint_names) != sorted(real.joint_names):
         raise RecordingError(f"the recordings have different joints: {sim.joint_names} vs {real.joint_names}")
     a, b = aligned(sim, 0.5, episode + 0.5), aligned(real, 0.5, episode + 0.5)
@@ -62,14 +68,14 @@ def compare(sim_path: str, real_path: str, out_dir: str, target: float = None, e
         report["tilt_rmse_rad"] = float(np.sqrt(np.mean((a["tilt"] - b["tilt"]) ** 2)))
         report["gyro_rmse_rad_s"] = np.sqrt(np.mean((a["gyro"] - b["gyro"]) ** 2, axis=0)).tolist()
     for name, run in (("sim", sim), ("real", real)):
-        if len(run.t_com) and target is not None:
+        if len(run.t_com) and iface is not None:
             try:
-                report[f"{name}_jump"] = jump_metrics(run, target, episode)
+                report[f"{name}_task"] = motion_metrics(run, iface.success_test(), target, episode)
             except RecordingError as exc:
-                report[f"{name}_jump"] = {"error": str(exc)}
+                report[f"{name}_task"] = {"error": str(exc)}
     mean_rmse = float(np.mean(rmse))
     same = mean_rmse < JOINT_RMSE_LIMIT
-    tasks = [report[k].get("success") for k in ("sim_jump", "real_jump") if k in report]
+    tasks = [report[k].get("success") for k in ("sim_task", "real_task") if k in report]
     verdict = (f"{'CONSISTENT' if same else 'DIFFERENT'}: mean joint RMSE {mean_rmse:.3f} rad "
                f"({'<' if same else '>='} {JOINT_RMSE_LIMIT} rad)")
     if tasks:
@@ -133,12 +139,12 @@ def _markdown(r: Dict, path: Path) -> None:
     if "tilt_rmse_rad" in r:
         lines += ["", f"IMU tilt RMSE {r['tilt_rmse_rad']:.4f} rad; angular rate RMSE (x, y, z) "
                       + ", ".join(f"{v:.3f}" for v in r["gyro_rmse_rad_s"]) + " rad/s"]
+    from .analysis import describe_metrics
+
     for name in ("sim", "real"):
-        m = r.get(f"{name}_jump")
-        if m and "apex_m" in m:
-            lines.append(f"- {name}: apex {m['apex_m']:.3f} m vs target {m['target_m']:.3f} m, landing height error "
-                         f"{m['landing_height_error_m']:+.3f} m, tilt at end {m['tilt_at_end_rad']:.2f} rad, "
-                         f"success {m['success']}")
+        m = r.get(f"{name}_task")
+        if m and "success" in m:
+            lines.append(f"- {name}: {describe_metrics(m)} ({m['success_test']})")
     lines += ["", "![joints, IMU and CoM](joints_imu_com.png)", ""]
     path.write_text("\n".join(lines))
 
@@ -148,11 +154,13 @@ def main(argv=None) -> int:
     parser.add_argument("sim")
     parser.add_argument("real")
     parser.add_argument("--out", default="report")
-    parser.add_argument("--target", type=float, default=None, help="the task command, for apex/landing metrics")
+    parser.add_argument("--policy", default=None,
+                        help="the student both runs used: its success test and episode length judge the motions")
+    parser.add_argument("--target", type=float, default=None, help="the task command (default: the policy's mid range)")
     args = parser.parse_args(argv)
     try:
-        report = compare(args.sim, args.real, args.out, args.target)
-    except RecordingError as exc:
+        report = compare(args.sim, args.real, args.out, args.target, args.policy)
+    except (RecordingError, ArtifactError) as exc:
         print(f"compare: {exc}", file=sys.stderr)
         return 2
     print(report["verdict"])

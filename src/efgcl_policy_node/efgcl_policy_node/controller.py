@@ -20,8 +20,8 @@ from typing import List, Optional, Sequence
 
 import numpy as np
 
-from .artifact import PolicyArtifact
-from .interface import ObservationHistory, gravity_in_base
+from efgcl_interface.artifact import PolicyArtifact
+from efgcl_interface.policy import ObservationHistory, gravity_in_base
 
 
 def imu_arrays(msg):

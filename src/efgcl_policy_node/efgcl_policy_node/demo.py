@@ -2,10 +2,15 @@
 process (started the way `ros2 run` starts them), running a committed student.
 
     ros2 run efgcl_policy_node demo --task jump --command 0.25
+    ros2 run efgcl_policy_node demo --task backflip --paced --gap
 
-Waits for the policy to finish its motion (state HOLD), stops the recorder,
-reads the recording back with mcap's reader and prints apex height vs target
-and whether the robot landed upright (from the simulator's ground truth).
+Lockstep by default: the bridge steps one control period only once the
+policy's command for that tick has arrived, so a run depends on the student,
+the gap and the seed, not on the machine's load (`--paced`: the bridge follows
+the wall clock instead, as a real robot does). Waits for the policy to finish
+its motion (state HOLD) and half a second of simulated time more, stops the
+recorder, reads the recording back and judges the motion with the student's
+own success test (from the simulator's ground truth).
 """
 from __future__ import annotations
 
@@ -17,10 +22,17 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Dict, List, Optional
 
 from ament_index_python.packages import get_package_prefix
 
-POLICIES = {"jump": "jump_student.pt", "backflip": "backflip_student.pt", "lateral_flip": "lateral_flip_student.pt"}
+TASKS = ("jump", "backflip", "lateral_flip")
+LOCKSTEP_WATCHDOG_S = 5.0  # wall s without a control tick before the policy node faults, in lockstep
+
+
+def student_path(root: Path, task: str) -> Path:
+    """Where a task's committed student lives."""
+    return root / "policies" / f"{task}_student.pt"
 
 
 def ros2_run(package: str, executable: str, args, env, log):
@@ -30,106 +42,161 @@ def ros2_run(package: str, executable: str, args, env, log):
                             start_new_session=True)
 
 
-def wait_for_state(domain: int, wanted: str, timeout: float, procs) -> list:
-    import rclpy
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    from std_msgs.msg import String
+def ros_env(domain: int) -> Dict[str, str]:
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
 
-    ctx = rclpy.Context()
-    ctx.init(domain_id=domain)
-    node = rclpy.create_node("efgcl_demo", context=ctx)
-    seen = []
-    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    node.create_subscription(String, "/policy/state", lambda m: seen.append(m.data), qos)
-    from rclpy.executors import SingleThreadedExecutor
 
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    deadline = time.monotonic() + timeout
-    try:
-        while time.monotonic() < deadline and (not seen or seen[-1] not in (wanted, "FAULT")):
-            ex.spin_once(timeout_sec=0.05)
+def bridge_args(params_dir: Path, gap_files: List[Path], lockstep: bool, extra: Optional[Dict] = None) -> List[str]:
+    args = ["--ros-args", "--params-file", str(params_dir / "sim_bridge.yaml")]
+    for f in gap_files:
+        args += ["--params-file", str(f)]
+    args += ["-p", f"lockstep:={str(lockstep).lower()}"]
+    for key, value in (extra or {}).items():
+        args += ["-p", f"{key}:={value}"]
+    return args
+
+
+def policy_args(params_dir: Path, policy: Path, command: float, lockstep: bool, rotation_task: bool,
+                sensor_timeout_periods: float, auto_start: bool = True) -> List[str]:
+    args = ["--ros-args", "--params-file", str(params_dir / "policy_node.yaml"), "-p", f"policy:={policy}",
+            "-p", f"command:={command}", "-p", f"auto_start:={str(auto_start).lower()}",
+            "-p", f"sensor_timeout_periods:={sensor_timeout_periods}"]
+    if lockstep:  # the node ticks on the driver's stamps; the wall-clock watchdog only catches a dead driver
+        args += ["-p", "tick_on_sensors:=true", "-p", "sensor_reliable:=true",
+                 "-p", f"sensor_watchdog_timeout:={LOCKSTEP_WATCHDOG_S}"]
+    if rotation_task:  # a flip turns the base over: no tilt limit while the motion runs
+        args += ["-p", "max_tilt_running:=0.0"]
+    return args
+
+
+class GraphWatcher:
+    """A node of the launcher's own: follows /policy/state and /clock."""
+
+    def __init__(self, domain: int):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rosgraph_msgs.msg import Clock
+        from std_msgs.msg import String
+
+        from efgcl_interface import topics
+        from efgcl_interface.timebase import stamp_ns
+
+        self.context = rclpy.Context()
+        self.context.init(domain_id=domain)
+        self.node = rclpy.create_node("efgcl_demo", context=self.context)
+        self.states: List[str] = []
+        self.clock_ns = None
+        self.node.create_subscription(String, topics.POLICY_STATE, lambda m: self.states.append(m.data),
+                                      topics.qos_profile(topics.STATE_QOS, depth=10))
+
+        def on_clock(m):
+            self.clock_ns = stamp_ns(m.clock)
+
+        self.node.create_subscription(Clock, topics.CLOCK, on_clock, topics.qos_profile(topics.DEFAULT_QOS))
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_until(self, condition, timeout: float, procs=()) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if condition():
+                return True
+            self.executor.spin_once(timeout_sec=0.02)
             if any(p.poll() is not None for p in procs):
-                break
-    finally:
-        ex.shutdown()
-        node.destroy_node()
-        ctx.try_shutdown()
-    return seen
+                return condition()
+        return condition()
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+def stop(procs: Dict[str, subprocess.Popen], order=("policy_node", "sim_bridge", "recorder")) -> None:
+    for name in order:
+        p = procs.get(name)
+        if p and p.poll() is None:
+            p.send_signal(signal.SIGINT)
+            try:
+                p.wait(15)
+            except subprocess.TimeoutExpired:
+                p.kill()
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="demo", description=__doc__.splitlines()[0])
-    parser.add_argument("--task", default="jump", choices=sorted(POLICIES))
+    parser.add_argument("--task", default="jump", choices=TASKS)
     parser.add_argument("--command", type=float, default=None, help="target height (m) / angle (rad)")
     parser.add_argument("--policy", default=None, help="student artifact (default policies/<task>_student.pt)")
     parser.add_argument("--bag", default=None, help="recording (default bags/demo_<task>.mcap)")
-    parser.add_argument("--gap", action="store_true", help="turn the bridge's reality-gap parameters on")
+    parser.add_argument("--gap", action="store_true", help="the shipped reality gap (config/nodes/sim_bridge_gap.yaml)")
+    parser.add_argument("--gap-file", action="append", default=[], help="a bridge parameter file with gap values")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--lockstep", dest="lockstep", action="store_true", default=True,
+                      help="bridge and policy in lockstep (default): the run does not depend on machine load")
+    mode.add_argument("--paced", dest="lockstep", action="store_false", help="the bridge follows the wall clock")
     parser.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "17")))
-    parser.add_argument("--timeout", type=float, default=90.0)
+    parser.add_argument("--timeout", type=float, default=120.0)
     parser.add_argument("--sensor-timeout-periods", type=float, default=2.0,
-                        help="the policy node's stale-sensor limit in control periods (tests on a loaded machine raise it)")
+                        help="the policy node's stale-sensor limit in control periods")
     args = parser.parse_args(argv)
     root = Path(os.environ.get("EFGCL_ROOT", Path.cwd()))
-    policy = Path(args.policy or root / "policies" / POLICIES[args.task])
+    policy = Path(args.policy) if args.policy else student_path(root, args.task)
     if not policy.exists():
         print(f"no student for {args.task} at {policy}: distil one first (efgcl_train distill)")
         return 2
-    from .artifact import load_artifact
+    from efgcl_interface.artifact import ArtifactError, load_artifact
 
-    iface = load_artifact(str(policy)).interface
+    try:
+        iface = load_artifact(str(policy)).interface
+    except ArtifactError as exc:
+        print(f"demo: {exc}", file=sys.stderr)
+        return 2
+    test = iface.success_test()
     command = args.command if args.command is not None else sum(iface.command_range) / 2
-    bag = Path(args.bag or root / "bags" / f"demo_{args.task}.mcap")
+    bag = Path(args.bag) if args.bag else root / "bags" / f"demo_{args.task}.mcap"
     bag.parent.mkdir(parents=True, exist_ok=True)
     logs = root / "out" / "demo_logs" / bag.stem
     logs.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    env = ros_env(args.domain)
     params = root / "config" / "nodes"
-    bridge_args = ["--ros-args", "--params-file", str(params / "sim_bridge.yaml")]
-    if args.gap:
-        bridge_args += ["--params-file", str(params / "sim_bridge_gap.yaml")]
-    procs = {}
+    gaps = ([params / "sim_bridge_gap.yaml"] if args.gap else []) + [Path(f) for f in args.gap_file]
+    procs: Dict[str, subprocess.Popen] = {}
+    watcher = GraphWatcher(args.domain)
+    seen: List[str] = []
     try:
         procs["recorder"] = ros2_run("efgcl_policy_node", "mcap_recorder", ["--ros-args", "-p", f"output:={bag}"], env,
                                      open(logs / "recorder.log", "w"))
-        procs["sim_bridge"] = ros2_run("efgcl_sim_bridge", "sim_bridge", bridge_args, env,
+        procs["sim_bridge"] = ros2_run("efgcl_sim_bridge", "sim_bridge", bridge_args(params, gaps, args.lockstep), env,
                                        open(logs / "sim_bridge.log", "w"))
         procs["policy_node"] = ros2_run(
             "efgcl_policy_node", "policy_node",
-            ["--ros-args", "--params-file", str(params / "policy_node.yaml"), "-p", f"policy:={policy}",
-             "-p", f"command:={command}", "-p", "auto_start:=true",
-             "-p", f"sensor_timeout_periods:={args.sensor_timeout_periods}"]
-            # a flip turns the base over: no tilt limit while the motion runs
-            + ([] if args.task == "jump" else ["-p", "max_tilt_running:=0.0"]),
+            policy_args(params, policy, command, args.lockstep, test.kind == "rotation", args.sensor_timeout_periods),
             env, open(logs / "policy_node.log", "w"))
-        print(f"[demo] {args.task}, command {command:.4g}, policy {policy}, recording {bag} (logs in {logs})")
-        seen = wait_for_state(args.domain, "HOLD", args.timeout, list(procs.values()))
+        print(f"[demo] {args.task}, command {command:.4g}, {'lockstep' if args.lockstep else 'paced'}, policy {policy}, "
+              f"recording {bag} (logs in {logs})")
+        live = list(procs.values())
+        watcher.spin_until(lambda: watcher.states and watcher.states[-1] in ("HOLD", "FAULT"), args.timeout, live)
+        seen = list(watcher.states)
         print(f"[demo] policy states: {' -> '.join(dict.fromkeys(seen))}")
-        time.sleep(1.0)  # record the landing's aftermath on the driver clock's next second
+        if seen and seen[-1] == "HOLD" and watcher.clock_ns is not None:
+            # the landing's aftermath: half a second more of simulated time
+            end = watcher.clock_ns + 500_000_000
+            watcher.spin_until(lambda: watcher.clock_ns >= end, 30.0, live)
     finally:
-        for name in ("policy_node", "sim_bridge", "recorder"):
-            p = procs.get(name)
-            if p and p.poll() is None:
-                p.send_signal(signal.SIGINT)
-                try:
-                    p.wait(15)
-                except subprocess.TimeoutExpired:
-                    p.kill()
+        watcher.close()
+        stop(procs)
     if not seen or seen[-1] != "HOLD":
         print(f"[demo] the motion did not complete (last state {seen[-1] if seen else None}); see {logs}")
         return 1
-    from .analysis import flip_metrics, jump_metrics, load_run
+    from .analysis import RecordingError, describe_metrics, load_run, motion_metrics
 
-    run = load_run(str(bag))
-    if args.task == "jump":
-        m = jump_metrics(run, command, iface.episode_length_s)
-        what = f"apex {m['apex_m']:.3f} m vs target {command:.3f} m (error {m['apex_error_m']:+.3f} m)"
-    else:
-        m = flip_metrics(run, "pitch" if args.task == "backflip" else "roll", command, iface.episode_length_s)
-        what = f"rotation {m['rotation_rad']:.2f} rad vs target {command:.2f} rad (error {m['rotation_error_rad']:+.2f})"
-    print(f"[demo] {what}, landing height error {m['landing_height_error_m']:+.3f} m, "
-          f"{'landed upright' if m['landed_upright'] else 'did NOT land upright'} "
-          f"(tilt {m['tilt_at_end_rad']:.2f} rad): {'SUCCESS' if m['success'] else 'FAILURE'}")
+    try:
+        m = motion_metrics(load_run(str(bag)), test, command, iface.episode_length_s)
+    except RecordingError as exc:
+        print(f"demo: {exc}", file=sys.stderr)
+        return 2
+    print(f"[demo] {describe_metrics(m)}")
     (bag.with_suffix(".json")).write_text(json.dumps(m, indent=2))
     return 0 if m["success"] else 1
 

@@ -25,7 +25,6 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
@@ -33,12 +32,10 @@ from std_srvs.srv import Trigger
 from kleiyn_description import robot
 
 from .node_main import run_node
-from .artifact import ArtifactError, load_artifact
+from efgcl_interface.artifact import ArtifactError, load_artifact
 from .controller import Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
-from .stamps import stamp_seconds
-
-COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
-STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+from efgcl_interface import topics
+from efgcl_interface.timebase import fill_stamp, ns_to_seconds, seconds_to_ns, stamp_ns
 
 
 class PolicyNode(Node):
@@ -65,26 +62,36 @@ class PolicyNode(Node):
         self.allow_unverified = p("allow_unverified_gains", False).value
         self.names = list(iface.joint_names)
         self.tick_on_sensors = p("tick_on_sensors", False).value
+        # wall seconds without a control tick before the tick_on_sensors watchdog faults (<= 0: 2 periods)
+        watchdog = float(p("sensor_watchdog_timeout", 0.0).value)
+        self.watchdog_s = watchdog if watchdog > 0 else cfg.sensor_timeout_periods * iface.control_dt
         # sensor-data QoS (best effort) with a deeper queue than its default 5: a starved process
         # must not lose the messages a sensor-synchronous tick is made of (1000 = 1 s per topic at 1 kHz)
-        sensor_qos = QoSProfile(depth=1000 if self.tick_on_sensors else 50,
-                                reliability=qos_profile_sensor_data.reliability,
-                                durability=qos_profile_sensor_data.durability)
-        self.create_subscription(JointState, "/joint_states", self.on_joint_state, sensor_qos)
-        self.create_subscription(Imu, "/imu/data", self.on_imu, sensor_qos)
-        self.pub_cmd = self.create_publisher(JointState, "/joint_commands", COMMAND_QOS)
-        self.pub_state = self.create_publisher(String, "/policy/state", STATE_QOS)
-        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_service(Trigger, "/policy/start", self.on_start)
-        self._sensor_now = None  # in tick_on_sensors mode: the stamp of the sensor pair being processed
-        self._last_sensor_stamp = None
-        self._pending = {"js": {}, "imu": {}}  # sensor messages by stamp (us) awaiting their pair
+        # sensor_reliable: a lockstep driver publishes reliably, and then no tick may be lost on the way
+        spec = topics.DEFAULT_QOS if p("sensor_reliable", False).value else topics.SENSOR_QOS
+        sensor_qos = topics.qos_profile(spec, depth=1000 if self.tick_on_sensors else 50)
+        self.sub_js = self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state, sensor_qos)
+        self.sub_imu = self.create_subscription(Imu, topics.IMU, self.on_imu, sensor_qos)
+        self.pub_cmd = self.create_publisher(JointState, topics.JOINT_COMMANDS, topics.qos_profile(topics.COMMAND_QOS))
+        self.pub_state = self.create_publisher(String, topics.POLICY_STATE, topics.qos_profile(topics.STATE_QOS))
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.qos_profile(topics.DEFAULT_QOS))
+        self.create_service(Trigger, topics.POLICY_START, self.on_start)
+        self.create_service(Trigger, topics.POLICY_RESET, self.on_reset)
+        self.period_ns = seconds_to_ns(iface.control_dt)
+        # tick_on_sensors: a driver-clock step beyond this between two ticks is a driver fault
+        self.max_clock_step_ns = seconds_to_ns((cfg.sensor_timeout_periods + 1) * iface.control_dt)
+        self._sensor_now = None  # in tick_on_sensors mode: the stamp (ns) of the sensor pair being processed
+        self._last_tick_stamp = None  # ns
+        self._last_tick_wall = None
+        self._latest_pair = None  # tick_on_sensors: the newest complete (joint state, IMU, stamp)
+        self._expect_clock_restart = False
+        self._pending = {"js": {}, "imu": {}}  # sensor messages by stamp (ns) awaiting their pair
         self._next_tick_index = None
-        self._last_sensor_wall = None
+        self._latest_js_stamp_ns = self._run_start_driver_ns = None
         if self.tick_on_sensors:
             self.timer = self.create_timer(iface.control_dt, self.sensor_watchdog)
         else:
-            self.timer = self.create_timer(iface.control_dt, self.on_tick)
+            self.timer = self.create_timer(iface.control_dt, self.timer_tick)
         self.create_timer(1.0, self.publish_diagnostics)
         self._last_state = None
         self._last_warn = {}
@@ -102,58 +109,96 @@ class PolicyNode(Node):
             f"policy {path}: task {iface.task}, {iface.command_name} {cfg.command} (trained {lo}-{hi}), "
             f"{1 / iface.control_dt:.0f} Hz, history {iface.history_length}, auto_start {cfg.auto_start}")
 
-    def now(self) -> float:
+    def now_ns(self) -> int:
         if self.tick_on_sensors:  # the driver's time: the sensor stamp being (or last) processed
             if self._sensor_now is not None:
                 return self._sensor_now
-            if self._last_sensor_stamp is not None:
-                return self._last_sensor_stamp
-        return self.get_clock().now().nanoseconds * 1e-9
+            if self._last_tick_stamp is not None:
+                return self._last_tick_stamp
+        return self.get_clock().now().nanoseconds
+
+    def now(self) -> float:
+        return ns_to_seconds(self.now_ns())
 
     def stamp(self) -> Time:
-        t = self.now()
-        ns = int(round(t * 1e9))
-        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+        return fill_stamp(Time(), self.now_ns())
 
     # ------------------------------------------------- sensor-synchronous ticks
-    def _sensor_arrived(self, kind: str, msg, stamp: float) -> None:
+    def _sensor_arrived(self, kind: str, msg, stamp: int) -> None:
         """Pair joint states and IMU messages by stamp (topics may arrive out of order) and tick on
-        the first complete pair at or after each multiple of the control period."""
-        self._last_sensor_wall = time.monotonic()
-        key = int(round(stamp * 1e6))  # microseconds: exact for stamps on a 1 kHz grid
-        self._pending[kind][key] = msg
-        if key not in self._pending["js" if kind == "imu" else "imu"]:
+        the first complete pair at or after each multiple of the control period (integer ns)."""
+        pending = self._pending[kind]
+        pending[stamp] = msg
+        if len(pending) > 2000:  # a driver whose two topics never share a stamp: keep the newest
+            del pending[min(pending)]
+        other = self._pending["js" if kind == "imu" else "imu"]
+        if stamp not in other:
             return
-        js, imu = self._pending["js"].pop(key), self._pending["imu"].pop(key)
+        js, imu = self._pending["js"].pop(stamp), self._pending["imu"].pop(stamp)
         for buf in self._pending.values():  # anything older can no longer complete a newer tick
-            for old in [k for k in buf if k < key]:
+            for old in [k for k in buf if k < stamp]:
                 del buf[old]
-        dt = self.artifact.interface.control_dt
-        k = int(math.floor(stamp / dt + 1e-6))  # ticks sit on multiples of the control period
-        if self._next_tick_index is not None and k < self._next_tick_index:
-            return
-        self._next_tick_index = k + 1
+        k = stamp // self.period_ns  # ticks sit on multiples of the control period
         c = self.controller
-        for reason, topic in ((c.on_joint_state(*joint_state_arrays(js), stamp), "/joint_states"),
-                              (c.on_imu(*imu_arrays(imu), stamp), "/imu/data")):
+        self._latest_pair = (js, imu, stamp)
+        if self._last_tick_stamp is not None:
+            if stamp <= self._last_tick_stamp and self._expect_clock_restart:
+                # after /policy/reset, the driver's reset restarts its clock: a fresh start from this pair
+                self._last_tick_stamp = self._next_tick_index = None
+                self._expect_clock_restart = False
+                self._tick_on(js, imu, stamp)
+                return
+            if stamp <= self._last_tick_stamp:
+                self._warn("clock", f"ignored sensors stamped {stamp * 1e-9:.3f} s: the driver clock did not advance "
+                                    f"past {self._last_tick_stamp * 1e-9:.3f} s")
+                return
+            if k < self._next_tick_index:
+                return
+            jump = stamp - self._last_tick_stamp
+            if jump > self.max_clock_step_ns and c.state not in (State.PASSIVE, State.FAULT):
+                c.fault(c.t_state, f"driver clock jumped forward by {jump * 1e-9:.3f} s (sensors missing for longer "
+                                   f"than {self.max_clock_step_ns * 1e-9:.3f} s of driver time)")
+        self._tick_on(js, imu, stamp)
+
+    def _tick_on(self, js, imu, stamp: int) -> None:
+        c = self.controller
+        self._next_tick_index = stamp // self.period_ns + 1
+        self._last_tick_stamp = stamp
+        self._last_tick_wall = time.monotonic()
+        t = stamp * 1e-9
+        for reason, topic in ((c.on_joint_state(*joint_state_arrays(js), t), topics.JOINT_STATES),
+                              (c.on_imu(*imu_arrays(imu), t), topics.IMU)):
             if reason:
                 self._warn(topic, f"ignored {topic}: {reason}")
-        self._sensor_now = self._last_sensor_stamp = stamp
+        self._sensor_now = stamp
         try:
             self.on_tick()
         finally:
             self._sensor_now = None
 
     def sensor_watchdog(self) -> None:
+        """tick_on_sensors: the watchdog watches control ticks, not arrivals; sensors that arrive but make
+        no tick (stamps that went back, or never pair) are as bad as silence."""
         c = self.controller
-        limit = c.cfg.sensor_timeout_periods * c.period
-        if c.state not in (State.PASSIVE, State.FAULT) and self._last_sensor_wall is not None \
-                and time.monotonic() - self._last_sensor_wall > limit:
-            c.fault(c.t_state, f"sensors stopped ({limit:.3f} s without a joint state + IMU pair)")
+        if c.state not in (State.PASSIVE, State.FAULT) and self._last_tick_wall is not None \
+                and time.monotonic() - self._last_tick_wall > self.watchdog_s:
+            c.fault(c.t_state, f"no control tick for {self.watchdog_s:.3f} s of wall time (sensors stopped, "
+                               "or their stamps stopped advancing)")
             self.on_tick()
 
+    def _drain_sensors(self) -> None:
+        """Timer mode: take every sensor message already queued before judging staleness, so a stall of
+        this node is not mistaken for a silent driver."""
+        for sub, callback in ((self.sub_js, self.on_joint_state), (self.sub_imu, self.on_imu)):
+            for _ in range(1000):
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    break
+                callback(taken[0])
+
     def _warn(self, key: str, text: str) -> None:
-        t = self.now()
+        t = time.monotonic()  # throttled on the wall clock: a driver clock that jumps must not silence it
         if t - self._last_warn.get(key, -1e9) > 1.0:
             self.get_logger().warn(text)
             self._last_warn[key] = t
@@ -173,13 +218,27 @@ class PolicyNode(Node):
             return
         result = self._gain_future.result()
         self._gain_future = None
+        problem = None
         try:
-            names, kp, kd = (list(v.string_array_value) or list(v.double_array_value) for v in result.values)
-            order = [names.index(n) for n in self.names]
-            kp, kd = np.asarray(kp)[order], np.asarray(kd)[order]
-        except (ValueError, AttributeError) as exc:
-            c.fault(self.now(), f"could not read the driver's gains: {exc}")
+            values = list(result.values)
+            if len(values) != 3:
+                raise ValueError(f"expected joint_names, kp and kd, got {len(values)} values")
+            names = list(values[0].string_array_value)
+            kp, kd = list(values[1].double_array_value), list(values[2].double_array_value)
+            if len(kp) != len(names) or len(kd) != len(names):
+                problem = (f"the driver reports {len(names)} joint_names but {len(kp)} kp and {len(kd)} kd values")
+            elif sorted(set(names)) != sorted(self.names) or len(names) != len(self.names):
+                missing = sorted(set(self.names) - set(names))[:3]
+                problem = f"the driver's joint_names do not match the policy's {len(self.names)} joints (missing {missing})"
+            else:
+                order = [names.index(n) for n in self.names]
+                kp, kd = np.asarray(kp)[order], np.asarray(kd)[order]
+        except Exception as exc:  # a driver answering with anything else must not kill the node
+            problem = f"could not read the driver's gains: {type(exc).__name__}: {exc}"
+        if problem:
+            c.fault(self.now(), f"PD gains of driver '{self.driver_node}' not verified: {problem}")
             self.get_logger().error(c.reason)
+            self.on_tick()
             return
         iface = self.artifact.interface
         bad = [f"{n}: driver kp {a:g} kd {b:g} vs policy kp {x:g} kd {y:g}"
@@ -191,11 +250,15 @@ class PolicyNode(Node):
         else:
             c.gains_verified = True
             self.get_logger().info(f"driver '{self.driver_node}' PD gains match the policy's")
+            if self.tick_on_sensors and self._latest_pair is not None and c.state == State.PASSIVE:
+                # a lockstep driver waits for this node's first command: tick again on the pair it sent
+                self._tick_on(*self._latest_pair)
 
     # -------------------------------------------------------- callbacks
     def on_joint_state(self, msg: JointState) -> None:
+        self._latest_js_stamp_ns = stamp_ns(msg.header.stamp)
         if self.tick_on_sensors:
-            self._sensor_arrived("js", msg, stamp_seconds(msg.header.stamp))
+            self._sensor_arrived("js", msg, stamp_ns(msg.header.stamp))
             return
         reason = self.controller.on_joint_state(*joint_state_arrays(msg), self.now())
         if reason:
@@ -203,16 +266,36 @@ class PolicyNode(Node):
 
     def on_imu(self, msg: Imu) -> None:
         if self.tick_on_sensors:
-            self._sensor_arrived("imu", msg, stamp_seconds(msg.header.stamp))
+            self._sensor_arrived("imu", msg, stamp_ns(msg.header.stamp))
             return
         reason = self.controller.on_imu(*imu_arrays(msg), self.now())
         if reason:
             self._warn("imu", f"ignored /imu/data: {reason}")
 
+    def on_reset(self, request, response):
+        """Back to PASSIVE (damping) with a fresh episode, forgetting the driver clock: between trials of a
+        campaign, after the driver was reset. The verified gains stay verified."""
+        verified = self.controller.gains_verified
+        self.controller = Controller(self.artifact, self.controller.cfg)
+        self.controller.gains_verified = verified
+        # tick_on_sensors: keep ticking on the old clock (damping) until the driver's reset restarts it
+        self._expect_clock_restart = self._last_tick_stamp is not None
+        self._run_start_driver_ns = None
+        self._pending = {"js": {}, "imu": {}}
+        self._last_state = None
+        self._last_tick = None
+        response.success, response.message = True, "reset to PASSIVE"
+        self.get_logger().info("reset to PASSIVE")
+        return response
+
     def on_start(self, request, response):
         ok, message = self.controller.start(self.now())
         response.success, response.message = ok, message
         return response
+
+    def timer_tick(self) -> None:
+        self._drain_sensors()
+        self.on_tick()
 
     def on_tick(self) -> None:
         t_tick, wall0 = self.now(), time.perf_counter()
@@ -234,6 +317,8 @@ class PolicyNode(Node):
                 self.period.append(t_tick - self._last_tick)
             self._last_tick = t_tick
         if cmd.state != self._last_state:
+            if cmd.state == State.RUNNING:
+                self._run_start_driver_ns = self._latest_js_stamp_ns
             self._last_state = cmd.state
             self.pub_state.publish(String(data=cmd.state.value))
             text = f"state {cmd.state.value}: {self.controller.reason} (node time {t_tick:.3f} s)"
@@ -253,6 +338,8 @@ class PolicyNode(Node):
                          KeyValue(key="policy", value=self.artifact.path)]
         if c.run_start is not None:  # the policy start on this node's clock (the driver's with tick_on_sensors)
             status.values.append(KeyValue(key="run_start", value=f"{c.run_start:.6f}"))
+        if self._run_start_driver_ns is not None:  # ... and on the driver's clock: the newest joint state's stamp
+            status.values.append(KeyValue(key="run_start_driver_time", value=f"{self._run_start_driver_ns * 1e-9:.9f}"))
         for name, values in (("obs_to_command_ms", self.latency), ("compute_ms", self.compute),
                              ("period_ms", self.period)):
             if values:
@@ -268,6 +355,15 @@ class PolicyNode(Node):
 def main(argv=None) -> int:
     usage = ("usage: ros2 run efgcl_policy_node policy_node [--ros-args -p policy:=FILE -p command:=VALUE ...]\n\n"
              + __doc__)
+    import torch
+
+    # one intra-op and one inter-op thread: beside a driver and a recorder on the same cores, two
+    # threads turned a 0.02 ms forward pass into 10.8 ms (median)
+    torch.set_num_threads(1)
+    try:
+        torch.set_num_interop_threads(1)
+    except RuntimeError:  # already set in this process
+        pass
     return run_node("policy_node", usage, PolicyNode, argv, build_errors=(ArtifactError, ValueError))
 
 if __name__ == "__main__":

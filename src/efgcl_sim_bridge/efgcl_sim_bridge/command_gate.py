@@ -3,8 +3,11 @@
 A command is a JointState-like triple (names, position, velocity, effort).
 Accepted: the robot's joint names (any order, each once), arrays of matching
 length (position may be empty: damping mode; velocity/effort may be empty:
-zero), finite values, positions inside the joint range (small margin).
-Anything else is rejected with a reason; the last valid command stays active.
+zero), finite values, positions inside the joint range (small margin),
+velocity targets within the joint's velocity limit, no velocity or effort
+target in damping mode (damping is passive). Anything else is rejected with a
+reason of bounded length (sizes are checked before any per-name work, and at
+most a few names are quoted); the last valid command stays active.
 No valid command for ``timeout_s`` -> damping.
 """
 from __future__ import annotations
@@ -18,6 +21,15 @@ from kleiyn_description import robot
 from .simulator import MotorCommand
 
 RANGE_MARGIN = 0.05  # rad beyond the joint range that is still accepted (then clipped)
+QUOTED_NAMES = 3  # names quoted in a rejection reason; the rest are counted
+
+
+def _few(names) -> str:
+    """At most QUOTED_NAMES names, then a count: a reason never grows with the input."""
+    names = [str(n)[:40] for n in names]
+    head = ", ".join(repr(n) for n in names[:QUOTED_NAMES])
+    more = len(names) - QUOTED_NAMES
+    return f"[{head}{f', ... {more} more' if more > 0 else ''}]"
 
 
 class CommandGate:
@@ -33,12 +45,19 @@ class CommandGate:
     def validate(self, names, position, velocity, effort) -> Tuple[Optional[MotorCommand], Optional[str]]:
         """(command in policy order, None) or (None, reason)."""
         n = len(self.joint_names)
+        # sizes first: a message with 100,000 names costs no more than one with 14
+        sizes = {"name": len(names), "position": len(position), "velocity": len(velocity), "effort": len(effort)}
+        if sizes["name"] != n:
+            return None, f"{sizes['name']} joint names for the robot's {n} joints"
+        for field in ("position", "velocity", "effort"):
+            if sizes[field] not in (0, n):
+                return None, f"{field} has {sizes[field]} values for {n} joints"
         names = list(names)
         if sorted(names) != sorted(self.joint_names):
             unknown = sorted(set(names) - set(self.joint_names))
             missing = sorted(set(self.joint_names) - set(names))
             dup = len(names) != len(set(names))
-            return None, (f"joint names do not match the robot: unknown {unknown}, missing {missing}"
+            return None, (f"joint names do not match the robot: unknown {_few(unknown)}, missing {_few(missing)}"
                           + (", duplicates" if dup else ""))
         order = np.array([self.index[x] for x in names])
         arrays = {}
@@ -64,8 +83,16 @@ class CommandGate:
                 return None, (f"position target {pos[j]:.3f} rad for {self.joint_names[j]} is outside "
                               f"[{robot.JOINT_LOWER[j]:.2f}, {robot.JOINT_UPPER[j]:.2f}]")
             pos = np.clip(pos, robot.JOINT_LOWER, robot.JOINT_UPPER)
+        if pos is None and (arrays["velocity"] is not None and np.any(arrays["velocity"] != 0.0)
+                            or arrays["effort"] is not None and np.any(arrays["effort"] != 0.0)):
+            return None, "a damping command (no position targets) must not carry velocity or effort targets"
         vel = arrays["velocity"] if arrays["velocity"] is not None else np.zeros(n)
         eff = arrays["effort"] if arrays["effort"] is not None else np.zeros(n)
+        fast = np.nonzero(np.abs(vel) > robot.VELOCITY_LIMITS + 1e-9)[0]
+        if len(fast):
+            j = fast[0]
+            return None, (f"velocity target {vel[j]:.3g} rad/s for {self.joint_names[j]} is beyond its limit "
+                          f"{robot.VELOCITY_LIMITS[j]:.1f} rad/s")
         if np.any(np.abs(eff) > robot.TORQUE_LIMITS + 1e-9):
             return None, "effort feed-forward beyond the torque limit"
         return MotorCommand(pos, vel, eff), None

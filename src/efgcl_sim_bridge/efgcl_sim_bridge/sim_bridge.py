@@ -1,39 +1,67 @@
 """ROS 2 node: the MuJoCo KLEIYN behind the driver topic contract (docs/driver_contract.md).
 
     ros2 run efgcl_sim_bridge sim_bridge --ros-args -p real_time_factor:=1.0
+    ros2 run efgcl_sim_bridge sim_bridge --ros-args -p lockstep:=true
 
-Publishes /joint_states and /imu/data (sensor-data QoS, publish_rate Hz),
-/clock and /sim/ground_truth; subscribes /joint_commands; serves /sim/reset.
-A real-robot driver that honours the same contract replaces it unchanged.
+Publishes joint_states and imu/data (sensor-data QoS, publish_rate Hz), /clock,
+sim/ground_truth and sim/com; subscribes joint_commands; serves sim/reset. All
+names are relative to the node's namespace except /clock. A real-robot driver
+that honours the same contract replaces it unchanged.
+
+Two ways to run the clock:
+- paced (default): physics follows the wall clock times real_time_factor (<= 0:
+  as fast as it goes); commands apply whenever they arrive, so a run depends on
+  the machine's timing, like a real robot.
+- lockstep: at every control tick (control_rate) the bridge publishes the
+  sensors and /clock, then waits until the command for that tick has arrived
+  (header stamp == the tick's time; commands stamped otherwise are ignored)
+  before it steps one control period. The command latency still applies, in
+  simulated time. A command missing after lockstep_deadline wall seconds is a
+  counted, logged miss (the last command is held). Sensors are published
+  reliable (a reliable publisher also serves best-effort subscribers), so no
+  tick is lost on the way. The first tick is published once a node that
+  publishes joint_commands subscribes to the sensors; after start and after each
+  reset the bridge waits for the first command without a deadline. Same
+  student, gap and seed: the same run, whatever the machine's load.
+
+Reality-gap parameters can be changed while running; they take effect at the
+next sim/reset (the model is rebuilt with them).
 """
 from __future__ import annotations
 
 import sys
 import time
+from dataclasses import fields
 
 import numpy as np
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
-from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rcl_interfaces.msg import SetParametersResult
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import Trigger
 
+from efgcl_interface import topics
+from efgcl_interface.timebase import fill_stamp, ns_to_seconds, period_ns, stamp_ns
 from kleiyn_description import robot
 
 from .command_gate import CommandGate
 from .simulator import RealityGap, Simulator
 
-COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
-
-
-def to_time(t: float) -> Time:
-    sec = int(t)
-    return Time(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+# bridge parameter name -> RealityGap field (parameters are the campaign's gap keys)
+GAP_PARAMETERS = {
+    "mass_scale": "mass_scale", "friction_scale": "friction_scale", "motor_strength": "motor_strength",
+    "command_latency": "command_latency_s", "joint_pos_noise": "joint_pos_noise",
+    "joint_vel_noise": "joint_vel_noise", "gyro_noise": "gyro_noise", "gyro_bias": "gyro_bias",
+    "accel_noise": "accel_noise", "link_mass_spread": "link_mass_spread", "payload_mass": "payload_mass",
+    "payload_offset": "payload_offset", "imu_tilt": "imu_tilt", "joint_friction_scale": "joint_friction_scale",
+}
+assert sorted(GAP_PARAMETERS.values()) == sorted(f.name for f in fields(RealityGap))
+LOCKSTEP_DEPTH = 100  # reliable publisher history in lockstep: a slow subscriber loses nothing
 
 
 def fill_joint_state(js: JointState, sim: Simulator, order, stamp) -> JointState:
@@ -46,10 +74,10 @@ def fill_joint_state(js: JointState, sim: Simulator, order, stamp) -> JointState
     return js
 
 
-def imu_message(sim: Simulator, stamp, frame: str) -> Imu:
+def imu_message(sim: Simulator, stamp, frame: str, imu: Imu = None) -> Imu:
     """REP 145: orientation of the IMU frame in the world (ENU), rates and specific force in the IMU frame."""
     quat, gyro, acc = sim.imu()
-    imu = Imu()
+    imu = imu or Imu()
     imu.header.stamp = stamp
     imu.header.frame_id = frame
     imu.orientation.w, imu.orientation.x, imu.orientation.y, imu.orientation.z = (float(v) for v in quat)
@@ -65,105 +93,220 @@ class SimBridge(Node):
         self.physics_rate = p("physics_rate", 1000.0).value
         self.publish_rate = p("publish_rate", 500.0).value
         self.real_time_factor = p("real_time_factor", 1.0).value  # <= 0: as fast as possible
+        self.lockstep = bool(p("lockstep", False).value)
+        self.control_rate = p("control_rate", 1.0 / robot.CONTROL_DT).value
+        self.lockstep_deadline = float(p("lockstep_deadline", 1.0).value)
         timeout = p("command_timeout", 0.1).value
         self.joint_names = list(p("joint_names", list(robot.JOINT_NAMES)).value)
         kp = list(p("kp", robot.KP.tolist()).value)
         kd = list(p("kd", robot.KD.tolist()).value)
-        damping_kd = p("damping_kd", 1.0).value
-        gap = RealityGap(
-            mass_scale=p("mass_scale", 1.0).value, friction_scale=p("friction_scale", 1.0).value,
-            motor_strength=p("motor_strength", 1.0).value, command_latency_s=p("command_latency", 0.0).value,
-            joint_pos_noise=p("joint_pos_noise", 0.0).value, joint_vel_noise=p("joint_vel_noise", 0.0).value,
-            gyro_noise=p("gyro_noise", 0.0).value, gyro_bias=tuple(p("gyro_bias", [0.0, 0.0, 0.0]).value),
-            accel_noise=p("accel_noise", 0.0).value,
-        )
+        self.damping_kd = p("damping_kd", 1.0).value
+        defaults = RealityGap()
+        for name, attr in GAP_PARAMETERS.items():
+            value = getattr(defaults, attr)
+            p(name, list(map(float, value)) if isinstance(value, tuple) else float(value))
         self.publish_clock = p("publish_clock", True).value
         self.frame_imu = p("imu_frame", "imu_link").value
-        seed = p("seed", 0).value
-        if sorted(self.joint_names) != sorted(robot.JOINT_NAMES) or len(kp) != 13 or len(kd) != 13:
-            raise ValueError("joint_names must be the robot's 13 joints and kp/kd 13 values each")
-        order = [self.joint_names.index(n) for n in robot.JOINT_NAMES]  # parameters in joint_names order
-        self.sim = Simulator(1.0 / self.physics_rate, gap, np.asarray(kp)[order], np.asarray(kd)[order], damping_kd, seed)
+        self.seed = int(p("seed", 0).value)
+        n = robot.NUM_JOINTS
+        if sorted(self.joint_names) != sorted(robot.JOINT_NAMES) or len(kp) != n or len(kd) != n:
+            raise ValueError(f"joint_names must be the robot's {n} joints and kp/kd {n} values each")
+        self.physics_ns = period_ns(self.physics_rate)
+        self.publish_ns = period_ns(self.publish_rate)
+        self.tick_ns = period_ns(self.control_rate)
+        if self.publish_ns % self.physics_ns or self.tick_ns % self.publish_ns:
+            raise ValueError(f"publish period {self.publish_ns} ns must be a multiple of the physics period "
+                             f"{self.physics_ns} ns and the control period {self.tick_ns} ns of the publish period")
+        self.steps_per_publish = self.publish_ns // self.physics_ns
+        self.publishes_per_tick = self.tick_ns // self.publish_ns
+        order = [self.joint_names.index(x) for x in robot.JOINT_NAMES]  # parameters in joint_names order
+        self.kp, self.kd = np.asarray(kp)[order], np.asarray(kd)[order]
         self.gate = CommandGate(timeout)
-        self.steps_per_publish = max(1, int(round(self.physics_rate / self.publish_rate)))
-        self.pub_js = self.create_publisher(JointState, "/joint_states", qos_profile_sensor_data)
-        self.pub_imu = self.create_publisher(Imu, "/imu/data", qos_profile_sensor_data)
-        self.pub_clock = self.create_publisher(Clock, "/clock", 10)
-        self.pub_gt = self.create_publisher(Odometry, "/sim/ground_truth", 10)
-        self.pub_com = self.create_publisher(PointStamped, "/sim/com", 10)  # whole-robot centre of mass
-        self.create_subscription(JointState, "/joint_commands", self.on_command, COMMAND_QOS)
-        self.create_service(Trigger, "/sim/reset", self.on_reset)
-        self.publish_order = np.array([robot.JOINT_NAMES.index(n) for n in self.joint_names])
+        self._build_sim()
+        if self.lockstep:
+            sensor_qos = other_qos = topics.qos_profile(topics.DEFAULT_QOS, depth=LOCKSTEP_DEPTH)
+        else:
+            sensor_qos, other_qos = topics.qos_profile(topics.SENSOR_QOS), topics.qos_profile(topics.DEFAULT_QOS)
+        self.pub_js = self.create_publisher(JointState, topics.JOINT_STATES, sensor_qos)
+        self.pub_imu = self.create_publisher(Imu, topics.IMU, sensor_qos)
+        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, other_qos)
+        self.pub_gt = self.create_publisher(Odometry, topics.GROUND_TRUTH, other_qos)
+        self.pub_com = self.create_publisher(PointStamped, topics.COM, other_qos)
+        self.create_subscription(JointState, topics.JOINT_COMMANDS, self.on_command,
+                                 topics.qos_profile(topics.COMMAND_QOS))
+        self.create_service(Trigger, topics.SIM_RESET, self.on_reset)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self.publish_order = np.array([robot.JOINT_NAMES.index(x) for x in self.joint_names])
+        # messages built once and refilled (no per-publish allocation of the message objects)
         self.js = JointState(name=self.joint_names)
+        self.imu = Imu()
+        self.gt = Odometry()
+        self.gt.header.frame_id = "world"
+        self.gt.child_frame_id = robot.BASE_LINK
+        self.com = PointStamped()
+        self.com.header.frame_id = "world"
+        self.clock = Clock()
+        # lockstep bookkeeping
+        self.tick_satisfied = False
+        self.await_first_command = True
+        self.misses = 0
+        self._last_reject_log = {}
         self.wall_start = time.monotonic()
         self.sim_start = self.sim.time
-        period = 0.0 if self.real_time_factor <= 0 else 1.0 / self.publish_rate
-        self.timer = self.create_timer(period, self.tick)
-        self._last_warn = {}
+        if not self.lockstep:
+            period = 0.0 if self.real_time_factor <= 0 else 1.0 / self.publish_rate
+            self.timer = self.create_timer(period, self.tick)
         self.get_logger().info(
             f"KLEIYN sim bridge: physics {self.physics_rate:.0f} Hz, publish {self.publish_rate:.0f} Hz, "
-            f"real-time factor {self.real_time_factor}, command timeout {timeout} s, gap {gap}")
+            + (f"lockstep at {self.control_rate:.0f} Hz (deadline {self.lockstep_deadline} s wall)" if self.lockstep
+               else f"real-time factor {self.real_time_factor}")
+            + f", command timeout {timeout} s, gap {self.sim.gap}")
+
+    def _gap(self) -> RealityGap:
+        values = {}
+        for name, attr in GAP_PARAMETERS.items():
+            v = self.get_parameter(name).value
+            values[attr] = tuple(float(x) for x in v) if isinstance(v, (list, tuple, np.ndarray)) else float(v)
+        return RealityGap(**values)
+
+    def _build_sim(self) -> None:
+        self.sim = Simulator(ns_to_seconds(self.physics_ns), self._gap(), self.kp, self.kd, self.damping_kd, self.seed)
+
+    def on_set_parameters(self, params):
+        for prm in params:
+            if prm.name not in GAP_PARAMETERS:
+                return SetParametersResult(successful=False, reason=f"{prm.name} is read-only while running; "
+                                           "only the reality-gap parameters can change (at the next sim/reset)")
+            size = {"gyro_bias": 3, "payload_offset": 3, "imu_tilt": 2}.get(prm.name)
+            v = prm.value
+            if size is not None and (not isinstance(v, (list, tuple, np.ndarray)) or len(v) != size):
+                return SetParametersResult(successful=False, reason=f"{prm.name} needs {size} values")
+            if size is None and not isinstance(v, (int, float)):
+                return SetParametersResult(successful=False, reason=f"{prm.name} must be a number")
+        return SetParametersResult(successful=True)
 
     # ---------------------------------------------------------------- loop
     def tick(self) -> None:
+        """Paced mode: catch the simulation up with the wall clock, one publish period at a time."""
         if self.real_time_factor > 0:
             target = self.sim_start + (time.monotonic() - self.wall_start) * self.real_time_factor
-            chunks = int((target - self.sim.time) / (self.sim.physics_dt * self.steps_per_publish))
+            chunks = int((target - self.sim.time) / ns_to_seconds(self.publish_ns))
             chunks = min(chunks, 50)  # after a stall, catch up gradually
         else:
             chunks = 1
         # one state message per publish period of simulated time, also while catching up:
         # consumers on /clock see the same 500 Hz stream whatever the wall clock did
         for _ in range(chunks):
-            self.sim.step(self.steps_per_publish)
-            if self.gate.check_timeout(self.sim.time):
-                self.sim.set_damping()
-                self.get_logger().warn(f"no valid /joint_commands for {self.gate.timeout_s} s: damping")
-            self.publish_state()
+            self.advance_one_publish_period()
+
+    def advance_one_publish_period(self) -> None:
+        self.sim.step(self.steps_per_publish)
+        if self.gate.check_timeout(self.sim.time):
+            self.sim.set_damping()
+            self.get_logger().warn(f"no valid {topics.JOINT_COMMANDS} for {self.gate.timeout_s} s: damping")
+        self.publish_state()
+
+    def lockstep_cycle(self, executor) -> None:
+        """Lockstep: wait for the command of the current tick (or the deadline), then step one control period."""
+        self.tick_satisfied = False
+        tick = self.sim.time_ns
+        wall0 = time.monotonic()
+        while rclpy.ok() and not self.tick_satisfied:
+            executor.spin_once(timeout_sec=0.002)
+            if self.sim.time_ns != tick:  # a reset happened while waiting: start over from its first tick
+                return
+            now = time.monotonic()
+            if not self.await_first_command and now - wall0 > self.lockstep_deadline:
+                self.misses += 1
+                self.get_logger().warn(
+                    f"lockstep: no command for the tick at {ns_to_seconds(tick):.3f} s within "
+                    f"{self.lockstep_deadline} s (miss {self.misses}); holding the last command",
+                    throttle_duration_sec=1.0)
+                break
+        if not rclpy.ok():
+            return
+        self.await_first_command = False
+        for _ in range(self.publishes_per_tick):
+            self.advance_one_publish_period()
+
+    def controller_present(self) -> bool:
+        """A node that publishes joint_commands and subscribes to both sensor topics (the policy, not a recorder)."""
+        commanders = {(i.node_namespace, i.node_name) for i in self.get_publishers_info_by_topic(
+            self.resolve_topic_name(topics.JOINT_COMMANDS))}
+        for topic in (topics.JOINT_STATES, topics.IMU):
+            readers = {(i.node_namespace, i.node_name) for i in self.get_subscriptions_info_by_topic(
+                self.resolve_topic_name(topic))}
+            commanders &= readers
+        return bool(commanders)
+
+    def wait_for_controller(self, executor) -> None:
+        """Lockstep start: publish the first tick only once the policy can receive it."""
+        self.get_logger().info("lockstep: waiting for a node that publishes joint_commands and reads the sensors")
+        while rclpy.ok() and not self.controller_present():
+            executor.spin_once(timeout_sec=0.05)
 
     def publish_state(self) -> None:
-        stamp = to_time(self.sim.time)
-        self.pub_js.publish(fill_joint_state(self.js, self.sim, self.publish_order, stamp))
-        self.pub_imu.publish(imu_message(self.sim, stamp, self.frame_imu))
-        if self.publish_clock:
-            self.pub_clock.publish(Clock(clock=stamp))
+        """Sample the sensors into the pre-built messages, then publish them."""
+        stamp = fill_stamp(self.js.header.stamp, self.sim.time_ns)
+        fill_joint_state(self.js, self.sim, self.publish_order, stamp)
+        imu_message(self.sim, stamp, self.frame_imu, self.imu)
+        fill_stamp(self.clock.clock, self.sim.time_ns)
         pos, rot, lin, ang, com = self.sim.ground_truth()
-        gt = Odometry()
-        gt.header.stamp = stamp
-        gt.header.frame_id = "world"
-        gt.child_frame_id = robot.BASE_LINK
+        gt = self.gt
+        fill_stamp(gt.header.stamp, self.sim.time_ns)
         gt.pose.pose.position.x, gt.pose.pose.position.y, gt.pose.pose.position.z = (float(v) for v in pos)
         o = gt.pose.pose.orientation
         o.w, o.x, o.y, o.z = (float(v) for v in rot)
         gt.twist.twist.linear.x, gt.twist.twist.linear.y, gt.twist.twist.linear.z = (float(v) for v in lin)
         gt.twist.twist.angular.x, gt.twist.twist.angular.y, gt.twist.twist.angular.z = (float(v) for v in ang)
-        self.pub_gt.publish(gt)
-        c = PointStamped()
-        c.header.stamp = stamp
-        c.header.frame_id = "world"
-        c.point.x, c.point.y, c.point.z = (float(v) for v in com)
-        self.pub_com.publish(c)
+        fill_stamp(self.com.header.stamp, self.sim.time_ns)
+        self.com.point.x, self.com.point.y, self.com.point.z = (float(v) for v in com)
+        self.publish_messages()
+
+    def publish_messages(self) -> None:
+        self.pub_js.publish(self.js)
+        self.pub_imu.publish(self.imu)
+        if self.publish_clock:
+            self.pub_clock.publish(self.clock)
+        self.pub_gt.publish(self.gt)
+        self.pub_com.publish(self.com)
 
     # ------------------------------------------------------------ callbacks
     def on_command(self, msg: JointState) -> None:
         cmd, reason = self.gate.offer(self.sim.time, msg.name, msg.position, msg.velocity, msg.effort)
         if cmd is None:
+            # throttled per kind of reason (rclpy's throttle is per call site): every kind is reported,
+            # a bad stream cannot flood the log, and the reasons themselves are of bounded length
+            kind = "".join(c for c in reason[:24] if c.isalpha())
             now = time.monotonic()
-            kind = " ".join(reason.split()[:2])  # throttled per kind: a bad stream must not flood the log
-            if now - self._last_warn.get(kind, -1e9) > 1.0:
-                self.get_logger().error(f"rejected /joint_commands ({self.gate.rejected} so far): {reason}; "
+            if now - self._last_reject_log.get(kind, -1e9) > 1.0:
+                self._last_reject_log[kind] = now
+                self.get_logger().error(f"rejected {topics.JOINT_COMMANDS} ({self.gate.rejected} so far): {reason}; "
                                         "holding the last valid command")
-                self._last_warn[kind] = now
             return
+        if self.lockstep:
+            stamp = stamp_ns(msg.header.stamp)
+            if stamp != self.sim.time_ns or self.tick_satisfied:
+                self.get_logger().warn(
+                    f"lockstep: ignored a command stamped {ns_to_seconds(stamp):.3f} s while at the tick "
+                    f"{self.sim.time:.3f} s{' (already commanded)' if self.tick_satisfied else ''}",
+                    throttle_duration_sec=1.0)
+                return
+            self.tick_satisfied = True
         self.sim.command(cmd)
 
     def on_reset(self, request, response):
-        self.sim.reset()
+        self._build_sim()  # picks up changed reality-gap parameters
         self.gate.last_valid_time = None
+        self.gate.timed_out = False
         self.wall_start = time.monotonic()
         self.sim_start = self.sim.time
+        self.await_first_command = True
+        self.tick_satisfied = False
+        self.publish_state()
         response.success = True
-        response.message = "reset to the standing keyframe, motors damping"
+        response.message = f"reset to the standing keyframe, motors damping; gap {self.sim.gap}"
+        self.get_logger().info(response.message)
         return response
 
 
@@ -173,15 +316,33 @@ def main(argv=None) -> int:
         print("usage: ros2 run efgcl_sim_bridge sim_bridge [--ros-args -p NAME:=VALUE ...]\n\n" + __doc__)
         return 0
     rclpy.init(args=args)
-    node = SimBridge()
     try:
-        rclpy.spin(node)  # single-threaded executor (rclpy 7.1.6's multi-threaded one stalls under load)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        node = SimBridge()
+    except ValueError as exc:
+        print(f"sim_bridge: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    # single-threaded executor (rclpy 7.1.6's multi-threaded one stalls under load)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        if node.lockstep:
+            node.wait_for_controller(executor)
+            node.publish_state()  # the first tick's sensors
+            while rclpy.ok():
+                node.lockstep_cycle(executor)
+        else:
+            executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RCLError:
         if rclpy.ok():  # a real failure, not a callback racing the SIGINT/SIGTERM shutdown
             raise
     finally:
+        if node.lockstep:
+            print(f"sim_bridge: lockstep ended at {node.sim.time:.3f} s simulated, {node.misses} missed ticks",
+                  flush=True)
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

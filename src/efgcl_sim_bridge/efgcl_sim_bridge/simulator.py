@@ -3,9 +3,13 @@ configurable reality gap. No ROS here: ``sim_bridge.py`` is the thin shell.
 
 The motors run the driver's PD loop at the physics rate, in torque mode:
     tau = kp (q* - q) + kd (dq* - dq) + tau_ff, clipped at the torque limit.
-A damping command (no position targets) sets kp = 0. The gains are the
-driver's own (parameters), like on a real robot; the policy node checks that
-they equal the ones its artifact was trained with.
+A damping command (no position targets) sets kp = 0 and ignores any velocity
+target: damping is passive. The gains are the driver's own (parameters), like
+on a real robot; the policy node checks that they equal the ones its artifact
+was trained with.
+
+The clock is a count of physics steps, each a whole number of nanoseconds
+(``time_ns``): stamps built from it can only increase.
 """
 from __future__ import annotations
 
@@ -16,6 +20,7 @@ from typing import Optional, Sequence, Tuple
 import mujoco
 import numpy as np
 
+from efgcl_interface.timebase import ns_to_seconds, seconds_to_ns
 from kleiyn_description import robot
 
 
@@ -32,6 +37,11 @@ class RealityGap:
     gyro_noise: float = 0.0  # rad/s std
     gyro_bias: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # rad/s
     accel_noise: float = 0.0  # m/s^2 std
+    link_mass_spread: float = 0.0  # each link's mass scaled by its own uniform(1 - s, 1 + s), drawn from the seed
+    payload_mass: float = 0.0  # kg rigidly fixed to the front trunk (the base link), e.g. a battery or a camera
+    payload_offset: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # m, payload position in the base frame
+    imu_tilt: Tuple[float, float] = (0.0, 0.0)  # rad (roll, pitch): IMU mounting error, rotates all IMU readings
+    joint_friction_scale: float = 1.0  # scale of the joints' Coulomb friction (MJCF frictionloss)
 
 
 @dataclass
@@ -55,12 +65,31 @@ class Simulator:
         m.actuator_biasprm[:, :] = 0.0
         m.actuator_ctrllimited[:] = 0
         m.actuator_forcerange[:] *= gap.motor_strength
+        self.rng = np.random.default_rng(seed)
         m.body_mass[:] *= gap.mass_scale
         m.body_inertia[:] *= gap.mass_scale
+        if gap.link_mass_spread:
+            scale = self.rng.uniform(1.0 - gap.link_mass_spread, 1.0 + gap.link_mass_spread, m.nbody)
+            scale[0] = 1.0  # the world body
+            m.body_mass[:] *= scale
+            m.body_inertia[:] *= scale[:, None]
+        if gap.payload_mass:
+            self._add_payload(robot.BASE_LINK, gap.payload_mass, np.asarray(gap.payload_offset, dtype=np.float64))
         m.geom_friction[:, 0] *= gap.friction_scale
+        m.dof_frictionloss[:] *= gap.joint_friction_scale
         self.gap = gap
         self.data = mujoco.MjData(m)
-        self.rng = np.random.default_rng(seed)
+        # IMU mounting error: readings are in a frame rotated by roll, then pitch, from the base frame
+        r, pch = gap.imu_tilt
+        q_roll = np.array([np.cos(r / 2), np.sin(r / 2), 0.0, 0.0])
+        q_pitch = np.array([np.cos(pch / 2), 0.0, np.sin(pch / 2), 0.0])
+        self.imu_mount = np.zeros(4)
+        mujoco.mju_mulQuat(self.imu_mount, q_roll, q_pitch)
+        self.imu_mount_rot = np.zeros(9)
+        mujoco.mju_quat2Mat(self.imu_mount_rot, self.imu_mount)
+        self.imu_mount_rot = self.imu_mount_rot.reshape(3, 3)  # IMU axes in base coordinates (columns)
+        self.physics_dt_ns = seconds_to_ns(physics_dt)
+        self.step_count = 0
         self.kp = np.asarray(kp if kp is not None else robot.KP, dtype=np.float64)
         self.kd = np.asarray(kd if kd is not None else robot.KD, dtype=np.float64)
         self.damping_kd = damping_kd
@@ -77,9 +106,30 @@ class Simulator:
         self.last_torque = np.zeros(robot.NUM_JOINTS)
         self.reset()
 
+    def _add_payload(self, body_name: str, mass: float, offset: np.ndarray) -> None:
+        """A point mass rigidly added to a body: new mass, centre of mass and inertia (parallel axis)."""
+        m = self.model
+        b = m.body(body_name).id
+        m0, c0 = float(m.body_mass[b]), m.body_ipos[b].copy()
+        if not np.allclose(m.body_iquat[b], [1, 0, 0, 0]):
+            raise ValueError(f"payload on {body_name}: its inertia frame is rotated, which this model does not expect")
+        total = m0 + mass
+        c = (m0 * c0 + mass * offset) / total
+        inertia = np.diag(m.body_inertia[b].copy())
+        for mi, ci in ((m0, c0), (mass, offset)):
+            d = ci - c
+            inertia += mi * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+        m.body_mass[b], m.body_ipos[b] = total, c
+        m.body_inertia[b] = np.diag(inertia)  # off-diagonal terms of a small payload are neglected
+
+    @property
+    def time_ns(self) -> int:
+        """Simulated time since the last reset, integer nanoseconds."""
+        return self.step_count * self.physics_dt_ns
+
     @property
     def time(self) -> float:
-        return float(self.data.time)
+        return ns_to_seconds(self.time_ns)
 
     @property
     def physics_dt(self) -> float:
@@ -90,12 +140,13 @@ class Simulator:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("stand").id)
         self.data.ctrl[:] = 0.0
         mujoco.mj_forward(self.model, self.data)
+        self.step_count = 0
         self._pending.clear()
         self.active = MotorCommand(None, np.zeros(robot.NUM_JOINTS), np.zeros(robot.NUM_JOINTS))
 
     def command(self, cmd: MotorCommand) -> None:
         """A validated command; it reaches the motors after the configured latency."""
-        self._pending.append((self.time + self.gap.command_latency_s, cmd))
+        self._pending.append((self.time_ns + seconds_to_ns(self.gap.command_latency_s), cmd))
 
     def set_damping(self) -> None:
         self._pending.clear()
@@ -104,19 +155,20 @@ class Simulator:
     def step(self, n: int = 1) -> None:
         d = self.data
         for _ in range(n):
-            while self._pending and self._pending[0][0] <= self.time + 1e-12:
+            while self._pending and self._pending[0][0] <= self.time_ns:
                 self.active = self._pending.popleft()[1]
             q = d.qpos[self.qpos_idx]
             dq = d.qvel[self.dof_idx]
             c = self.active
-            if c.position is None:
-                tau = self.damping_kd * (c.velocity - dq)
+            if c.position is None:  # damping is passive: a velocity target cannot drive the joints
+                tau = -self.damping_kd * dq
             else:
                 tau = self.kp * (c.position - q) + self.kd * (c.velocity - dq) + c.effort
             tau = np.clip(tau, -self.torque_limit, self.torque_limit)
             d.ctrl[:] = tau  # actuators are in policy joint order
             self.last_torque = tau
             mujoco.mj_step(self.model, d)
+            self.step_count += 1
 
     # -------------------------------------------------------------- sensors
     def joint_state(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -131,12 +183,15 @@ class Simulator:
     def imu(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(orientation w-x-y-z of the IMU in the world frame, gyro rad/s, accelerometer m/s^2), IMU frame."""
         # from the current state (site_xmat would be one physics step old after mj_step)
+        site = np.zeros(4)
+        mujoco.mju_mulQuat(site, self.data.qpos[3:7], self.model.site_quat[self.imu_site])
         quat = np.zeros(4)
-        mujoco.mju_mulQuat(quat, self.data.qpos[3:7], self.model.site_quat[self.imu_site])
-        gyro = self.data.qvel[3:6].copy() + np.asarray(self.gap.gyro_bias)  # base frame == IMU frame
+        mujoco.mju_mulQuat(quat, site, self.imu_mount)
+        # base frame == IMU site frame; a mounting error rotates the readings into the tilted frame
+        gyro = self.imu_mount_rot.T @ self.data.qvel[3:6] + np.asarray(self.gap.gyro_bias)
         if self.gap.gyro_noise:
             gyro += self.rng.normal(0.0, self.gap.gyro_noise, 3)
-        acc = self.data.sensordata[self.s_acc:self.s_acc + 3].copy()  # from the last step's forward pass
+        acc = self.imu_mount_rot.T @ self.data.sensordata[self.s_acc:self.s_acc + 3]  # from the last step's forward pass
         if self.gap.accel_noise:
             acc += self.rng.normal(0.0, self.gap.accel_noise, 3)
         return quat, gyro, acc

@@ -19,7 +19,7 @@ from typing import Dict, Optional
 import numpy as np
 import torch
 
-from efgcl_policy_node.interface import ObservationHistory
+from efgcl_interface.policy import ObservationHistory
 
 from .env import Randomization
 from .evaluate import load_teacher, summarize

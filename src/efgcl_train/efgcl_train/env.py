@@ -15,7 +15,7 @@ each env's *first* episode is truncated at a random length and not counted.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from typing import Dict, List, Optional
 
 import mujoco
@@ -24,7 +24,8 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from efgcl_policy_node.interface import PolicyInterface, interface_for
+from efgcl_interface.policy import PolicyInterface, conventions, interface_for
+from efgcl_interface.success import AXES, ROTATION_SIGN, tilt
 from kleiyn_description import robot
 
 from . import rewards
@@ -84,8 +85,10 @@ class KleiynEnv:
             command_range=self.task.command_range, command_scale=self.task.command_scale,
             action_scale=cfg.action_scale, action_clip=cfg.action_clip, control_dt=self.control_dt,
             tau_lambda=self.task.tau_lambda, episode_length_s=self.task.episode_length_s,
-            privileged_names=self.task.privileged,
+            privileged_names=self.task.privileged, success=self.task.success_test().to_dict(),
+            conventions=conventions(self.task.command_meaning(), 1.0 / self.physics_dt, asdict(cfg.randomization)),
         )
+        self.success_test = self.task.success_test()
         self._index_model()
         self.batch = mujoco.batch.Batch(m, nsim=n, nthread=cfg.nthread)
         self.qpos = self.batch.bind("qpos")
@@ -115,7 +118,8 @@ class KleiynEnv:
         self.rot_pitch = np.zeros(n)
         self.rot_roll = np.zeros(n)
         self.dq_prev = np.zeros((n, self.num_actions))
-        self.target_queue = np.zeros((3, n, self.num_actions))  # for command latency
+        # command latency: the targets of the last max-latency + 1 control periods
+        self.target_queue = np.zeros((cfg.randomization.latency_steps[1] + 1, n, self.num_actions))
         self.latency = np.zeros(n, dtype=np.int64)
         self.gyro_bias = np.zeros((n, 3))
         self.episode_limit = np.full(n, self.max_episode_length)
@@ -301,9 +305,9 @@ class KleiynEnv:
         self.h_max_air = np.maximum(self.h_max_air, np.where(airborne, h_sub, -np.inf).max(axis=1))
         self.flight_time += airborne.sum(axis=1) * self.physics_dt
         gyro_sub = sd[:, :, self.s_gyro]
-        # flips: rotation accumulated from the base rate; backflip = nose up (-y), lateral = right side up (-x)
-        self.rot_pitch += -gyro_sub[:, :, 1].sum(axis=1) * self.physics_dt
-        self.rot_roll += -gyro_sub[:, :, 0].sum(axis=1) * self.physics_dt
+        # flips: rotation accumulated from the base rate, with the success test's axis and sign
+        self.rot_pitch += ROTATION_SIGN * gyro_sub[:, :, AXES["pitch"]].sum(axis=1) * self.physics_dt
+        self.rot_roll += ROTATION_SIGN * gyro_sub[:, :, AXES["roll"]].sum(axis=1) * self.physics_dt
         self._com_z = sd[:, -1, self.s_com[2]]
 
         q, dq = self.joint_state()
@@ -358,10 +362,8 @@ class KleiynEnv:
 
     def success(self, ids: np.ndarray) -> np.ndarray:
         """The paper's success test at episode end (plus the flight phase)."""
-        x = self.task_variable()[ids]
-        h = self.height()[ids]
-        ok = (np.abs(x - self.task_target()[ids]) < self.task.target_tol) & (np.abs(h) < self.task.landing_tol)
-        return ok & (self.flight_time[ids] >= self.task.min_flight_time)
+        return np.asarray(self.success_test.judge(self.task_target()[ids], self.task_variable()[ids], self.height()[ids],
+                                                  tilt(self.qpos[ids, 3:7]), self.flight_time[ids]), dtype=bool).reshape(-1)
 
     def pop_completed(self) -> Dict[str, np.ndarray]:
         """Stats of the counted episodes finished since the last call, concatenated."""

@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Tuple
 
+from efgcl_interface.success import SuccessTest
+
 from ..assist import AssistPattern
 
 
@@ -31,6 +33,19 @@ class TaskConfig:
     # initial joint offsets, uniform +-, rad (episodes must differ)
     init_joint_noise: float = 0.1
     extra: dict = field(default_factory=dict)
+
+    def success_test(self) -> SuccessTest:
+        """The success test this task is judged by, everywhere (carried by the exported student)."""
+        if self.target_variable == "jump_height":
+            return SuccessTest("jump_height", self.target_tol, self.landing_tol, min_flight_time=self.min_flight_time)
+        return SuccessTest("rotation", self.target_tol, self.landing_tol, min_flight_time=self.min_flight_time,
+                           rotation_axis=self.target_variable)
+
+    def command_meaning(self) -> str:
+        if self.target_variable == "jump_height":
+            return (f"{self.command_name}: the commanded apex rise (m) of the whole-robot CoM above its standing "
+                    f"height, trained on {self.command_range[0]:g}-{self.command_range[1]:g}")
+        return f"{self.command_name}: the commanded rotation (rad) about {self.target_variable}"
 
 
 def flip_task(name: str, axis: str, links: Tuple[str, ...], force_z: float) -> TaskConfig:

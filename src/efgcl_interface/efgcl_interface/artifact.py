@@ -15,7 +15,7 @@ from typing import Dict, Optional
 
 import torch
 
-from .interface import PolicyInterface
+from .policy import PolicyInterface
 
 METADATA_FILE = "metadata.json"
 TRAINING_FILE = "training.json"
@@ -71,8 +71,12 @@ def load_artifact(path: str, robot_description: Optional[Dict] = None) -> Policy
             # first control ticks are not the slow ones
             for _ in range(3):
                 out = module(torch.zeros(1, interface.obs_dim))
-    except Exception as exc:
-        raise ArtifactError(f"policy file {p} does not accept its declared input of {interface.obs_dim} values: {exc}") from None
+    except Exception as exc:  # TorchScript errors are long tracebacks: keep the line that says what is wrong
+        lines = [x.strip() for x in str(exc).splitlines() if x.strip()]
+        why = next((x for x in reversed(lines) if "Error" in x or "shape" in x), lines[-1] if lines else type(exc).__name__)
+        raise ArtifactError(f"policy file {p} does not accept its declared input of {interface.obs_dim} values "
+                            f"(history {interface.history_length} x {interface.obs_dim // interface.history_length}): "
+                            f"{why[:300]}") from None
     if tuple(out.shape) != (1, interface.num_joints):
         raise ArtifactError(f"policy file {p} outputs shape {tuple(out.shape)}, expected (1, {interface.num_joints})")
     training = json.loads(files[TRAINING_FILE]) if files[TRAINING_FILE] else {}

@@ -19,12 +19,13 @@ then clipped to the joint range. The PD loop (kp, kd) runs in the motor driver.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, dataclass, field
 from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: the success test and the observation/deployment conventions
 
 # (name, size, scale): the layout is data so the artifact can carry it.
 OBS_LAYOUT: Tuple[Tuple[str, int, float], ...] = (
@@ -80,6 +81,10 @@ class PolicyInterface:
     obs_layout: List[Tuple[str, int, float]] = field(default_factory=lambda: [list(x) for x in OBS_LAYOUT])
     history_length: int = 1
     privileged_names: List[str] = field(default_factory=list)
+    # the task's success test (efgcl_interface.success.SuccessTest as a dict)
+    success: Dict = field(default_factory=dict)
+    # what a runner needs besides the numbers above, so that the .pt file and the MJCF suffice (see conventions())
+    conventions: Dict = field(default_factory=dict)
     schema_version: int = SCHEMA_VERSION
 
     # --- serialisation -----------------------------------------------------
@@ -95,6 +100,7 @@ class PolicyInterface:
             obj = cls(**data)
         except TypeError as exc:
             raise ValueError(f"policy metadata is incomplete: {exc}") from None
+        obj.check_values()
         obj.command_range = tuple(obj.command_range)
         obj.obs_layout = [tuple(x) for x in obj.obs_layout]
         obj.check_sizes()
@@ -110,6 +116,11 @@ class PolicyInterface:
             raise ValueError("policy metadata must be a JSON object")
         return cls.from_dict(data)
 
+    def success_test(self):
+        from .success import SuccessTest
+
+        return SuccessTest.from_dict(self.success)
+
     # --- validation ----------------------------------------------------------
     @property
     def num_joints(self) -> int:
@@ -118,6 +129,56 @@ class PolicyInterface:
     @property
     def obs_dim(self) -> int:
         return sum(int(size) for _, size, _ in self.obs_layout) * int(self.history_length)
+
+    def check_values(self) -> None:
+        """Types and ranges of every field: a bad artifact is refused on load with one line, never
+        by a ZeroDivisionError or TypeError in the control loop."""
+        def number(name, value, positive=False, allow_zero=False):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"policy metadata: {name} must be a finite number, got {value!r}")
+            if positive and not (value > 0 or (allow_zero and value == 0)):
+                raise ValueError(f"policy metadata: {name} must be > 0, got {value!r}")
+
+        for name in ("robot", "task", "command_name"):
+            if not isinstance(getattr(self, name), str) or not getattr(self, name):
+                raise ValueError(f"policy metadata: {name} must be a non-empty string")
+        if not isinstance(self.joint_names, list) or not all(isinstance(x, str) for x in self.joint_names) \
+                or not self.joint_names:
+            raise ValueError("policy metadata: joint_names must be a list of joint names")
+        for name in ("default_pose", "kp", "kd", "torque_limits", "joint_lower", "joint_upper"):
+            values = getattr(self, name)
+            if not isinstance(values, (list, tuple)):
+                raise ValueError(f"policy metadata: {name} must be a list of numbers, got {type(values).__name__}")
+            for v in values:
+                number(name, v)
+        for name in ("action_scale", "action_clip", "control_dt", "tau_lambda", "episode_length_s"):
+            number(name, getattr(self, name), positive=True)
+        number("command_scale", self.command_scale)
+        r = self.command_range
+        if not isinstance(r, (list, tuple)) or len(r) != 2:
+            raise ValueError(f"policy metadata: command_range must be [low, high], got {r!r}")
+        for v in r:
+            number("command_range", v)
+        if r[0] > r[1]:
+            raise ValueError(f"policy metadata: command_range {list(r)} has low > high")
+        if isinstance(self.history_length, bool) or not isinstance(self.history_length, int) or self.history_length < 1:
+            raise ValueError(f"policy metadata: history_length must be an integer >= 1, got {self.history_length!r}")
+        if not isinstance(self.obs_layout, (list, tuple)) or not self.obs_layout:
+            raise ValueError("policy metadata: obs_layout must be a list of [name, size, scale]")
+        for entry in self.obs_layout:
+            if not isinstance(entry, (list, tuple)) or len(entry) != 3 or not isinstance(entry[0], str) \
+                    or isinstance(entry[1], bool) or not isinstance(entry[1], int) or entry[1] < 1:
+                raise ValueError(f"policy metadata: obs_layout entry {entry!r} is not [name, size >= 1, scale]")
+            number(f"obs_layout scale of {entry[0]}", entry[2])
+        if not isinstance(self.conventions, dict):
+            raise ValueError("policy metadata: conventions must be an object")
+        from .success import SuccessTest
+
+        SuccessTest.from_dict(self.success)  # raises with the reason
+        known = {name for name, _, _ in OBS_LAYOUT}
+        unknown = [e[0] for e in self.obs_layout if e[0] not in known]
+        if unknown:
+            raise ValueError(f"policy metadata: obs_layout has unknown terms {unknown}; this code builds {sorted(known)}")
 
     def check_sizes(self) -> None:
         n = self.num_joints
@@ -173,10 +234,37 @@ class PolicyInterface:
         return np.clip(target, np.asarray(self.joint_lower), np.asarray(self.joint_upper))
 
 
+def conventions(command_meaning: str, pd_rate_hz: float, nominal_randomization: Dict) -> Dict:
+    """The conventions an independent runner needs (they were read from source before schema 2)."""
+    return {
+        "joint_pos": "q - default_pose (rad), joints in joint_names order",
+        "joint_vel": "dq (rad/s) times its obs_layout scale",
+        "gravity": "unit vector of world -z (gravity direction) expressed in the base frame, R(q)^T (0, 0, -1), "
+                   "from the IMU orientation; REP 103 axes, quaternion w-x-y-z",
+        "ang_vel": "base angular rate from the IMU gyro (rad/s, base frame) times its obs_layout scale",
+        "command": f"{command_meaning}; times command_scale",
+        "tau": "tau(t) = (t/tau_lambda)^3 / (1 + (t/tau_lambda)^3), t in s since the policy started "
+               "(the first RUNNING tick has t = 0); 0 for t <= 0",
+        "history": "the last history_length observations concatenated oldest first; at the start every slot "
+                   "holds the first observation",
+        "action": "q* = clip(default_pose + action_scale * clip(a, -action_clip, action_clip), joint_lower, joint_upper)",
+        "pd_law": "tau = kp (q* - q) + kd (0 - dq), clipped at torque_limits, in the motor driver",
+        "pd_rate_hz": float(pd_rate_hz),
+        "control_rate_hz": None,  # filled from control_dt by interface_for
+        "start": "stand at default_pose (interpolated from the measured pose over 2 s, then held >= 1 s), "
+                 "then run the policy from t = 0 at a control tick; after episode_length_s hold default_pose",
+        "nominal_evaluation": nominal_randomization,
+    }
+
+
 def interface_for(robot_description: Dict, task: str, command_name: str, command_range: Sequence[float],
                   command_scale: float, action_scale: float, action_clip: float, control_dt: float,
-                  tau_lambda: float, episode_length_s: float, privileged_names: Sequence[str] = ()) -> PolicyInterface:
+                  tau_lambda: float, episode_length_s: float, privileged_names: Sequence[str] = (),
+                  success: Dict = None, conventions: Dict = None) -> PolicyInterface:
     """A PolicyInterface whose robot facts come from the robot description."""
+    conv = dict(conventions or {})
+    if "control_rate_hz" in conv:
+        conv["control_rate_hz"] = 1.0 / float(control_dt)
     return PolicyInterface(
         robot=robot_description["robot"], task=task,
         joint_names=list(robot_description["joint_names"]),
@@ -188,6 +276,7 @@ def interface_for(robot_description: Dict, task: str, command_name: str, command
         tau_lambda=float(tau_lambda), command_name=command_name,
         command_range=(float(command_range[0]), float(command_range[1])), command_scale=float(command_scale),
         episode_length_s=float(episode_length_s), privileged_names=list(privileged_names),
+        success=dict(success or {}), conventions=conv,
     )
 
 

@@ -1,0 +1,55 @@
+"""Topic and service names of the driver contract, and their QoS as plain data.
+
+Names are relative, so a node's namespace (``__ns:=/robot1``) moves the whole
+graph; ``/clock`` and ``/diagnostics`` stay global, as ROS tools expect them.
+QoS is data here (no rclpy import); ``qos_profile(spec)`` builds the rclpy
+profile where a node needs one.
+"""
+from __future__ import annotations
+
+from typing import Dict
+
+JOINT_STATES = "joint_states"  # sensor_msgs/JointState, driver -> policy
+IMU = "imu/data"  # sensor_msgs/Imu, driver -> policy
+JOINT_COMMANDS = "joint_commands"  # sensor_msgs/JointState, policy -> driver
+CLOCK = "/clock"  # rosgraph_msgs/Clock, simulator time
+GROUND_TRUTH = "sim/ground_truth"  # nav_msgs/Odometry, simulator only
+COM = "sim/com"  # geometry_msgs/PointStamped, simulator only: whole-robot centre of mass
+POLICY_STATE = "policy/state"  # std_msgs/String, latched
+DIAGNOSTICS = "/diagnostics"  # diagnostic_msgs/DiagnosticArray
+SIM_RESET = "sim/reset"  # std_srvs/Trigger
+POLICY_START = "policy/start"  # std_srvs/Trigger
+POLICY_RESET = "policy/reset"  # std_srvs/Trigger
+
+# what a recording of a run holds by default
+RECORDED = (JOINT_STATES, IMU, JOINT_COMMANDS, POLICY_STATE, DIAGNOSTICS, GROUND_TRUTH, COM, CLOCK)
+# sensor topics whose header stamps must strictly increase
+STAMPED_SENSORS = (JOINT_STATES, IMU, GROUND_TRUTH, COM)
+
+# QoS as data: reliability, durability, depth
+SENSOR_QOS: Dict = {"reliability": "best_effort", "durability": "volatile", "depth": 5}
+COMMAND_QOS: Dict = {"reliability": "reliable", "durability": "volatile", "depth": 1}
+STATE_QOS: Dict = {"reliability": "reliable", "durability": "transient_local", "depth": 1}
+DEFAULT_QOS: Dict = {"reliability": "reliable", "durability": "volatile", "depth": 10}
+
+
+def qos_profile(spec: Dict, depth: int = None):
+    """The rclpy QoSProfile of a QoS spec above (``depth`` overrides the spec's)."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(
+        depth=int(depth if depth is not None else spec["depth"]),
+        reliability={"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}[spec["reliability"]],
+        durability={"volatile": DurabilityPolicy.VOLATILE,
+                    "transient_local": DurabilityPolicy.TRANSIENT_LOCAL}[spec["durability"]],
+    )
+
+
+def base_name(topic: str) -> str:
+    """A recorded topic without its namespace: '/robot1/joint_states' -> 'joint_states'."""
+    topic = topic.strip("/")
+    for name in sorted(RECORDED, key=len, reverse=True):
+        n = name.strip("/")
+        if topic == n or topic.endswith("/" + n):
+            return name
+    return topic
