@@ -198,13 +198,14 @@ def test_compare_report_on_the_shipped_recordings(tmp_path):
     from efgcl_policy_node.compare import compare
 
     root = Path(__file__).resolve().parents[1]
+    student = str(root / "policies" / "jump_student.pt")
     report = compare(str(root / "bags" / "jump_nominal.mcap"), str(root / "bags" / "jump_gap.mcap"),
-                     str(tmp_path / "report"), target=0.25)
+                     str(tmp_path / "report"), target=0.25, policy=student)
     assert report["verdict"].startswith("CONSISTENT")
     rmse = np.asarray(report["joint_rmse_rad"])
     assert rmse.shape == (13,) and np.all(np.isfinite(rmse)) and 0 < rmse.mean() < 0.1
     assert np.all(np.asarray(report["joint_max_error_rad"]) >= rmse)
-    for run in ("sim_jump", "real_jump"):
+    for run in ("sim_task", "real_task"):
         assert report[run]["success"] and abs(report[run]["apex_m"] - 0.25) < 0.1
     md = (tmp_path / "report" / "report.md").read_text()
     assert "FL_thigh_joint" in md and (tmp_path / "report" / "joints_imu_com.png").stat().st_size > 10000
@@ -212,3 +213,17 @@ def test_compare_report_on_the_shipped_recordings(tmp_path):
     same = compare(str(root / "bags" / "jump_nominal.mcap"), str(root / "bags" / "jump_nominal.mcap"),
                    str(tmp_path / "self"), target=0.25)
     assert max(same["joint_rmse_rad"]) == 0.0
+
+
+@pytest.mark.parametrize("task", ["backflip", "lateral_flip"])
+def test_compare_judges_flips_with_the_students_success_test(tmp_path, task):
+    from efgcl_policy_node.compare import compare
+
+    root = Path(__file__).resolve().parents[1]
+    report = compare(str(root / "bags" / f"{task}_nominal.mcap"), str(root / "bags" / f"{task}_gap.mcap"),
+                     str(tmp_path / "report"), policy=str(root / "policies" / f"{task}_student.pt"))
+    for run in ("sim_task", "real_task"):
+        m = report[run]
+        assert "rotation_rad" in m and m["axis"] == {"backflip": "pitch", "lateral_flip": "roll"}[task], m
+        assert m["success"] == (abs(m["rotation_rad"] - 2 * np.pi) < 0.3 and abs(m["landing_height_error_m"]) < 0.1
+                                and m["tilt_at_end_rad"] < 0.35), m

@@ -22,6 +22,8 @@ setup(
             "driver_conformance = efgcl_policy_node.conformance:main",
             "mcap_recorder = efgcl_policy_node.recorder:main",
             "mcap_replay = efgcl_policy_node.replay:main",
+            "mcap_repair = efgcl_policy_node.mcap_repair:main",
+            "campaign = efgcl_policy_node.campaign:main",
             "compare = efgcl_policy_node.compare:main",
             "demo = efgcl_policy_node.demo:main",
         ],

@@ -8,7 +8,10 @@ States (as in rl_sar / unitree deploy):
             the motion timing match training
   HOLD      the motion's episode length has passed: holds the default pose
   FAULT     damping, with the reason; stale/missing sensors (> 2 control
-            periods), NaN in observation or action, orientation beyond limits
+            periods), NaN in observation or action, orientation beyond limits.
+            Staleness is judged only when this node itself kept time: after a
+            tick that came later than the limit (the node stalled), the check
+            waits one tick for the sensors queued meanwhile.
 Every tick returns the command to publish: position targets, or damping.
 """
 from __future__ import annotations
@@ -92,6 +95,10 @@ class Controller:
         self.last_obs = None
         self.last_action = None
         self.transitions: List[str] = []
+        self._last_tick_time: Optional[float] = None
+        self.node_stalls = 0  # ticks whose stale check was deferred because this node itself had stalled
+        self.last_stall = 0.0
+        self._grace_until = -math.inf
 
     # ---------------------------------------------------------------- inputs
     def on_joint_state(self, names: Sequence[str], position, velocity, now: float) -> Optional[str]:
@@ -172,6 +179,17 @@ class Controller:
         if self.state == State.FAULT:
             return Command(State.FAULT, None)
         stale = self._stale(now)
+        limit = self.cfg.sensor_timeout_periods * self.period
+        if self._last_tick_time is not None and now - self._last_tick_time > limit:
+            # this node itself did not run for longer than the limit (a stalled process: its DDS threads did
+            # not read the sensors either): judge the driver only once a control period has passed since it
+            # resumed, when the data queued meanwhile is in
+            self.node_stalls += 1
+            self.last_stall = now - self._last_tick_time
+            self._grace_until = now + self.period
+        self._last_tick_time = now
+        if stale is not None and now < self._grace_until:
+            return Command(self.state, None if self.state == State.PASSIVE else self.last_target)
         if self.state == State.PASSIVE:
             if stale is None and self.gains_verified:
                 self._enter(State.STAND_UP, now, "sensors fresh, gains verified")

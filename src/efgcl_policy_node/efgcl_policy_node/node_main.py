@@ -27,6 +27,7 @@ def run_node(name: str, usage: str, factory: Callable, argv: Optional[Sequence[s
         print(f"{name}: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    code = 0
     try:
         # single-threaded executor: rclpy 7.1.6's multi-threaded one stalls under load
         if until is None:
@@ -36,6 +37,8 @@ def run_node(name: str, usage: str, factory: Callable, argv: Optional[Sequence[s
                 rclpy.spin_once(node, timeout_sec=0.01)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
+    except SystemExit as exc:  # a node that ends itself (e.g. the recorder on a full disk) with its code
+        code = exc.code if isinstance(exc.code, int) else 1
     except RCLError:
         if rclpy.ok():
             raise
@@ -44,4 +47,4 @@ def run_node(name: str, usage: str, factory: Callable, argv: Optional[Sequence[s
             on_exit(node)
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return code or getattr(node, "exit_code", 0)

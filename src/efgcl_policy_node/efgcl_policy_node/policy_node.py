@@ -38,6 +38,9 @@ from efgcl_interface import topics
 from efgcl_interface.timebase import fill_stamp, ns_to_seconds, seconds_to_ns, stamp_ns
 
 
+CLOCK_OUTLIERS_ADOPTED = 50  # consecutive sensor pairs on a jumped driver clock before it is taken as the clock
+
+
 class PolicyNode(Node):
     def __init__(self):
         super().__init__("policy_node")
@@ -84,6 +87,7 @@ class PolicyNode(Node):
         self._last_tick_stamp = None  # ns
         self._last_tick_wall = None
         self._latest_pair = None  # tick_on_sensors: the newest complete (joint state, IMU, stamp)
+        self._clock_outliers = 0
         self._expect_clock_restart = False
         self._pending = {"js": {}, "imu": {}}  # sensor messages by stamp (ns) awaiting their pair
         self._next_tick_index = None
@@ -155,9 +159,18 @@ class PolicyNode(Node):
             if k < self._next_tick_index:
                 return
             jump = stamp - self._last_tick_stamp
-            if jump > self.max_clock_step_ns and c.state not in (State.PASSIVE, State.FAULT):
-                c.fault(c.t_state, f"driver clock jumped forward by {jump * 1e-9:.3f} s (sensors missing for longer "
-                                   f"than {self.max_clock_step_ns * 1e-9:.3f} s of driver time)")
+            if jump > self.max_clock_step_ns and c.state != State.PASSIVE \
+                    and self._clock_outliers < CLOCK_OUTLIERS_ADOPTED:
+                # a driver fault; an outlier does not become the node's clock, so the ticks that follow on
+                # the driver's normal clock keep commanding damping (a clock that stays there is adopted)
+                if c.state != State.FAULT:
+                    c.fault(c.t_state, f"driver clock jumped forward by {jump * 1e-9:.3f} s (sensors missing for "
+                                       f"longer than {self.max_clock_step_ns * 1e-9:.3f} s of driver time)")
+                self._clock_outliers += 1
+                self._last_tick_wall = time.monotonic()
+                self.on_tick()
+                return
+        self._clock_outliers = 0
         self._tick_on(js, imu, stamp)
 
     def _tick_on(self, js, imu, stamp: int) -> None:
@@ -299,7 +312,12 @@ class PolicyNode(Node):
 
     def on_tick(self) -> None:
         t_tick, wall0 = self.now(), time.perf_counter()
+        stalls = self.controller.node_stalls
         cmd = self.controller.tick(t_tick)
+        if self.controller.node_stalls != stalls:
+            self.get_logger().warn(f"this node did not run for {self.controller.last_stall:.3f} s: the stale-sensor "
+                                   "check waits one tick for the sensors queued meanwhile",
+                                   throttle_duration_sec=1.0)
         msg = JointState()
         msg.header.stamp = self.stamp()  # in tick_on_sensors mode: the sensor time it was computed from
         msg.name = self.names

@@ -6,12 +6,17 @@ Raw subscriptions hand over the CDR bytes, which are written unchanged (no
 deserialise/serialise round trip), in zstd-compressed chunks, with full
 ``ros2msg`` schemas and each channel's ``offered_qos_profiles``, so
 ``ros2 bag info/play`` and Foxglove open the file. SIGINT/SIGTERM finish the
-file (summary and index); after a SIGKILL every completed chunk stays readable.
+file (summary and index). The header is on disk as soon as recording starts
+and the open chunk is written out every `flush_period` s (default 1 s), so a
+SIGKILL loses at most that last second; `mcap_repair FILE` turns what is left
+into a complete file. A write error (full disk) ends the recorder with one
+line and exit code 2, the file written so far left repairable.
 Topics that appear later are picked up while recording.
 """
 from __future__ import annotations
 
 import importlib
+import sys
 import time
 from pathlib import Path
 from typing import Dict
@@ -20,11 +25,12 @@ from mcap.writer import CompressionType, Writer
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from efgcl_interface import topics
+
 from .node_main import run_node
 from .mcap_io import qos_metadata, ros2msg_schema
 
-DEFAULT_TOPICS = ["/joint_states", "/imu/data", "/joint_commands", "/policy/state", "/diagnostics",
-                  "/sim/ground_truth", "/sim/com"]
+DEFAULT_TOPICS = list(topics.RECORDED)  # relative names resolve in the recorder's namespace
 
 
 def message_class(type_name: str):
@@ -35,7 +41,7 @@ def message_class(type_name: str):
 class McapRecorder(Node):
     def __init__(self):
         super().__init__("mcap_recorder")
-        self.topics = list(self.declare_parameter("topics", DEFAULT_TOPICS).value)
+        self.topics = [self.resolve_topic_name(t) for t in self.declare_parameter("topics", DEFAULT_TOPICS).value]
         out = self.declare_parameter("output", f"bags/run_{time.strftime('%Y%m%d_%H%M%S')}.mcap").value
         chunk = int(self.declare_parameter("chunk_size", 256 * 1024).value)
         self.path = Path(out)
@@ -43,6 +49,9 @@ class McapRecorder(Node):
         self.stream = open(self.path, "wb")
         self.writer = Writer(self.stream, chunk_size=chunk, compression=CompressionType.ZSTD)
         self.writer.start(profile="ros2", library="efgcl_policy_node mcap_recorder")
+        self.writer.flush()  # the header reaches the disk now: a recorder killed at once leaves a valid start
+        self.exit_code = 0
+        self.create_timer(float(self.declare_parameter("flush_period", 1.0).value), self.flush)
         self.schemas: Dict[str, int] = {}
         self.channels: Dict[str, int] = {}
         self.counts: Dict[str, int] = {}
@@ -86,15 +95,44 @@ class McapRecorder(Node):
         if self.finished:
             return
         now = self.get_clock().now().nanoseconds
-        self.writer.add_message(self.channels[topic], log_time=now, data=data, publish_time=now,
-                                sequence=self.counts[topic])
+        try:
+            self.writer.add_message(self.channels[topic], log_time=now, data=data, publish_time=now,
+                                    sequence=self.counts[topic])
+        except OSError as exc:
+            self.fail(exc)
+            return
         self.counts[topic] += 1
+
+    def flush(self) -> None:
+        if not self.finished:
+            try:
+                self.writer.flush()
+            except OSError as exc:
+                self.fail(exc)
+
+    def fail(self, exc: OSError) -> None:
+        """A write failed (full disk, device gone): stop recording, say so once, exit 2."""
+        self.finished = True
+        self.exit_code = 2
+        print(f"mcap_recorder: cannot write {self.path}: {exc.strerror or exc}; recording stopped "
+              f"(what reached the disk can be recovered: mcap_repair {self.path})", file=sys.stderr, flush=True)
+        try:
+            self.stream.close()
+        except OSError:
+            pass
+        raise SystemExit(2)
 
     def finish(self) -> None:
         if not self.finished:
             self.finished = True
-            self.writer.finish()
-            self.stream.close()
+            try:
+                self.writer.finish()
+                self.stream.close()
+            except OSError as exc:
+                self.exit_code = 2
+                print(f"mcap_recorder: cannot finish {self.path}: {exc.strerror or exc} "
+                      f"(mcap_repair {self.path} recovers the complete chunks)", file=sys.stderr, flush=True)
+                return
             summary = ", ".join(f"{t}: {n}" for t, n in self.counts.items())
             print(f"mcap_recorder: wrote {self.path} ({summary})", flush=True)
 

@@ -1,0 +1,94 @@
+"""Repair an MCAP file whose writer died (SIGKILL, power loss, full disk): like the
+MCAP CLI's `recover` or `ros2 bag reindex`.
+
+    ros2 run efgcl_policy_node mcap_repair bags/run.mcap [bags/run.repaired.mcap]
+
+Reads the file front to back without seeking (a killed recorder leaves no
+footer, summary or index), keeps every intact record (schemas, channels,
+metadata, and the messages of every complete chunk) and writes a complete
+file with summary and indexes that any reader opens. Exit 0 when messages
+were recovered, 2 when the input holds none or cannot be read at all.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Dict, Tuple
+
+
+def repair(src: str, dst: str) -> Tuple[int, Dict[str, int], str]:
+    """(messages written, messages per topic, why the read stopped)."""
+    from mcap.records import Channel, Header, Message, Metadata, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap.writer import CompressionType, Writer
+
+    schemas: Dict[int, Schema] = {}
+    channels: Dict[int, Channel] = {}
+    messages = []
+    metadata = []
+    profile, library = "", "efgcl_policy_node mcap_repair"
+    stopped = "end of file"
+    with open(src, "rb") as f:
+        try:
+            for record in StreamReader(f, emit_chunks=False).records:
+                if isinstance(record, Header):
+                    profile = record.profile
+                elif isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                elif isinstance(record, Message):
+                    messages.append(record)
+                elif isinstance(record, Metadata):
+                    metadata.append(record)
+        except Exception as exc:  # the torn end of the file: everything before it is kept
+            stopped = f"{type(exc).__name__} at byte {f.tell()} (a torn chunk or record)"
+    if not messages:
+        raise ValueError(f"{src}: no intact messages ({stopped})")
+    with open(dst, "wb") as out:
+        writer = Writer(out, compression=CompressionType.ZSTD)
+        writer.start(profile=profile, library=library)
+        schema_ids = {sid: writer.register_schema(s.name, s.encoding, s.data) for sid, s in schemas.items()}
+        channel_ids = {}
+        for cid, c in channels.items():
+            channel_ids[cid] = writer.register_channel(c.topic, c.message_encoding, schema_ids.get(c.schema_id, 0),
+                                                       metadata=c.metadata)
+        counts: Dict[str, int] = {}
+        for m in sorted(messages, key=lambda m: m.log_time):
+            if m.channel_id not in channel_ids:
+                continue
+            writer.add_message(channel_ids[m.channel_id], m.log_time, m.data, m.publish_time, m.sequence)
+            topic = channels[m.channel_id].topic
+            counts[topic] = counts.get(topic, 0) + 1
+        for md in metadata:
+            writer.add_metadata(md.name, md.metadata)
+        writer.finish()
+    return sum(counts.values()), counts, stopped
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="mcap_repair", description=__doc__.splitlines()[0])
+    parser.add_argument("input")
+    parser.add_argument("output", nargs="?", help="default: INPUT with .repaired.mcap")
+    args = parser.parse_args(argv)
+    src = Path(args.input)
+    dst = Path(args.output) if args.output else src.with_suffix(".repaired.mcap")
+    if not src.is_file():
+        print(f"mcap_repair: {src} does not exist", file=sys.stderr)
+        return 2
+    if dst.resolve() == src.resolve():
+        print("mcap_repair: the output must be another file than the input", file=sys.stderr)
+        return 2
+    try:
+        n, counts, stopped = repair(str(src), str(dst))
+    except (ValueError, OSError) as exc:
+        print(f"mcap_repair: {exc}", file=sys.stderr)
+        return 2
+    print(f"mcap_repair: wrote {dst}: {n} messages ({', '.join(f'{t}: {c}' for t, c in sorted(counts.items()))}); "
+          f"read stopped at {stopped}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

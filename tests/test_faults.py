@@ -1,0 +1,267 @@
+"""The fault catalogue (docs/faults.md): each defect found through real topics, kept fixed.
+
+Every test drives the real executables as separate processes over DDS on loopback;
+the test side plays the driver, the sensor publisher or the operator.
+"""
+import json
+import signal
+import subprocess
+import time
+import zipfile
+
+import numpy as np
+import pytest
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rosbags.highlevel import AnyReader
+from sensor_msgs.msg import Imu, JointState
+
+from efgcl_interface.timebase import NS_PER_S, fill_stamp
+from kleiyn_description import robot
+from ros_harness import Proc, RosTestNode, executable, next_domain
+from test_ros_nodes import FakeDriver, _until_state, start_policy, untrained_artifact  # noqa: F401 (fixture)
+
+
+@pytest.fixture
+def procs():
+    started = []
+    yield started
+    for p in started:
+        p.stop()
+
+
+class StampedDriver(FakeDriver):
+    """A fake driver whose sensors carry a driver clock (500 Hz), for sensor-synchronous nodes."""
+
+    def __init__(self, tn, kp=None):
+        self.t_ns = 0
+        super().__init__(tn, kp)
+
+    def publish(self):
+        self.t_ns += 2_000_000
+        js = JointState(name=list(robot.JOINT_NAMES), position=self.q.tolist(), velocity=[0.0] * 13,
+                        effort=[0.0] * 13)
+        fill_stamp(js.header.stamp, self.t_ns)
+        imu = Imu()
+        fill_stamp(imu.header.stamp, self.t_ns)
+        imu.orientation.w, imu.orientation.x, imu.orientation.y, imu.orientation.z = self.quat
+        imu.linear_acceleration.z = 9.81
+        if self.send_js:
+            self.pub_js.publish(js)
+        if self.send_imu:
+            self.pub_imu.publish(imu)
+
+
+@pytest.mark.parametrize("jump,expected", [(1000 * NS_PER_S, "driver clock jumped forward"),
+                                           (-NS_PER_S, "no control tick")])
+def test_fault_sensor_synchronous_node_faults_on_a_clock_jump(procs, tmp_path, untrained_artifact, jump, expected):
+    """Case 1: a far-future stamp, or a clock that steps back and stays behind, ends in FAULT with
+    the reason, never a silent READY without commands."""
+    domain = next_domain()
+    tn = RosTestNode(domain, "sim_bridge")
+    try:
+        driver = StampedDriver(tn)
+        node = start_policy(domain, tmp_path, untrained_artifact, tick_on_sensors=True)
+        procs.append(node)
+        _until_state(tn, driver, "READY")
+        if jump > 0:  # one pair from the far future, then the normal clock again
+            driver.t_ns += jump
+            tn.spin_for(0.01)
+            driver.t_ns -= jump
+        else:  # the clock goes back a second and carries on from there
+            driver.t_ns += jump
+        _until_state(tn, driver, "FAULT", 10.0)
+        tn.spin_until(lambda: expected in node.output(), 10.0, f"log line '{expected}'")
+        n = len(driver.commands)
+        if jump > 0:  # the node keeps ticking and commands damping
+            tn.spin_until(lambda: len(driver.commands) > n + 3, 10.0, "damping commands after the fault")
+            assert len(driver.commands[-1].position) == 0
+    finally:
+        tn.close()
+
+
+def test_fault_a_driver_with_12_gains_faults_the_node_which_stays_alive(procs, tmp_path, untrained_artifact):
+    """Case 2: a kp list of 12 values is a FAULT naming the problem, not an IndexError."""
+    domain = next_domain()
+    tn = RosTestNode(domain, "sim_bridge")
+    try:
+        driver = FakeDriver(tn, kp=robot.KP[:12])
+        node = start_policy(domain, tmp_path, untrained_artifact)
+        procs.append(node)
+        _until_state(tn, driver, "FAULT")
+        tn.spin_until(lambda: "13 joint_names but 12 kp" in node.output(), 10.0, "the reason")
+        tn.spin_for(0.5)
+        assert node.popen.poll() is None, "the policy node died"
+        assert "Traceback" not in node.output()
+    finally:
+        tn.close()
+
+
+def _bridge_and_operator(domain, tmp_path, procs):
+    bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {}, tmp_path)
+    procs.append(bridge)
+    tn = RosTestNode(domain)
+    states = []
+    tn.node.create_subscription(JointState, "/joint_states", states.append, qos_profile_sensor_data)
+    pub = tn.node.create_publisher(JointState, "/joint_commands", QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+    tn.spin_until(lambda: states and tn.node.count_subscribers("/joint_commands") > 0, 30, "the bridge")
+    return bridge, tn, states, pub
+
+
+def _q(msg):
+    return np.array([msg.position[list(msg.name).index(n)] for n in robot.JOINT_NAMES])
+
+
+def test_fault_velocity_targets_beyond_the_limit_and_active_damping_are_rejected(procs, tmp_path):
+    """Case 3: velocity 1e6 rad/s is rejected like a position outside the range; a damping command
+    (no positions) with a velocity target cannot drive the joints."""
+    bridge, tn, states, pub = _bridge_and_operator(next_domain(), tmp_path, procs)
+    try:
+        hold = JointState(name=list(robot.JOINT_NAMES), position=robot.DEFAULT_POSE.tolist())
+        t_end = time.monotonic() + 2.0
+        while time.monotonic() < t_end:  # hold the default pose
+            pub.publish(hold)
+            tn.spin_for(0.02)
+        q0 = _q(states[-1])
+        fast = JointState(name=list(robot.JOINT_NAMES), position=robot.DEFAULT_POSE.tolist(), velocity=[1e6] * 13)
+        push = JointState(name=list(robot.JOINT_NAMES), position=[], velocity=[20.0] * 13)
+        t_end = time.monotonic() + 0.5
+        while time.monotonic() < t_end:  # commands are keep-last-1: one at a time, a valid one between
+            for msg in (fast, hold, push, hold):
+                pub.publish(msg)
+                tn.spin_for(0.01)
+        swing = np.max(np.abs(_q(states[-1]) - q0))
+        assert swing < 0.2, f"joints moved {swing:.3f} rad under rejected commands"
+        tn.spin_until(lambda: "beyond its limit" in bridge.output() and "must not carry velocity" in bridge.output(),
+                      10, "both rejections in the bridge log")
+    finally:
+        tn.close()
+
+
+def test_fault_a_command_with_100000_names_gives_a_bounded_log_line(procs, tmp_path):
+    """Case 4: the reason is bounded (sizes are checked first), whatever the message holds."""
+    bridge, tn, states, pub = _bridge_and_operator(next_domain(), tmp_path, procs)
+    try:
+        huge = JointState(name=[f"j{i}" for i in range(100_000)], position=[0.0] * 100_000)
+        for _ in range(3):
+            pub.publish(huge)
+            tn.spin_for(0.1)
+        tn.spin_until(lambda: "100000 joint names" in bridge.output(), 20, "the rejection")
+        longest = max(len(line) for line in bridge.output().splitlines())
+        assert longest < 1000, f"a log line of {longest} characters"
+    finally:
+        tn.close()
+
+
+def _js(i):
+    m = JointState(name=list(robot.JOINT_NAMES), position=[0.001 * i] * 13, velocity=[0.0] * 13, effort=[0.0] * 13)
+    fill_stamp(m.header.stamp, i * 2_000_000)
+    return m
+
+
+def test_fault_sigkilled_recording_is_repaired_and_reads_everywhere(tmp_path):
+    """Case 5: the header is on disk at once, chunks are flushed every second, and mcap_repair recovers
+    >= 90 % of what was published before a SIGKILL into a file mcap's reader and rosbags open."""
+    from mcap.reader import make_reader
+
+    domain = next_domain()
+    early = tmp_path / "early.mcap"
+    rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(early)}, tmp_path)
+    tn = RosTestNode(domain)
+    try:
+        tn.spin_until(lambda: early.exists() and early.stat().st_size >= 8, 30, "the header on disk")
+        rec.stop(signal.SIGKILL)
+        assert early.read_bytes()[:8] == b"\x89MCAP0\r\n"
+        bag = tmp_path / "killed.mcap"
+        rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
+        pub = tn.node.create_publisher(JointState, "/joint_states", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        tn.spin_until(lambda: tn.node.count_subscribers("/joint_states") > 0, 30, "the recorder")
+        published = 0
+        t_end = time.monotonic() + 3.0
+        while time.monotonic() < t_end:  # 3 s at about 500 Hz
+            pub.publish(_js(published))
+            published += 1
+            tn.executor.spin_once(timeout_sec=0.002)
+        tn.spin_for(1.5)  # one flush period: what was published is on disk now
+        rec.stop(signal.SIGKILL)
+    finally:
+        tn.close()
+    fixed = tmp_path / "fixed.mcap"
+    proc = subprocess.run([executable("efgcl_policy_node", "mcap_repair"), str(bag), str(fixed)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    with open(fixed, "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_summary() is not None and reader.get_summary().chunk_indexes
+        n_mcap = sum(1 for _ in reader.iter_messages(topics=["/joint_states"]))
+    with AnyReader([fixed]) as reader:
+        seq = [reader.deserialize(raw, c.msgtype).position[0] for c, _, raw in reader.messages()
+               if c.topic == "/joint_states"]
+    # DDS discovery may match the recorder's reader a moment after the publisher saw it: count from the
+    # first message the recorder received (what a SIGKILL loses is at the end)
+    first = int(round(seq[0] / 0.001))
+    assert first < published / 2, f"the recorder only received from message {first} of {published}"
+    assert n_mcap == len(seq) >= 0.9 * (published - first), f"recovered {len(seq)} of {published - first}"
+    assert np.allclose(seq, 0.001 * (first + np.arange(len(seq))))  # in order and intact
+
+
+def test_fault_a_full_disk_is_one_line_and_exit_2(tmp_path):
+    """Case 6: writing to a full device ends with one clear line and exit code 2."""
+    proc = subprocess.run([executable("efgcl_policy_node", "mcap_recorder"), "--ros-args", "-p", "output:=/dev/full"],
+                          capture_output=True, text=True, timeout=60,
+                          env=dict(__import__("os").environ, ROS_DOMAIN_ID=str(next_domain())))
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stdout + proc.stderr
+    lines = [x for x in proc.stderr.splitlines() if x.strip()]
+    assert len(lines) == 1 and "No space left on device" in lines[0], proc.stderr
+
+
+def _edited(src, dst, edit):
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename.endswith("extra/metadata.json"):
+                data = json.dumps(edit(json.loads(data))).encode()
+            zout.writestr(item, data)
+
+
+@pytest.mark.parametrize("edit,message", [
+    (lambda m: {**m, "control_dt": 0}, "control_dt must be > 0"),
+    (lambda m: {**m, "command_range": 0.25}, "command_range must be [low, high]"),
+    (lambda m: {**m, "history_length": 3}, "does not accept its declared input"),
+    (lambda m: {**m, "action_scale": "big"}, "action_scale must be a finite number"),
+    (lambda m: {**m, "success": {"kind": "teleport"}}, "success test"),
+])
+def test_fault_bad_artifact_values_exit_2_in_one_line(tmp_path, untrained_artifact, edit, message):
+    """Case 7: metadata validated by type and range on load."""
+    bad = tmp_path / "bad.pt"
+    _edited(untrained_artifact, bad, edit)
+    proc = subprocess.run([executable("efgcl_policy_node", "policy_node"), "--ros-args", "-p", f"policy:={bad}"],
+                          capture_output=True, text=True, timeout=60,
+                          env=dict(__import__("os").environ, ROS_DOMAIN_ID=str(next_domain())))
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    out = [x for x in (proc.stdout + proc.stderr).splitlines() if x.strip() and "Warning" not in x and "warn" not in x]
+    assert any(message in x for x in out) and "Traceback" not in proc.stdout + proc.stderr, out
+    assert len([x for x in out if "policy_node:" in x]) == 1
+
+
+def test_fault_a_stall_of_the_node_is_not_taken_for_a_silent_driver(procs, tmp_path, untrained_artifact):
+    """Case 9: the node itself stops for 0.3 s (SIGSTOP) while the driver keeps publishing; after it resumes
+    it reads the queued sensors before judging staleness, so it does not fault."""
+    domain = next_domain()
+    tn = RosTestNode(domain, "sim_bridge")
+    try:
+        driver = FakeDriver(tn)
+        node = start_policy(domain, tmp_path, untrained_artifact)
+        procs.append(node)
+        _until_state(tn, driver, "READY")
+        for _ in range(3):
+            node.popen.send_signal(signal.SIGSTOP)
+            tn.spin_for(0.3)
+            node.popen.send_signal(signal.SIGCONT)
+            tn.spin_for(0.5)
+        assert "FAULT" not in driver.states, node.output()[-2000:]
+        n = len(driver.commands)
+        tn.spin_until(lambda: len(driver.commands) > n + 5, 10, "commands after the stalls")
+        assert len(driver.commands[-1].position) == 13
+    finally:
+        tn.close()

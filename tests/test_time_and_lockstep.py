@@ -1,0 +1,135 @@
+"""One time representation (integer nanoseconds) and the deterministic lockstep bridge."""
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time
+from rosbags.highlevel import AnyReader
+
+from efgcl_interface.timebase import (NS_PER_S, StampOrderError, check_increasing, fill_stamp, period_ns,
+                                      seconds_to_ns, split_ns, stamp_ns)
+from efgcl_sim_bridge.simulator import Simulator
+from ros_harness import Proc, RosTestNode, executable, next_domain
+
+ROOT = Path(__file__).resolve().parents[1]
+SENSOR_TOPICS = ("/joint_states", "/imu/data", "/sim/ground_truth", "/sim/com")
+
+
+def test_the_old_whole_second_carry_is_gone():
+    # the float conversion gave (2 s, 0 ns) here: one second back
+    assert split_ns(seconds_to_ns(2.9999999999998)) == (3, 0)
+    assert stamp_ns(fill_stamp(Time(), 5 * NS_PER_S - 1)) == 5 * NS_PER_S - 1
+    assert period_ns(1000.0) == 1_000_000 and period_ns(500.0) == 2_000_000
+    with pytest.raises(ValueError):
+        split_ns(-1)
+    with pytest.raises(StampOrderError, match="message 2"):
+        check_increasing([1, 2, 2, 3])
+
+
+def test_simulator_stamps_strictly_increase_over_a_million_physics_steps():
+    """Every step count from 0 to 10^6 (1000 s at 1 kHz, 1000 whole seconds), and the same span after a
+    long run (about 12 days), through the simulator's clock and the stamp conversion."""
+    sim = Simulator(physics_dt=0.001)
+    for offset in (0, 10**9):
+        stamps = np.empty(10**6 + 1, dtype=np.int64)
+        for i in range(10**6 + 1):
+            sim.step_count = offset + i
+            t = fill_stamp(Time(), sim.time_ns)
+            assert t.nanosec < NS_PER_S
+            stamps[i] = stamp_ns(t)
+        check_increasing(stamps, "simulator stamps")
+        assert np.all(np.diff(stamps) == 1_000_000)  # exactly one physics period apart, never a carry error
+    sim.reset()
+    seen = []
+    for _ in range(2100):  # real steps across two whole seconds
+        sim.step(1)
+        seen.append(stamp_ns(fill_stamp(Time(), sim.time_ns)))
+    check_increasing(seen)
+    assert seen[999] == NS_PER_S and seen[1999] == 2 * NS_PER_S
+
+
+def test_fault_long_bridge_run_has_strictly_increasing_stamps(tmp_path):
+    """Fault catalogue 8: a bridge run over many whole seconds, recorded and read back with rosbags."""
+    domain = next_domain()
+    bag = tmp_path / "long.mcap"
+    rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
+    tn = RosTestNode(domain)
+    try:
+        tn.spin_until(lambda: "mcap_recorder" in tn.node.get_node_names(), 30, "the recorder")
+        bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {"real_time_factor": 0.0}, tmp_path)
+        clock = []
+        from rosgraph_msgs.msg import Clock
+
+        tn.node.create_subscription(Clock, "/clock", lambda m: clock.append(stamp_ns(m.clock)), 10)
+        tn.spin_until(lambda: clock and clock[-1] > 13 * NS_PER_S, 120, "13 s of simulated time")
+        bridge.stop()
+    finally:
+        tn.close()
+        rec.stop()
+    stamps = {t: [] for t in SENSOR_TOPICS + ("/clock",)}
+    with AnyReader([bag]) as reader:
+        for conn, _, raw in reader.messages():
+            if conn.topic in stamps:
+                msg = reader.deserialize(raw, conn.msgtype)
+                s = msg.clock if conn.topic == "/clock" else msg.header.stamp
+                stamps[conn.topic].append(s.sec * NS_PER_S + s.nanosec)
+    for topic, values in stamps.items():
+        assert len(values) > 1000, f"{topic}: only {len(values)} messages recorded"
+        assert values[-1] - values[0] > 5 * NS_PER_S, f"{topic} spans less than 5 whole seconds"
+        check_increasing(values, topic)
+
+
+def test_analysis_refuses_a_recording_whose_stamps_go_back(tmp_path):
+    from mcap_ros2.writer import Writer
+
+    from efgcl_policy_node.mcap_io import ros2msg_schema
+
+    bad = tmp_path / "backwards.mcap"
+
+    with open(bad, "wb") as f:
+        w = Writer(f)
+        sid = w.register_msgdef("sensor_msgs/msg/JointState", ros2msg_schema("sensor_msgs/msg/JointState"))
+        for i, t in enumerate([0.998, 1.000, 0.002, 0.004]):  # the old driver's step back at a whole second
+            ns = seconds_to_ns(t)
+            msg = {"header": {"stamp": {"sec": ns // NS_PER_S, "nanosec": ns % NS_PER_S}, "frame_id": ""},
+                   "name": ["a"], "position": [0.0], "velocity": [0.0], "effort": [0.0]}
+            w.write_message("/joint_states", sid, msg, log_time=i * 2_000_000, publish_time=i * 2_000_000)
+        w.finish()
+    proc = subprocess.run([executable("efgcl_policy_node", "compare"), str(bad), str(bad), "--out", str(tmp_path / "r")],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert "do not strictly increase" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def _demo(tmp_path, name, task="jump", extra=()):
+    bag = tmp_path / f"{name}.mcap"
+    proc = subprocess.run([executable("efgcl_policy_node", "demo"), "--task", task, "--bag", str(bag),
+                           "--domain", str(next_domain()), *extra], capture_output=True, text=True, timeout=300)
+    return proc, bag
+
+
+def _commands(bag):
+    out = []
+    with AnyReader([bag]) as reader:
+        for conn, _, raw in reader.messages():
+            if conn.topic == "/joint_commands":
+                m = reader.deserialize(raw, conn.msgtype)
+                out.append((m.header.stamp.sec * NS_PER_S + m.header.stamp.nanosec, tuple(m.position), tuple(m.velocity)))
+    return out
+
+
+@pytest.mark.slow
+def test_two_lockstep_runs_with_the_same_gap_and_seed_command_the_same(tmp_path):
+    """Same student, gap (noise, latency, masses) and seed: identical /joint_commands, stamps included."""
+    runs = [_demo(tmp_path, f"run{i}", extra=["--gap"]) for i in range(2)]
+    for proc, _ in runs:
+        assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    a, b = (_commands(bag) for _, bag in runs)
+    assert len(a) > 200 and any(len(c[1]) for c in a)
+    # the recorder may start a tick later in one run: compare from the first command both runs hold
+    first = max(a[0][0], b[0][0])
+    a = [c for c in a if c[0] >= first]
+    b = [c for c in b if c[0] >= first]
+    n = min(len(a), len(b))
+    assert n > 200 and a[:n] == b[:n]
