@@ -1,8 +1,10 @@
-"""End to end: the committed Jump student jumps through the ROS 2 bridge.
+"""End to end: the committed students perform through the ROS 2 bridge.
 
 The demo executable starts sim_bridge, policy_node and mcap_recorder as
 separate processes (real DDS on loopback); the recording is then read back
-with rosbags, an independent reader, to check the jump from the ground truth.
+with rosbags, an independent reader, to check the motion from the ground truth.
+Lockstep (the default) for all three students; the paced (wall-clock) bridge
+keeps its own Jump run.
 """
 import json
 import subprocess
@@ -24,8 +26,8 @@ def jump_run(tmp_path_factory):
     bag = tmp_path_factory.mktemp("e2e") / "jump.mcap"
     proc = subprocess.run(
         [executable("efgcl_policy_node", "demo"), "--task", "jump", "--policy", str(STUDENT), "--command", str(TARGET),
-         "--bag", str(bag), "--domain", str(next_domain()),
-         # a stall of the loaded 2-core CI machine must not fault this end-to-end check:
+         "--bag", str(bag), "--domain", str(next_domain()), "--paced",
+         # a stall of the loaded 2-core CI machine must not fault the paced check:
          # the stale-sensor fault itself is tested in test_ros_nodes
          "--sensor-timeout-periods", "10"],
         capture_output=True, text=True, timeout=240,
@@ -33,7 +35,7 @@ def jump_run(tmp_path_factory):
     return proc, bag
 
 
-def test_jump_student_jumps_to_target_and_lands_upright(jump_run):
+def test_paced_jump_student_jumps_to_target_and_lands_upright(jump_run):
     proc, bag = jump_run
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     metrics = json.loads(bag.with_suffix(".json").read_text())
@@ -60,16 +62,50 @@ def test_recording_reads_back_with_rosbags(jump_run):
     assert rise > 0.1, "the recorded CoM never rose: no jump in the recording"
 
 
-# Backflip is not in this CI test: through the bridge its rotation was 6.10-6.22 rad in 4 runs but
-# 5.97 rad (0.31 short, just outside the paper's 0.3) once on a loaded CI run; see results/flips.md.
-@pytest.mark.parametrize("task", ["lateral_flip"])
-def test_flip_students_flip_through_the_bridge(tmp_path, task):
+@pytest.mark.parametrize("task", ["jump", "backflip", "lateral_flip"])
+def test_students_succeed_through_the_lockstep_bridge(tmp_path, task):
+    """Each student by its own success test, with strictly increasing stamps on every sensor topic and /clock."""
     bag = tmp_path / f"{task}.mcap"
     proc = subprocess.run(
-        [executable("efgcl_policy_node", "demo"), "--task", task, "--bag", str(bag), "--domain", str(next_domain()),
-         "--sensor-timeout-periods", "10"],  # the stale-sensor fault is tested in test_ros_nodes
-        capture_output=True, text=True, timeout=240,
+        [executable("efgcl_policy_node", "demo"), "--task", task, "--bag", str(bag), "--domain", str(next_domain())],
+        capture_output=True, text=True, timeout=300,
     )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     m = json.loads(bag.with_suffix(".json").read_text())
-    assert abs(m["rotation_rad"] - 2 * np.pi) < 0.3 and m["landed_upright"] and abs(m["landing_height_error_m"]) < 0.1, m
+    assert m["success"], m
+    if task == "jump":
+        assert abs(m["apex_m"] - TARGET) < 0.1, m
+    else:
+        assert abs(m["rotation_rad"] - 2 * np.pi) < 0.3 and m["landed_upright"], m
+    stamps = {}
+    with AnyReader([bag]) as reader:
+        for conn, _, raw in reader.messages():
+            if conn.topic in ("/joint_states", "/imu/data", "/sim/ground_truth", "/sim/com", "/clock"):
+                msg = reader.deserialize(raw, conn.msgtype)
+                st = msg.clock if conn.topic == "/clock" else msg.header.stamp
+                stamps.setdefault(conn.topic, []).append(st.sec * 10**9 + st.nanosec)
+    assert len(stamps) == 5
+    for topic, values in stamps.items():
+        assert np.all(np.diff(values) > 0), f"{topic} stamps go back"
+
+
+def test_campaign_runs_trials_through_the_nodes(tmp_path):
+    """Two short lockstep trials under gaps drawn from the default file: summary, report, plots."""
+    out = tmp_path / "campaign"
+    proc = subprocess.run(
+        [executable("efgcl_policy_node", "campaign"), "--task", "jump", "--trials", "2", "--gaps",
+         str(ROOT / "config" / "campaign" / "default.yaml"), "--seed", "3", "--out", str(out), "--record",
+         "--domain", str(next_domain())], capture_output=True, text=True, timeout=400)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["trials"] == 2 and len(summary["records"]) == 2
+    assert summary["success_rate"] == summary["successes"] / 2
+    lo, hi = summary["ci95"]
+    assert 0.0 <= lo <= summary["success_rate"] <= hi <= 1.0
+    gaps = [r["gap"] for r in summary["records"]]
+    assert gaps[0]["mass_scale"] != gaps[1]["mass_scale"] and 0.92 <= gaps[0]["mass_scale"] <= 1.08
+    for r in summary["records"]:
+        assert Path(r["bag"]).stat().st_size > 10000 and "apex_m" in r["metrics"], r
+    assert (out / "report.md").read_text().count("| yes |") + (out / "report.md").read_text().count("| no |") == 2
+    assert (out / "success_vs_gap.png").stat().st_size > 1000 and (out / "apex_m_distribution.png").exists()
+    assert proc.stdout.count("[campaign] trial") == 2

@@ -36,7 +36,7 @@ def test_sim_bridge_passes_the_driver_conformance_check(domain, procs, tmp_path)
     bridge_log = procs[0].output()
     for reason in ("unknown ['bogus_joint']", "position has 12 values", "position contains NaN",
                    "outside [-0.80, 0.80]", "velocity contains NaN or inf", "duplicates",
-                   "no valid /joint_commands for 0.1 s: damping"):
+                   "no valid joint_commands for 0.1 s: damping"):
         assert reason in bridge_log, f"bridge did not report: {reason}"
 
 

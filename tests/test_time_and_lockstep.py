@@ -62,7 +62,10 @@ def test_fault_long_bridge_run_has_strictly_increasing_stamps(tmp_path):
         from rosgraph_msgs.msg import Clock
 
         tn.node.create_subscription(Clock, "/clock", lambda m: clock.append(stamp_ns(m.clock)), 10)
-        tn.spin_until(lambda: clock and clock[-1] > 13 * NS_PER_S, 120, "13 s of simulated time")
+        tn.spin_until(lambda: all(tn.node.count_subscribers(t) > 0 for t in SENSOR_TOPICS) and clock, 60,
+                      "the recorder's subscriptions")
+        start = clock[-1]
+        tn.spin_until(lambda: clock[-1] > start + 13 * NS_PER_S, 120, "13 s of simulated time")
         bridge.stop()
     finally:
         tn.close()

@@ -41,13 +41,28 @@ class Run:
     gt_ang_vel: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # base frame
     states: List = field(default_factory=list)  # (t, state)
     run_start: Optional[float] = None  # policy start on the driver clock, from /diagnostics
+    run_start_last: Optional[float] = None  # the last one reported (a recording over several episodes)
 
     def state_time(self, state: str) -> Optional[float]:
         return next((t for t, s in self.states if s == state), None)
 
 
-def load_run(path: str) -> Run:
-    """Read a recording; refuses one whose sensor or /clock stamps do not strictly increase."""
+def _after_last_restart(rows, first_log_t=None, stamp_index=0, log_index=None):
+    """The rows after the driver clock last restarted (a stamp not above its predecessor), or, for
+    unstamped rows, those logged at or after ``first_log_t``."""
+    if log_index is not None:
+        return [r for r in rows if first_log_t is None or r[log_index] >= first_log_t]
+    cut = 0
+    for i in range(1, len(rows)):
+        if rows[i][stamp_index] <= rows[i - 1][stamp_index]:
+            cut = i
+    return rows[cut:]
+
+
+def load_run(path: str, after_restart: bool = False) -> Run:
+    """Read a recording; refuses one whose sensor or /clock stamps do not strictly increase.
+    ``after_restart``: a recording that spans a driver reset (a campaign trial) is read from the
+    driver's last clock restart on, and must strictly increase from there."""
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
@@ -82,13 +97,24 @@ def load_run(path: str) -> Run:
                 elif topic == topics.DIAGNOSTICS:
                     for status in msg.status:
                         for kv in status.values:
-                            if kv.key == "run_start_driver_time" and run.run_start is None:
-                                run.run_start = float(kv.value)
+                            if kv.key == "run_start_driver_time":
+                                if run.run_start is None:
+                                    run.run_start = float(kv.value)
+                                run.run_start_last = float(kv.value)
     except (McapError, EOFError, ValueError, OSError, AssertionError, KeyError) as exc:
         raise RecordingError(f"recording {p} is corrupt or truncated: {type(exc).__name__}: {exc}"
                              f" (a recording whose recorder was killed can be repaired: mcap_repair {p})") from None
     if not js:
         raise RecordingError(f"recording {p} has no {topics.JOINT_STATES}: not a driver-contract recording")
+    if after_restart:
+        js = _after_last_restart(js)
+        imu, com, gt = (_after_last_restart(rows) for rows in (imu, com, gt))
+        clock = [c for c in _after_last_restart([(c,) for c in clock])]
+        clock = [c[0] for c in clock]
+        first = js[0][4]
+        cmd = _after_last_restart(cmd, first, log_index=0)
+        run.states = _after_last_restart(run.states, first, log_index=0)
+        run.run_start = run.run_start_last
     for name, stamps in ((topics.JOINT_STATES, [x[0] for x in js]), (topics.IMU, [x[0] for x in imu]),
                          (topics.COM, [x[0] for x in com]), (topics.GROUND_TRUTH, [x[0] for x in gt]),
                          (topics.CLOCK, clock)):

@@ -147,7 +147,9 @@ class PolicyNode(Node):
         self._latest_pair = (js, imu, stamp)
         if self._last_tick_stamp is not None:
             if stamp <= self._last_tick_stamp and self._expect_clock_restart:
-                # after /policy/reset, the driver's reset restarts its clock: a fresh start from this pair
+                # after /policy/reset, the driver's reset restarts its clock: a fresh episode from this pair
+                # (whatever the node did on the old clock meanwhile is forgotten)
+                self._reset_state()
                 self._last_tick_stamp = self._next_tick_index = None
                 self._expect_clock_restart = False
                 self._tick_on(js, imu, stamp)
@@ -285,12 +287,17 @@ class PolicyNode(Node):
         if reason:
             self._warn("imu", f"ignored /imu/data: {reason}")
 
-    def on_reset(self, request, response):
-        """Back to PASSIVE (damping) with a fresh episode, forgetting the driver clock: between trials of a
-        campaign, after the driver was reset. The verified gains stay verified."""
+    def _reset_state(self) -> None:
         verified = self.controller.gains_verified
         self.controller = Controller(self.artifact, self.controller.cfg)
         self.controller.gains_verified = verified
+        self._last_state = None
+        self._last_tick = None
+
+    def on_reset(self, request, response):
+        """Back to PASSIVE (damping) with a fresh episode, forgetting the driver clock: between trials of a
+        campaign, after the driver was reset. The verified gains stay verified."""
+        self._reset_state()
         # tick_on_sensors: keep ticking on the old clock (damping) until the driver's reset restarts it
         self._expect_clock_restart = self._last_tick_stamp is not None
         self._run_start_driver_ns = None

@@ -24,8 +24,8 @@ Two ways to run the clock:
   reset the bridge waits for the first command without a deadline. Same
   student, gap and seed: the same run, whatever the machine's load.
 
-Reality-gap parameters can be changed while running; they take effect at the
-next sim/reset (the model is rebuilt with them).
+Reality-gap parameters and the noise seed can be changed while running; they
+take effect at the next sim/reset (the model is rebuilt with them).
 """
 from __future__ import annotations
 
@@ -166,20 +166,24 @@ class SimBridge(Node):
         values = {}
         for name, attr in GAP_PARAMETERS.items():
             v = self.get_parameter(name).value
-            values[attr] = tuple(float(x) for x in v) if isinstance(v, (list, tuple, np.ndarray)) else float(v)
+            values[attr] = tuple(float(x) for x in v) if hasattr(v, "__len__") else float(v)
         return RealityGap(**values)
 
     def _build_sim(self) -> None:
+        self.seed = int(self.get_parameter("seed").value)
         self.sim = Simulator(ns_to_seconds(self.physics_ns), self._gap(), self.kp, self.kd, self.damping_kd, self.seed)
 
     def on_set_parameters(self, params):
         for prm in params:
+            if prm.name == "seed" and isinstance(prm.value, int):
+                continue  # the noise seed of the next reset
             if prm.name not in GAP_PARAMETERS:
                 return SetParametersResult(successful=False, reason=f"{prm.name} is read-only while running; "
                                            "only the reality-gap parameters can change (at the next sim/reset)")
             size = {"gyro_bias": 3, "payload_offset": 3, "imu_tilt": 2}.get(prm.name)
             v = prm.value
-            if size is not None and (not isinstance(v, (list, tuple, np.ndarray)) or len(v) != size):
+            is_seq = hasattr(v, "__len__") and not isinstance(v, str)
+            if size is not None and (not is_seq or len(v) != size):
                 return SetParametersResult(successful=False, reason=f"{prm.name} needs {size} values")
             if size is None and not isinstance(v, (int, float)):
                 return SetParametersResult(successful=False, reason=f"{prm.name} must be a number")

@@ -1,0 +1,20 @@
+# The default transfer campaign: bridge gap parameters, each [low, high] (uniform per trial) or a value.
+# Inside the students' training randomisation (efgcl_train.distill.transfer_randomization: friction
+# 0.6-1.4, mass 0.9-1.1, motor strength 0.9-1.1, 0-1 control periods of latency, the same noise levels),
+# plus small amounts of the terms a real robot adds that training does not randomise
+# (per-link masses, a payload, IMU mounting tilt, joint friction).
+sim_bridge:
+  mass_scale: [0.92, 1.08]
+  friction_scale: [0.65, 1.3]
+  motor_strength: [0.9, 1.08]
+  command_latency: [0.0, 0.02]       # s, applied in simulated time (lockstep)
+  joint_pos_noise: 0.005             # rad std
+  joint_vel_noise: 0.1               # rad/s std
+  gyro_noise: 0.02                   # rad/s std
+  gyro_bias: [[-0.02, 0.02], [-0.02, 0.02], [-0.02, 0.02]]
+  accel_noise: 0.05
+  link_mass_spread: [0.0, 0.05]      # each link's mass x uniform(1 - s, 1 + s)
+  payload_mass: [0.0, 0.5]           # kg on the front trunk
+  payload_offset: [[-0.05, 0.05], [-0.03, 0.03], [0.0, 0.05]]
+  imu_tilt: [[-0.02, 0.02], [-0.02, 0.02]]   # rad roll, pitch
+  joint_friction_scale: [0.5, 2.0]

@@ -1,0 +1,306 @@
+"""Transfer campaign: many trials of a student through the real nodes, each under a reality gap
+drawn from ranges, judged by the student's own success test.
+
+    ros2 run efgcl_policy_node campaign --task backflip --trials 50 --gaps config/campaign/default.yaml \
+        --seed 0 --out results/campaign/backflip [--record] [--paced] [--min-success 0.9]
+
+The sim bridge and the policy node run once, as separate processes (lockstep by
+default, `--paced` for the wall clock); between trials the campaign sets the
+bridge's gap parameters, resets the policy node (/policy/reset) and then the
+bridge (/sim/reset), which rebuilds the model with the new gap. Each trial is
+recorded (contract topics plus /sim/ground_truth and /sim/com, so anyone can
+re-judge it) and judged from the recording as the demo judges it; `--record`
+keeps the recordings. FILE is YAML keyed by bridge parameter names:
+
+    sim_bridge: {mass_scale: [0.9, 1.1], command_latency: [0.0, 0.02], gyro_bias: [[-0.02, 0.02], [-0.02, 0.02], 0.0]}
+
+a [low, high] pair is drawn uniformly, a scalar is fixed, a list gives one entry per component.
+Writes DIR/summary.json (trials, successes, success_rate, ci95 (Wilson), records),
+DIR/report.md and PNGs; exits 1 when the success rate is below --min-success.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Dict, List
+
+import numpy as np
+
+from .demo import (GraphWatcher, bridge_args, policy_args, ros2_run, ros_env, stop, student_path)
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.96):
+    """95 % Wilson score interval of a success rate."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def load_gaps(path: str) -> Dict:
+    import yaml
+
+    from efgcl_sim_bridge.sim_bridge import GAP_PARAMETERS
+
+    data = yaml.safe_load(Path(path).read_text()) or {}
+    ranges = data.get("sim_bridge")
+    if not isinstance(ranges, dict):
+        raise ValueError(f"{path}: needs a 'sim_bridge:' mapping of bridge parameter -> value or [low, high]")
+    unknown = sorted(set(ranges) - set(GAP_PARAMETERS))
+    if unknown:
+        raise ValueError(f"{path}: unknown gap parameters {unknown}; valid: {sorted(GAP_PARAMETERS)}")
+    return ranges
+
+
+def _draw_one(spec, rng):
+    if isinstance(spec, (int, float)):
+        return float(spec)
+    if isinstance(spec, list) and len(spec) == 2 and all(isinstance(v, (int, float)) for v in spec):
+        lo, hi = float(spec[0]), float(spec[1])
+        if lo > hi:
+            raise ValueError(f"range {spec} has low > high")
+        return float(rng.uniform(lo, hi))
+    raise ValueError(f"gap value {spec!r} is neither a number nor [low, high]")
+
+
+def draw_gap(ranges: Dict, rng) -> Dict:
+    """One trial's bridge parameters from the ranges (vectors: one spec per component)."""
+    vector = {"gyro_bias": 3, "payload_offset": 3, "imu_tilt": 2}
+    out = {}
+    for name in sorted(ranges):
+        spec = ranges[name]
+        if name in vector:
+            if not isinstance(spec, list) or len(spec) != vector[name]:
+                raise ValueError(f"{name} needs {vector[name]} components, got {spec!r}")
+            out[name] = [_draw_one(s, rng) for s in spec]
+        else:
+            out[name] = _draw_one(spec, rng)
+    return out
+
+
+class Campaign:
+    def __init__(self, domain: int):
+        from rcl_interfaces.srv import SetParameters
+        from std_srvs.srv import Trigger
+
+        from efgcl_interface import topics
+
+        self.watcher = GraphWatcher(domain)
+        node = self.watcher.node
+        self.set_params = node.create_client(SetParameters, "/sim_bridge/set_parameters")
+        self.sim_reset = node.create_client(Trigger, "/" + topics.SIM_RESET)
+        self.policy_reset = node.create_client(Trigger, "/" + topics.POLICY_RESET)
+
+    def call(self, client, request, timeout=30.0):
+        if not self.watcher.spin_until(client.service_is_ready, timeout):
+            raise RuntimeError(f"service {client.srv_name} is not available")
+        future = client.call_async(request)
+        if not self.watcher.spin_until(future.done, timeout):
+            raise RuntimeError(f"service {client.srv_name} did not answer")
+        return future.result()
+
+    def set_gap(self, gap: Dict) -> None:
+        from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+        from rcl_interfaces.srv import SetParameters
+
+        req = SetParameters.Request()
+        for name, value in gap.items():
+            if isinstance(value, list):
+                v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=value)
+            elif isinstance(value, int):
+                v = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+            else:
+                v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
+            req.parameters.append(Parameter(name=name, value=v))
+        for r in self.call(self.set_params, req).results:
+            if not r.successful:
+                raise RuntimeError(f"the bridge refused the gap: {r.reason}")
+
+    def subscribers(self, topic: str) -> int:
+        return self.watcher.node.count_subscribers(topic)
+
+
+def run(args) -> int:
+    from std_srvs.srv import Trigger
+
+    from efgcl_interface.artifact import load_artifact
+
+    from .analysis import RecordingError, describe_metrics, load_run, motion_metrics
+
+    root = Path(os.environ.get("EFGCL_ROOT", Path.cwd()))
+    policy = Path(args.policy) if args.policy else student_path(root, args.task)
+    iface = load_artifact(str(policy)).interface
+    test = iface.success_test()
+    command = args.command if args.command is not None else sum(iface.command_range) / 2
+    ranges = load_gaps(args.gaps)
+    rng = np.random.default_rng(args.seed)
+    gaps = [draw_gap(ranges, rng) for _ in range(args.trials)]
+    out = Path(args.out)
+    (out / "bags").mkdir(parents=True, exist_ok=True)
+    logs = out / "logs"
+    logs.mkdir(exist_ok=True)
+    env = ros_env(args.domain)
+    params = root / "config" / "nodes"
+    lockstep = not args.paced
+    procs = {
+        "sim_bridge": ros2_run("efgcl_sim_bridge", "sim_bridge", bridge_args(params, [], lockstep), env,
+                               open(logs / "sim_bridge.log", "w")),
+        "policy_node": ros2_run("efgcl_policy_node", "policy_node",
+                                policy_args(params, policy, command, lockstep, test.kind == "rotation", 2.0), env,
+                                open(logs / "policy_node.log", "w")),
+    }
+    camp = Campaign(args.domain)
+    records: List[Dict] = []
+    t_start = time.monotonic()
+    try:
+        for i, gap in enumerate(gaps):
+            gap = dict(gap, seed=args.seed * 1000 + i)  # the sensor noise of each trial differs, reproducibly
+            camp.set_gap(gap)
+            bag = out / "bags" / f"trial_{i:03d}.mcap"
+            before = camp.subscribers("/sim/com")
+            rec = ros2_run("efgcl_policy_node", "mcap_recorder", ["--ros-args", "-p", f"output:={bag}"], env,
+                           open(logs / f"recorder_{i:03d}.log", "w"))
+            if not camp.watcher.spin_until(lambda: camp.subscribers("/sim/com") > before
+                                           and camp.subscribers("/diagnostics") > 0, 30.0):
+                raise RuntimeError("the trial's recorder did not subscribe")
+            camp.watcher.states.clear()
+            # the policy first: it then takes the bridge's restarted clock as a fresh start
+            camp.call(camp.policy_reset, Trigger.Request())
+            camp.call(camp.sim_reset, Trigger.Request())
+            camp.watcher.spin_until(lambda: "RUNNING" in camp.watcher.states
+                                    and camp.watcher.states[-1] in ("HOLD", "FAULT")
+                                    or (camp.watcher.states and camp.watcher.states[-1] == "FAULT"),
+                                    args.trial_timeout, list(procs.values()))
+            states = list(camp.watcher.states)
+            if camp.watcher.clock_ns is not None:  # half a second of the aftermath
+                end = camp.watcher.clock_ns + 500_000_000
+                camp.watcher.spin_until(lambda: camp.watcher.clock_ns >= end, 30.0)
+            rec.send_signal(signal.SIGINT)
+            rec.wait(30)
+            record = {"trial": i, "gap": gap, "states": list(dict.fromkeys(states))}
+            try:
+                if not states or states[-1] != "HOLD":
+                    raise RecordingError(f"the motion did not complete (states {record['states']})")
+                m = motion_metrics(load_run(str(bag), after_restart=True), test, command, iface.episode_length_s)
+                record.update(metrics=m, success=bool(m["success"]))
+                line = describe_metrics(m)
+            except RecordingError as exc:
+                record.update(metrics={"error": str(exc)}, success=False)
+                line = f"FAILURE: {exc}"
+            if args.record:
+                record["bag"] = str(bag)
+            else:
+                bag.unlink(missing_ok=True)
+            records.append(record)
+            done = sum(r["success"] for r in records)
+            print(f"[campaign] trial {i + 1}/{args.trials} ({time.monotonic() - t_start:.0f} s): {line} "
+                  f"| {done}/{len(records)} so far", flush=True)
+            if any(p.poll() is not None for p in procs.values()):
+                raise RuntimeError(f"a node exited; see {logs}")
+    finally:
+        camp.watcher.close()
+        stop(procs)
+    n, k = len(records), sum(r["success"] for r in records)
+    summary = {"task": args.task, "policy": str(policy), "command": command, "gaps": args.gaps, "gap_ranges": ranges,
+               "seed": args.seed, "mode": "lockstep" if lockstep else "paced", "trials": n, "successes": k,
+               "success_rate": k / n if n else 0.0, "ci95": list(wilson_interval(k, n)),
+               "success_test": test.describe(), "wall_s": round(time.monotonic() - t_start, 1), "records": records}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    report(summary, out)
+    print(f"[campaign] {args.task}: {k}/{n} = {summary['success_rate']:.1%} (95 % CI {summary['ci95'][0]:.1%}-"
+          f"{summary['ci95'][1]:.1%}); {out / 'summary.json'}")
+    return 0 if summary["success_rate"] >= args.min_success else 1
+
+
+def report(summary: Dict, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    recs = summary["records"]
+    ok = np.array([r["success"] for r in recs], dtype=bool)
+    varying = [k for k, v in summary["gap_ranges"].items() if not isinstance(v, (int, float))]
+    columns = []
+    for name in varying:
+        values = np.array([r["gap"][name] for r in recs], dtype=float)
+        columns += [(name if values.ndim == 1 else f"{name}[{j}]", values if values.ndim == 1 else values[:, j])
+                    for j in range(1 if values.ndim == 1 else values.shape[1])]
+    if columns:
+        cols = 3
+        rows = math.ceil(len(columns) / cols)
+        fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.6 * rows), squeeze=False)
+        jitter = np.random.default_rng(0).uniform(-0.08, 0.08, len(recs))
+        for ax, (name, values) in zip(axes.flat, columns):
+            ax.scatter(values, ok.astype(float) + jitter, c=np.where(ok, "C2", "C3"), s=12)
+            ax.set_yticks([0, 1], ["fail", "success"])
+            ax.set_title(name, fontsize=9)
+        for ax in list(axes.flat)[len(columns):]:
+            ax.axis("off")
+        fig.tight_layout()
+        fig.savefig(out / "success_vs_gap.png", dpi=70)
+        plt.close(fig)
+    key = "apex_m" if any("apex_m" in r["metrics"] for r in recs) else "rotation_rad"
+    values = [r["metrics"][key] for r in recs if key in r["metrics"]]
+    if values:
+        fig, ax = plt.subplots(figsize=(6, 3))
+        ax.hist(values, bins=20)
+        ax.axvline(summary["command"], color="k", lw=1, label="target")
+        ax.set_xlabel(key)
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(out / f"{key}_distribution.png", dpi=70)
+        plt.close(fig)
+    lo, hi = summary["ci95"]
+    lines = [f"# Transfer campaign: {summary['task']}", "",
+             f"**{summary['successes']}/{summary['trials']} = {summary['success_rate']:.1%}** "
+             f"(95 % Wilson interval {lo:.1%}-{hi:.1%}), {summary['mode']}, gaps from `{summary['gaps']}`, "
+             f"seed {summary['seed']}, {summary['wall_s']} s.", "",
+             f"Success test (from the student): {summary['success_test']}", "",
+             "| trial | success | " + key + " | landing error (m) | tilt (rad) | gap |", "|---|---|---|---|---|---|"]
+    for r in recs:
+        m = r["metrics"]
+        gap = ", ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={[round(x, 3) for x in v]}"
+                        for k, v in r["gap"].items() if k != "seed")
+        if "error" in m:
+            lines.append(f"| {r['trial']} | no | - | - | - | {gap} ({m['error']}) |")
+        else:
+            lines.append(f"| {r['trial']} | {'yes' if r['success'] else 'no'} | {m[key]:.3f} | "
+                         f"{m['landing_height_error_m']:+.3f} | {m['tilt_at_end_rad']:.2f} | {gap} |")
+    lines += ["", "![success against each gap parameter](success_vs_gap.png)", "",
+              f"![distribution]({key}_distribution.png)", ""]
+    (out / "report.md").write_text("\n".join(lines))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="campaign", description=__doc__.splitlines()[0])
+    parser.add_argument("--task", required=True, choices=("jump", "backflip", "lateral_flip"))
+    parser.add_argument("--trials", type=int, default=50)
+    parser.add_argument("--gaps", required=True, help="YAML of bridge gap parameters: value or [low, high]")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--policy", default=None)
+    parser.add_argument("--command", type=float, default=None)
+    parser.add_argument("--record", action="store_true", help="keep each trial's recording (DIR/bags/)")
+    parser.add_argument("--paced", action="store_true", help="bridge on the wall clock instead of lockstep")
+    parser.add_argument("--min-success", type=float, default=0.0)
+    parser.add_argument("--trial-timeout", type=float, default=120.0, help="wall s for one trial")
+    parser.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "18")))
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except (ValueError, RuntimeError, OSError) as exc:
+        print(f"campaign: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
