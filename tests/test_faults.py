@@ -18,15 +18,7 @@ from sensor_msgs.msg import Imu, JointState
 from efgcl_interface.timebase import NS_PER_S, fill_stamp
 from kleiyn_description import robot
 from ros_harness import Proc, RosTestNode, executable, next_domain
-from test_ros_nodes import FakeDriver, _until_state, start_policy, untrained_artifact  # noqa: F401 (fixture)
-
-
-@pytest.fixture
-def procs():
-    started = []
-    yield started
-    for p in started:
-        p.stop()
+from test_ros_nodes import FakeDriver, _until_state, procs, start_policy, untrained_artifact  # noqa: F401 (fixtures)
 
 
 class StampedDriver(FakeDriver):
