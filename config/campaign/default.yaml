@@ -18,3 +18,4 @@ sim_bridge:
   payload_offset: [[-0.05, 0.05], [-0.03, 0.03], [0.0, 0.05]]
   imu_tilt: [[-0.02, 0.02], [-0.02, 0.02]]   # rad roll, pitch
   joint_friction_scale: [0.5, 2.0]
+  initial_joint_offset: 0.05         # rad: the stand-up starts from a slightly different pose each trial

@@ -1,3 +1,4 @@
-# No reality gap: the nominal bridge (the campaign's >= 95 % no-gap check).
+# No reality gap: the nominal bridge. Only the starting pose differs between trials (joints up to
+# 0.05 rad off the keyframe, seeded), so that trials are not all the same deterministic run.
 sim_bridge:
-  mass_scale: 1.0
+  initial_joint_offset: 0.05

@@ -199,7 +199,10 @@ def motion_metrics(run: Run, test: SuccessTest, target: float, episode_length: f
     m = motion_window(run, episode_length)
     sel = (run.t_com >= m.t0) & (run.t_com <= m.t0 + episode_length)
     flight = ballistic_time(run.t_com[sel], run.com[sel, 2])
+    dt = np.diff(run.t_com[sel])
+    gaps = int(np.sum(dt > 1.5 * np.median(dt))) if len(dt) else 0  # lost ground-truth samples: say so
     out = {"target": target, "landing_height_error_m": m.h_end, "tilt_at_end_rad": m.tilt_end,
+           "ground_truth_gaps": gaps,
            "landed_upright": bool(m.tilt_end < test.upright_tilt), "ballistic_time_s": flight,
            "policy_start_driver_time_s": m.t0, "success_test": test.describe()}
     if test.kind == "jump_height":

@@ -180,9 +180,7 @@ def run(args) -> int:
                                     or (camp.watcher.states and camp.watcher.states[-1] == "FAULT"),
                                     args.trial_timeout, list(procs.values()))
             states = list(camp.watcher.states)
-            if camp.watcher.clock_ns is not None:  # half a second of the aftermath
-                end = camp.watcher.clock_ns + 500_000_000
-                camp.watcher.spin_until(lambda: camp.watcher.clock_ns >= end, 30.0)
+            camp.watcher.wait_sim_time(0.5, 30.0)  # half a second of the aftermath
             rec.send_signal(signal.SIGINT)
             rec.wait(30)
             record = {"trial": i, "gap": gap, "states": list(dict.fromkeys(states))}

@@ -89,12 +89,34 @@ class GraphWatcher:
         self.node.create_subscription(String, topics.POLICY_STATE, lambda m: self.states.append(m.data),
                                       topics.qos_profile(topics.STATE_QOS, depth=10))
 
-        def on_clock(m):
-            self.clock_ns = stamp_ns(m.clock)
-
-        self.node.create_subscription(Clock, topics.CLOCK, on_clock, topics.qos_profile(topics.DEFAULT_QOS))
+        self._clock_sub = None
+        self._clock_args = (Clock, topics.CLOCK, topics.qos_profile(topics.DEFAULT_QOS), stamp_ns)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
+
+    def watch_clock(self, on: bool) -> None:
+        """Follow /clock (500 Hz: only while needed, it costs this process a share of a core)."""
+        if on and self._clock_sub is None:
+            msg_type, topic, qos, to_ns = self._clock_args
+
+            def on_clock(m):
+                self.clock_ns = to_ns(m.clock)
+
+            self._clock_sub = self.node.create_subscription(msg_type, topic, on_clock, qos)
+        elif not on and self._clock_sub is not None:
+            self.node.destroy_subscription(self._clock_sub)
+            self._clock_sub, self.clock_ns = None, None
+
+    def wait_sim_time(self, seconds: float, timeout: float, procs=()) -> bool:
+        """Let `seconds` of simulated time pass (by /clock)."""
+        self.watch_clock(True)
+        self.spin_until(lambda: self.clock_ns is not None, timeout, procs)
+        if self.clock_ns is None:
+            return False
+        end = self.clock_ns + int(seconds * 1e9)
+        ok = self.spin_until(lambda: self.clock_ns >= end, timeout, procs)
+        self.watch_clock(False)
+        return ok
 
     def spin_until(self, condition, timeout: float, procs=()) -> bool:
         deadline = time.monotonic() + timeout
@@ -179,10 +201,8 @@ def main(argv=None) -> int:
         watcher.spin_until(lambda: watcher.states and watcher.states[-1] in ("HOLD", "FAULT"), args.timeout, live)
         seen = list(watcher.states)
         print(f"[demo] policy states: {' -> '.join(dict.fromkeys(seen))}")
-        if seen and seen[-1] == "HOLD" and watcher.clock_ns is not None:
-            # the landing's aftermath: half a second more of simulated time
-            end = watcher.clock_ns + 500_000_000
-            watcher.spin_until(lambda: watcher.clock_ns >= end, 30.0, live)
+        if seen and seen[-1] == "HOLD":  # the landing's aftermath: half a second more of simulated time
+            watcher.wait_sim_time(0.5, 30.0, live)
     finally:
         watcher.close()
         stop(procs)

@@ -17,9 +17,10 @@ Two ways to run the clock:
   (header stamp == the tick's time; commands stamped otherwise are ignored)
   before it steps one control period. The command latency still applies, in
   simulated time. A command missing after lockstep_deadline wall seconds is a
-  counted, logged miss (the last command is held). Sensors are published
-  reliable (a reliable publisher also serves best-effort subscribers), so no
-  tick is lost on the way. The first tick is published once a node that
+  counted, logged miss (the last command is held). The policy's inputs
+  (joint_states, imu/data) and /clock are published once a tick, at the tick,
+  and reliably (a reliable publisher also serves best-effort subscribers), so no
+  tick is lost on the way; sim/ground_truth and sim/com keep publish_rate. The first tick is published once a node that
   publishes joint_commands subscribes to the sensors; after start and after each
   reset the bridge waits for the first command without a deadline. Same
   student, gap and seed: the same run, whatever the machine's load.
@@ -59,6 +60,7 @@ GAP_PARAMETERS = {
     "joint_vel_noise": "joint_vel_noise", "gyro_noise": "gyro_noise", "gyro_bias": "gyro_bias",
     "accel_noise": "accel_noise", "link_mass_spread": "link_mass_spread", "payload_mass": "payload_mass",
     "payload_offset": "payload_offset", "imu_tilt": "imu_tilt", "joint_friction_scale": "joint_friction_scale",
+    "initial_joint_offset": "initial_joint_offset",
 }
 assert sorted(GAP_PARAMETERS.values()) == sorted(f.name for f in fields(RealityGap))
 LOCKSTEP_DEPTH = 100  # reliable publisher history in lockstep: a slow subscriber loses nothing
@@ -140,11 +142,12 @@ class SimBridge(Node):
         # messages built once and refilled (no per-publish allocation of the message objects)
         self.js = JointState(name=self.joint_names)
         self.imu = Imu()
-        self.gt = Odometry()
-        self.gt.header.frame_id = "world"
-        self.gt.child_frame_id = robot.BASE_LINK
-        self.com = PointStamped()
-        self.com.header.frame_id = "world"
+        self.gt_buf = [Odometry() for _ in range(self.publishes_per_tick)]
+        self.com_buf = [PointStamped() for _ in range(self.publishes_per_tick)]
+        for gt, com in zip(self.gt_buf, self.com_buf):
+            gt.header.frame_id = com.header.frame_id = "world"
+            gt.child_frame_id = robot.BASE_LINK
+        self.gt, self.com = self.gt_buf[0], self.com_buf[0]
         self.clock = Clock()
         # lockstep bookkeeping
         self.tick_satisfied = False
@@ -205,10 +208,13 @@ class SimBridge(Node):
 
     def advance_one_publish_period(self) -> None:
         self.sim.step(self.steps_per_publish)
+        self.check_command_timeout()
+        self.publish_state()
+
+    def check_command_timeout(self) -> None:
         if self.gate.check_timeout(self.sim.time):
             self.sim.set_damping()
             self.get_logger().warn(f"no valid {topics.JOINT_COMMANDS} for {self.gate.timeout_s} s: damping")
-        self.publish_state()
 
     def lockstep_cycle(self, executor) -> None:
         """Lockstep: wait for the command of the current tick (or the deadline), then step one control period."""
@@ -230,8 +236,17 @@ class SimBridge(Node):
         if not rclpy.ok():
             return
         self.await_first_command = False
-        for _ in range(self.publishes_per_tick):
-            self.advance_one_publish_period()
+        # the ground truth is sampled every publish period but sent after the tick's sensors, so this
+        # process publishes it while the policy computes the next command
+        for k in range(self.publishes_per_tick):
+            self.sim.step(self.steps_per_publish)
+            self.check_command_timeout()
+            self.sample_truth(self.gt_buf[k], self.com_buf[k])
+        self.sample_sensors()
+        self.publish_sensors()
+        for gt, com in zip(self.gt_buf, self.com_buf):
+            self.pub_gt.publish(gt)
+            self.pub_com.publish(com)
 
     def controller_present(self) -> bool:
         """A node that publishes joint_commands and subscribes to both sensor topics (the policy, not a recorder)."""
@@ -250,30 +265,35 @@ class SimBridge(Node):
             executor.spin_once(timeout_sec=0.05)
 
     def publish_state(self) -> None:
-        """Sample the sensors into the pre-built messages, then publish them."""
+        """Sample sensors and ground truth into the pre-built messages, then publish them."""
+        self.sample_sensors()
+        self.sample_truth(self.gt, self.com)
+        self.publish_sensors()
+        self.pub_gt.publish(self.gt)
+        self.pub_com.publish(self.com)
+
+    def sample_sensors(self) -> None:
         stamp = fill_stamp(self.js.header.stamp, self.sim.time_ns)
         fill_joint_state(self.js, self.sim, self.publish_order, stamp)
         imu_message(self.sim, stamp, self.frame_imu, self.imu)
         fill_stamp(self.clock.clock, self.sim.time_ns)
+
+    def publish_sensors(self) -> None:
+        self.pub_js.publish(self.js)
+        self.pub_imu.publish(self.imu)
+        if self.publish_clock:
+            self.pub_clock.publish(self.clock)
+
+    def sample_truth(self, gt: Odometry, com_msg: PointStamped) -> None:
         pos, rot, lin, ang, com = self.sim.ground_truth()
-        gt = self.gt
         fill_stamp(gt.header.stamp, self.sim.time_ns)
         gt.pose.pose.position.x, gt.pose.pose.position.y, gt.pose.pose.position.z = (float(v) for v in pos)
         o = gt.pose.pose.orientation
         o.w, o.x, o.y, o.z = (float(v) for v in rot)
         gt.twist.twist.linear.x, gt.twist.twist.linear.y, gt.twist.twist.linear.z = (float(v) for v in lin)
         gt.twist.twist.angular.x, gt.twist.twist.angular.y, gt.twist.twist.angular.z = (float(v) for v in ang)
-        fill_stamp(self.com.header.stamp, self.sim.time_ns)
-        self.com.point.x, self.com.point.y, self.com.point.z = (float(v) for v in com)
-        self.publish_messages()
-
-    def publish_messages(self) -> None:
-        self.pub_js.publish(self.js)
-        self.pub_imu.publish(self.imu)
-        if self.publish_clock:
-            self.pub_clock.publish(self.clock)
-        self.pub_gt.publish(self.gt)
-        self.pub_com.publish(self.com)
+        fill_stamp(com_msg.header.stamp, self.sim.time_ns)
+        com_msg.point.x, com_msg.point.y, com_msg.point.z = (float(v) for v in com)
 
     # ------------------------------------------------------------ callbacks
     def on_command(self, msg: JointState) -> None:

@@ -42,6 +42,7 @@ class RealityGap:
     payload_offset: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # m, payload position in the base frame
     imu_tilt: Tuple[float, float] = (0.0, 0.0)  # rad (roll, pitch): IMU mounting error, rotates all IMU readings
     joint_friction_scale: float = 1.0  # scale of the joints' Coulomb friction (MJCF frictionloss)
+    initial_joint_offset: float = 0.0  # rad: each reset starts the joints uniform(+-) off the keyframe (seeded)
 
 
 @dataclass
@@ -138,6 +139,9 @@ class Simulator:
     def reset(self) -> None:
         """Back to the standing keyframe, motors damping until the first command."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("stand").id)
+        if self.gap.initial_joint_offset:
+            a = self.gap.initial_joint_offset
+            self.data.qpos[self.qpos_idx] += self.rng.uniform(-a, a, len(self.qpos_idx))
         self.data.ctrl[:] = 0.0
         mujoco.mj_forward(self.model, self.data)
         self.step_count = 0
