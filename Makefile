@@ -4,7 +4,7 @@ SHELL := /bin/bash
 TASK ?= jump
 PYTEST_ARGS ?=
 
-.PHONY: setup demo demo-mujoco test bench clean
+.PHONY: setup demo demo-mujoco lint test test-fast bench clean
 
 setup:
 	@bash scripts/setup.sh
@@ -17,12 +17,21 @@ demo: setup
 demo-mujoco: setup
 	@. ./env.sh && install/efgcl_train/lib/efgcl_train/demo --task $(TASK)
 
-test: setup
+# ruff (lint + format check), then every test: unit, multi-process ROS 2 (marker ros) and slow ones
+test: setup lint
 	@. ./env.sh && python -m pytest $(PYTEST_ARGS)
+
+# the unit tier: no DDS processes, no slow training runs (under a minute)
+test-fast: setup
+	@. ./env.sh && python -m pytest -m "not ros and not slow" $(PYTEST_ARGS)
+
+lint: setup
+	@.venv/bin/ruff check . && .venv/bin/ruff format --check .
 
 bench: setup
 	@. ./env.sh && python benchmarks/physics_rollout.py && python benchmarks/env_throughput.py \
-		&& python benchmarks/ros_latency.py && python benchmarks/recorder_ceiling.py
+		&& python benchmarks/ros_latency.py && python benchmarks/recorder_ceiling.py \
+		&& python benchmarks/lockstep_rate.py
 
 clean:
 	rm -rf build install log env.sh

@@ -1,4 +1,5 @@
 """Env control steps/s, its ratio to raw physics, and PPO iteration time (printed)."""
+
 import argparse
 
 from efgcl_train.benchmark import run

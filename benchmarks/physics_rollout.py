@@ -4,6 +4,7 @@ Prints physics steps/s for `mujoco.rollout` and `mujoco.batch.Batch.rollout`
 (standing under PD with policy-like noisy targets, 2 threads), and a plain
 single-MjData Python loop for reference. Not a test: numbers depend on the machine.
 """
+
 import argparse
 import time
 

@@ -1,5 +1,6 @@
 """MCAP recorder throughput (printed): messages published on 3 topics at a paced rate,
 reliable QoS, against what the recorder wrote. Reports the highest rate with no drops."""
+
 import sys
 import tempfile
 import time
@@ -20,10 +21,14 @@ def trial(rate_hz: float, seconds: float, domain: int) -> tuple:
     rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(out), "topics": ["/a", "/b", "/c"]})
     listener = RosTestNode(domain, "ceiling")
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    pubs = [listener.node.create_publisher(JointState, "/a", qos), listener.node.create_publisher(Imu, "/b", qos),
-            listener.node.create_publisher(JointState, "/c", qos)]
-    listener.spin_until(lambda: all(listener.node.count_subscribers(p.topic_name) for p in pubs), 30,
-                        "the recorder's subscriptions")
+    pubs = [
+        listener.node.create_publisher(JointState, "/a", qos),
+        listener.node.create_publisher(Imu, "/b", qos),
+        listener.node.create_publisher(JointState, "/c", qos),
+    ]
+    listener.spin_until(
+        lambda: all(listener.node.count_subscribers(p.topic_name) for p in pubs), 30, "the recorder's subscriptions"
+    )
     js = JointState(name=list(robot.JOINT_NAMES), position=[0.1] * 13, velocity=[0.2] * 13, effort=[0.3] * 13)
     n = int(rate_hz * seconds)
     t0 = time.monotonic()
@@ -44,8 +49,10 @@ def trial(rate_hz: float, seconds: float, domain: int) -> tuple:
 def main():
     for k, rate in enumerate((500, 1000, 2000, 4000, 8000, 16000)):
         n, achieved, recorded = trial(rate, 3.0, 120 + k)
-        print(f"{rate:5d} Hz x 3 topics (achieved {achieved:6.0f} Hz): published {3 * n}, recorded {recorded}, "
-              f"dropped {3 * n - recorded}")
+        print(
+            f"{rate:5d} Hz x 3 topics (achieved {achieved:6.0f} Hz): published {3 * n}, recorded {recorded}, "
+            f"dropped {3 * n - recorded}"
+        )
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 - policy node: newest joint state -> command latency, compute time, 50 Hz period jitter (its /diagnostics)
 - sim bridge: real-time factor at 1 kHz physics (/clock vs wall), and its speed with real_time_factor 0
 """
+
 import os
 import sys
 import time
@@ -21,7 +22,8 @@ def clock_rate(domain, rtf, seconds=5.0):
     listener = RosTestNode(domain, "efgcl_bench")
     clocks = []
     listener.node.create_subscription(
-        Clock, "/clock", lambda m: clocks.append((time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)), 10)
+        Clock, "/clock", lambda m: clocks.append((time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)), 10
+    )
     listener.spin_until(lambda: len(clocks) >= 10, 30, "/clock from the bridge")
     clocks.clear()
     listener.spin_for(seconds)
@@ -33,8 +35,12 @@ def clock_rate(domain, rtf, seconds=5.0):
 
 def policy_timing(domain):
     bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain)
-    policy = Proc("efgcl_policy_node", "policy_node", domain,
-                  {"policy": str(ROOT / "policies" / "jump_student.pt"), "auto_start": True, "command": 0.25})
+    policy = Proc(
+        "efgcl_policy_node",
+        "policy_node",
+        domain,
+        {"policy": str(ROOT / "policies" / "jump_student.pt"), "auto_start": True, "command": 0.25},
+    )
     listener = RosTestNode(domain, "efgcl_bench")
     diag = {}
 
@@ -45,8 +51,9 @@ def policy_timing(domain):
                 diag.update({kv.key: kv.value for kv in status.values})
 
     listener.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
-    listener.spin_until(lambda: diag.get("state") == "HOLD" and "period_ms_p50" in diag, 90,
-                        "the policy node to finish its motion")
+    listener.spin_until(
+        lambda: diag.get("state") == "HOLD" and "period_ms_p50" in diag, 90, "the policy node to finish its motion"
+    )
     for proc in (policy, bridge):
         proc.stop()
     listener.close()
@@ -59,7 +66,9 @@ def main():
     for key in ("obs_to_command_ms", "compute_ms", "period_ms"):
         print(f"  {key:18s} p50 {d.get(key + '_p50')} ms   p99 {d.get(key + '_p99')} ms")
     rtf, hz = clock_rate(92, 1.0)
-    print(f"sim bridge at 1 kHz physics, real_time_factor 1: achieved real-time factor {rtf:.3f}, {hz:.0f} state msgs/s")
+    print(
+        f"sim bridge at 1 kHz physics, real_time_factor 1: achieved real-time factor {rtf:.3f}, {hz:.0f} state msgs/s"
+    )
     fast, hz = clock_rate(93, 0.0)
     print(f"sim bridge as fast as possible (real_time_factor 0): {fast:.2f}x real time, {hz:.0f} state msgs/s")
 

@@ -5,6 +5,7 @@ Executables are resolved through the ament index exactly as `ros2 run` does
 is an rclpy node in its own Context on the same domain id. Every wait has a
 timeout and polls a condition: never a fixed sleep for discovery.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -34,8 +35,15 @@ def executable(package: str, name: str) -> str:
 
 
 class Proc:
-    def __init__(self, package: str, name: str, domain: int, params: Optional[Dict] = None, log_dir: Path = None,
-                 args: Optional[List[str]] = None):
+    def __init__(
+        self,
+        package: str,
+        name: str,
+        domain: int,
+        params: Optional[Dict] = None,
+        log_dir: Path = None,
+        args: Optional[List[str]] = None,
+    ):
         cmd = [executable(package, name)] + list(args or [])
         if params:
             cmd.append("--ros-args")
@@ -45,8 +53,13 @@ class Proc:
                 elif isinstance(value, (list, tuple)):
                     value = "[" + ",".join(repr(float(v)) if not isinstance(v, str) else v for v in value) + "]"
                 cmd += ["-p", f"{key}:={value}"]
-        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-                   PYTHONUNBUFFERED="1", RCUTILS_COLORIZED_OUTPUT="0")
+        env = dict(
+            os.environ,
+            ROS_DOMAIN_ID=str(domain),
+            ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+            PYTHONUNBUFFERED="1",
+            RCUTILS_COLORIZED_OUTPUT="0",
+        )
         self.log_path = (log_dir or Path("/tmp")) / f"{name}_{domain}.log"
         self.log = open(self.log_path, "w")
         self.popen = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, env=env, start_new_session=True)

@@ -1,4 +1,5 @@
 """The KLEIYN model: generated files, MJCF/URDF agreement, and physical behaviour."""
+
 import xml.etree.ElementTree as ET
 
 import mujoco

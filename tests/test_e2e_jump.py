@@ -6,6 +6,7 @@ with rosbags, an independent reader, to check the motion from the ground truth.
 Lockstep (the default) for all three students; the paced (wall-clock) bridge
 keeps its own Jump run.
 """
+
 import json
 import subprocess
 from pathlib import Path
@@ -16,6 +17,8 @@ from rosbags.highlevel import AnyReader
 
 from ros_harness import executable, next_domain
 
+pytestmark = pytest.mark.ros  # separate processes over DDS
+
 ROOT = Path(__file__).resolve().parents[1]
 STUDENT = ROOT / "policies" / "jump_student.pt"
 TARGET = 0.25
@@ -25,12 +28,27 @@ TARGET = 0.25
 def jump_run(tmp_path_factory):
     bag = tmp_path_factory.mktemp("e2e") / "jump.mcap"
     proc = subprocess.run(
-        [executable("efgcl_policy_node", "demo"), "--task", "jump", "--policy", str(STUDENT), "--command", str(TARGET),
-         "--bag", str(bag), "--domain", str(next_domain()), "--paced",
-         # a stall of the loaded 2-core CI machine must not fault the paced check:
-         # the stale-sensor fault itself is tested in test_ros_nodes
-         "--sensor-timeout-periods", "10"],
-        capture_output=True, text=True, timeout=240,
+        [
+            executable("efgcl_policy_node", "demo"),
+            "--task",
+            "jump",
+            "--policy",
+            str(STUDENT),
+            "--command",
+            str(TARGET),
+            "--bag",
+            str(bag),
+            "--domain",
+            str(next_domain()),
+            "--paced",
+            # a stall of the loaded 2-core CI machine must not fault the paced check:
+            # the stale-sensor fault itself is tested in test_ros_nodes
+            "--sensor-timeout-periods",
+            "10",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=240,
     )
     return proc, bag
 
@@ -68,7 +86,9 @@ def test_students_succeed_through_the_lockstep_bridge(tmp_path, task):
     bag = tmp_path / f"{task}.mcap"
     proc = subprocess.run(
         [executable("efgcl_policy_node", "demo"), "--task", task, "--bag", str(bag), "--domain", str(next_domain())],
-        capture_output=True, text=True, timeout=300,
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     m = json.loads(bag.with_suffix(".json").read_text())
@@ -93,9 +113,26 @@ def test_campaign_runs_trials_through_the_nodes(tmp_path):
     """Two short lockstep trials under gaps drawn from the default file: summary, report, plots."""
     out = tmp_path / "campaign"
     proc = subprocess.run(
-        [executable("efgcl_policy_node", "campaign"), "--task", "jump", "--trials", "2", "--gaps",
-         str(ROOT / "config" / "campaign" / "default.yaml"), "--seed", "3", "--out", str(out), "--record",
-         "--domain", str(next_domain())], capture_output=True, text=True, timeout=400)
+        [
+            executable("efgcl_policy_node", "campaign"),
+            "--task",
+            "jump",
+            "--trials",
+            "2",
+            "--gaps",
+            str(ROOT / "config" / "campaign" / "default.yaml"),
+            "--seed",
+            "3",
+            "--out",
+            str(out),
+            "--record",
+            "--domain",
+            str(next_domain()),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=400,
+    )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     summary = json.loads((out / "summary.json").read_text())
     assert summary["trials"] == 2 and len(summary["records"]) == 2

@@ -1,4 +1,5 @@
 """Every declared executable resolves through the ament index as `ros2 run` does and runs."""
+
 import ast
 import os
 import subprocess
@@ -27,10 +28,12 @@ CASES = [(pkg, exe) for pkg in PACKAGES for exe in declared_executables(pkg)]
 
 def test_contract_package_imports_without_ros_or_mujoco():
     """efgcl_interface is the contract: importable with numpy and torch alone."""
-    code = ("import sys, efgcl_interface.policy, efgcl_interface.timebase, efgcl_interface.topics, "
-            "efgcl_interface.success, efgcl_interface.artifact; "
-            "bad = sorted(m for m in ('rclpy', 'mujoco', 'efgcl_policy_node', 'efgcl_train', 'efgcl_sim_bridge') "
-            "if m in sys.modules); print(bad); sys.exit(1 if bad else 0)")
+    code = (
+        "import sys, efgcl_interface.policy, efgcl_interface.timebase, efgcl_interface.topics, "
+        "efgcl_interface.success, efgcl_interface.artifact; "
+        "bad = sorted(m for m in ('rclpy', 'mujoco', 'efgcl_policy_node', 'efgcl_train', 'efgcl_sim_bridge') "
+        "if m in sys.modules); print(bad); sys.exit(1 if bad else 0)"
+    )
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src" / "efgcl_interface"))
     proc = subprocess.run(["python", "-c", code], capture_output=True, text=True, env=env)
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -49,6 +52,7 @@ def test_packages_are_in_the_ament_index():
         assert (prefix / "share" / pkg / "package.xml").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("package,executable", CASES, ids=[f"{p}/{e}" for p, e in CASES])
 def test_executable_runs_like_ros2_run(package, executable):
     path = Path(get_package_prefix(package)) / "lib" / package / executable
@@ -62,8 +66,13 @@ def test_executable_runs_like_ros2_run(package, executable):
 def test_env_sh_puts_the_training_tools_on_path():
     """The README's training commands are bare names after `. ./env.sh`."""
     tools = declared_executables("efgcl_train")
-    out = subprocess.run(["bash", "-c", ". ./env.sh && for t in " + " ".join(tools) + "; do command -v $t; done"],
-                         cwd=ROOT, capture_output=True, text=True, timeout=30)
+    out = subprocess.run(
+        ["bash", "-c", ". ./env.sh && for t in " + " ".join(tools) + "; do command -v $t; done"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     found = out.stdout.split()
     assert [Path(f).name for f in found] == tools, out.stderr
     assert all(Path(f).parent == Path(get_package_prefix("efgcl_train")) / "lib" / "efgcl_train" for f in found)

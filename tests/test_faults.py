@@ -3,6 +3,7 @@
 Every test drives the real executables as separate processes over DDS on loopback;
 the test side plays the driver, the sensor publisher or the operator.
 """
+
 import json
 import signal
 import subprocess
@@ -14,11 +15,13 @@ import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import Imu, JointState
+from test_ros_nodes import FakeDriver, _until_state, start_policy
 
 from efgcl_interface.timebase import NS_PER_S, fill_stamp
 from kleiyn_description import robot
 from ros_harness import Proc, RosTestNode, executable, next_domain
-from test_ros_nodes import FakeDriver, _until_state, procs, start_policy, untrained_artifact  # noqa: F401 (fixtures)
+
+pytestmark = pytest.mark.ros  # separate processes over DDS
 
 
 class StampedDriver(FakeDriver):
@@ -30,8 +33,7 @@ class StampedDriver(FakeDriver):
 
     def publish(self):
         self.t_ns += 2_000_000
-        js = JointState(name=list(robot.JOINT_NAMES), position=self.q.tolist(), velocity=[0.0] * 13,
-                        effort=[0.0] * 13)
+        js = JointState(name=list(robot.JOINT_NAMES), position=self.q.tolist(), velocity=[0.0] * 13, effort=[0.0] * 13)
         fill_stamp(js.header.stamp, self.t_ns)
         imu = Imu()
         fill_stamp(imu.header.stamp, self.t_ns)
@@ -43,8 +45,9 @@ class StampedDriver(FakeDriver):
             self.pub_imu.publish(imu)
 
 
-@pytest.mark.parametrize("jump,expected", [(1000 * NS_PER_S, "driver clock jumped forward"),
-                                           (-NS_PER_S, "no control tick")])
+@pytest.mark.parametrize(
+    "jump,expected", [(1000 * NS_PER_S, "driver clock jumped forward"), (-NS_PER_S, "no control tick")]
+)
 def test_fault_sensor_synchronous_node_faults_on_a_clock_jump(procs, tmp_path, untrained_artifact, jump, expected):
     """Case 1: a far-future stamp, or a clock that steps back and stays behind, ends in FAULT with
     the reason, never a silent READY without commands."""
@@ -94,7 +97,9 @@ def _bridge_and_operator(domain, tmp_path, procs):
     tn = RosTestNode(domain)
     states = []
     tn.node.create_subscription(JointState, "/joint_states", states.append, qos_profile_sensor_data)
-    pub = tn.node.create_publisher(JointState, "/joint_commands", QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+    pub = tn.node.create_publisher(
+        JointState, "/joint_commands", QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+    )
     tn.spin_until(lambda: states and tn.node.count_subscribers("/joint_commands") > 0, 30, "the bridge")
     return bridge, tn, states, pub
 
@@ -123,8 +128,11 @@ def test_fault_velocity_targets_beyond_the_limit_and_active_damping_are_rejected
                 tn.spin_for(0.01)
         swing = np.max(np.abs(_q(states[-1]) - q0))
         assert swing < 0.2, f"joints moved {swing:.3f} rad under rejected commands"
-        tn.spin_until(lambda: "beyond its limit" in bridge.output() and "must not carry velocity" in bridge.output(),
-                      10, "both rejections in the bridge log")
+        tn.spin_until(
+            lambda: "beyond its limit" in bridge.output() and "must not carry velocity" in bridge.output(),
+            10,
+            "both rejections in the bridge log",
+        )
     finally:
         tn.close()
 
@@ -165,7 +173,9 @@ def test_fault_sigkilled_recording_is_repaired_and_reads_everywhere(tmp_path):
         assert early.read_bytes()[:8] == b"\x89MCAP0\r\n"
         bag = tmp_path / "killed.mcap"
         rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
-        pub = tn.node.create_publisher(JointState, "/joint_states", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        pub = tn.node.create_publisher(
+            JointState, "/joint_states", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        )
         tn.spin_until(lambda: tn.node.count_subscribers("/joint_states") > 0, 30, "the recorder")
         published = 0
         t_end = time.monotonic() + 3.0
@@ -178,16 +188,23 @@ def test_fault_sigkilled_recording_is_repaired_and_reads_everywhere(tmp_path):
     finally:
         tn.close()
     fixed = tmp_path / "fixed.mcap"
-    proc = subprocess.run([executable("efgcl_policy_node", "mcap_repair"), str(bag), str(fixed)],
-                          capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [executable("efgcl_policy_node", "mcap_repair"), str(bag), str(fixed)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     with open(fixed, "rb") as f:
         reader = make_reader(f)
         assert reader.get_summary() is not None and reader.get_summary().chunk_indexes
         n_mcap = sum(1 for _ in reader.iter_messages(topics=["/joint_states"]))
     with AnyReader([fixed]) as reader:
-        seq = [reader.deserialize(raw, c.msgtype).position[0] for c, _, raw in reader.messages()
-               if c.topic == "/joint_states"]
+        seq = [
+            reader.deserialize(raw, c.msgtype).position[0]
+            for c, _, raw in reader.messages()
+            if c.topic == "/joint_states"
+        ]
     # DDS discovery may match the recorder's reader a moment after the publisher saw it: count from the
     # first message the recorder received (what a SIGKILL loses is at the end)
     first = int(round(seq[0] / 0.001))
@@ -198,9 +215,13 @@ def test_fault_sigkilled_recording_is_repaired_and_reads_everywhere(tmp_path):
 
 def test_fault_a_full_disk_is_one_line_and_exit_2(tmp_path):
     """Case 6: writing to a full device ends with one clear line and exit code 2."""
-    proc = subprocess.run([executable("efgcl_policy_node", "mcap_recorder"), "--ros-args", "-p", "output:=/dev/full"],
-                          capture_output=True, text=True, timeout=60,
-                          env=dict(__import__("os").environ, ROS_DOMAIN_ID=str(next_domain())))
+    proc = subprocess.run(
+        [executable("efgcl_policy_node", "mcap_recorder"), "--ros-args", "-p", "output:=/dev/full"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=dict(__import__("os").environ, ROS_DOMAIN_ID=str(next_domain())),
+    )
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert "Traceback" not in proc.stdout + proc.stderr
     lines = [x for x in proc.stderr.splitlines() if x.strip()]
@@ -216,20 +237,27 @@ def _edited(src, dst, edit):
             zout.writestr(item, data)
 
 
-@pytest.mark.parametrize("edit,message", [
-    (lambda m: {**m, "control_dt": 0}, "control_dt must be > 0"),
-    (lambda m: {**m, "command_range": 0.25}, "command_range must be [low, high]"),
-    (lambda m: {**m, "history_length": 3}, "does not accept its declared input"),
-    (lambda m: {**m, "action_scale": "big"}, "action_scale must be a finite number"),
-    (lambda m: {**m, "success": {"kind": "teleport"}}, "success test"),
-])
+@pytest.mark.parametrize(
+    "edit,message",
+    [
+        (lambda m: {**m, "control_dt": 0}, "control_dt must be > 0"),
+        (lambda m: {**m, "command_range": 0.25}, "command_range must be [low, high]"),
+        (lambda m: {**m, "history_length": 3}, "does not accept its declared input"),
+        (lambda m: {**m, "action_scale": "big"}, "action_scale must be a finite number"),
+        (lambda m: {**m, "success": {"kind": "teleport"}}, "success test"),
+    ],
+)
 def test_fault_bad_artifact_values_exit_2_in_one_line(tmp_path, untrained_artifact, edit, message):
     """Case 7: metadata validated by type and range on load."""
     bad = tmp_path / "bad.pt"
     _edited(untrained_artifact, bad, edit)
-    proc = subprocess.run([executable("efgcl_policy_node", "policy_node"), "--ros-args", "-p", f"policy:={bad}"],
-                          capture_output=True, text=True, timeout=60,
-                          env=dict(__import__("os").environ, ROS_DOMAIN_ID=str(next_domain())))
+    proc = subprocess.run(
+        [executable("efgcl_policy_node", "policy_node"), "--ros-args", "-p", f"policy:={bad}"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=dict(__import__("os").environ, ROS_DOMAIN_ID=str(next_domain())),
+    )
     assert proc.returncode == 2, proc.stdout + proc.stderr
     out = [x for x in (proc.stdout + proc.stderr).splitlines() if x.strip() and "Warning" not in x and "warn" not in x]
     assert any(message in x for x in out) and "Traceback" not in proc.stdout + proc.stderr, out

@@ -1,8 +1,9 @@
 """MCAP recorder, replay and comparison: real processes, read back by independent readers."""
+
 import signal
-from pathlib import Path
 import subprocess
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,10 +20,16 @@ from std_msgs.msg import String
 from kleiyn_description import robot
 from ros_harness import Proc, RosTestNode, executable, next_domain
 
+pytestmark = pytest.mark.ros  # separate processes over DDS
+
 
 def _js(i):
-    m = JointState(name=list(robot.JOINT_NAMES), position=[0.01 * i + j for j in range(13)],
-                   velocity=[-0.5 * i] * 13, effort=[float(j) for j in range(13)])
+    m = JointState(
+        name=list(robot.JOINT_NAMES),
+        position=[0.01 * i + j for j in range(13)],
+        velocity=[-0.5 * i] * 13,
+        effort=[float(j) for j in range(13)],
+    )
     m.header.stamp.sec, m.header.stamp.nanosec = i, 1000 * i
     return m
 
@@ -39,7 +46,9 @@ def _imu(i):
 
 
 def _publish_until_recorded(tn, pubs, recorder, n):
-    tn.spin_until(lambda: all(tn.node.count_subscribers(p.topic_name) > 0 for p in pubs), 30, "the recorder's subscriptions")
+    tn.spin_until(
+        lambda: all(tn.node.count_subscribers(p.topic_name) > 0 for p in pubs), 30, "the recorder's subscriptions"
+    )
     for i in range(n):
         pubs[0].publish(_js(i))
         pubs[1].publish(_imu(i))
@@ -53,9 +62,11 @@ def test_recording_decodes_to_the_published_values(tmp_path):
     tn = RosTestNode(domain)
     # reliable publishers: every message must arrive
     reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    pubs = [tn.node.create_publisher(JointState, "/joint_states", reliable),
-            tn.node.create_publisher(Imu, "/imu/data", reliable),
-            tn.node.create_publisher(String, "/policy/state", reliable)]
+    pubs = [
+        tn.node.create_publisher(JointState, "/joint_states", reliable),
+        tn.node.create_publisher(Imu, "/imu/data", reliable),
+        tn.node.create_publisher(String, "/policy/state", reliable),
+    ]
     rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
     try:
         _publish_until_recorded(tn, pubs, rec, 300)
@@ -101,7 +112,9 @@ def test_sigkill_loses_at_most_the_last_chunk(tmp_path):
     domain = next_domain()
     bag = tmp_path / "killed.mcap"
     tn = RosTestNode(domain)
-    pub = tn.node.create_publisher(JointState, "/joint_states", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    pub = tn.node.create_publisher(
+        JointState, "/joint_states", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    )
     rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag), "chunk_size": 16384}, tmp_path)
     try:
         tn.spin_until(lambda: tn.node.count_subscribers("/joint_states") > 0, 30, "the recorder")
@@ -134,9 +147,11 @@ def test_replay_publishes_with_recorded_timing_and_qos(tmp_path):
     bag = tmp_path / "src.mcap"
     domain = next_domain()
     tn = RosTestNode(domain)
-    pubs = [tn.node.create_publisher(JointState, "/joint_states", qos_profile_sensor_data),
-            tn.node.create_publisher(Imu, "/imu/data", qos_profile_sensor_data),
-            tn.node.create_publisher(String, "/policy/state", 10)]
+    pubs = [
+        tn.node.create_publisher(JointState, "/joint_states", qos_profile_sensor_data),
+        tn.node.create_publisher(Imu, "/imu/data", qos_profile_sensor_data),
+        tn.node.create_publisher(String, "/policy/state", 10),
+    ]
     rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
     try:
         tn.spin_until(lambda: all(tn.node.count_subscribers(p.topic_name) > 0 for p in pubs), 30, "recorder")
@@ -153,11 +168,16 @@ def test_replay_publishes_with_recorded_timing_and_qos(tmp_path):
     domain2 = next_domain()
     tn2 = RosTestNode(domain2)
     arrivals = []
-    tn2.node.create_subscription(JointState, "/joint_states", lambda m: arrivals.append((time.monotonic(), m)),
-                                 qos_profile_sensor_data)
-    rep = Proc("efgcl_policy_node", "mcap_replay", domain2, {"bag": str(bag), "rate": 2.0, "topics": ["/joint_states"],
-                                                        "wait_for_subscribers": 1},
-               tmp_path)
+    tn2.node.create_subscription(
+        JointState, "/joint_states", lambda m: arrivals.append((time.monotonic(), m)), qos_profile_sensor_data
+    )
+    rep = Proc(
+        "efgcl_policy_node",
+        "mcap_replay",
+        domain2,
+        {"bag": str(bag), "rate": 2.0, "topics": ["/joint_states"], "wait_for_subscribers": 1},
+        tmp_path,
+    )
     try:
         tn2.spin_until(lambda: tn2.node.count_publishers("/joint_states") > 0, 30, "the replay's publisher")
         infos = tn2.node.get_publishers_info_by_topic("/joint_states")
@@ -189,8 +209,12 @@ def test_corrupt_recordings_give_a_clear_error(tmp_path, tool):
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
     assert "corrupt or truncated" in proc.stderr and "Traceback" not in proc.stderr + proc.stdout
-    missing = subprocess.run(cmd[:1] + [a.replace(str(bad), str(tmp_path / "none.mcap")) for a in cmd[1:]],
-                             capture_output=True, text=True, timeout=60)
+    missing = subprocess.run(
+        cmd[:1] + [a.replace(str(bad), str(tmp_path / "none.mcap")) for a in cmd[1:]],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert missing.returncode == 2 and "does not exist" in missing.stderr
 
 
@@ -199,8 +223,13 @@ def test_compare_report_on_the_shipped_recordings(tmp_path):
 
     root = Path(__file__).resolve().parents[1]
     student = str(root / "policies" / "jump_student.pt")
-    report = compare(str(root / "bags" / "jump_nominal.mcap"), str(root / "bags" / "jump_gap.mcap"),
-                     str(tmp_path / "report"), target=0.25, policy=student)
+    report = compare(
+        str(root / "bags" / "jump_nominal.mcap"),
+        str(root / "bags" / "jump_gap.mcap"),
+        str(tmp_path / "report"),
+        target=0.25,
+        policy=student,
+    )
     assert report["verdict"].startswith("CONSISTENT")
     rmse = np.asarray(report["joint_rmse_rad"])
     assert rmse.shape == (13,) and np.all(np.isfinite(rmse)) and 0 < rmse.mean() < 0.1
@@ -210,8 +239,12 @@ def test_compare_report_on_the_shipped_recordings(tmp_path):
     md = (tmp_path / "report" / "report.md").read_text()
     assert "FL_thigh_joint" in md and (tmp_path / "report" / "joints_imu_com.png").stat().st_size > 10000
     # a run compared with itself is identical
-    same = compare(str(root / "bags" / "jump_nominal.mcap"), str(root / "bags" / "jump_nominal.mcap"),
-                   str(tmp_path / "self"), target=0.25)
+    same = compare(
+        str(root / "bags" / "jump_nominal.mcap"),
+        str(root / "bags" / "jump_nominal.mcap"),
+        str(tmp_path / "self"),
+        target=0.25,
+    )
     assert max(same["joint_rmse_rad"]) == 0.0
 
 
@@ -220,10 +253,17 @@ def test_compare_judges_flips_with_the_students_success_test(tmp_path, task):
     from efgcl_policy_node.compare import compare
 
     root = Path(__file__).resolve().parents[1]
-    report = compare(str(root / "bags" / f"{task}_nominal.mcap"), str(root / "bags" / f"{task}_gap.mcap"),
-                     str(tmp_path / "report"), policy=str(root / "policies" / f"{task}_student.pt"))
+    report = compare(
+        str(root / "bags" / f"{task}_nominal.mcap"),
+        str(root / "bags" / f"{task}_gap.mcap"),
+        str(tmp_path / "report"),
+        policy=str(root / "policies" / f"{task}_student.pt"),
+    )
     for run in ("sim_task", "real_task"):
         m = report[run]
         assert "rotation_rad" in m and m["axis"] == {"backflip": "pitch", "lateral_flip": "roll"}[task], m
-        assert m["success"] == (abs(m["rotation_rad"] - 2 * np.pi) < 0.3 and abs(m["landing_height_error_m"]) < 0.1
-                                and m["tilt_at_end_rad"] < 0.35), m
+        assert m["success"] == (
+            abs(m["rotation_rad"] - 2 * np.pi) < 0.3
+            and abs(m["landing_height_error_m"]) < 0.1
+            and m["tilt_at_end_rad"] < 0.35
+        ), m

@@ -1,22 +1,23 @@
 """Policy interface: parity with training, artifact validation, controller safety (no DDS)."""
+
 import json
 import zipfile
 
 import numpy as np
 import pytest
 import torch
+from builtin_interfaces.msg import Time
+from sensor_msgs.msg import JointState
 
 from efgcl_interface.artifact import ArtifactError, load_artifact
-from efgcl_policy_node.controller import Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
-from builtin_interfaces.msg import Time
 from efgcl_interface.timebase import fill_stamp
+from efgcl_policy_node.controller import Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
 from efgcl_sim_bridge.sim_bridge import fill_joint_state, imu_message
 from efgcl_sim_bridge.simulator import Simulator
 from efgcl_train.env import EnvConfig, KleiynEnv
 from efgcl_train.export import export_student
 from efgcl_train.student import StudentPolicy
 from kleiyn_description import robot
-from sensor_msgs.msg import JointState
 
 
 @pytest.fixture(scope="module")
@@ -78,14 +79,17 @@ def _rewrite_metadata(src, dst, edit):
             zout.writestr(item, data)
 
 
-@pytest.mark.parametrize("edit,message", [
-    (lambda m: {**m, "joint_names": list(reversed(m["joint_names"]))}, "joint order differs"),
-    (lambda m: {**m, "joint_names": m["joint_names"][:-1] + ["tail_joint"]}, "joint names differ"),
-    (lambda m: {**m, "kp": [1.0] * 13}, "kp differs"),
-    (lambda m: {**m, "default_pose": m["default_pose"][:12]}, "default_pose has 12 values"),
-    (lambda m: {**m, "history_length": 3}, "does not accept its declared input"),
-    (lambda m: {**m, "robot": "go2"}, "robot 'go2'"),
-])
+@pytest.mark.parametrize(
+    "edit,message",
+    [
+        (lambda m: {**m, "joint_names": list(reversed(m["joint_names"]))}, "joint order differs"),
+        (lambda m: {**m, "joint_names": m["joint_names"][:-1] + ["tail_joint"]}, "joint names differ"),
+        (lambda m: {**m, "kp": [1.0] * 13}, "kp differs"),
+        (lambda m: {**m, "default_pose": m["default_pose"][:12]}, "default_pose has 12 values"),
+        (lambda m: {**m, "history_length": 3}, "does not accept its declared input"),
+        (lambda m: {**m, "robot": "go2"}, "robot 'go2'"),
+    ],
+)
 def test_metadata_mismatch_is_refused(artifact_path, tmp_path, edit, message):
     bad = tmp_path / "bad.pt"
     _rewrite_metadata(artifact_path, bad, lambda d: json.dumps(edit(json.loads(d))).encode())
@@ -134,8 +138,10 @@ def _ready_controller(artifact_path, **kw):
 
 def test_state_machine_stand_up_ready_run_hold(artifact_path):
     ctl, now = _ready_controller(artifact_path)
-    assert ctl.transitions[:2] == ["PASSIVE -> STAND_UP: sensors fresh, gains verified",
-                                   "STAND_UP -> READY: standing at the default pose"]
+    assert ctl.transitions[:2] == [
+        "PASSIVE -> STAND_UP: sensors fresh, gains verified",
+        "STAND_UP -> READY: standing at the default pose",
+    ]
     ok, _ = ctl.start(now)
     assert ok and ctl.state == State.RUNNING
     ts = []
@@ -219,3 +225,30 @@ def test_bad_sensor_messages_are_rejected_and_keep_the_last_state(artifact_path)
     assert ctl.q is None and ctl.quat is None
     with pytest.raises(ValueError, match="outside the policy's trained range"):
         Controller(art, ControllerConfig(command=2.0))
+
+
+def test_metadata_carries_the_success_test_and_the_conventions(artifact_path, env):
+    """A stranger with the .pt file alone learns how the motion is judged and how to build the input."""
+    iface = load_artifact(str(artifact_path), robot.description()).interface
+    test = iface.success_test()
+    assert (test.kind, test.target_tol, test.landing_tol, test.min_flight_time) == ("jump_height", 0.1, 0.1, 0.05)
+    conv = iface.conventions
+    for key in ("joint_pos", "gravity", "tau", "history", "action", "pd_law", "start", "command"):
+        assert isinstance(conv[key], str) and conv[key], key
+    assert conv["control_rate_hz"] == pytest.approx(50.0) and conv["pd_rate_hz"] == pytest.approx(200.0)
+    assert "oldest first" in conv["history"] and "first observation" in conv["history"]
+    assert conv["nominal_evaluation"]["friction"] == list(env.cfg.randomization.friction)
+    # the env judges episodes with the very same test (one definition)
+    assert env.success_test == test
+
+
+@pytest.mark.parametrize("task,axis", [("backflip", "pitch"), ("lateral_flip", "roll")])
+def test_flip_tasks_judge_rotation_about_their_axis_with_the_env_sign(task, axis):
+    from efgcl_interface.success import AXES, ROTATION_SIGN
+    from efgcl_train.tasks import make_task
+
+    test = make_task(task).success_test()
+    assert test.kind == "rotation" and test.rotation_axis == axis and test.axis_index == AXES[axis]
+    assert test.rotation_sign == ROTATION_SIGN
+    assert test.judge(2 * np.pi, 2 * np.pi - 0.29, 0.05, 0.1) and not test.judge(2 * np.pi, 2 * np.pi - 0.31, 0.05, 0.1)
+    assert not test.judge(2 * np.pi, 2 * np.pi, 0.05, 0.5)  # not upright at the end

@@ -5,16 +5,20 @@ domain: mcap_replay of A's /joint_states and /imu/data + a fresh policy node
 (same artifact, start_at = A's recorded policy start) + recorder. Every command
 B computes at a sensor stamp where A also computed one must be equal.
 """
+
 import signal
 from pathlib import Path
 
 import numpy as np
+import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from ros_harness import Proc, RosTestNode, next_domain
+
+pytestmark = pytest.mark.ros  # separate processes over DDS
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDENT = ROOT / "policies" / "jump_student.pt"
@@ -45,12 +49,21 @@ def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
     tn = RosTestNode(dom_a)
     states = []
     tn.node.create_subscription(String, "/policy/state", lambda m: states.append(m.data), STATE_QOS)
-    rec_a = Proc("efgcl_policy_node", "mcap_recorder", dom_a,
-                 {"output": str(bag_a), "topics": ["/joint_states", "/imu/data", "/joint_commands", "/diagnostics"]},
-                 tmp_path)
+    rec_a = Proc(
+        "efgcl_policy_node",
+        "mcap_recorder",
+        dom_a,
+        {"output": str(bag_a), "topics": ["/joint_states", "/imu/data", "/joint_commands", "/diagnostics"]},
+        tmp_path,
+    )
     bridge = Proc("efgcl_sim_bridge", "sim_bridge", dom_a, {}, tmp_path)
-    node_a = Proc("efgcl_policy_node", "policy_node", dom_a,
-                  dict(policy, auto_start=True, stand_up_duration=1.0, ready_duration=0.5), tmp_path)
+    node_a = Proc(
+        "efgcl_policy_node",
+        "policy_node",
+        dom_a,
+        dict(policy, auto_start=True, stand_up_duration=1.0, ready_duration=0.5),
+        tmp_path,
+    )
     try:
         tn.spin_until(lambda: states and states[-1] in ("HOLD", "FAULT"), 120, f"run A to finish (seen {states})")
         assert states[-1] == "HOLD", node_a.output()[-2000:]
@@ -67,17 +80,31 @@ def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
     # --- run B: replay A's sensors into a fresh node
     dom_b = next_domain()
     bag_b = tmp_path / "b.mcap"
-    rec_b = Proc("efgcl_policy_node", "mcap_recorder", dom_b, {"output": str(bag_b), "topics": ["/joint_commands"]},
-                 tmp_path)
-    node_b = Proc("efgcl_policy_node", "policy_node", dom_b,
-                  dict(policy, allow_unverified_gains=True, stand_up_duration=0.5, start_at=start * 1e-9), tmp_path)
+    rec_b = Proc(
+        "efgcl_policy_node", "mcap_recorder", dom_b, {"output": str(bag_b), "topics": ["/joint_commands"]}, tmp_path
+    )
+    node_b = Proc(
+        "efgcl_policy_node",
+        "policy_node",
+        dom_b,
+        dict(policy, allow_unverified_gains=True, stand_up_duration=0.5, start_at=start * 1e-9),
+        tmp_path,
+    )
     tn_b = RosTestNode(dom_b)
     try:
-        tn_b.spin_until(lambda: tn_b.node.count_subscribers("/joint_states") >= 2 or
-                        (tn_b.node.count_subscribers("/joint_states") >= 1 and "policy" in node_b.output()), 60,
-                        "the fresh policy node")
-        replay = Proc("efgcl_policy_node", "mcap_replay", dom_b,
-                      {"bag": str(bag_a), "topics": ["/joint_states", "/imu/data"], "wait_for_subscribers": 1}, tmp_path)
+        tn_b.spin_until(
+            lambda: tn_b.node.count_subscribers("/joint_states") >= 2
+            or (tn_b.node.count_subscribers("/joint_states") >= 1 and "policy" in node_b.output()),
+            60,
+            "the fresh policy node",
+        )
+        replay = Proc(
+            "efgcl_policy_node",
+            "mcap_replay",
+            dom_b,
+            {"bag": str(bag_a), "topics": ["/joint_states", "/imu/data"], "wait_for_subscribers": 1},
+            tmp_path,
+        )
         tn_b.spin_until(lambda: replay.popen.poll() is not None, 120, "the replay to finish")
         assert replay.popen.returncode == 0, replay.output()
         tn_b.spin_for(0.5)
@@ -92,4 +119,5 @@ def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
     print(f"replay reproduced {len(equal)} of {len(running_a)} RUNNING commands exactly ({len(both)} computed)")
     assert len(equal) >= 0.9 * len(running_a), (
         f"{len(equal)} of {len(running_a)} commands equal; first difference at "
-        f"{next((t for t in both if t not in equal), None)}")
+        f"{next((t for t in both if t not in equal), None)}"
+    )

@@ -1,4 +1,5 @@
 """ROS 2 nodes as separate processes over real DDS (loopback, one domain per test)."""
+
 import math
 
 import pytest
@@ -9,20 +10,14 @@ from std_msgs.msg import String
 from kleiyn_description import robot
 from ros_harness import Proc, RosTestNode, next_domain
 
+pytestmark = pytest.mark.ros  # separate processes over DDS
+
 STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 @pytest.fixture
 def domain():
     return next_domain()
-
-
-@pytest.fixture
-def procs():
-    started = []
-    yield started
-    for p in started:
-        p.stop()
 
 
 def test_sim_bridge_passes_the_driver_conformance_check(domain, procs, tmp_path):
@@ -34,9 +29,15 @@ def test_sim_bridge_passes_the_driver_conformance_check(domain, procs, tmp_path)
     assert rc == 0, out
     assert "driver conforms" in out and "[FAIL]" not in out
     bridge_log = procs[0].output()
-    for reason in ("unknown ['bogus_joint']", "position has 12 values", "position contains NaN",
-                   "outside [-0.80, 0.80]", "velocity contains NaN or inf", "duplicates",
-                   "no valid joint_commands for 0.1 s: damping"):
+    for reason in (
+        "unknown ['bogus_joint']",
+        "position has 12 values",
+        "position contains NaN",
+        "outside [-0.80, 0.80]",
+        "velocity contains NaN or inf",
+        "duplicates",
+        "no valid joint_commands for 0.1 s: damping",
+    ):
         assert reason in bridge_log, f"bridge did not report: {reason}"
 
 
@@ -60,8 +61,11 @@ class FakeDriver:
 
     def publish(self):
         if self.send_js:
-            self.pub_js.publish(JointState(name=list(robot.JOINT_NAMES), position=self.q.tolist(),
-                                           velocity=[0.0] * 13, effort=[0.0] * 13))
+            self.pub_js.publish(
+                JointState(
+                    name=list(robot.JOINT_NAMES), position=self.q.tolist(), velocity=[0.0] * 13, effort=[0.0] * 13
+                )
+            )
         if self.send_imu:
             imu = Imu()
             imu.orientation.w, imu.orientation.x, imu.orientation.y, imu.orientation.z = self.quat
@@ -75,24 +79,10 @@ def start_policy(domain, tmp_path, artifact, **params):
     return Proc("efgcl_policy_node", "policy_node", domain, base, tmp_path)
 
 
-@pytest.fixture(scope="module")
-def untrained_artifact(tmp_path_factory):
-    import torch
-
-    from efgcl_train.env import EnvConfig, KleiynEnv
-    from efgcl_train.export import export_student
-    from efgcl_train.student import StudentPolicy
-
-    env = KleiynEnv(EnvConfig(num_envs=1, truncate_first_episode=False))
-    torch.manual_seed(0)
-    path = tmp_path_factory.mktemp("policy") / "untrained.pt"
-    export_student(StudentPolicy(34, 5, 13, 2), env.interface, 5, str(path))
-    return path
-
-
 def _until_state(tn, driver, state, timeout=40.0):
-    tn.spin_until(lambda: driver.states and driver.states[-1] == state, timeout, f"policy state {state} "
-                  f"(seen {driver.states})")
+    tn.spin_until(
+        lambda: driver.states and driver.states[-1] == state, timeout, f"policy state {state} (seen {driver.states})"
+    )
 
 
 @pytest.mark.parametrize("fault", ["stale_imu", "stale_joint_states", "nan_joint_states", "tilt"])
@@ -118,8 +108,12 @@ def test_policy_node_safety_paths(domain, procs, tmp_path, untrained_artifact, f
         tn.spin_until(lambda: len(driver.commands) >= n + 3, 10.0, "commands after the fault")
         last = driver.commands[-1]
         assert len(last.position) == 0 and list(last.velocity) == [0.0] * 13, "FAULT must command damping"
-        expected = {"stale_imu": "imu stale", "stale_joint_states": "joint_states stale",
-                    "nan_joint_states": "joint_states contains NaN", "tilt": "orientation beyond limits"}[fault]
+        expected = {
+            "stale_imu": "imu stale",
+            "stale_joint_states": "joint_states stale",
+            "nan_joint_states": "joint_states contains NaN",
+            "tilt": "orientation beyond limits",
+        }[fault]
         tn.spin_until(lambda: expected in node.output(), 10.0, f"log line '{expected}'")
     finally:
         tn.close()

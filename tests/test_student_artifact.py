@@ -1,4 +1,5 @@
 """The committed Jump student: self-describing, and the same actions outside training."""
+
 import json
 import subprocess
 import sys
@@ -32,8 +33,19 @@ print(sorted(m for m in sys.modules if m.split(".")[0] in ("mujoco", "rsl_rl", "
 
 
 def test_fresh_process_with_torch_and_numpy_reproduces_training_actions():
-    proc = subprocess.run([sys.executable, "-c", FRESH, str(STUDENT), str(STUDENT.with_suffix(".pairs.npz")),
-                           str(ROOT / "src" / "efgcl_policy_node")], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            FRESH,
+            str(STUDENT),
+            str(STUDENT.with_suffix(".pairs.npz")),
+            str(ROOT / "src" / "efgcl_policy_node"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     max_err, loaded = proc.stdout.strip().splitlines()[-2:]
     assert float(max_err) < 1e-5

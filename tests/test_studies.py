@@ -1,5 +1,6 @@
 """Beyond-the-paper parts and the experiment machinery: assist overrides, the automatic
 assist magnitude, the margin curriculum schedule, early stopping, studies, evaluation seeds."""
+
 import json
 
 import numpy as np
@@ -28,11 +29,14 @@ def test_assist_overrides_change_links_force_window_and_scale():
     assert [env.model.body(int(b)).name for b in env.assist_bodies] == ["FL_thigh", "FR_thigh"]
 
 
-@pytest.mark.parametrize("bad, message", [
-    ({"force": 3}, "unknown assist override"),
-    ({"window": [1.1, 1.0]}, "must end after it starts"),
-    ({"auto_magnitude": True}, "not resolved"),
-])
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        ({"force": 3}, "unknown assist override"),
+        ({"window": [1.1, 1.0]}, "must end after it starts"),
+        ({"auto_magnitude": True}, "not resolved"),
+    ],
+)
 def test_bad_assist_overrides_are_refused(bad, message):
     with pytest.raises(ValueError, match=message):
         apply_overrides(AssistPattern(links=("FL_scapula",)), bad)
@@ -104,8 +108,14 @@ def test_margin_schedule_state_round_trips_through_a_checkpoint_dict():
 
 def test_early_stop_needs_alpha_zero_and_a_streak():
     stop = early_stop_rule({"early_stop": {"success_rate": 0.8, "iterations": 3}})
-    rows = [{"alpha": 0.01, "success_rate": 1.0}, {"alpha": 0.0, "success_rate": 0.9}, {"alpha": 0.0, "success_rate": ""},
-            {"alpha": 0.0, "success_rate": 0.85}, {"alpha": 0.0, "success_rate": 0.8}, {"alpha": 0.0, "success_rate": 0.95}]
+    rows = [
+        {"alpha": 0.01, "success_rate": 1.0},
+        {"alpha": 0.0, "success_rate": 0.9},
+        {"alpha": 0.0, "success_rate": ""},
+        {"alpha": 0.0, "success_rate": 0.85},
+        {"alpha": 0.0, "success_rate": 0.8},
+        {"alpha": 0.0, "success_rate": 0.95},
+    ]
     assert [stop(r) for r in rows] == [False, False, False, False, False, True]
     assert early_stop_rule({}) is None
 
@@ -133,11 +143,16 @@ def test_study_runs_commands_and_queue_order(tmp_path):
     spec_path.write_text(
         "task: backflip\nout: OUT\niterations: 40\nseeds: [0, 1]\nset: {early_stop: {success_rate: 0.8, iterations: 5}}\n"
         "variants:\n  a: {set: {assist.links: [FL_thigh, FR_thigh], assist.force_z: 310}}\n"
-        "  b: {set: {method: baseline}, seeds: [2]}\n  shared: {out: OTHER, run_name: a, seeds: [0]}\n")
+        "  b: {set: {method: baseline}, seeds: [2]}\n  shared: {out: OTHER, run_name: a, seeds: [0]}\n"
+    )
     spec = load_study(str(spec_path))
     runs = runs_of(spec)
     assert [(r["variant"], r["seed"], str(r["dir"])) for r in runs] == [
-        ("a", 0, "OUT/a_s0"), ("a", 1, "OUT/a_s1"), ("b", 2, "OUT/b_s2"), ("shared", 0, "OTHER/a_s0")]
+        ("a", 0, "OUT/a_s0"),
+        ("a", 1, "OUT/a_s1"),
+        ("b", 2, "OUT/b_s2"),
+        ("shared", 0, "OTHER/a_s0"),
+    ]
     # the train command's overrides parse back into the same config values
     cmd = train_command(spec, runs[0])
     cfg = load_config("backflip")
@@ -164,19 +179,29 @@ def _fake_run(folder, method, alphas, successes):
     cache = []
     for it, rate in zip(range(20, n + 1, 20), successes):
         (folder / f"model_{it}.pt").write_bytes(b"")
-        cache.append({"iteration": it, "episodes": 200, "success_rate": rate, "fall_rate": 0.0, "train_alpha": 0.0,
-                      "mean_x": 6.0 * rate})
+        cache.append(
+            {
+                "iteration": it,
+                "episodes": 200,
+                "success_rate": rate,
+                "fall_rate": 0.0,
+                "train_alpha": 0.0,
+                "mean_x": 6.0 * rate,
+            }
+        )
     (folder / "study_eval.json").write_text(json.dumps(cache))
 
 
 def test_report_counts_seeds_that_reach_the_threshold_and_plots_outcomes(tmp_path):
     out = tmp_path / "out"
     spec_path = tmp_path / "s.yaml"
-    spec_path.write_text(f"task: backflip\nout: {out}\niterations: 60\nseeds: [0, 1]\n"
-                         "eval: {every: 20, episodes: 100, final_episodes: 200, seed: 999, threshold: 0.8}\n"
-                         "variants:\n  efgcl: {set: {method: efgcl}}\n  baseline: {set: {method: baseline}}\n")
+    spec_path.write_text(
+        f"task: backflip\nout: {out}\niterations: 60\nseeds: [0, 1]\n"
+        "eval: {every: 20, episodes: 100, final_episodes: 200, seed: 999, threshold: 0.8}\n"
+        "variants:\n  efgcl: {set: {method: efgcl}}\n  baseline: {set: {method: baseline}}\n"
+    )
     spec = load_study(str(spec_path))
-    ramp = list(np.linspace(1.0, 0.0, 40)) + [0.0] * 20          # alpha reaches 0 at iteration 40
+    ramp = list(np.linspace(1.0, 0.0, 40)) + [0.0] * 20  # alpha reaches 0 at iteration 40
     _fake_run(out / "efgcl_s0", "efgcl", ramp, [0.1, 0.85, 0.9])
     _fake_run(out / "efgcl_s1", "efgcl", ramp, [0.0, 0.5, 0.95])
     _fake_run(out / "baseline_s0", "baseline", [1.0] * 60, [0.0, 0.0, 0.0])
@@ -192,6 +217,7 @@ def test_report_counts_seeds_that_reach_the_threshold_and_plots_outcomes(tmp_pat
     table = (out / "summary.md").read_text()
     assert "| efgcl | [0, 1] | 2/2 | 50 +- 10 |" in table and "| baseline | [0, 1] | 0/2 | - |" in table
     from PIL import Image
+
     for name in ("s.png", "s_outcomes.png"):
         assert Image.open(out / name).size[0] > 500
 
@@ -251,7 +277,7 @@ def test_resume_drops_metrics_rows_logged_after_the_last_checkpoint(tmp_path):
     metrics = tmp_path / "metrics.csv"
     row2 = metrics.read_text().splitlines()[-1]
     with open(metrics, "a") as f:  # a run killed after logging iteration 3 but before its checkpoint
-        f.write("3" + row2[row2.index(","):] + "\n")
+        f.write("3" + row2[row2.index(",") :] + "\n")
     train(cfg, str(tmp_path), max_iterations=4)
     iterations = [int(line.split(",")[0]) for line in metrics.read_text().splitlines()[1:]]
     assert iterations == [1, 2, 3, 4]

@@ -1,4 +1,5 @@
 """One time representation (integer nanoseconds) and the deterministic lockstep bridge."""
+
 import subprocess
 from pathlib import Path
 
@@ -7,8 +8,16 @@ import pytest
 from builtin_interfaces.msg import Time
 from rosbags.highlevel import AnyReader
 
-from efgcl_interface.timebase import (NS_PER_S, StampOrderError, check_increasing, fill_stamp, period_ns,
-                                      seconds_to_ns, split_ns, stamp_ns)
+from efgcl_interface.timebase import (
+    NS_PER_S,
+    StampOrderError,
+    check_increasing,
+    fill_stamp,
+    period_ns,
+    seconds_to_ns,
+    split_ns,
+    stamp_ns,
+)
 from efgcl_sim_bridge.simulator import Simulator
 from ros_harness import Proc, RosTestNode, executable, next_domain
 
@@ -49,6 +58,7 @@ def test_simulator_stamps_strictly_increase_over_a_million_physics_steps():
     assert seen[999] == NS_PER_S and seen[1999] == 2 * NS_PER_S
 
 
+@pytest.mark.ros
 def test_fault_long_bridge_run_has_strictly_increasing_stamps(tmp_path):
     """Fault catalogue 8: a bridge run over many whole seconds, recorded and read back with rosbags."""
     domain = next_domain()
@@ -62,8 +72,11 @@ def test_fault_long_bridge_run_has_strictly_increasing_stamps(tmp_path):
         from rosgraph_msgs.msg import Clock
 
         tn.node.create_subscription(Clock, "/clock", lambda m: clock.append(stamp_ns(m.clock)), 10)
-        tn.spin_until(lambda: all(tn.node.count_subscribers(t) > 0 for t in SENSOR_TOPICS) and clock, 60,
-                      "the recorder's subscriptions")
+        tn.spin_until(
+            lambda: all(tn.node.count_subscribers(t) > 0 for t in SENSOR_TOPICS) and clock,
+            60,
+            "the recorder's subscriptions",
+        )
         start = clock[-1]
         tn.spin_until(lambda: clock[-1] > start + 13 * NS_PER_S, 120, "13 s of simulated time")
         bridge.stop()
@@ -83,6 +96,7 @@ def test_fault_long_bridge_run_has_strictly_increasing_stamps(tmp_path):
         check_increasing(values, topic)
 
 
+@pytest.mark.ros
 def test_analysis_refuses_a_recording_whose_stamps_go_back(tmp_path):
     from mcap_ros2.writer import Writer
 
@@ -95,20 +109,42 @@ def test_analysis_refuses_a_recording_whose_stamps_go_back(tmp_path):
         sid = w.register_msgdef("sensor_msgs/msg/JointState", ros2msg_schema("sensor_msgs/msg/JointState"))
         for i, t in enumerate([0.998, 1.000, 0.002, 0.004]):  # the old driver's step back at a whole second
             ns = seconds_to_ns(t)
-            msg = {"header": {"stamp": {"sec": ns // NS_PER_S, "nanosec": ns % NS_PER_S}, "frame_id": ""},
-                   "name": ["a"], "position": [0.0], "velocity": [0.0], "effort": [0.0]}
+            msg = {
+                "header": {"stamp": {"sec": ns // NS_PER_S, "nanosec": ns % NS_PER_S}, "frame_id": ""},
+                "name": ["a"],
+                "position": [0.0],
+                "velocity": [0.0],
+                "effort": [0.0],
+            }
             w.write_message("/joint_states", sid, msg, log_time=i * 2_000_000, publish_time=i * 2_000_000)
         w.finish()
-    proc = subprocess.run([executable("efgcl_policy_node", "compare"), str(bad), str(bad), "--out", str(tmp_path / "r")],
-                          capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [executable("efgcl_policy_node", "compare"), str(bad), str(bad), "--out", str(tmp_path / "r")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert "do not strictly increase" in proc.stderr and "Traceback" not in proc.stderr
 
 
 def _demo(tmp_path, name, task="jump", extra=()):
     bag = tmp_path / f"{name}.mcap"
-    proc = subprocess.run([executable("efgcl_policy_node", "demo"), "--task", task, "--bag", str(bag),
-                           "--domain", str(next_domain()), *extra], capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [
+            executable("efgcl_policy_node", "demo"),
+            "--task",
+            task,
+            "--bag",
+            str(bag),
+            "--domain",
+            str(next_domain()),
+            *extra,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     return proc, bag
 
 
@@ -118,10 +154,13 @@ def _commands(bag):
         for conn, _, raw in reader.messages():
             if conn.topic == "/joint_commands":
                 m = reader.deserialize(raw, conn.msgtype)
-                out.append((m.header.stamp.sec * NS_PER_S + m.header.stamp.nanosec, tuple(m.position), tuple(m.velocity)))
+                out.append(
+                    (m.header.stamp.sec * NS_PER_S + m.header.stamp.nanosec, tuple(m.position), tuple(m.velocity))
+                )
     return out
 
 
+@pytest.mark.ros
 @pytest.mark.slow
 def test_two_lockstep_runs_with_the_same_gap_and_seed_command_the_same(tmp_path):
     """Same student, gap (noise, latency, masses) and seed: identical /joint_commands, stamps included."""

@@ -1,4 +1,5 @@
 """Training building blocks: reward terms, assist, curriculum, tau(t), a tiny run."""
+
 import math
 
 import numpy as np
@@ -28,9 +29,20 @@ def test_reward_terms_match_hand_computed_values():
     ang = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]])
     mask = np.array([1.0, 0.0, 1.0])  # pitch is the task axis (backflip)
     out = rewards.compute(
-        w, dt=0.02, x=np.array([0.3, 0.2]), x_target=np.array([0.3, 0.3]), s_x=0.01, h=np.array([0.0, 0.1]),
-        q=q, q_stand=q_stand, ang_vel=ang, non_target_axes=mask, link_contact_force=link_force,
-        terminated=np.array([False, True]), dq=dq, ddq=ddq,
+        w,
+        dt=0.02,
+        x=np.array([0.3, 0.2]),
+        x_target=np.array([0.3, 0.3]),
+        s_x=0.01,
+        h=np.array([0.0, 0.1]),
+        q=q,
+        q_stand=q_stand,
+        ang_vel=ang,
+        non_target_axes=mask,
+        link_contact_force=link_force,
+        terminated=np.array([False, True]),
+        dq=dq,
+        ddq=ddq,
     )
     dt = 0.02
     # env 0: perfect: rho_task = 1, rho_stand = 1 + 1
@@ -145,7 +157,7 @@ def test_observation_groups_and_sizes():
     np.testing.assert_allclose(p[:, 26:29], [[0, 0, -1]] * 4, atol=0.08)  # the settled PD sag tilts ~0.05 rad
     np.testing.assert_allclose(np.linalg.norm(p[:, 26:29], axis=1), 1.0, atol=1e-5)
     np.testing.assert_allclose(p[:, 33], 0.0)
-    settled_q = env.settled_state[1:1 + env.model.nq][env.qpos_idx]  # state row: time, qpos, ...
+    settled_q = env.settled_state[1 : 1 + env.model.nq][env.qpos_idx]  # state row: time, qpos, ...
     offsets = p[:, :13] - (settled_q - robot.DEFAULT_POSE)
     assert np.all(np.abs(offsets) <= env.task.init_joint_noise + 1e-6)
     assert np.abs(offsets).max() > 0.01 and not np.allclose(p[0], p[1]), "episodes must start differently"
@@ -188,8 +200,10 @@ def test_tiny_training_run_writes_checkpoint_that_resumes(tmp_path):
     assert len((tmp_path / "metrics.csv").read_text().strip().splitlines()) == 4
 
 
-@pytest.mark.parametrize("task,links,axis", [("backflip", ("FL_scapula", "FR_scapula"), "pitch"),
-                                            ("lateral_flip", ("FR_scapula", "BR_scapula"), "roll")])
+@pytest.mark.parametrize(
+    "task,links,axis",
+    [("backflip", ("FL_scapula", "FR_scapula"), "pitch"), ("lateral_flip", ("FR_scapula", "BR_scapula"), "roll")],
+)
 def test_flip_assist_turns_the_robot_about_its_task_axis(task, links, axis):
     """The paper's flip pushes, alone (zero action), turn KLEIYN the right way about the right axis."""
     from efgcl_train.evaluate import run_episodes

@@ -15,6 +15,6 @@ setup(
     maintainer="EFGCL developers",
     maintainer_email="dev@efgcl.local",
     description="The EFGCL policy contract: observation/action maps, artifact metadata, success tests, "
-                "topic names, QoS and integer-nanosecond time (numpy only, no ROS, no MuJoCo).",
+    "topic names, QoS and integer-nanosecond time (numpy only, no ROS, no MuJoCo).",
     license="Apache-2.0",
 )

@@ -16,6 +16,7 @@ Observation (34 values, in this order; the paper's o^prop):
 Action (13): joint targets q* = default_pose + action_scale * clip(a, -action_clip, action_clip),
 then clipped to the joint range. The PD loop (kp, kd) runs in the motor driver.
 """
+
 from __future__ import annotations
 
 import json
@@ -133,6 +134,7 @@ class PolicyInterface:
     def check_values(self) -> None:
         """Types and ranges of every field: a bad artifact is refused on load with one line, never
         by a ZeroDivisionError or TypeError in the control loop."""
+
         def number(name, value, positive=False, allow_zero=False):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ValueError(f"policy metadata: {name} must be a finite number, got {value!r}")
@@ -142,8 +144,11 @@ class PolicyInterface:
         for name in ("robot", "task", "command_name"):
             if not isinstance(getattr(self, name), str) or not getattr(self, name):
                 raise ValueError(f"policy metadata: {name} must be a non-empty string")
-        if not isinstance(self.joint_names, list) or not all(isinstance(x, str) for x in self.joint_names) \
-                or not self.joint_names:
+        if (
+            not isinstance(self.joint_names, list)
+            or not all(isinstance(x, str) for x in self.joint_names)
+            or not self.joint_names
+        ):
             raise ValueError("policy metadata: joint_names must be a list of joint names")
         for name in ("default_pose", "kp", "kd", "torque_limits", "joint_lower", "joint_upper"):
             values = getattr(self, name)
@@ -166,8 +171,14 @@ class PolicyInterface:
         if not isinstance(self.obs_layout, (list, tuple)) or not self.obs_layout:
             raise ValueError("policy metadata: obs_layout must be a list of [name, size, scale]")
         for entry in self.obs_layout:
-            if not isinstance(entry, (list, tuple)) or len(entry) != 3 or not isinstance(entry[0], str) \
-                    or isinstance(entry[1], bool) or not isinstance(entry[1], int) or entry[1] < 1:
+            if (
+                not isinstance(entry, (list, tuple))
+                or len(entry) != 3
+                or not isinstance(entry[0], str)
+                or isinstance(entry[1], bool)
+                or not isinstance(entry[1], int)
+                or entry[1] < 1
+            ):
                 raise ValueError(f"policy metadata: obs_layout entry {entry!r} is not [name, size >= 1, scale]")
             number(f"obs_layout scale of {entry[0]}", entry[2])
         if not isinstance(self.conventions, dict):
@@ -178,7 +189,9 @@ class PolicyInterface:
         known = {name for name, _, _ in OBS_LAYOUT}
         unknown = [e[0] for e in self.obs_layout if e[0] not in known]
         if unknown:
-            raise ValueError(f"policy metadata: obs_layout has unknown terms {unknown}; this code builds {sorted(known)}")
+            raise ValueError(
+                f"policy metadata: obs_layout has unknown terms {unknown}; this code builds {sorted(known)}"
+            )
 
     def check_sizes(self) -> None:
         n = self.num_joints
@@ -222,8 +235,12 @@ class PolicyInterface:
             "joint_vel": dq * scales["joint_vel"],
             "gravity": gravity_in_base(np.atleast_2d(quat_wxyz)) * scales["gravity"],
             "ang_vel": np.atleast_2d(np.asarray(ang_vel, dtype=np.float64)) * scales["ang_vel"],
-            "command": np.broadcast_to(np.asarray(command, dtype=np.float64).reshape(-1, 1) * self.command_scale, (n, 1)) * scales["command"],
-            "tau": np.broadcast_to(time_encoding(np.asarray(t).reshape(-1, 1), self.tau_lambda), (n, 1)) * scales["tau"],
+            "command": np.broadcast_to(
+                np.asarray(command, dtype=np.float64).reshape(-1, 1) * self.command_scale, (n, 1)
+            )
+            * scales["command"],
+            "tau": np.broadcast_to(time_encoding(np.asarray(t).reshape(-1, 1), self.tau_lambda), (n, 1))
+            * scales["tau"],
         }
         return np.concatenate([parts[name] for name, _, _ in self.obs_layout], axis=1).astype(np.float32)
 
@@ -240,43 +257,63 @@ def conventions(command_meaning: str, pd_rate_hz: float, nominal_randomization: 
         "joint_pos": "q - default_pose (rad), joints in joint_names order",
         "joint_vel": "dq (rad/s) times its obs_layout scale",
         "gravity": "unit vector of world -z (gravity direction) expressed in the base frame, R(q)^T (0, 0, -1), "
-                   "from the IMU orientation; REP 103 axes, quaternion w-x-y-z",
+        "from the IMU orientation; REP 103 axes, quaternion w-x-y-z",
         "ang_vel": "base angular rate from the IMU gyro (rad/s, base frame) times its obs_layout scale",
         "command": f"{command_meaning}; times command_scale",
         "tau": "tau(t) = (t/tau_lambda)^3 / (1 + (t/tau_lambda)^3), t in s since the policy started "
-               "(the first RUNNING tick has t = 0); 0 for t <= 0",
+        "(the first RUNNING tick has t = 0); 0 for t <= 0",
         "history": "the last history_length observations concatenated oldest first; at the start every slot "
-                   "holds the first observation",
+        "holds the first observation",
         "action": "q* = clip(default_pose + action_scale * clip(a, -action_clip, action_clip), joint_lower, joint_upper)",
         "pd_law": "tau = kp (q* - q) + kd (0 - dq), clipped at torque_limits, in the motor driver",
         "pd_rate_hz": float(pd_rate_hz),
         "control_rate_hz": None,  # filled from control_dt by interface_for
         "start": "stand at default_pose (interpolated from the measured pose over 2 s, then held >= 1 s), "
-                 "then run the policy from t = 0 at a control tick; after episode_length_s hold default_pose",
+        "then run the policy from t = 0 at a control tick; after episode_length_s hold default_pose",
         "nominal_evaluation": nominal_randomization,
     }
 
 
-def interface_for(robot_description: Dict, task: str, command_name: str, command_range: Sequence[float],
-                  command_scale: float, action_scale: float, action_clip: float, control_dt: float,
-                  tau_lambda: float, episode_length_s: float, privileged_names: Sequence[str] = (),
-                  success: Dict = None, conventions: Dict = None) -> PolicyInterface:
+def interface_for(
+    robot_description: Dict,
+    task: str,
+    command_name: str,
+    command_range: Sequence[float],
+    command_scale: float,
+    action_scale: float,
+    action_clip: float,
+    control_dt: float,
+    tau_lambda: float,
+    episode_length_s: float,
+    privileged_names: Sequence[str] = (),
+    success: Dict = None,
+    conventions: Dict = None,
+) -> PolicyInterface:
     """A PolicyInterface whose robot facts come from the robot description."""
     conv = dict(conventions or {})
     if "control_rate_hz" in conv:
         conv["control_rate_hz"] = 1.0 / float(control_dt)
     return PolicyInterface(
-        robot=robot_description["robot"], task=task,
+        robot=robot_description["robot"],
+        task=task,
         joint_names=list(robot_description["joint_names"]),
         default_pose=list(robot_description["default_pose"]),
-        kp=list(robot_description["kp"]), kd=list(robot_description["kd"]),
+        kp=list(robot_description["kp"]),
+        kd=list(robot_description["kd"]),
         torque_limits=list(robot_description["torque_limits"]),
-        joint_lower=list(robot_description["joint_lower"]), joint_upper=list(robot_description["joint_upper"]),
-        action_scale=float(action_scale), action_clip=float(action_clip), control_dt=float(control_dt),
-        tau_lambda=float(tau_lambda), command_name=command_name,
-        command_range=(float(command_range[0]), float(command_range[1])), command_scale=float(command_scale),
-        episode_length_s=float(episode_length_s), privileged_names=list(privileged_names),
-        success=dict(success or {}), conventions=conv,
+        joint_lower=list(robot_description["joint_lower"]),
+        joint_upper=list(robot_description["joint_upper"]),
+        action_scale=float(action_scale),
+        action_clip=float(action_clip),
+        control_dt=float(control_dt),
+        tau_lambda=float(tau_lambda),
+        command_name=command_name,
+        command_range=(float(command_range[0]), float(command_range[1])),
+        command_scale=float(command_scale),
+        episode_length_s=float(episode_length_s),
+        privileged_names=list(privileged_names),
+        success=dict(success or {}),
+        conventions=conv,
     )
 
 

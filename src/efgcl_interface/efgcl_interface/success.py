@@ -18,6 +18,7 @@ The paper's tests, as this stack reads them:
   end of the motion), which an episode that did not end in a trunk contact
   already implies in training.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
@@ -63,8 +64,11 @@ class SuccessTest:
 
     def judge(self, target, x, h_end, tilt_end, flight_time=None):
         """Success (bool, or bool array for arrays) of motions with task variable x (apex rise or rotation)."""
-        ok = (np.abs(np.asarray(x) - target) < self.target_tol) & (np.abs(np.asarray(h_end)) < self.landing_tol) \
+        ok = (
+            (np.abs(np.asarray(x) - target) < self.target_tol)
+            & (np.abs(np.asarray(h_end)) < self.landing_tol)
             & (np.asarray(tilt_end) < self.upright_tilt)
+        )
         if self.min_flight_time > 0:
             if flight_time is None:
                 raise ValueError("this success test needs the flight time")
@@ -72,11 +76,16 @@ class SuccessTest:
         return bool(ok) if np.ndim(ok) == 0 else ok
 
     def describe(self) -> str:
-        what = ("apex of the CoM rise" if self.kind == "jump_height"
-                else f"rotation about {self.rotation_axis} ({self.rotation_sign:+g} x base rate)")
+        what = (
+            "apex of the CoM rise"
+            if self.kind == "jump_height"
+            else f"rotation about {self.rotation_axis} ({self.rotation_sign:+g} x base rate)"
+        )
         flight = f", flight >= {self.min_flight_time:g} s" if self.min_flight_time > 0 else ""
-        return (f"|{what} - target| < {self.target_tol:g}, |h_end| < {self.landing_tol:g} m, "
-                f"tilt at the end < {self.upright_tilt:g} rad{flight}")
+        return (
+            f"|{what} - target| < {self.target_tol:g}, |h_end| < {self.landing_tol:g} m, "
+            f"tilt at the end < {self.upright_tilt:g} rad{flight}"
+        )
 
     def to_dict(self) -> Dict:
         return asdict(self)

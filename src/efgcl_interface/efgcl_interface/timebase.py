@@ -8,6 +8,7 @@ steps, a step is a whole number of nanoseconds, and stamps are split with
 No ROS import: ``fill_stamp`` writes any object with ``sec``/``nanosec``
 (builtin_interfaces/Time), ``stamp_ns`` reads one.
 """
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -83,4 +84,5 @@ def check_increasing(stamps_ns: Sequence[int], what: str = "stamps") -> None:
         a = np.asarray(stamps_ns, dtype=np.int64)
         raise StampOrderError(
             f"{what} do not strictly increase: message {i} is stamped {a[i] / NS_PER_S:.9f} s after "
-            f"{a[i - 1] / NS_PER_S:.9f} s ({(a[i] - a[i - 1]) / NS_PER_S:+.9f} s)")
+            f"{a[i - 1] / NS_PER_S:.9f} s ({(a[i] - a[i - 1]) / NS_PER_S:+.9f} s)"
+        )

@@ -5,6 +5,7 @@ graph; ``/clock`` and ``/diagnostics`` stay global, as ROS tools expect them.
 QoS is data here (no rclpy import); ``qos_profile(spec)`` builds the rclpy
 profile where a node needs one.
 """
+
 from __future__ import annotations
 
 from typing import Dict
@@ -39,9 +40,12 @@ def qos_profile(spec: Dict, depth: int = None):
 
     return QoSProfile(
         depth=int(depth if depth is not None else spec["depth"]),
-        reliability={"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}[spec["reliability"]],
-        durability={"volatile": DurabilityPolicy.VOLATILE,
-                    "transient_local": DurabilityPolicy.TRANSIENT_LOCAL}[spec["durability"]],
+        reliability={"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}[
+            spec["reliability"]
+        ],
+        durability={"volatile": DurabilityPolicy.VOLATILE, "transient_local": DurabilityPolicy.TRANSIENT_LOCAL}[
+            spec["durability"]
+        ],
     )
 
 

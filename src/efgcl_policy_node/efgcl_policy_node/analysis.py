@@ -4,6 +4,7 @@ Used by the demo, the end-to-end test and the comparison report. Works on any
 recording that follows the driver contract; ground-truth metrics need the
 simulator's /sim/com and /sim/ground_truth.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -79,7 +80,9 @@ def load_run(path: str, after_restart: bool = False) -> Run:
                 topic = topics.base_name(channel.topic)
                 log_t = message.log_time * 1e-9
                 if topic == topics.JOINT_STATES:
-                    js.append((stamp_ns(msg.header.stamp), list(msg.name), list(msg.position), list(msg.velocity), log_t))
+                    js.append(
+                        (stamp_ns(msg.header.stamp), list(msg.name), list(msg.position), list(msg.velocity), log_t)
+                    )
                 elif topic == topics.JOINT_COMMANDS and len(msg.position):
                     cmd.append((log_t, list(msg.name), list(msg.position)))
                 elif topic == topics.IMU:
@@ -102,8 +105,10 @@ def load_run(path: str, after_restart: bool = False) -> Run:
                                     run.run_start = float(kv.value)
                                 run.run_start_last = float(kv.value)
     except (McapError, EOFError, ValueError, OSError, AssertionError, KeyError) as exc:
-        raise RecordingError(f"recording {p} is corrupt or truncated: {type(exc).__name__}: {exc}"
-                             f" (a recording whose recorder was killed can be repaired: mcap_repair {p})") from None
+        raise RecordingError(
+            f"recording {p} is corrupt or truncated: {type(exc).__name__}: {exc}"
+            f" (a recording whose recorder was killed can be repaired: mcap_repair {p})"
+        ) from None
     if not js:
         raise RecordingError(f"recording {p} has no {topics.JOINT_STATES}: not a driver-contract recording")
     if after_restart:
@@ -115,14 +120,19 @@ def load_run(path: str, after_restart: bool = False) -> Run:
         cmd = _after_last_restart(cmd, first, log_index=0)
         run.states = _after_last_restart(run.states, first, log_index=0)
         run.run_start = run.run_start_last
-    for name, stamps in ((topics.JOINT_STATES, [x[0] for x in js]), (topics.IMU, [x[0] for x in imu]),
-                         (topics.COM, [x[0] for x in com]), (topics.GROUND_TRUTH, [x[0] for x in gt]),
-                         (topics.CLOCK, clock)):
+    for name, stamps in (
+        (topics.JOINT_STATES, [x[0] for x in js]),
+        (topics.IMU, [x[0] for x in imu]),
+        (topics.COM, [x[0] for x in com]),
+        (topics.GROUND_TRUTH, [x[0] for x in gt]),
+        (topics.CLOCK, clock),
+    ):
         try:
             check_increasing(stamps, f"{name} stamps")
         except StampOrderError as exc:
-            raise RecordingError(f"recording {p}: {exc}; the driver clock stepped back, so the run cannot be "
-                                 "integrated or judged") from None
+            raise RecordingError(
+                f"recording {p}: {exc}; the driver clock stepped back, so the run cannot be integrated or judged"
+            ) from None
     run.joint_names = js[0][1]
     order = lambda names: [names.index(n) for n in run.joint_names]  # noqa: E731
     run.t_js = ns_to_seconds(np.array([x[0] for x in js], dtype=np.int64))
@@ -201,10 +211,16 @@ def motion_metrics(run: Run, test: SuccessTest, target: float, episode_length: f
     flight = ballistic_time(run.t_com[sel], run.com[sel, 2])
     dt = np.diff(run.t_com[sel])
     gaps = int(np.sum(dt > 1.5 * np.median(dt))) if len(dt) else 0  # lost ground-truth samples: say so
-    out = {"target": target, "landing_height_error_m": m.h_end, "tilt_at_end_rad": m.tilt_end,
-           "ground_truth_gaps": gaps,
-           "landed_upright": bool(m.tilt_end < test.upright_tilt), "ballistic_time_s": flight,
-           "policy_start_driver_time_s": m.t0, "success_test": test.describe()}
+    out = {
+        "target": target,
+        "landing_height_error_m": m.h_end,
+        "tilt_at_end_rad": m.tilt_end,
+        "ground_truth_gaps": gaps,
+        "landed_upright": bool(m.tilt_end < test.upright_tilt),
+        "ballistic_time_s": flight,
+        "policy_start_driver_time_s": m.t0,
+        "success_test": test.describe(),
+    }
     if test.kind == "jump_height":
         x = float(run.com[sel, 2].max() - m.base_com_z)
         out.update({"apex_m": x, "apex_error_m": x - target})
@@ -223,9 +239,11 @@ def describe_metrics(m: Dict) -> str:
         what = f"apex {m['apex_m']:.3f} m vs target {m['target']:.3f} m (error {m['apex_error_m']:+.3f} m)"
     else:
         what = f"rotation {m['rotation_rad']:.2f} rad vs target {m['target']:.2f} rad (error {m['rotation_error_rad']:+.2f})"
-    return (f"{what}, landing height error {m['landing_height_error_m']:+.3f} m, "
-            f"{'landed upright' if m['landed_upright'] else 'did NOT land upright'} (tilt {m['tilt_at_end_rad']:.2f} rad), "
-            f"{m['ballistic_time_s']:.2f} s ballistic: {'SUCCESS' if m['success'] else 'FAILURE'}")
+    return (
+        f"{what}, landing height error {m['landing_height_error_m']:+.3f} m, "
+        f"{'landed upright' if m['landed_upright'] else 'did NOT land upright'} (tilt {m['tilt_at_end_rad']:.2f} rad), "
+        f"{m['ballistic_time_s']:.2f} s ballistic: {'SUCCESS' if m['success'] else 'FAILURE'}"
+    )
 
 
 def driver_time_at(run: Run, recorder_time: float) -> float:

@@ -18,6 +18,7 @@ a [low, high] pair is drawn uniformly, a scalar is fixed, a list gives one entry
 Writes DIR/summary.json (trials, successes, success_rate, ci95 (Wilson), records),
 DIR/report.md and PNGs; exits 1 when the success rate is below --min-success.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -32,7 +33,7 @@ from typing import Dict, List
 
 import numpy as np
 
-from .demo import (GraphWatcher, bridge_args, policy_args, ros2_run, ros_env, stop, student_path)
+from .demo import GraphWatcher, bridge_args, policy_args, ros2_run, ros_env, stop, student_path
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.96):
@@ -151,11 +152,16 @@ def run(args) -> int:
     params = root / "config" / "nodes"
     lockstep = not args.paced
     procs = {
-        "sim_bridge": ros2_run("efgcl_sim_bridge", "sim_bridge", bridge_args(params, [], lockstep), env,
-                               open(logs / "sim_bridge.log", "w")),
-        "policy_node": ros2_run("efgcl_policy_node", "policy_node",
-                                policy_args(params, policy, command, lockstep, test.kind == "rotation", 2.0), env,
-                                open(logs / "policy_node.log", "w")),
+        "sim_bridge": ros2_run(
+            "efgcl_sim_bridge", "sim_bridge", bridge_args(params, [], lockstep), env, open(logs / "sim_bridge.log", "w")
+        ),
+        "policy_node": ros2_run(
+            "efgcl_policy_node",
+            "policy_node",
+            policy_args(params, policy, command, lockstep, test.kind == "rotation", 2.0),
+            env,
+            open(logs / "policy_node.log", "w"),
+        ),
     }
     camp = Campaign(args.domain)
     records: List[Dict] = []
@@ -166,19 +172,28 @@ def run(args) -> int:
             camp.set_gap(gap)
             bag = out / "bags" / f"trial_{i:03d}.mcap"
             before = camp.subscribers("/sim/com")
-            rec = ros2_run("efgcl_policy_node", "mcap_recorder", ["--ros-args", "-p", f"output:={bag}"], env,
-                           open(logs / f"recorder_{i:03d}.log", "w"))
-            if not camp.watcher.spin_until(lambda: camp.subscribers("/sim/com") > before
-                                           and camp.subscribers("/diagnostics") > 0, 30.0):
+            rec = ros2_run(
+                "efgcl_policy_node",
+                "mcap_recorder",
+                ["--ros-args", "-p", f"output:={bag}"],
+                env,
+                open(logs / f"recorder_{i:03d}.log", "w"),
+            )
+            if not camp.watcher.spin_until(
+                lambda: camp.subscribers("/sim/com") > before and camp.subscribers("/diagnostics") > 0, 30.0
+            ):
                 raise RuntimeError("the trial's recorder did not subscribe")
             camp.watcher.states.clear()
             # the policy first: it then takes the bridge's restarted clock as a fresh start
             camp.call(camp.policy_reset, Trigger.Request())
             camp.call(camp.sim_reset, Trigger.Request())
-            camp.watcher.spin_until(lambda: "RUNNING" in camp.watcher.states
-                                    and camp.watcher.states[-1] in ("HOLD", "FAULT")
-                                    or (camp.watcher.states and camp.watcher.states[-1] == "FAULT"),
-                                    args.trial_timeout, list(procs.values()))
+            camp.watcher.spin_until(
+                lambda: "RUNNING" in camp.watcher.states
+                and camp.watcher.states[-1] in ("HOLD", "FAULT")
+                or (camp.watcher.states and camp.watcher.states[-1] == "FAULT"),
+                args.trial_timeout,
+                list(procs.values()),
+            )
             states = list(camp.watcher.states)
             camp.watcher.wait_sim_time(0.5, 30.0)  # half a second of the aftermath
             rec.send_signal(signal.SIGINT)
@@ -199,22 +214,39 @@ def run(args) -> int:
                 bag.unlink(missing_ok=True)
             records.append(record)
             done = sum(r["success"] for r in records)
-            print(f"[campaign] trial {i + 1}/{args.trials} ({time.monotonic() - t_start:.0f} s): {line} "
-                  f"| {done}/{len(records)} so far", flush=True)
+            print(
+                f"[campaign] trial {i + 1}/{args.trials} ({time.monotonic() - t_start:.0f} s): {line} "
+                f"| {done}/{len(records)} so far",
+                flush=True,
+            )
             if any(p.poll() is not None for p in procs.values()):
                 raise RuntimeError(f"a node exited; see {logs}")
     finally:
         camp.watcher.close()
         stop(procs)
     n, k = len(records), sum(r["success"] for r in records)
-    summary = {"task": args.task, "policy": str(policy), "command": command, "gaps": args.gaps, "gap_ranges": ranges,
-               "seed": args.seed, "mode": "lockstep" if lockstep else "paced", "trials": n, "successes": k,
-               "success_rate": k / n if n else 0.0, "ci95": list(wilson_interval(k, n)),
-               "success_test": test.describe(), "wall_s": round(time.monotonic() - t_start, 1), "records": records}
+    summary = {
+        "task": args.task,
+        "policy": str(policy),
+        "command": command,
+        "gaps": args.gaps,
+        "gap_ranges": ranges,
+        "seed": args.seed,
+        "mode": "lockstep" if lockstep else "paced",
+        "trials": n,
+        "successes": k,
+        "success_rate": k / n if n else 0.0,
+        "ci95": list(wilson_interval(k, n)),
+        "success_test": test.describe(),
+        "wall_s": round(time.monotonic() - t_start, 1),
+        "records": records,
+    }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     report(summary, out)
-    print(f"[campaign] {args.task}: {k}/{n} = {summary['success_rate']:.1%} (95 % CI {summary['ci95'][0]:.1%}-"
-          f"{summary['ci95'][1]:.1%}); {out / 'summary.json'}")
+    print(
+        f"[campaign] {args.task}: {k}/{n} = {summary['success_rate']:.1%} (95 % CI {summary['ci95'][0]:.1%}-"
+        f"{summary['ci95'][1]:.1%}); {out / 'summary.json'}"
+    )
     return 0 if summary["success_rate"] >= args.min_success else 1
 
 
@@ -230,8 +262,10 @@ def report(summary: Dict, out: Path) -> None:
     columns = []
     for name in varying:
         values = np.array([r["gap"][name] for r in recs], dtype=float)
-        columns += [(name if values.ndim == 1 else f"{name}[{j}]", values if values.ndim == 1 else values[:, j])
-                    for j in range(1 if values.ndim == 1 else values.shape[1])]
+        columns += [
+            (name if values.ndim == 1 else f"{name}[{j}]", values if values.ndim == 1 else values[:, j])
+            for j in range(1 if values.ndim == 1 else values.shape[1])
+        ]
     if columns:
         cols = 3
         rows = math.ceil(len(columns) / cols)
@@ -241,7 +275,7 @@ def report(summary: Dict, out: Path) -> None:
             ax.scatter(values, ok.astype(float) + jitter, c=np.where(ok, "C2", "C3"), s=12)
             ax.set_yticks([0, 1], ["fail", "success"])
             ax.set_title(name, fontsize=9)
-        for ax in list(axes.flat)[len(columns):]:
+        for ax in list(axes.flat)[len(columns) :]:
             ax.axis("off")
         fig.tight_layout()
         fig.savefig(out / "success_vs_gap.png", dpi=70)
@@ -258,23 +292,39 @@ def report(summary: Dict, out: Path) -> None:
         fig.savefig(out / f"{key}_distribution.png", dpi=70)
         plt.close(fig)
     lo, hi = summary["ci95"]
-    lines = [f"# Transfer campaign: {summary['task']}", "",
-             f"**{summary['successes']}/{summary['trials']} = {summary['success_rate']:.1%}** "
-             f"(95 % Wilson interval {lo:.1%}-{hi:.1%}), {summary['mode']}, gaps from `{summary['gaps']}`, "
-             f"seed {summary['seed']}, {summary['wall_s']} s.", "",
-             f"Success test (from the student): {summary['success_test']}", "",
-             "| trial | success | " + key + " | landing error (m) | tilt (rad) | gap |", "|---|---|---|---|---|---|"]
+    lines = [
+        f"# Transfer campaign: {summary['task']}",
+        "",
+        f"**{summary['successes']}/{summary['trials']} = {summary['success_rate']:.1%}** "
+        f"(95 % Wilson interval {lo:.1%}-{hi:.1%}), {summary['mode']}, gaps from `{summary['gaps']}`, "
+        f"seed {summary['seed']}, {summary['wall_s']} s.",
+        "",
+        f"Success test (from the student): {summary['success_test']}",
+        "",
+        "| trial | success | " + key + " | landing error (m) | tilt (rad) | gap |",
+        "|---|---|---|---|---|---|",
+    ]
     for r in recs:
         m = r["metrics"]
-        gap = ", ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={[round(x, 3) for x in v]}"
-                        for k, v in r["gap"].items() if k != "seed")
+        gap = ", ".join(
+            f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={[round(x, 3) for x in v]}"
+            for k, v in r["gap"].items()
+            if k != "seed"
+        )
         if "error" in m:
             lines.append(f"| {r['trial']} | no | - | - | - | {gap} ({m['error']}) |")
         else:
-            lines.append(f"| {r['trial']} | {'yes' if r['success'] else 'no'} | {m[key]:.3f} | "
-                         f"{m['landing_height_error_m']:+.3f} | {m['tilt_at_end_rad']:.2f} | {gap} |")
-    lines += ["", "![success against each gap parameter](success_vs_gap.png)", "",
-              f"![distribution]({key}_distribution.png)", ""]
+            lines.append(
+                f"| {r['trial']} | {'yes' if r['success'] else 'no'} | {m[key]:.3f} | "
+                f"{m['landing_height_error_m']:+.3f} | {m['tilt_at_end_rad']:.2f} | {gap} |"
+            )
+    lines += [
+        "",
+        "![success against each gap parameter](success_vs_gap.png)",
+        "",
+        f"![distribution]({key}_distribution.png)",
+        "",
+    ]
     (out / "report.md").write_text("\n".join(lines))
 
 

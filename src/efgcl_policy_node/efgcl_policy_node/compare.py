@@ -9,6 +9,7 @@ max error between the runs, commanded-vs-measured tracking in each run, IMU
 orientation and angular rate, apex and landing from ground truth when both
 runs have it, and a one-line verdict.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -59,8 +60,13 @@ def compare(sim_path: str, real_path: str, out_dir: str, target: float = None, p
         b["q_cmd"] = b["q_cmd"][:, order]
     err = a["q"] - b["q"]
     rmse = np.sqrt(np.mean(err**2, axis=0))
-    report = {"sim": sim_path, "real": real_path, "joints": sim.joint_names,
-              "joint_rmse_rad": rmse.tolist(), "joint_max_error_rad": np.max(np.abs(err), axis=0).tolist()}
+    report = {
+        "sim": sim_path,
+        "real": real_path,
+        "joints": sim.joint_names,
+        "joint_rmse_rad": rmse.tolist(),
+        "joint_max_error_rad": np.max(np.abs(err), axis=0).tolist(),
+    }
     for name, run in (("sim", a), ("real", b)):
         if "q_cmd" in run:
             report[f"{name}_tracking_rmse_rad"] = np.sqrt(np.mean((run["q_cmd"] - run["q"]) ** 2, axis=0)).tolist()
@@ -76,8 +82,10 @@ def compare(sim_path: str, real_path: str, out_dir: str, target: float = None, p
     mean_rmse = float(np.mean(rmse))
     same = mean_rmse < JOINT_RMSE_LIMIT
     tasks = [report[k].get("success") for k in ("sim_task", "real_task") if k in report]
-    verdict = (f"{'CONSISTENT' if same else 'DIFFERENT'}: mean joint RMSE {mean_rmse:.3f} rad "
-               f"({'<' if same else '>='} {JOINT_RMSE_LIMIT} rad)")
+    verdict = (
+        f"{'CONSISTENT' if same else 'DIFFERENT'}: mean joint RMSE {mean_rmse:.3f} rad "
+        f"({'<' if same else '>='} {JOINT_RMSE_LIMIT} rad)"
+    )
     if tasks:
         verdict += "; task success sim/real: " + "/".join(str(t) for t in tasks)
     report["verdict"] = verdict
@@ -126,19 +134,29 @@ def _plots(a, b, names, out: Path) -> None:
 
 
 def _markdown(r: Dict, path: Path) -> None:
-    lines = [f"# Sim vs real: {Path(r['sim']).name} vs {Path(r['real']).name}", "", f"**{r['verdict']}**", "",
-             "Aligned on the policy start (t = 0), resampled at 500 Hz, from -0.5 s to the end of the motion + 0.5 s.", "",
-             "| joint | position RMSE (rad) | max error (rad) |" + (" sim tracking RMSE | real tracking RMSE |"
-                                                                 if "sim_tracking_rmse_rad" in r else ""),
-             "|---|---|---|" + ("---|---|" if "sim_tracking_rmse_rad" in r else "")]
+    lines = [
+        f"# Sim vs real: {Path(r['sim']).name} vs {Path(r['real']).name}",
+        "",
+        f"**{r['verdict']}**",
+        "",
+        "Aligned on the policy start (t = 0), resampled at 500 Hz, from -0.5 s to the end of the motion + 0.5 s.",
+        "",
+        "| joint | position RMSE (rad) | max error (rad) |"
+        + (" sim tracking RMSE | real tracking RMSE |" if "sim_tracking_rmse_rad" in r else ""),
+        "|---|---|---|" + ("---|---|" if "sim_tracking_rmse_rad" in r else ""),
+    ]
     for i, name in enumerate(r["joints"]):
         row = f"| {name} | {r['joint_rmse_rad'][i]:.4f} | {r['joint_max_error_rad'][i]:.4f} |"
         if "sim_tracking_rmse_rad" in r and "real_tracking_rmse_rad" in r:
             row += f" {r['sim_tracking_rmse_rad'][i]:.4f} | {r['real_tracking_rmse_rad'][i]:.4f} |"
         lines.append(row)
     if "tilt_rmse_rad" in r:
-        lines += ["", f"IMU tilt RMSE {r['tilt_rmse_rad']:.4f} rad; angular rate RMSE (x, y, z) "
-                      + ", ".join(f"{v:.3f}" for v in r["gyro_rmse_rad_s"]) + " rad/s"]
+        lines += [
+            "",
+            f"IMU tilt RMSE {r['tilt_rmse_rad']:.4f} rad; angular rate RMSE (x, y, z) "
+            + ", ".join(f"{v:.3f}" for v in r["gyro_rmse_rad_s"])
+            + " rad/s",
+        ]
     from .analysis import describe_metrics
 
     for name in ("sim", "real"):
@@ -154,8 +172,11 @@ def main(argv=None) -> int:
     parser.add_argument("sim")
     parser.add_argument("real")
     parser.add_argument("--out", default="report")
-    parser.add_argument("--policy", default=None,
-                        help="the student both runs used: its success test and episode length judge the motions")
+    parser.add_argument(
+        "--policy",
+        default=None,
+        help="the student both runs used: its success test and episode length judge the motions",
+    )
     parser.add_argument("--target", type=float, default=None, help="the task command (default: the policy's mid range)")
     args = parser.parse_args(argv)
     try:

@@ -10,6 +10,7 @@ malformed command is rejected while the last valid one is held, and that
 stale commands end in damping. The robot must be able to stand (or hang) at
 the default pose: the check commands it there. Exit code 0 only if all pass.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -24,8 +25,8 @@ from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 
-from kleiyn_description import robot
 from efgcl_interface.timebase import stamp_seconds
+from kleiyn_description import robot
 
 COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -37,10 +38,12 @@ class Checker:
         self.timeout = timeout
         self.js: List[Tuple[float, JointState]] = []
         self.imu: List[Tuple[float, Imu]] = []
-        node.create_subscription(JointState, "/joint_states", lambda m: self.js.append((time.monotonic(), m)),
-                                 qos_profile_sensor_data)
-        node.create_subscription(Imu, "/imu/data", lambda m: self.imu.append((time.monotonic(), m)),
-                                 qos_profile_sensor_data)
+        node.create_subscription(
+            JointState, "/joint_states", lambda m: self.js.append((time.monotonic(), m)), qos_profile_sensor_data
+        )
+        node.create_subscription(
+            Imu, "/imu/data", lambda m: self.imu.append((time.monotonic(), m)), qos_profile_sensor_data
+        )
         self.pub = node.create_publisher(JointState, "/joint_commands", COMMAND_QOS)
         self.results: List[Tuple[str, bool, str]] = []
 
@@ -81,22 +84,34 @@ class Checker:
         return np.mean([np.abs(np.asarray(m.effort)) for m in sel], axis=0)
 
     def run(self) -> bool:
-        ok = self.check("joint_states received", self.spin_until(lambda: len(self.js) > 50, self.timeout),
-                        f"{len(self.js)} messages")
-        ok &= self.check("imu received", self.spin_until(lambda: len(self.imu) > 50, self.timeout), f"{len(self.imu)} messages")
+        ok = self.check(
+            "joint_states received",
+            self.spin_until(lambda: len(self.js) > 50, self.timeout),
+            f"{len(self.js)} messages",
+        )
+        ok &= self.check(
+            "imu received", self.spin_until(lambda: len(self.imu) > 50, self.timeout), f"{len(self.imu)} messages"
+        )
         if not ok:
             return False
-        infos = self.node.get_publishers_info_by_topic("/joint_states") + self.node.get_publishers_info_by_topic("/imu/data")
+        infos = self.node.get_publishers_info_by_topic("/joint_states") + self.node.get_publishers_info_by_topic(
+            "/imu/data"
+        )
         best_effort = all(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
-        self.check("sensor-data QoS (best effort)", best_effort and len(infos) >= 2,
-                   ", ".join(f"{i.node_name}: {i.qos_profile.reliability.name}" for i in infos))
+        self.check(
+            "sensor-data QoS (best effort)",
+            best_effort and len(infos) >= 2,
+            ", ".join(f"{i.node_name}: {i.qos_profile.reliability.name}" for i in infos),
+        )
         msg = self.js[-1][1]
         self.check("joint names", sorted(msg.name) == sorted(robot.JOINT_NAMES), f"{list(msg.name)}")
         sizes = (len(msg.position), len(msg.velocity), len(msg.effort))
         self.check("position/velocity/effort sizes", sizes == (13, 13, 13), f"{sizes}")
         q = {n: v for n, v in zip(msg.name, msg.position)}
-        inside = all(robot.JOINT_LOWER[i] - 0.1 <= q.get(n, math.nan) <= robot.JOINT_UPPER[i] + 0.1
-                     for i, n in enumerate(robot.JOINT_NAMES))
+        inside = all(
+            robot.JOINT_LOWER[i] - 0.1 <= q.get(n, math.nan) <= robot.JOINT_UPPER[i] + 0.1
+            for i, n in enumerate(robot.JOINT_NAMES)
+        )
         self.check("positions in rad inside the joint limits", inside, "")
         stamps = np.array([self.stamp(m) for _, m in self.js[-200:]])
         dt = float(np.median(np.diff(stamps))) if len(stamps) > 2 else math.inf
@@ -118,7 +133,11 @@ class Checker:
             self.spin_until(fut.done, self.timeout)
             if fut.done():
                 vals = fut.result().values
-                names, kp, kd = list(vals[0].string_array_value), list(vals[1].double_array_value), list(vals[2].double_array_value)
+                names, kp, kd = (
+                    list(vals[0].string_array_value),
+                    list(vals[1].double_array_value),
+                    list(vals[2].double_array_value),
+                )
                 good = sorted(names) == sorted(robot.JOINT_NAMES) and len(kp) == 13 and len(kd) == 13
                 detail = f"kp {kp}, kd {kd}"
         self.check(f"driver parameters joint_names/kp/kd on '{self.driver_node}'", good, detail)
@@ -139,16 +158,22 @@ class Checker:
         for bad in malformed:
             self.stream(0.3, robot.DEFAULT_POSE, extra=bad)
         moved = float(np.max(np.abs(self._joint_positions() - q_hold)))
-        self.check("malformed commands rejected, last valid held", moved < 0.1,
-                   f"max joint change {moved:.3f} rad while malformed commands were interleaved")
+        self.check(
+            "malformed commands rejected, last valid held",
+            moved < 0.1,
+            f"max joint change {moved:.3f} rad while malformed commands were interleaved",
+        )
         # stop commanding: the driver must fall back to damping
         t_stop = self.stamp(self.js[-1][1])
         self.spin_until(lambda: self.stamp(self.js[-1][1]) > t_stop + 0.5, self.timeout)
         damp = self.efforts(0.1)
         calf = [i for i, n in enumerate(robot.JOINT_NAMES) if n.endswith("calf_joint")]
         held, after = float(np.mean(hold[calf])), float(np.mean(damp[calf]))
-        self.check("stale commands -> damping", after < 0.5 * held,
-                   f"calf |effort| {held:.2f} Nm holding -> {after:.2f} Nm 0.4 s after the last command")
+        self.check(
+            "stale commands -> damping",
+            after < 0.5 * held,
+            f"calf |effort| {held:.2f} Nm holding -> {after:.2f} Nm 0.4 s after the last command",
+        )
         return all(r[1] for r in self.results)
 
     def _joint_positions(self) -> np.ndarray:

@@ -14,6 +14,7 @@ States (as in rl_sar / unitree deploy):
             waits one tick for the sensors queued meanwhile.
 Every tick returns the command to publish: position targets, or damping.
 """
+
 from __future__ import annotations
 
 import math
@@ -172,8 +173,9 @@ class Controller:
     def observation(self, now: float) -> np.ndarray:
         """The single-frame observation of the current state, exactly as in training."""
         t = now - self.run_start if self.run_start is not None else 0.0
-        return self.iface.observation(self.q[None], self.dq[None], self.quat[None], self.gyro[None],
-                                      np.array([self.cfg.command]), np.array([t]))
+        return self.iface.observation(
+            self.q[None], self.dq[None], self.quat[None], self.gyro[None], np.array([self.cfg.command]), np.array([t])
+        )
 
     def tick(self, now: float) -> Command:
         if self.state == State.FAULT:

@@ -12,6 +12,7 @@ its motion (state HOLD) and half a second of simulated time more, stops the
 recorder, reads the recording back and judges the motion with the student's
 own success test (from the simulator's ground truth).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -38,8 +39,9 @@ def student_path(root: Path, task: str) -> Path:
 def ros2_run(package: str, executable: str, args, env, log):
     """Start <prefix>/lib/<package>/<executable>, as `ros2 run` resolves it."""
     path = Path(get_package_prefix(package)) / "lib" / package / executable
-    return subprocess.Popen([str(path)] + list(args), env=env, stdout=log, stderr=subprocess.STDOUT,
-                            start_new_session=True)
+    return subprocess.Popen(
+        [str(path)] + list(args), env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+    )
 
 
 def ros_env(domain: int) -> Dict[str, str]:
@@ -56,14 +58,37 @@ def bridge_args(params_dir: Path, gap_files: List[Path], lockstep: bool, extra: 
     return args
 
 
-def policy_args(params_dir: Path, policy: Path, command: float, lockstep: bool, rotation_task: bool,
-                sensor_timeout_periods: float, auto_start: bool = True) -> List[str]:
-    args = ["--ros-args", "--params-file", str(params_dir / "policy_node.yaml"), "-p", f"policy:={policy}",
-            "-p", f"command:={command}", "-p", f"auto_start:={str(auto_start).lower()}",
-            "-p", f"sensor_timeout_periods:={sensor_timeout_periods}"]
+def policy_args(
+    params_dir: Path,
+    policy: Path,
+    command: float,
+    lockstep: bool,
+    rotation_task: bool,
+    sensor_timeout_periods: float,
+    auto_start: bool = True,
+) -> List[str]:
+    args = [
+        "--ros-args",
+        "--params-file",
+        str(params_dir / "policy_node.yaml"),
+        "-p",
+        f"policy:={policy}",
+        "-p",
+        f"command:={command}",
+        "-p",
+        f"auto_start:={str(auto_start).lower()}",
+        "-p",
+        f"sensor_timeout_periods:={sensor_timeout_periods}",
+    ]
     if lockstep:  # the node ticks on the driver's stamps; the wall-clock watchdog only catches a dead driver
-        args += ["-p", "tick_on_sensors:=true", "-p", "sensor_reliable:=true",
-                 "-p", f"sensor_watchdog_timeout:={LOCKSTEP_WATCHDOG_S}"]
+        args += [
+            "-p",
+            "tick_on_sensors:=true",
+            "-p",
+            "sensor_reliable:=true",
+            "-p",
+            f"sensor_watchdog_timeout:={LOCKSTEP_WATCHDOG_S}",
+        ]
     if rotation_task:  # a flip turns the base over: no tilt limit while the motion runs
         args += ["-p", "max_tilt_running:=0.0"]
     return args
@@ -86,8 +111,12 @@ class GraphWatcher:
         self.node = rclpy.create_node("efgcl_demo", context=self.context)
         self.states: List[str] = []
         self.clock_ns = None
-        self.node.create_subscription(String, topics.POLICY_STATE, lambda m: self.states.append(m.data),
-                                      topics.qos_profile(topics.STATE_QOS, depth=10))
+        self.node.create_subscription(
+            String,
+            topics.POLICY_STATE,
+            lambda m: self.states.append(m.data),
+            topics.qos_profile(topics.STATE_QOS, depth=10),
+        )
 
         self._clock_sub = None
         self._clock_args = (Clock, topics.CLOCK, topics.qos_profile(topics.DEFAULT_QOS), stamp_ns)
@@ -154,13 +183,22 @@ def main(argv=None) -> int:
     parser.add_argument("--gap", action="store_true", help="the shipped reality gap (config/nodes/sim_bridge_gap.yaml)")
     parser.add_argument("--gap-file", action="append", default=[], help="a bridge parameter file with gap values")
     mode = parser.add_mutually_exclusive_group()
-    mode.add_argument("--lockstep", dest="lockstep", action="store_true", default=True,
-                      help="bridge and policy in lockstep (default): the run does not depend on machine load")
+    mode.add_argument(
+        "--lockstep",
+        dest="lockstep",
+        action="store_true",
+        default=True,
+        help="bridge and policy in lockstep (default): the run does not depend on machine load",
+    )
     mode.add_argument("--paced", dest="lockstep", action="store_false", help="the bridge follows the wall clock")
     parser.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "17")))
     parser.add_argument("--timeout", type=float, default=120.0)
-    parser.add_argument("--sensor-timeout-periods", type=float, default=2.0,
-                        help="the policy node's stale-sensor limit in control periods")
+    parser.add_argument(
+        "--sensor-timeout-periods",
+        type=float,
+        default=2.0,
+        help="the policy node's stale-sensor limit in control periods",
+    )
     args = parser.parse_args(argv)
     root = Path(os.environ.get("EFGCL_ROOT", Path.cwd()))
     policy = Path(args.policy) if args.policy else student_path(root, args.task)
@@ -187,16 +225,31 @@ def main(argv=None) -> int:
     watcher = GraphWatcher(args.domain)
     seen: List[str] = []
     try:
-        procs["recorder"] = ros2_run("efgcl_policy_node", "mcap_recorder", ["--ros-args", "-p", f"output:={bag}"], env,
-                                     open(logs / "recorder.log", "w"))
-        procs["sim_bridge"] = ros2_run("efgcl_sim_bridge", "sim_bridge", bridge_args(params, gaps, args.lockstep), env,
-                                       open(logs / "sim_bridge.log", "w"))
+        procs["recorder"] = ros2_run(
+            "efgcl_policy_node",
+            "mcap_recorder",
+            ["--ros-args", "-p", f"output:={bag}"],
+            env,
+            open(logs / "recorder.log", "w"),
+        )
+        procs["sim_bridge"] = ros2_run(
+            "efgcl_sim_bridge",
+            "sim_bridge",
+            bridge_args(params, gaps, args.lockstep),
+            env,
+            open(logs / "sim_bridge.log", "w"),
+        )
         procs["policy_node"] = ros2_run(
-            "efgcl_policy_node", "policy_node",
+            "efgcl_policy_node",
+            "policy_node",
             policy_args(params, policy, command, args.lockstep, test.kind == "rotation", args.sensor_timeout_periods),
-            env, open(logs / "policy_node.log", "w"))
-        print(f"[demo] {args.task}, command {command:.4g}, {'lockstep' if args.lockstep else 'paced'}, policy {policy}, "
-              f"recording {bag} (logs in {logs})")
+            env,
+            open(logs / "policy_node.log", "w"),
+        )
+        print(
+            f"[demo] {args.task}, command {command:.4g}, {'lockstep' if args.lockstep else 'paced'}, policy {policy}, "
+            f"recording {bag} (logs in {logs})"
+        )
         live = list(procs.values())
         watcher.spin_until(lambda: watcher.states and watcher.states[-1] in ("HOLD", "FAULT"), args.timeout, live)
         seen = list(watcher.states)

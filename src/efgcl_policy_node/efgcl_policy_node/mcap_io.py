@@ -5,6 +5,7 @@ depends on, each after a line of 80 '=' and ``MSG: pkg/Type`` (the format
 rosbag2 writes). The .msg files come from ``<prefix>/share/<pkg>/msg/``,
 found through the ament index.
 """
+
 from __future__ import annotations
 
 import re
@@ -14,8 +15,21 @@ from typing import Dict, List
 from ament_index_python.packages import get_package_share_directory
 
 PRIMITIVES = {
-    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
-    "int64", "uint64", "string", "wstring",
+    "bool",
+    "byte",
+    "char",
+    "float32",
+    "float64",
+    "int8",
+    "uint8",
+    "int16",
+    "uint16",
+    "int32",
+    "uint32",
+    "int64",
+    "uint64",
+    "string",
+    "wstring",
 }
 SEPARATOR = "=" * 80
 

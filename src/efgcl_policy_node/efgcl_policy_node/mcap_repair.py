@@ -9,6 +9,7 @@ metadata, and the messages of every complete chunk) and writes a complete
 file with summary and indexes that any reader opens. Exit 0 when messages
 were recovered, 2 when the input holds none or cannot be read at all.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -52,8 +53,9 @@ def repair(src: str, dst: str) -> Tuple[int, Dict[str, int], str]:
         schema_ids = {sid: writer.register_schema(s.name, s.encoding, s.data) for sid, s in schemas.items()}
         channel_ids = {}
         for cid, c in channels.items():
-            channel_ids[cid] = writer.register_channel(c.topic, c.message_encoding, schema_ids.get(c.schema_id, 0),
-                                                       metadata=c.metadata)
+            channel_ids[cid] = writer.register_channel(
+                c.topic, c.message_encoding, schema_ids.get(c.schema_id, 0), metadata=c.metadata
+            )
         counts: Dict[str, int] = {}
         for m in sorted(messages, key=lambda m: m.log_time):
             if m.channel_id not in channel_ids:
@@ -85,8 +87,10 @@ def main(argv=None) -> int:
     except (ValueError, OSError) as exc:
         print(f"mcap_repair: {exc}", file=sys.stderr)
         return 2
-    print(f"mcap_repair: wrote {dst}: {n} messages ({', '.join(f'{t}: {c}' for t, c in sorted(counts.items()))}); "
-          f"read stopped at {stopped}")
+    print(
+        f"mcap_repair: wrote {dst}: {n} messages ({', '.join(f'{t}: {c}' for t, c in sorted(counts.items()))}); "
+        f"read stopped at {stopped}"
+    )
     return 0
 
 

@@ -4,6 +4,7 @@ A node that fails to build (bad policy file, bad recording, bad parameters)
 exits with code 2 and one clear line; SIGINT/SIGTERM end the spin quietly
 (a callback racing rclpy's shutdown is not an error); `on_exit` runs in all cases.
 """
+
 from __future__ import annotations
 
 import sys
@@ -13,9 +14,15 @@ import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 
 
-def run_node(name: str, usage: str, factory: Callable, argv: Optional[Sequence[str]] = None,
-             build_errors: Tuple[Type[BaseException], ...] = (ValueError,), until: Optional[Callable] = None,
-             on_exit: Optional[Callable] = None) -> int:
+def run_node(
+    name: str,
+    usage: str,
+    factory: Callable,
+    argv: Optional[Sequence[str]] = None,
+    build_errors: Tuple[Type[BaseException], ...] = (ValueError,),
+    until: Optional[Callable] = None,
+    on_exit: Optional[Callable] = None,
+) -> int:
     args = list(sys.argv if argv is None else argv)
     if "--help" in args or "-h" in args:
         print(usage)

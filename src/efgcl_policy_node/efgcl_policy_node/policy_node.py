@@ -14,9 +14,9 @@ function of its input stream: replaying a recording's sensor topics into a
 fresh node (with `start_at` set to the recorded policy start) reproduces the
 recorded commands. A wall-clock watchdog still faults if the sensors stop.
 """
+
 from __future__ import annotations
 
-import math
 import time
 from collections import deque
 
@@ -29,14 +29,13 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
+from efgcl_interface import topics
+from efgcl_interface.artifact import ArtifactError, load_artifact
+from efgcl_interface.timebase import fill_stamp, ns_to_seconds, seconds_to_ns, stamp_ns
 from kleiyn_description import robot
 
-from .node_main import run_node
-from efgcl_interface.artifact import ArtifactError, load_artifact
 from .controller import Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
-from efgcl_interface import topics
-from efgcl_interface.timebase import fill_stamp, ns_to_seconds, seconds_to_ns, stamp_ns
-
+from .node_main import run_node
 
 CLOCK_OUTLIERS_ADOPTED = 50  # consecutive sensor pairs on a jumped driver clock before it is taken as the clock
 
@@ -55,10 +54,13 @@ class PolicyNode(Node):
         lo, hi = iface.command_range
         cfg = ControllerConfig(
             command=float(p("command", 0.5 * (lo + hi)).value),
-            stand_up_duration=p("stand_up_duration", 2.0).value, ready_duration=p("ready_duration", 1.0).value,
-            auto_start=p("auto_start", False).value, sensor_timeout_periods=p("sensor_timeout_periods", 2.0).value,
+            stand_up_duration=p("stand_up_duration", 2.0).value,
+            ready_duration=p("ready_duration", 1.0).value,
+            auto_start=p("auto_start", False).value,
+            sensor_timeout_periods=p("sensor_timeout_periods", 2.0).value,
             start_at=float(p("start_at", -1.0).value),
-            max_tilt=p("max_tilt", 0.8).value, max_tilt_running=p("max_tilt_running", 1.2).value,
+            max_tilt=p("max_tilt", 0.8).value,
+            max_tilt_running=p("max_tilt_running", 1.2).value,
         )
         self.controller = Controller(self.artifact, cfg)
         self.driver_node = p("driver_node", "sim_bridge").value
@@ -77,7 +79,9 @@ class PolicyNode(Node):
         self.sub_imu = self.create_subscription(Imu, topics.IMU, self.on_imu, sensor_qos)
         self.pub_cmd = self.create_publisher(JointState, topics.JOINT_COMMANDS, topics.qos_profile(topics.COMMAND_QOS))
         self.pub_state = self.create_publisher(String, topics.POLICY_STATE, topics.qos_profile(topics.STATE_QOS))
-        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.qos_profile(topics.DEFAULT_QOS))
+        self.pub_diag = self.create_publisher(
+            DiagnosticArray, topics.DIAGNOSTICS, topics.qos_profile(topics.DEFAULT_QOS)
+        )
         self.create_service(Trigger, topics.POLICY_START, self.on_start)
         self.create_service(Trigger, topics.POLICY_RESET, self.on_reset)
         self.period_ns = seconds_to_ns(iface.control_dt)
@@ -111,7 +115,8 @@ class PolicyNode(Node):
             self.create_timer(0.5, self.verify_gains)
         self.get_logger().info(
             f"policy {path}: task {iface.task}, {iface.command_name} {cfg.command} (trained {lo}-{hi}), "
-            f"{1 / iface.control_dt:.0f} Hz, history {iface.history_length}, auto_start {cfg.auto_start}")
+            f"{1 / iface.control_dt:.0f} Hz, history {iface.history_length}, auto_start {cfg.auto_start}"
+        )
 
     def now_ns(self) -> int:
         if self.tick_on_sensors:  # the driver's time: the sensor stamp being (or last) processed
@@ -155,19 +160,28 @@ class PolicyNode(Node):
                 self._tick_on(js, imu, stamp)
                 return
             if stamp <= self._last_tick_stamp:
-                self._warn("clock", f"ignored sensors stamped {stamp * 1e-9:.3f} s: the driver clock did not advance "
-                                    f"past {self._last_tick_stamp * 1e-9:.3f} s")
+                self._warn(
+                    "clock",
+                    f"ignored sensors stamped {stamp * 1e-9:.3f} s: the driver clock did not advance "
+                    f"past {self._last_tick_stamp * 1e-9:.3f} s",
+                )
                 return
             if k < self._next_tick_index:
                 return
             jump = stamp - self._last_tick_stamp
-            if jump > self.max_clock_step_ns and c.state != State.PASSIVE \
-                    and self._clock_outliers < CLOCK_OUTLIERS_ADOPTED:
+            if (
+                jump > self.max_clock_step_ns
+                and c.state != State.PASSIVE
+                and self._clock_outliers < CLOCK_OUTLIERS_ADOPTED
+            ):
                 # a driver fault; an outlier does not become the node's clock, so the ticks that follow on
                 # the driver's normal clock keep commanding damping (a clock that stays there is adopted)
                 if c.state != State.FAULT:
-                    c.fault(c.t_state, f"driver clock jumped forward by {jump * 1e-9:.3f} s (sensors missing for "
-                                       f"longer than {self.max_clock_step_ns * 1e-9:.3f} s of driver time)")
+                    c.fault(
+                        c.t_state,
+                        f"driver clock jumped forward by {jump * 1e-9:.3f} s (sensors missing for "
+                        f"longer than {self.max_clock_step_ns * 1e-9:.3f} s of driver time)",
+                    )
                 self._clock_outliers += 1
                 self._last_tick_wall = time.monotonic()
                 self.on_tick()
@@ -181,8 +195,10 @@ class PolicyNode(Node):
         self._last_tick_stamp = stamp
         self._last_tick_wall = time.monotonic()
         t = stamp * 1e-9
-        for reason, topic in ((c.on_joint_state(*joint_state_arrays(js), t), topics.JOINT_STATES),
-                              (c.on_imu(*imu_arrays(imu), t), topics.IMU)):
+        for reason, topic in (
+            (c.on_joint_state(*joint_state_arrays(js), t), topics.JOINT_STATES),
+            (c.on_imu(*imu_arrays(imu), t), topics.IMU),
+        ):
             if reason:
                 self._warn(topic, f"ignored {topic}: {reason}")
         self._sensor_now = stamp
@@ -195,10 +211,16 @@ class PolicyNode(Node):
         """tick_on_sensors: the watchdog watches control ticks, not arrivals; sensors that arrive but make
         no tick (stamps that went back, or never pair) are as bad as silence."""
         c = self.controller
-        if c.state not in (State.PASSIVE, State.FAULT) and self._last_tick_wall is not None \
-                and time.monotonic() - self._last_tick_wall > self.watchdog_s:
-            c.fault(c.t_state, f"no control tick for {self.watchdog_s:.3f} s of wall time (sensors stopped, "
-                               "or their stamps stopped advancing)")
+        if (
+            c.state not in (State.PASSIVE, State.FAULT)
+            and self._last_tick_wall is not None
+            and time.monotonic() - self._last_tick_wall > self.watchdog_s
+        ):
+            c.fault(
+                c.t_state,
+                f"no control tick for {self.watchdog_s:.3f} s of wall time (sensors stopped, "
+                "or their stamps stopped advancing)",
+            )
             self.on_tick()
 
     def _drain_sensors(self) -> None:
@@ -241,10 +263,12 @@ class PolicyNode(Node):
             names = list(values[0].string_array_value)
             kp, kd = list(values[1].double_array_value), list(values[2].double_array_value)
             if len(kp) != len(names) or len(kd) != len(names):
-                problem = (f"the driver reports {len(names)} joint_names but {len(kp)} kp and {len(kd)} kd values")
+                problem = f"the driver reports {len(names)} joint_names but {len(kp)} kp and {len(kd)} kd values"
             elif sorted(set(names)) != sorted(self.names) or len(names) != len(self.names):
                 missing = sorted(set(self.names) - set(names))[:3]
-                problem = f"the driver's joint_names do not match the policy's {len(self.names)} joints (missing {missing})"
+                problem = (
+                    f"the driver's joint_names do not match the policy's {len(self.names)} joints (missing {missing})"
+                )
             else:
                 order = [names.index(n) for n in self.names]
                 kp, kd = np.asarray(kp)[order], np.asarray(kd)[order]
@@ -256,9 +280,11 @@ class PolicyNode(Node):
             self.on_tick()
             return
         iface = self.artifact.interface
-        bad = [f"{n}: driver kp {a:g} kd {b:g} vs policy kp {x:g} kd {y:g}"
-               for n, a, b, x, y in zip(self.names, kp, kd, iface.kp, iface.kd)
-               if abs(a - x) > 1e-6 or abs(b - y) > 1e-6]
+        bad = [
+            f"{n}: driver kp {a:g} kd {b:g} vs policy kp {x:g} kd {y:g}"
+            for n, a, b, x, y in zip(self.names, kp, kd, iface.kp, iface.kd)
+            if abs(a - x) > 1e-6 or abs(b - y) > 1e-6
+        ]
         if bad:
             c.fault(self.now(), "PD gain mismatch between driver and policy: " + "; ".join(bad))
             self.get_logger().error(c.reason)
@@ -322,9 +348,11 @@ class PolicyNode(Node):
         stalls = self.controller.node_stalls
         cmd = self.controller.tick(t_tick)
         if self.controller.node_stalls != stalls:
-            self.get_logger().warn(f"this node did not run for {self.controller.last_stall:.3f} s: the stale-sensor "
-                                   "check waits one tick for the sensors queued meanwhile",
-                                   throttle_duration_sec=1.0)
+            self.get_logger().warn(
+                f"this node did not run for {self.controller.last_stall:.3f} s: the stale-sensor "
+                "check waits one tick for the sensors queued meanwhile",
+                throttle_duration_sec=1.0,
+            )
         msg = JointState()
         msg.header.stamp = self.stamp()  # in tick_on_sensors mode: the sensor time it was computed from
         msg.name = self.names
@@ -355,31 +383,43 @@ class PolicyNode(Node):
 
     def publish_diagnostics(self) -> None:
         c = self.controller
-        level = {State.FAULT: DiagnosticStatus.ERROR, State.PASSIVE: DiagnosticStatus.WARN}.get(c.state, DiagnosticStatus.OK)
-        status = DiagnosticStatus(level=level, name="efgcl_policy_node", message=f"{c.state.value}: {c.reason}",
-                                  hardware_id=robot.ROBOT_NAME)
-        status.values = [KeyValue(key="state", value=c.state.value), KeyValue(key="reason", value=c.reason),
-                         KeyValue(key="gains_verified", value=str(c.gains_verified)),
-                         KeyValue(key="policy", value=self.artifact.path)]
+        level = {State.FAULT: DiagnosticStatus.ERROR, State.PASSIVE: DiagnosticStatus.WARN}.get(
+            c.state, DiagnosticStatus.OK
+        )
+        status = DiagnosticStatus(
+            level=level, name="efgcl_policy_node", message=f"{c.state.value}: {c.reason}", hardware_id=robot.ROBOT_NAME
+        )
+        status.values = [
+            KeyValue(key="state", value=c.state.value),
+            KeyValue(key="reason", value=c.reason),
+            KeyValue(key="gains_verified", value=str(c.gains_verified)),
+            KeyValue(key="policy", value=self.artifact.path),
+        ]
         if c.run_start is not None:  # the policy start on this node's clock (the driver's with tick_on_sensors)
             status.values.append(KeyValue(key="run_start", value=f"{c.run_start:.6f}"))
         if self._run_start_driver_ns is not None:  # ... and on the driver's clock: the newest joint state's stamp
             status.values.append(KeyValue(key="run_start_driver_time", value=f"{self._run_start_driver_ns * 1e-9:.9f}"))
-        for name, values in (("obs_to_command_ms", self.latency), ("compute_ms", self.compute),
-                             ("period_ms", self.period)):
+        for name, values in (
+            ("obs_to_command_ms", self.latency),
+            ("compute_ms", self.compute),
+            ("period_ms", self.period),
+        ):
             if values:
                 v = np.asarray(values) * 1e3
-                status.values += [KeyValue(key=f"{name}_p50", value=f"{np.percentile(v, 50):.3f}"),
-                                  KeyValue(key=f"{name}_p99", value=f"{np.percentile(v, 99):.3f}"),
-                                  KeyValue(key=f"{name}_n", value=str(len(v)))]
+                status.values += [
+                    KeyValue(key=f"{name}_p50", value=f"{np.percentile(v, 50):.3f}"),
+                    KeyValue(key=f"{name}_p99", value=f"{np.percentile(v, 99):.3f}"),
+                    KeyValue(key=f"{name}_n", value=str(len(v))),
+                ]
         arr = DiagnosticArray(status=[status])
         arr.header.stamp = self.stamp()
         self.pub_diag.publish(arr)
 
 
 def main(argv=None) -> int:
-    usage = ("usage: ros2 run efgcl_policy_node policy_node [--ros-args -p policy:=FILE -p command:=VALUE ...]\n\n"
-             + __doc__)
+    usage = (
+        "usage: ros2 run efgcl_policy_node policy_node [--ros-args -p policy:=FILE -p command:=VALUE ...]\n\n" + __doc__
+    )
     import torch
 
     # one intra-op and one inter-op thread: beside a driver and a recorder on the same cores, two
@@ -390,6 +430,7 @@ def main(argv=None) -> int:
     except RuntimeError:  # already set in this process
         pass
     return run_node("policy_node", usage, PolicyNode, argv, build_errors=(ArtifactError, ValueError))
+
 
 if __name__ == "__main__":
     raise SystemExit(main())

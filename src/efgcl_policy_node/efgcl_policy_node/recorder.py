@@ -13,6 +13,7 @@ into a complete file. A write error (full disk) ends the recorder with one
 line and exit code 2, the file written so far left repairable.
 Topics that appear later are picked up while recording.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -27,8 +28,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from efgcl_interface import topics
 
-from .node_main import run_node
 from .mcap_io import qos_metadata, ros2msg_schema
+from .node_main import run_node
 
 DEFAULT_TOPICS = list(topics.RECORDED)  # relative names resolve in the recorder's namespace
 
@@ -70,25 +71,40 @@ class McapRecorder(Node):
             infos = self.get_publishers_info_by_topic(topic)
             if not infos:
                 continue
-            profiles = [{"history": int(i.qos_profile.history), "depth": int(i.qos_profile.depth),
-                         "reliability": int(i.qos_profile.reliability), "durability": int(i.qos_profile.durability),
-                         "liveliness": int(i.qos_profile.liveliness)} for i in infos]
+            profiles = [
+                {
+                    "history": int(i.qos_profile.history),
+                    "depth": int(i.qos_profile.depth),
+                    "reliability": int(i.qos_profile.reliability),
+                    "durability": int(i.qos_profile.durability),
+                    "liveliness": int(i.qos_profile.liveliness),
+                }
+                for i in infos
+            ]
             # subscribe so that every publisher matches: best effort if any offers only that,
             # transient local only if all offer it; a deep queue so bursts are not dropped
             reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
             latched = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                             reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+            qos = QoSProfile(
+                history=HistoryPolicy.KEEP_LAST,
+                depth=1000,
+                reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+            )
             if type_name not in self.schemas:
                 self.schemas[type_name] = self.writer.register_schema(
-                    name=type_name, encoding="ros2msg", data=ros2msg_schema(type_name).encode())
+                    name=type_name, encoding="ros2msg", data=ros2msg_schema(type_name).encode()
+                )
             self.channels[topic] = self.writer.register_channel(
-                topic=topic, message_encoding="cdr", schema_id=self.schemas[type_name],
-                metadata={"offered_qos_profiles": qos_metadata(profiles)})
+                topic=topic,
+                message_encoding="cdr",
+                schema_id=self.schemas[type_name],
+                metadata={"offered_qos_profiles": qos_metadata(profiles)},
+            )
             self.counts[topic] = 0
             self.subs[topic] = self.create_subscription(
-                message_class(type_name), topic, lambda data, t=topic: self.on_message(t, data), qos, raw=True)
+                message_class(type_name), topic, lambda data, t=topic: self.on_message(t, data), qos, raw=True
+            )
             self.get_logger().info(f"recording {topic} [{type_name}]")
 
     def on_message(self, topic: str, data: bytes) -> None:
@@ -96,8 +112,9 @@ class McapRecorder(Node):
             return
         now = self.get_clock().now().nanoseconds
         try:
-            self.writer.add_message(self.channels[topic], log_time=now, data=data, publish_time=now,
-                                    sequence=self.counts[topic])
+            self.writer.add_message(
+                self.channels[topic], log_time=now, data=data, publish_time=now, sequence=self.counts[topic]
+            )
         except OSError as exc:
             self.fail(exc)
             return
@@ -114,8 +131,12 @@ class McapRecorder(Node):
         """A write failed (full disk, device gone): stop recording, say so once, exit 2."""
         self.finished = True
         self.exit_code = 2
-        print(f"mcap_recorder: cannot write {self.path}: {exc.strerror or exc}; recording stopped "
-              f"(what reached the disk can be recovered: mcap_repair {self.path})", file=sys.stderr, flush=True)
+        print(
+            f"mcap_recorder: cannot write {self.path}: {exc.strerror or exc}; recording stopped "
+            f"(what reached the disk can be recovered: mcap_repair {self.path})",
+            file=sys.stderr,
+            flush=True,
+        )
         try:
             self.stream.close()
         except OSError:
@@ -130,18 +151,31 @@ class McapRecorder(Node):
                 self.stream.close()
             except OSError as exc:
                 self.exit_code = 2
-                print(f"mcap_recorder: cannot finish {self.path}: {exc.strerror or exc} "
-                      f"(mcap_repair {self.path} recovers the complete chunks)", file=sys.stderr, flush=True)
+                print(
+                    f"mcap_recorder: cannot finish {self.path}: {exc.strerror or exc} "
+                    f"(mcap_repair {self.path} recovers the complete chunks)",
+                    file=sys.stderr,
+                    flush=True,
+                )
                 return
             summary = ", ".join(f"{t}: {n}" for t, n in self.counts.items())
             print(f"mcap_recorder: wrote {self.path} ({summary})", flush=True)
 
 
 def main(argv=None) -> int:
-    usage = "usage: ros2 run efgcl_policy_node mcap_recorder [--ros-args -p output:=FILE -p topics:=[...]]\n\n" + __doc__
+    usage = (
+        "usage: ros2 run efgcl_policy_node mcap_recorder [--ros-args -p output:=FILE -p topics:=[...]]\n\n" + __doc__
+    )
     # SIGINT and SIGTERM both end in finish(): the file gets its summary and index
-    return run_node("mcap_recorder", usage, McapRecorder, argv, build_errors=(OSError, ValueError),
-                    on_exit=lambda node: node.finish())
+    return run_node(
+        "mcap_recorder",
+        usage,
+        McapRecorder,
+        argv,
+        build_errors=(OSError, ValueError),
+        on_exit=lambda node: node.finish(),
+    )
+
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -8,6 +8,7 @@ factor), `start_offset` (s into the recording), `topics` (empty: all),
 `loop`, `publish_clock` (/clock from the recording's log times),
 `wait_for_subscribers` (start once each topic has that many subscribers).
 """
+
 from __future__ import annotations
 
 import time
@@ -81,8 +82,10 @@ class McapReplay(Node):
         self.messages = [m for m in self.messages if m[0] >= t0]
         if not self.messages:
             raise ReplayError(f"start_offset {self.start_offset} s is past the end of {self.path}")
-        self.pubs = {topic: self.create_publisher(message_class(type_name), topic, qos_from_metadata(qos))
-                     for topic, (type_name, qos) in channels.items()}
+        self.pubs = {
+            topic: self.create_publisher(message_class(type_name), topic, qos_from_metadata(qos))
+            for topic, (type_name, qos) in channels.items()
+        }
         self.clock_pub = self.create_publisher(Clock, "/clock", 10) if self.publish_clock else None
         self.index = 0
         self.published = 0
@@ -91,8 +94,10 @@ class McapReplay(Node):
         self._restart()
         self.timer = self.create_timer(0.001, self.tick)
         span = (self.messages[-1][0] - self.messages[0][0]) * 1e-9
-        self.get_logger().info(f"replaying {len(self.messages)} messages ({span:.1f} s) of {sorted(self.pubs)} "
-                               f"from {self.path} at rate {self.rate}")
+        self.get_logger().info(
+            f"replaying {len(self.messages)} messages ({span:.1f} s) of {sorted(self.pubs)} "
+            f"from {self.path} at rate {self.rate}"
+        )
 
     def _restart(self) -> None:
         self.index = 0
@@ -126,8 +131,8 @@ class McapReplay(Node):
 
 def main(argv=None) -> int:
     usage = "usage: ros2 run efgcl_policy_node mcap_replay --ros-args -p bag:=FILE [-p rate:=1.0 ...]\n\n" + __doc__
-    return run_node("mcap_replay", usage, McapReplay, argv, build_errors=(ReplayError,),
-                    until=lambda node: node.done)
+    return run_node("mcap_replay", usage, McapReplay, argv, build_errors=(ReplayError,), until=lambda node: node.done)
+
 
 if __name__ == "__main__":
     raise SystemExit(main())

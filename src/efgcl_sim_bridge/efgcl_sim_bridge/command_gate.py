@@ -10,6 +10,7 @@ reason of bounded length (sizes are checked before any per-name work, and at
 most a few names are quoted); the last valid command stays active.
 No valid command for ``timeout_s`` -> damping.
 """
+
 from __future__ import annotations
 
 from typing import Optional, Sequence, Tuple
@@ -57,12 +58,17 @@ class CommandGate:
             unknown = sorted(set(names) - set(self.joint_names))
             missing = sorted(set(self.joint_names) - set(names))
             dup = len(names) != len(set(names))
-            return None, (f"joint names do not match the robot: unknown {_few(unknown)}, missing {_few(missing)}"
-                          + (", duplicates" if dup else ""))
+            return None, (
+                f"joint names do not match the robot: unknown {_few(unknown)}, missing {_few(missing)}"
+                + (", duplicates" if dup else "")
+            )
         order = np.array([self.index[x] for x in names])
         arrays = {}
-        for field, values, allow_empty in (("position", position, True), ("velocity", velocity, True),
-                                           ("effort", effort, True)):
+        for field, values, allow_empty in (
+            ("position", position, True),
+            ("velocity", velocity, True),
+            ("effort", effort, True),
+        ):
             values = np.asarray(values, dtype=np.float64)
             if values.size == 0 and allow_empty:
                 arrays[field] = None
@@ -80,19 +86,27 @@ class CommandGate:
             bad = np.nonzero((pos < lo) | (pos > hi))[0]
             if len(bad):
                 j = bad[0]
-                return None, (f"position target {pos[j]:.3f} rad for {self.joint_names[j]} is outside "
-                              f"[{robot.JOINT_LOWER[j]:.2f}, {robot.JOINT_UPPER[j]:.2f}]")
+                return None, (
+                    f"position target {pos[j]:.3f} rad for {self.joint_names[j]} is outside "
+                    f"[{robot.JOINT_LOWER[j]:.2f}, {robot.JOINT_UPPER[j]:.2f}]"
+                )
             pos = np.clip(pos, robot.JOINT_LOWER, robot.JOINT_UPPER)
-        if pos is None and (arrays["velocity"] is not None and np.any(arrays["velocity"] != 0.0)
-                            or arrays["effort"] is not None and np.any(arrays["effort"] != 0.0)):
+        if pos is None and (
+            arrays["velocity"] is not None
+            and np.any(arrays["velocity"] != 0.0)
+            or arrays["effort"] is not None
+            and np.any(arrays["effort"] != 0.0)
+        ):
             return None, "a damping command (no position targets) must not carry velocity or effort targets"
         vel = arrays["velocity"] if arrays["velocity"] is not None else np.zeros(n)
         eff = arrays["effort"] if arrays["effort"] is not None else np.zeros(n)
         fast = np.nonzero(np.abs(vel) > robot.VELOCITY_LIMITS + 1e-9)[0]
         if len(fast):
             j = fast[0]
-            return None, (f"velocity target {vel[j]:.3g} rad/s for {self.joint_names[j]} is beyond its limit "
-                          f"{robot.VELOCITY_LIMITS[j]:.1f} rad/s")
+            return None, (
+                f"velocity target {vel[j]:.3g} rad/s for {self.joint_names[j]} is beyond its limit "
+                f"{robot.VELOCITY_LIMITS[j]:.1f} rad/s"
+            )
         if np.any(np.abs(eff) > robot.TORQUE_LIMITS + 1e-9):
             return None, "effort feed-forward beyond the torque limit"
         return MotorCommand(pos, vel, eff), None

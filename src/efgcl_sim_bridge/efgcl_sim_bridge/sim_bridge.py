@@ -28,6 +28,7 @@ Two ways to run the clock:
 Reality-gap parameters and the noise seed can be changed while running; they
 take effect at the next sim/reset (the model is rebuilt with them).
 """
+
 from __future__ import annotations
 
 import sys
@@ -36,12 +37,12 @@ from dataclasses import fields
 
 import numpy as np
 import rclpy
-from rclpy._rclpy_pybind11 import RCLError
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rcl_interfaces.msg import SetParametersResult
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import Trigger
@@ -55,11 +56,20 @@ from .simulator import RealityGap, Simulator
 
 # bridge parameter name -> RealityGap field (parameters are the campaign's gap keys)
 GAP_PARAMETERS = {
-    "mass_scale": "mass_scale", "friction_scale": "friction_scale", "motor_strength": "motor_strength",
-    "command_latency": "command_latency_s", "joint_pos_noise": "joint_pos_noise",
-    "joint_vel_noise": "joint_vel_noise", "gyro_noise": "gyro_noise", "gyro_bias": "gyro_bias",
-    "accel_noise": "accel_noise", "link_mass_spread": "link_mass_spread", "payload_mass": "payload_mass",
-    "payload_offset": "payload_offset", "imu_tilt": "imu_tilt", "joint_friction_scale": "joint_friction_scale",
+    "mass_scale": "mass_scale",
+    "friction_scale": "friction_scale",
+    "motor_strength": "motor_strength",
+    "command_latency": "command_latency_s",
+    "joint_pos_noise": "joint_pos_noise",
+    "joint_vel_noise": "joint_vel_noise",
+    "gyro_noise": "gyro_noise",
+    "gyro_bias": "gyro_bias",
+    "accel_noise": "accel_noise",
+    "link_mass_spread": "link_mass_spread",
+    "payload_mass": "payload_mass",
+    "payload_offset": "payload_offset",
+    "imu_tilt": "imu_tilt",
+    "joint_friction_scale": "joint_friction_scale",
     "initial_joint_offset": "initial_joint_offset",
 }
 assert sorted(GAP_PARAMETERS.values()) == sorted(f.name for f in fields(RealityGap))
@@ -117,8 +127,10 @@ class SimBridge(Node):
         self.publish_ns = period_ns(self.publish_rate)
         self.tick_ns = period_ns(self.control_rate)
         if self.publish_ns % self.physics_ns or self.tick_ns % self.publish_ns:
-            raise ValueError(f"publish period {self.publish_ns} ns must be a multiple of the physics period "
-                             f"{self.physics_ns} ns and the control period {self.tick_ns} ns of the publish period")
+            raise ValueError(
+                f"publish period {self.publish_ns} ns must be a multiple of the physics period "
+                f"{self.physics_ns} ns and the control period {self.tick_ns} ns of the publish period"
+            )
         self.steps_per_publish = self.publish_ns // self.physics_ns
         self.publishes_per_tick = self.tick_ns // self.publish_ns
         order = [self.joint_names.index(x) for x in robot.JOINT_NAMES]  # parameters in joint_names order
@@ -134,8 +146,9 @@ class SimBridge(Node):
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, other_qos)
         self.pub_gt = self.create_publisher(Odometry, topics.GROUND_TRUTH, other_qos)
         self.pub_com = self.create_publisher(PointStamped, topics.COM, other_qos)
-        self.create_subscription(JointState, topics.JOINT_COMMANDS, self.on_command,
-                                 topics.qos_profile(topics.COMMAND_QOS))
+        self.create_subscription(
+            JointState, topics.JOINT_COMMANDS, self.on_command, topics.qos_profile(topics.COMMAND_QOS)
+        )
         self.create_service(Trigger, topics.SIM_RESET, self.on_reset)
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.publish_order = np.array([robot.JOINT_NAMES.index(x) for x in self.joint_names])
@@ -154,6 +167,7 @@ class SimBridge(Node):
         self.await_first_command = True
         self.misses = 0
         self._last_reject_log = {}
+        self._rate_start = (time.monotonic(), 0.0)  # (wall, sim) at the last first command
         self.wall_start = time.monotonic()
         self.sim_start = self.sim.time
         if not self.lockstep:
@@ -161,9 +175,13 @@ class SimBridge(Node):
             self.timer = self.create_timer(period, self.tick)
         self.get_logger().info(
             f"KLEIYN sim bridge: physics {self.physics_rate:.0f} Hz, publish {self.publish_rate:.0f} Hz, "
-            + (f"lockstep at {self.control_rate:.0f} Hz (deadline {self.lockstep_deadline} s wall)" if self.lockstep
-               else f"real-time factor {self.real_time_factor}")
-            + f", command timeout {timeout} s, gap {self.sim.gap}")
+            + (
+                f"lockstep at {self.control_rate:.0f} Hz (deadline {self.lockstep_deadline} s wall)"
+                if self.lockstep
+                else f"real-time factor {self.real_time_factor}"
+            )
+            + f", command timeout {timeout} s, gap {self.sim.gap}"
+        )
 
     def _gap(self) -> RealityGap:
         values = {}
@@ -181,8 +199,11 @@ class SimBridge(Node):
             if prm.name == "seed" and isinstance(prm.value, int):
                 continue  # the noise seed of the next reset
             if prm.name not in GAP_PARAMETERS:
-                return SetParametersResult(successful=False, reason=f"{prm.name} is read-only while running; "
-                                           "only the reality-gap parameters can change (at the next sim/reset)")
+                return SetParametersResult(
+                    successful=False,
+                    reason=f"{prm.name} is read-only while running; "
+                    "only the reality-gap parameters can change (at the next sim/reset)",
+                )
             size = {"gyro_bias": 3, "payload_offset": 3, "imu_tilt": 2}.get(prm.name)
             v = prm.value
             is_seq = hasattr(v, "__len__") and not isinstance(v, str)
@@ -231,10 +252,13 @@ class SimBridge(Node):
                 self.get_logger().warn(
                     f"lockstep: no command for the tick at {ns_to_seconds(tick):.3f} s within "
                     f"{self.lockstep_deadline} s (miss {self.misses}); holding the last command",
-                    throttle_duration_sec=1.0)
+                    throttle_duration_sec=1.0,
+                )
                 break
         if not rclpy.ok():
             return
+        if self.await_first_command:
+            self._rate_start = (time.monotonic(), self.sim.time)
         self.await_first_command = False
         # the ground truth is sampled every publish period but sent after the tick's sensors, so this
         # process publishes it while the policy computes the next command
@@ -250,11 +274,15 @@ class SimBridge(Node):
 
     def controller_present(self) -> bool:
         """A node that publishes joint_commands and subscribes to both sensor topics (the policy, not a recorder)."""
-        commanders = {(i.node_namespace, i.node_name) for i in self.get_publishers_info_by_topic(
-            self.resolve_topic_name(topics.JOINT_COMMANDS))}
+        commanders = {
+            (i.node_namespace, i.node_name)
+            for i in self.get_publishers_info_by_topic(self.resolve_topic_name(topics.JOINT_COMMANDS))
+        }
         for topic in (topics.JOINT_STATES, topics.IMU):
-            readers = {(i.node_namespace, i.node_name) for i in self.get_subscriptions_info_by_topic(
-                self.resolve_topic_name(topic))}
+            readers = {
+                (i.node_namespace, i.node_name)
+                for i in self.get_subscriptions_info_by_topic(self.resolve_topic_name(topic))
+            }
             commanders &= readers
         return bool(commanders)
 
@@ -305,8 +333,10 @@ class SimBridge(Node):
             now = time.monotonic()
             if now - self._last_reject_log.get(kind, -1e9) > 1.0:
                 self._last_reject_log[kind] = now
-                self.get_logger().error(f"rejected {topics.JOINT_COMMANDS} ({self.gate.rejected} so far): {reason}; "
-                                        "holding the last valid command")
+                self.get_logger().error(
+                    f"rejected {topics.JOINT_COMMANDS} ({self.gate.rejected} so far): {reason}; "
+                    "holding the last valid command"
+                )
             return
         if self.lockstep:
             stamp = stamp_ns(msg.header.stamp)
@@ -314,7 +344,8 @@ class SimBridge(Node):
                 self.get_logger().warn(
                     f"lockstep: ignored a command stamped {ns_to_seconds(stamp):.3f} s while at the tick "
                     f"{self.sim.time:.3f} s{' (already commanded)' if self.tick_satisfied else ''}",
-                    throttle_duration_sec=1.0)
+                    throttle_duration_sec=1.0,
+                )
                 return
             self.tick_satisfied = True
         self.sim.command(cmd)
@@ -364,8 +395,13 @@ def main(argv=None) -> int:
             raise
     finally:
         if node.lockstep:
-            print(f"sim_bridge: lockstep ended at {node.sim.time:.3f} s simulated, {node.misses} missed ticks",
-                  flush=True)
+            wall0, sim0 = node._rate_start
+            rate = (node.sim.time - sim0) / max(time.monotonic() - wall0, 1e-9)
+            print(
+                f"sim_bridge: lockstep ended at {node.sim.time:.3f} s simulated, {node.misses} missed ticks, "
+                f"{rate:.2f}x real time since the last start",
+                flush=True,
+            )
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()

@@ -11,6 +11,7 @@ was trained with.
 The clock is a count of physics steps, each a whole number of nanoseconds
 (``time_ns``): stamps built from it can only increase.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -55,8 +56,15 @@ class MotorCommand:
 
 
 class Simulator:
-    def __init__(self, physics_dt: float = 0.001, gap: RealityGap = RealityGap(), kp: Sequence[float] = None,
-                 kd: Sequence[float] = None, damping_kd: float = 1.0, seed: int = 0):
+    def __init__(
+        self,
+        physics_dt: float = 0.001,
+        gap: RealityGap = RealityGap(),
+        kp: Sequence[float] = None,
+        kd: Sequence[float] = None,
+        damping_kd: float = 1.0,
+        seed: int = 0,
+    ):
         self.model = mujoco.MjModel.from_xml_path(str(robot.mjcf_path()))
         m = self.model
         m.opt.timestep = physics_dt
@@ -195,7 +203,9 @@ class Simulator:
         gyro = self.imu_mount_rot.T @ self.data.qvel[3:6] + np.asarray(self.gap.gyro_bias)
         if self.gap.gyro_noise:
             gyro += self.rng.normal(0.0, self.gap.gyro_noise, 3)
-        acc = self.imu_mount_rot.T @ self.data.sensordata[self.s_acc:self.s_acc + 3]  # from the last step's forward pass
+        acc = (
+            self.imu_mount_rot.T @ self.data.sensordata[self.s_acc : self.s_acc + 3]
+        )  # from the last step's forward pass
         if self.gap.accel_noise:
             acc += self.rng.normal(0.0, self.gap.accel_noise, 3)
         return quat, gyro, acc
@@ -203,4 +213,10 @@ class Simulator:
     def ground_truth(self):
         """Base position, orientation (w-x-y-z), world linear velocity, base-frame angular velocity, CoM."""
         d = self.data  # a free joint's linear velocity is in the world frame, its angular one in the body's
-        return d.qpos[0:3].copy(), d.qpos[3:7].copy(), d.qvel[0:3].copy(), d.qvel[3:6].copy(), d.subtree_com[self.base].copy()
+        return (
+            d.qpos[0:3].copy(),
+            d.qpos[3:7].copy(),
+            d.qvel[0:3].copy(),
+            d.qvel[3:6].copy(),
+            d.subtree_com[self.base].copy(),
+        )

@@ -6,6 +6,7 @@ curriculum's alpha. The env writes it into MuJoCo's ``xfrc_applied``, which
 acts at the body's centre of mass, so the torque (p_frame - p_com) x f is
 added to apply the force at the link's frame point.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, replace

@@ -5,6 +5,7 @@ and states: the time spent inside MuJoCo's batched rollout is timed within
 env.step, so the ratio is (physics time) / (env step time), i.e. what the
 Python side (actions, assist, rewards, observations, resets) costs on top.
 """
+
 from __future__ import annotations
 
 import time
@@ -40,6 +41,8 @@ def run(num_envs: int = 512, threads: int = 2, steps: int = 200, iterations: int
     rows = [runner.learn(runner.iteration + 1) for _ in range(iterations)]
     collect = sorted(r["collect_s"] for r in rows)[len(rows) // 2]
     learn = sorted(r["learn_s"] for r in rows)[len(rows) // 2]
-    print(f"PPO iteration ({num_envs} envs x {cfg['runner']['num_steps_per_env']} steps, "
-          f"{cfg['runner']['actor']['hidden_dims']}), median of {iterations}:")
+    print(
+        f"PPO iteration ({num_envs} envs x {cfg['runner']['num_steps_per_env']} steps, "
+        f"{cfg['runner']['actor']['hidden_dims']}), median of {iterations}:"
+    )
     print(f"  collect {collect:.3f} s + learn {learn:.3f} s = {collect + learn:.3f} s")

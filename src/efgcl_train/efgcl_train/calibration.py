@@ -14,6 +14,7 @@ The search is a geometric grid of candidate multipliers, all simulated in one
 batch (``KleiynEnv.assist_gain`` per env), refined around the first candidate
 that reaches the target.
 """
+
 from __future__ import annotations
 
 import copy
@@ -40,12 +41,17 @@ def assist_alone(cfg: Dict, scales: np.ndarray, reps: int = 8, seed: int = 0) ->
     stats = run_episodes(env, lambda obs: zeros)
     x = stats["x"].reshape(len(scales), reps)
     margin = (stats["x"] - stats["command"]).reshape(len(scales), reps)
-    return {"scale": scales, "x": x.mean(axis=1), "margin": margin.mean(axis=1),
-            "fell": stats["terminated"].reshape(len(scales), reps).mean(axis=1)}
+    return {
+        "scale": scales,
+        "x": x.mean(axis=1),
+        "margin": margin.mean(axis=1),
+        "fell": stats["terminated"].reshape(len(scales), reps).mean(axis=1),
+    }
 
 
-def calibrate_scale(cfg: Dict, lo: float = 0.25, hi: float = 4.0, points: int = 12, rounds: int = 3,
-                    reps: int = 8, seed: int = 0) -> Dict:
+def calibrate_scale(
+    cfg: Dict, lo: float = 0.25, hi: float = 4.0, points: int = 12, rounds: int = 3, reps: int = 8, seed: int = 0
+) -> Dict:
     """The smallest multiplier in [lo, hi] whose assist alone reaches the target on average.
 
     Raises if even `hi` does not: the pattern (links, window) cannot do the task alone.
@@ -60,8 +66,10 @@ def calibrate_scale(cfg: Dict, lo: float = 0.25, hi: float = 4.0, points: int = 
         reached = np.nonzero(r["margin"] >= 0.0)[0]
         if len(reached) == 0:
             if best is None:
-                raise RuntimeError(f"the assist alone does not reach the target even at x{hi}: "
-                                   f"mean x - target {r['margin'][-1]:.3f} at the largest multiplier")
+                raise RuntimeError(
+                    f"the assist alone does not reach the target even at x{hi}: "
+                    f"mean x - target {r['margin'][-1]:.3f} at the largest multiplier"
+                )
             break
         i = int(reached[0])
         best = float(grid[i])
@@ -95,9 +103,17 @@ def main(argv=None) -> int:
 
     from .train import load_config, task_for
 
-    parser = argparse.ArgumentParser(prog="calibrate", description="What the assist alone does, and the automatic magnitude.")
+    parser = argparse.ArgumentParser(
+        prog="calibrate", description="What the assist alone does, and the automatic magnitude."
+    )
     parser.add_argument("--task", default="backflip", help="task name or training config")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override, e.g. assist.links=[FL_calf,FR_calf]")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="config override, e.g. assist.links=[FL_calf,FR_calf]",
+    )
     parser.add_argument("--scales", type=float, nargs="*", default=[], help="multipliers of the task's assist to sweep")
     parser.add_argument("--reps", type=int, default=16, help="randomised episodes per multiplier")
     parser.add_argument("--auto", action="store_true", help="also run the automatic choice (as training does)")
@@ -111,13 +127,17 @@ def main(argv=None) -> int:
     print(f"assist: {task_for(cfg).assist.describe()}")
     if args.scales:
         r = assist_alone(cfg, args.scales, reps=args.reps)
-        print(f"{'multiplier':>10} {'task x':>8} {'x - target':>10} {'fell':>5}   ({args.reps} episodes each, zero actions, alpha 1)")
+        print(
+            f"{'multiplier':>10} {'task x':>8} {'x - target':>10} {'fell':>5}   ({args.reps} episodes each, zero actions, alpha 1)"
+        )
         for s, x, m, f in zip(r["scale"], r["x"], r["margin"], r["fell"]):
             print(f"{s:10.3f} {x:8.3f} {m:10.3f} {f:5.2f}")
     if args.auto:
         result = calibrate_scale(cfg)
         print(json.dumps({k: v for k, v in result.items() if k != "sweeps"}))
-        print(f"automatic: {task_for(dict(cfg, assist={**(cfg.get('assist') or {}), 'scale': result['scale']})).assist.describe()}")
+        print(
+            f"automatic: {task_for(dict(cfg, assist={**(cfg.get('assist') or {}), 'scale': result['scale']})).assist.describe()}"
+        )
     return 0
 
 

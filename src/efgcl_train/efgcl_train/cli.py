@@ -1,4 +1,5 @@
 """Command-line entry points: train, evaluate, compare_methods, benchmark."""
+
 from __future__ import annotations
 
 import argparse
@@ -27,7 +28,9 @@ def train_main(argv=None) -> int:
     parser.add_argument("--budget", type=float, help="stop after this many seconds of training wall time in total")
     parser.add_argument("--log-dir", help="run folder (default runs/TASK/METHOD_sSEED)")
     parser.add_argument("--no-resume", action="store_true", help="start afresh even if the folder has a checkpoint")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override, e.g. env.num_envs=256")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="config override, e.g. env.num_envs=256"
+    )
     args = parser.parse_args(argv)
     from .train import load_config, train
 
@@ -73,12 +76,16 @@ def compare_main(argv=None) -> int:
     args = parser.parse_args(argv)
     from .experiments import compare
 
-    compare(args.task, args.seeds, args.budget, args.iterations, args.out or f"runs/compare_{args.task}", args.plot_only)
+    compare(
+        args.task, args.seeds, args.budget, args.iterations, args.out or f"runs/compare_{args.task}", args.plot_only
+    )
     return 0
 
 
 def distill_main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="distill", description="Distil a teacher into a proprioceptive student and export it.")
+    parser = argparse.ArgumentParser(
+        prog="distill", description="Distil a teacher into a proprioceptive student and export it."
+    )
     parser.add_argument("teacher", help="teacher checkpoint (model_*.pt)")
     parser.add_argument("--out", default="policies/jump_student.pt", help="TorchScript artifact to write")
     parser.add_argument("--iterations", type=int, default=150)

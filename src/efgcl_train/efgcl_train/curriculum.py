@@ -5,6 +5,7 @@ stage i until the success rate measured with that assist reaches zeta; then the
 stage advances by one. This module only counts: the trainer feeds it one
 success rate per PPO iteration (or None when no episode finished).
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass

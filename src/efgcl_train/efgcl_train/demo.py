@@ -4,6 +4,7 @@ trained Jump teacher (assist off) at several target heights.
 Prints the metrics of each phase and saves a picture (a snapshot strip and the
 centre-of-mass height over time) under out/demo/.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -80,16 +81,20 @@ def main(argv=None) -> int:
     env = make_env(assist=False)
     h_stand, _ = run_episode(env, None, 50)
     tilt = np.degrees(np.arccos(np.clip(-env.get_observations()["policy"].numpy()[0, 28], -1, 1)))
-    print(f"[stand]  1.0 s under PD: CoM {env.standing_com_height:.3f} m, drift {np.abs(h_stand[:, 0]).max():.3f} m, "
-          f"tilt {tilt:.1f} deg")
+    print(
+        f"[stand]  1.0 s under PD: CoM {env.standing_com_height:.3f} m, drift {np.abs(h_stand[:, 0]).max():.3f} m, "
+        f"tilt {tilt:.1f} deg"
+    )
 
     # 2. the assist force alone (alpha = 1), the policy holding the default pose
     env = make_env(assist=True)
     env.set_alpha(1.0)
     h_assist, frames_assist = run_episode(env, None, env.max_episode_length - 1, renderer, camera)
     for i, target in enumerate(TARGETS):
-        print(f"[assist] f_jump({target:.2f} m) for 0.1 s, no policy: apex {env.h_max_air[i]:.3f} m, "
-              f"flight {env.flight_time[i]:.2f} s")
+        print(
+            f"[assist] f_jump({target:.2f} m) for 0.1 s, no policy: apex {env.h_max_air[i]:.3f} m, "
+            f"flight {env.flight_time[i]:.2f} s"
+        )
 
     # 3. the trained teacher, assist off
     teacher = Path(args.teacher or root / "policies" / "jump_teacher.pt")
@@ -103,9 +108,11 @@ def main(argv=None) -> int:
         up = env.get_observations()["policy"].numpy()[:, 28] < -0.9
         for i, target in enumerate(TARGETS):
             ok = abs(env.h_max_air[i] - target) < 0.1 and abs(env.height()[i]) < 0.1 and env.flight_time[i] >= 0.05
-            print(f"[policy] target {target:.2f} m: apex {env.h_max_air[i]:.3f} m (error {env.h_max_air[i] - target:+.3f}), "
-                  f"flight {env.flight_time[i]:.2f} s, landed {'upright' if up[i] else 'NOT upright'}, "
-                  f"{'success' if ok else 'failure'}")
+            print(
+                f"[policy] target {target:.2f} m: apex {env.h_max_air[i]:.3f} m (error {env.h_max_air[i] - target:+.3f}), "
+                f"flight {env.flight_time[i]:.2f} s, landed {'upright' if up[i] else 'NOT upright'}, "
+                f"{'success' if ok else 'failure'}"
+            )
     else:
         print(f"[policy] no trained teacher at {teacher}: train one with `train --task jump`")
 
@@ -128,7 +135,10 @@ def main(argv=None) -> int:
     ax.set_ylabel("CoM height rise h [m]")
     ax.legend(fontsize=7, ncol=2)
     row = 2
-    for name, frames in (("assist only (target 0.15 m)", frames_assist), ("policy, assist off (target 0.15 m)", frames_policy)):
+    for name, frames in (
+        ("assist only (target 0.15 m)", frames_assist),
+        ("policy, assist off (target 0.15 m)", frames_policy),
+    ):
         if frames:
             axf = fig.add_subplot(rows, 1, row)
             axf.imshow(np.concatenate(frames[:10], axis=1))

@@ -8,6 +8,7 @@ fits the student on action matching + reconstruction:
 rsl_rl's Distillation has no reconstruction term, hence this small algorithm.
 The env randomises what differs between the training sim and the robot.
 """
+
 from __future__ import annotations
 
 import json
@@ -30,8 +31,16 @@ from .student import StudentPolicy
 def transfer_randomization() -> Randomization:
     """Reality-gap ranges the student trains under [assumed, typical of QDD robots]."""
     return Randomization(
-        friction=(0.6, 1.4), mass=(0.9, 1.1), kp=(0.9, 1.1), kd=(0.9, 1.1), motor_strength=(0.9, 1.1),
-        latency_steps=(0, 1), joint_pos_noise=0.01, joint_vel_noise=0.2, gyro_noise=0.05, gyro_bias=0.02,
+        friction=(0.6, 1.4),
+        mass=(0.9, 1.1),
+        kp=(0.9, 1.1),
+        kd=(0.9, 1.1),
+        motor_strength=(0.9, 1.1),
+        latency_steps=(0, 1),
+        joint_pos_noise=0.01,
+        joint_vel_noise=0.2,
+        gyro_noise=0.05,
+        gyro_bias=0.02,
     )
 
 
@@ -105,8 +114,14 @@ def rollout_student(env, agent: StudentAgent, steps: int, teacher=None, beta: fl
     return (torch.cat(hist), torch.cat(labels) if labels else None, torch.cat(priv))
 
 
-def evaluate_student(teacher_ckpt: str, student: StudentPolicy, history: int, episodes: int, seed: int,
-                     randomization: Optional[Randomization] = None) -> Dict:
+def evaluate_student(
+    teacher_ckpt: str,
+    student: StudentPolicy,
+    history: int,
+    episodes: int,
+    seed: int,
+    randomization: Optional[Randomization] = None,
+) -> Dict:
     env, _, _ = load_teacher(teacher_ckpt, episodes, seed, randomization=randomization or Randomization())
     agent = StudentAgent(student, episodes, env.interface.obs_dim, history)
     from .evaluate import run_episodes
@@ -119,8 +134,9 @@ def distill(teacher_ckpt: str, out_dir: str, cfg: DistillConfig = DistillConfig(
     rng = np.random.default_rng(cfg.seed)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    env, teacher, _ = load_teacher(teacher_ckpt, cfg.num_envs, cfg.seed + 1000, randomization=cfg.randomization,
-                                   truncate_first_episode=True)
+    env, teacher, _ = load_teacher(
+        teacher_ckpt, cfg.num_envs, cfg.seed + 1000, randomization=cfg.randomization, truncate_first_episode=True
+    )
     obs_dim = env.interface.obs_dim
     n_priv = len(env.task.privileged)
     student = StudentPolicy(obs_dim, cfg.history, env.num_actions, n_priv, cfg.hidden_dims)
@@ -128,12 +144,16 @@ def distill(teacher_ckpt: str, out_dir: str, cfg: DistillConfig = DistillConfig(
     opt = torch.optim.Adam(student.parameters(), lr=cfg.learning_rate)
     log = []
     t0 = time.time()
+    # the input normaliser is fitted on whole episodes driven by the teacher (a first batch of 24 steps
+    # covers t < 0.48 s only: tau(t) and the motion's joint velocities then sat 30+ std outside it)
+    fit_hist, _, _ = rollout_student(env, agent, env.max_episode_length + cfg.steps_per_iteration, teacher, 1.0, rng)
+    student.set_normalizer(fit_hist.mean(0), fit_hist.std(0))
+    del fit_hist
+    env.pop_completed()  # those episodes were the teacher's, not the student's
     for it in range(1, cfg.iterations + 1):
         beta = max(0.0, 1.0 - (it - 1) / cfg.beta_iterations)
         student.eval()
         hist, labels, priv = rollout_student(env, agent, cfg.steps_per_iteration, teacher, beta, rng)
-        if it == 1:  # freeze the input normaliser on the first (teacher-driven) batch
-            student.set_normalizer(hist.mean(0), hist.std(0))
         student.train()
         n = len(hist)
         losses = []
@@ -150,28 +170,54 @@ def distill(teacher_ckpt: str, out_dir: str, cfg: DistillConfig = DistillConfig(
                 opt.step()
                 losses.append((action_loss.item(), recon_loss.item()))
         stats = env.pop_completed()
-        row = {"iteration": it, "wall_s": round(time.time() - t0, 1), "beta": round(beta, 3),
-               "action_loss": float(np.mean([l[0] for l in losses])), "recon_loss": float(np.mean([l[1] for l in losses])),
-               "train_success": float(np.mean(stats["success"])) if len(stats.get("success", [])) else None}
+        row = {
+            "iteration": it,
+            "wall_s": round(time.time() - t0, 1),
+            "beta": round(beta, 3),
+            "action_loss": float(np.mean([x[0] for x in losses])),
+            "recon_loss": float(np.mean([x[1] for x in losses])),
+            "train_success": float(np.mean(stats["success"])) if len(stats.get("success", [])) else None,
+        }
         if it % cfg.eval_every == 0 or it == cfg.iterations:
             student.eval()
-            row["eval"] = evaluate_student(teacher_ckpt, student, cfg.history, cfg.eval_episodes, seed=777,
-                                           randomization=cfg.randomization)["success_rate"]
-            torch.save({"student": student.state_dict(), "config": asdict(cfg), "iteration": it}, out / "student_latest.pt")
+            row["eval"] = evaluate_student(
+                teacher_ckpt, student, cfg.history, cfg.eval_episodes, seed=777, randomization=cfg.randomization
+            )["success_rate"]
+            torch.save(
+                {"student": student.state_dict(), "config": asdict(cfg), "iteration": it}, out / "student_latest.pt"
+            )
         log.append(row)
         if verbose:
             sr = "-" if row["train_success"] is None else f"{row['train_success']:.2f}"
             ev = f" | eval {row['eval']:.2f}" if "eval" in row else ""
-            print(f"[distill] it {it:4d} | beta {beta:.2f} | action {row['action_loss']:.4f} | recon {row['recon_loss']:.5f}"
-                  f" | success {sr}{ev} | {row['wall_s']:.0f} s", flush=True)
+            print(
+                f"[distill] it {it:4d} | beta {beta:.2f} | action {row['action_loss']:.4f} | recon {row['recon_loss']:.5f}"
+                f" | success {sr}{ev} | {row['wall_s']:.0f} s",
+                flush=True,
+            )
     (out / "distill_log.json").write_text(json.dumps(log, indent=1))
     student.eval()
-    return {"student": student, "log": log, "interface": env.interface, "config": cfg, "teacher": teacher_ckpt,
-            "code_revision": code_revision(), "wall_s": time.time() - t0}
+    return {
+        "student": student,
+        "log": log,
+        "interface": env.interface,
+        "config": cfg,
+        "teacher": teacher_ckpt,
+        "code_revision": code_revision(),
+        "wall_s": time.time() - t0,
+    }
 
 
-def record_pairs(teacher_ckpt: str, student: StudentPolicy, history: int, path: str, steps: int = 100,
-                 num_envs: int = 16, keep: int = 256, seed: int = 99) -> None:
+def record_pairs(
+    teacher_ckpt: str,
+    student: StudentPolicy,
+    history: int,
+    path: str,
+    steps: int = 100,
+    num_envs: int = 16,
+    keep: int = 256,
+    seed: int = 99,
+) -> None:
     """Save (observation history, action) pairs of the training-time student on its own rollouts,
     so a test can check that the exported file computes the same actions elsewhere."""
     env, _, _ = load_teacher(teacher_ckpt, num_envs, seed)
@@ -183,8 +229,14 @@ def record_pairs(teacher_ckpt: str, student: StudentPolicy, history: int, path: 
     np.savez_compressed(path, obs_history=hist[pick].numpy(), actions=actions[pick].numpy())
 
 
-def distill_and_export(teacher_ckpt: str, artifact_path: str, cfg: DistillConfig, work_dir: Optional[str] = None,
-                       threads: int = 2, eval_episodes: int = 200) -> Dict:
+def distill_and_export(
+    teacher_ckpt: str,
+    artifact_path: str,
+    cfg: DistillConfig,
+    work_dir: Optional[str] = None,
+    threads: int = 2,
+    eval_episodes: int = 200,
+) -> Dict:
     """Distil, evaluate teacher and student the same way (assist off), export, and write a summary."""
     from .evaluate import evaluate_checkpoint
     from .export import export_student
@@ -194,20 +246,36 @@ def distill_and_export(teacher_ckpt: str, artifact_path: str, cfg: DistillConfig
     result = distill(teacher_ckpt, work_dir or str(Path(artifact_path).with_suffix("")) + "_work", cfg)
     student, iface = result["student"], result["interface"]
     nominal = evaluate_student(teacher_ckpt, student, cfg.history, eval_episodes, seed=4242)
-    gap = evaluate_student(teacher_ckpt, student, cfg.history, eval_episodes, seed=4243, randomization=cfg.randomization)
+    gap = evaluate_student(
+        teacher_ckpt, student, cfg.history, eval_episodes, seed=4243, randomization=cfg.randomization
+    )
     teacher_eval = evaluate_checkpoint(teacher_ckpt, episodes=eval_episodes, seed=4242)
     summary = {
-        "teacher": teacher_ckpt, "teacher_success_rate": teacher_eval["success_rate"],
-        "student_success_rate": nominal["success_rate"], "student_success_rate_randomized": gap["success_rate"],
-        "episodes": eval_episodes, "distill_iterations": cfg.iterations, "distill_wall_s": round(result["wall_s"], 1),
-        "student": nominal, "student_randomized": gap, "teacher_eval": teacher_eval,
-        "config": asdict(cfg), "code_revision": result["code_revision"],
+        "teacher": teacher_ckpt,
+        "teacher_success_rate": teacher_eval["success_rate"],
+        "student_success_rate": nominal["success_rate"],
+        "student_success_rate_randomized": gap["success_rate"],
+        "episodes": eval_episodes,
+        "distill_iterations": cfg.iterations,
+        "distill_wall_s": round(result["wall_s"], 1),
+        "student": nominal,
+        "student_randomized": gap,
+        "teacher_eval": teacher_eval,
+        "config": asdict(cfg),
+        "code_revision": result["code_revision"],
     }
-    export_student(student, iface, cfg.history, artifact_path, {k: v for k, v in summary.items()
-                                                               if k not in ("student", "student_randomized", "teacher_eval")})
+    export_student(
+        student,
+        iface,
+        cfg.history,
+        artifact_path,
+        {k: v for k, v in summary.items() if k not in ("student", "student_randomized", "teacher_eval")},
+    )
     Path(artifact_path).with_suffix(".json").write_text(json.dumps(summary, indent=2, default=str))
     record_pairs(teacher_ckpt, student, cfg.history, str(Path(artifact_path).with_suffix(".pairs.npz")))
-    print(f"teacher {summary['teacher_success_rate']:.3f} | student {summary['student_success_rate']:.3f} "
-          f"(randomized {summary['student_success_rate_randomized']:.3f}) over {eval_episodes} episodes; "
-          f"exported {artifact_path}")
+    print(
+        f"teacher {summary['teacher_success_rate']:.3f} | student {summary['student_success_rate']:.3f} "
+        f"(randomized {summary['student_success_rate_randomized']:.3f}) over {eval_episodes} episodes; "
+        f"exported {artifact_path}"
+    )
     return summary

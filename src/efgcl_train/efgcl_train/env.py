@@ -12,6 +12,7 @@ t since its reset; the assist window and tau(t) read it. Episodes are never
 started at random clock values: to spread the episode ends over iterations,
 each env's *first* episode is truncated at a random length and not counted.
 """
+
 from __future__ import annotations
 
 import time
@@ -81,11 +82,18 @@ class KleiynEnv:
         self.max_episode_length = int(round(self.task.episode_length_s / self.control_dt))
         self.num_actions = robot.NUM_JOINTS
         self.interface: PolicyInterface = interface_for(
-            robot.description(), task=self.task.name, command_name=self.task.command_name,
-            command_range=self.task.command_range, command_scale=self.task.command_scale,
-            action_scale=cfg.action_scale, action_clip=cfg.action_clip, control_dt=self.control_dt,
-            tau_lambda=self.task.tau_lambda, episode_length_s=self.task.episode_length_s,
-            privileged_names=self.task.privileged, success=self.task.success_test().to_dict(),
+            robot.description(),
+            task=self.task.name,
+            command_name=self.task.command_name,
+            command_range=self.task.command_range,
+            command_scale=self.task.command_scale,
+            action_scale=cfg.action_scale,
+            action_clip=cfg.action_clip,
+            control_dt=self.control_dt,
+            tau_lambda=self.task.tau_lambda,
+            episode_length_s=self.task.episode_length_s,
+            privileged_names=self.task.privileged,
+            success=self.task.success_test().to_dict(),
             conventions=conventions(self.task.command_meaning(), 1.0 / self.physics_dt, asdict(cfg.randomization)),
         )
         self.success_test = self.task.success_test()
@@ -168,9 +176,12 @@ class KleiynEnv:
         self.settled_state = b.state[0].copy()
         self.standing_com_height = float(com[0, 1, 2])
         self.nominal = {
-            "friction": self.model.geom_friction.copy(), "mass": self.model.body_mass.copy(),
-            "inertia": self.model.body_inertia.copy(), "gain": self.model.actuator_gainprm.copy(),
-            "bias": self.model.actuator_biasprm.copy(), "forcerange": self.model.actuator_forcerange.copy(),
+            "friction": self.model.geom_friction.copy(),
+            "mass": self.model.body_mass.copy(),
+            "inertia": self.model.body_inertia.copy(),
+            "gain": self.model.actuator_gainprm.copy(),
+            "bias": self.model.actuator_biasprm.copy(),
+            "forcerange": self.model.actuator_forcerange.copy(),
         }
 
     # ----------------------------------------------------------------- resets
@@ -185,7 +196,9 @@ class KleiynEnv:
         rng = self.rng
         self.batch.state[ids] = self.settled_state
         q = self.qpos[ids]
-        q[:, self.qpos_idx] += rng.uniform(-self.task.init_joint_noise, self.task.init_joint_noise, (k, self.num_actions))
+        q[:, self.qpos_idx] += rng.uniform(
+            -self.task.init_joint_noise, self.task.init_joint_noise, (k, self.num_actions)
+        )
         self.qpos[ids] = q
         self.ctrl[ids] = robot.DEFAULT_POSE
         lo, hi = self.task.command_range
@@ -316,8 +329,20 @@ class KleiynEnv:
         h = self.height()
         x = self.task_variable()
         terms = rewards.compute(
-            self.cfg.reward, self.control_dt, x, self.task_target(), self.task.s_x, h, q, self.q_stand,
-            self.qvel[:, 3:6], self.non_target_axes, link_force, trunk_contact, dq, ddq,
+            self.cfg.reward,
+            self.control_dt,
+            x,
+            self.task_target(),
+            self.task.s_x,
+            h,
+            q,
+            self.q_stand,
+            self.qvel[:, 3:6],
+            self.non_target_axes,
+            link_force,
+            trunk_contact,
+            dq,
+            ddq,
         )
         rew = terms["total"]
         self.episode_return += rew
@@ -334,11 +359,19 @@ class KleiynEnv:
             keep = self.counted[done_ids]
             if keep.any():
                 ids = done_ids[keep]
-                self.completed.append({
-                    "env_id": ids.copy(), "success": success[keep], "terminated": terminated[ids], "command": self.command[ids].copy(),
-                    "x": x[ids].copy(), "h_final": h[ids].copy(), "flight_time": self.flight_time[ids].copy(),
-                    "alpha": self.episode_alpha[ids].copy(), "return": self.episode_return[ids].copy(),
-                })
+                self.completed.append(
+                    {
+                        "env_id": ids.copy(),
+                        "success": success[keep],
+                        "terminated": terminated[ids],
+                        "command": self.command[ids].copy(),
+                        "x": x[ids].copy(),
+                        "h_final": h[ids].copy(),
+                        "flight_time": self.flight_time[ids].copy(),
+                        "alpha": self.episode_alpha[ids].copy(),
+                        "return": self.episode_return[ids].copy(),
+                    }
+                )
             self._reset_envs(done_ids)
             self._com_z[done_ids] = self.standing_com_height
         for key in ("task", "task_stand", "ang", "collision", "termination", "joint_vel", "joint_acc"):
@@ -362,8 +395,16 @@ class KleiynEnv:
 
     def success(self, ids: np.ndarray) -> np.ndarray:
         """The paper's success test at episode end (plus the flight phase)."""
-        return np.asarray(self.success_test.judge(self.task_target()[ids], self.task_variable()[ids], self.height()[ids],
-                                                  tilt(self.qpos[ids, 3:7]), self.flight_time[ids]), dtype=bool).reshape(-1)
+        return np.asarray(
+            self.success_test.judge(
+                self.task_target()[ids],
+                self.task_variable()[ids],
+                self.height()[ids],
+                tilt(self.qpos[ids, 3:7]),
+                self.flight_time[ids],
+            ),
+            dtype=bool,
+        ).reshape(-1)
 
     def pop_completed(self) -> Dict[str, np.ndarray]:
         """Stats of the counted episodes finished since the last call, concatenated."""

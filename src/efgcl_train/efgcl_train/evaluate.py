@@ -4,6 +4,7 @@ Episodes differ: each env draws its own command, initial joint offsets and
 physics (friction, masses) from the task's ranges with an evaluation seed
 that training never used, and the policy acts deterministically (its mean).
 """
+
 from __future__ import annotations
 
 from typing import Dict
@@ -71,9 +72,14 @@ def summarize(stats: Dict[str, np.ndarray], task_name: str) -> Dict:
         for lo, hi in zip(edges[:-1], edges[1:]):
             sel = (stats["command"] >= lo) & (stats["command"] < hi)
             if sel.any():
-                bins.append({"command": [round(float(lo), 3), round(float(hi), 3)], "episodes": int(sel.sum()),
-                             "success_rate": float(np.mean(stats["success"][sel])),
-                             "mean_apex_m": float(np.mean(stats["x"][sel]))})
+                bins.append(
+                    {
+                        "command": [round(float(lo), 3), round(float(hi), 3)],
+                        "episodes": int(sel.sum()),
+                        "success_rate": float(np.mean(stats["success"][sel])),
+                        "mean_apex_m": float(np.mean(stats["x"][sel])),
+                    }
+                )
         out["by_command"] = bins
     return out
 
@@ -81,6 +87,12 @@ def summarize(stats: Dict[str, np.ndarray], task_name: str) -> Dict:
 def evaluate_checkpoint(checkpoint: str, episodes: int = 200, seed: int = 12345, assist: bool = False) -> Dict:
     env, policy, runner = load_teacher(checkpoint, episodes, seed, assist)
     result = summarize(run_episodes(env, policy), env.task.name)
-    result.update(checkpoint=str(checkpoint), iteration=runner.iteration, assist=bool(assist),
-                  alpha_during_eval=float(env.alpha), train_alpha=runner.curriculum.alpha, seed=seed)
+    result.update(
+        checkpoint=str(checkpoint),
+        iteration=runner.iteration,
+        assist=bool(assist),
+        alpha_during_eval=float(env.alpha),
+        train_alpha=runner.curriculum.alpha,
+        seed=seed,
+    )
     return result

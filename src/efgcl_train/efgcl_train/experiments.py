@@ -6,6 +6,7 @@ saved checkpoint with the assist OFF, so both methods are judged the same way.
 It writes summary.json, summary.md and PNG plots (learning curves with their
 spread, assist-off success, and EFGCL's alpha / success-rate transitions).
 """
+
 from __future__ import annotations
 
 import json
@@ -57,8 +58,12 @@ def eval_curve(folder: Path, episodes: int = 128, seed: int = 999) -> List[Dict]
     for it in its:
         if it not in done:
             r = evaluate_checkpoint(str(folder / f"model_{it}.pt"), episodes=episodes, seed=seed)
-            done[it] = {"iteration": it, "success_rate": r["success_rate"], "fall_rate": r["fall_rate"],
-                        "train_alpha": r["train_alpha"]}
+            done[it] = {
+                "iteration": it,
+                "success_rate": r["success_rate"],
+                "fall_rate": r["fall_rate"],
+                "train_alpha": r["train_alpha"],
+            }
             cache.write_text(json.dumps([done[k] for k in sorted(done)], indent=1))
     return [done[k] for k in sorted(done)]
 
@@ -70,8 +75,9 @@ def first_reaching(curve: List[Dict], threshold: float) -> Optional[int]:
     return None
 
 
-def compare(task: str, seeds: List[int], budget_s: float, iterations: int, out: str, plot_only: bool = False,
-            threads: int = 2) -> Dict:
+def compare(
+    task: str, seeds: List[int], budget_s: float, iterations: int, out: str, plot_only: bool = False, threads: int = 2
+) -> Dict:
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
     base = load_config(task)
@@ -79,9 +85,16 @@ def compare(task: str, seeds: List[int], budget_s: float, iterations: int, out: 
         for seed in seeds:
             for method in METHODS:
                 cfg = dict(base, method=method, seed=seed, threads=threads)
-                print(f"=== {task} {method} seed {seed}: up to {iterations} iterations / {budget_s:.0f} s ===", flush=True)
-                train(cfg, str(run_dir(out_dir, method, seed)), resume=True, max_iterations=iterations,
-                      wall_budget_s=budget_s)
+                print(
+                    f"=== {task} {method} seed {seed}: up to {iterations} iterations / {budget_s:.0f} s ===", flush=True
+                )
+                train(
+                    cfg,
+                    str(run_dir(out_dir, method, seed)),
+                    resume=True,
+                    max_iterations=iterations,
+                    wall_budget_s=budget_s,
+                )
     summary: Dict = {"task": task, "seeds": seeds, "iterations": iterations, "budget_s": budget_s, "runs": {}}
     for method in METHODS:
         for seed in seeds:
@@ -91,8 +104,12 @@ def compare(task: str, seeds: List[int], budget_s: float, iterations: int, out: 
             m = read_metrics(folder)
             curve = eval_curve(folder)
             summary["runs"][f"{method}_s{seed}"] = {
-                "method": method, "seed": seed, "iterations": int(m["iteration"][-1]), "wall_s": float(m["wall_s"][-1]),
-                "iters_to_60": first_reaching(curve, 0.6), "iters_to_90": first_reaching(curve, 0.9),
+                "method": method,
+                "seed": seed,
+                "iterations": int(m["iteration"][-1]),
+                "wall_s": float(m["wall_s"][-1]),
+                "iters_to_60": first_reaching(curve, 0.6),
+                "iters_to_90": first_reaching(curve, 0.9),
                 "final_success_assist_off": curve[-1]["success_rate"] if curve else None,
                 "final_alpha": float(m["alpha"][-1]),
             }
@@ -100,7 +117,9 @@ def compare(task: str, seeds: List[int], budget_s: float, iterations: int, out: 
         runs = [r for r in summary["runs"].values() if r["method"] == method]
         reach = [r["iters_to_60"] for r in runs if r["iters_to_60"] is not None]
         summary[method] = {
-            "runs": len(runs), "reached_60": len(reach), "mean_iters_to_60": float(np.mean(reach)) if reach else None,
+            "runs": len(runs),
+            "reached_60": len(reach),
+            "mean_iters_to_60": float(np.mean(reach)) if reach else None,
             "mean_final_success": float(np.mean([r["final_success_assist_off"] for r in runs])) if runs else None,
         }
     e, b = summary["efgcl"]["mean_iters_to_60"], summary["baseline"]["mean_iters_to_60"]
@@ -113,14 +132,20 @@ def compare(task: str, seeds: List[int], budget_s: float, iterations: int, out: 
 
 
 def write_markdown(summary: Dict, path: Path) -> None:
-    lines = [f"# {summary['task']}: EFGCL vs baseline ({len(summary['seeds'])} seeds, "
-             f"{summary['iterations']} iterations max)", "",
-             "Success is measured with the assist off on every saved checkpoint (128 episodes each).", "",
-             "| run | iterations | wall s | iters to 60 % | iters to 90 % | final success | final alpha |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        f"# {summary['task']}: EFGCL vs baseline ({len(summary['seeds'])} seeds, "
+        f"{summary['iterations']} iterations max)",
+        "",
+        "Success is measured with the assist off on every saved checkpoint (128 episodes each).",
+        "",
+        "| run | iterations | wall s | iters to 60 % | iters to 90 % | final success | final alpha |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for name, r in summary["runs"].items():
-        lines.append(f"| {name} | {r['iterations']} | {r['wall_s']:.0f} | {r['iters_to_60']} | {r['iters_to_90']} | "
-                     f"{r['final_success_assist_off']:.2f} | {r['final_alpha']:.2f} |")
+        lines.append(
+            f"| {name} | {r['iterations']} | {r['wall_s']:.0f} | {r['iters_to_60']} | {r['iters_to_90']} | "
+            f"{r['final_success_assist_off']:.2f} | {r['final_alpha']:.2f} |"
+        )
     lines += ["", f"Baseline / EFGCL mean iterations to 60 %: {summary['baseline_over_efgcl_iters_to_60']}"]
     path.write_text("\n".join(lines) + "\n")
 
@@ -156,15 +181,28 @@ def plot(out_dir: Path, seeds: List[int], task: str) -> None:
             rets.append(r)
         _band(axes[0], [m["iteration"] for m in ms], rets, method, color)
         curves = [eval_curve(f) for f in folders]
-        _band(axes[1], [np.array([c["iteration"] for c in cv]) for cv in curves],
-              [np.array([c["success_rate"] for c in cv]) for cv in curves], method, color)
+        _band(
+            axes[1],
+            [np.array([c["iteration"] for c in cv]) for cv in curves],
+            [np.array([c["success_rate"] for c in cv]) for cv in curves],
+            method,
+            color,
+        )
         if method == "efgcl":
             for i, m in enumerate(ms):
                 axes[2].plot(m["iteration"], m["alpha"], color="C0", alpha=0.8, label="alpha" if i == 0 else None)
-                axes[2].plot(m["iteration"], m["success_rate"], ".", color="C2", ms=2,
-                             label="training success rate (with assist)" if i == 0 else None)
+                axes[2].plot(
+                    m["iteration"],
+                    m["success_rate"],
+                    ".",
+                    color="C2",
+                    ms=2,
+                    label="training success rate (with assist)" if i == 0 else None,
+                )
     axes[0].set(title=f"{task}: episode return (mean +- std over seeds)", xlabel="PPO iteration", ylabel="return")
-    axes[1].set(title="success rate, assist off (checkpoints)", xlabel="PPO iteration", ylabel="success rate", ylim=(0, 1.05))
+    axes[1].set(
+        title="success rate, assist off (checkpoints)", xlabel="PPO iteration", ylabel="success rate", ylim=(0, 1.05)
+    )
     axes[1].axhline(0.6, color="gray", lw=0.5)
     axes[2].set(title="EFGCL curriculum: alpha and success rate", xlabel="PPO iteration", ylim=(0, 1.05))
     axes[2].axhline(0.6, color="gray", lw=0.5, ls="--")

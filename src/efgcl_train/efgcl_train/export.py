@@ -1,4 +1,5 @@
 """Export a student as the self-describing TorchScript artifact the policy node runs."""
+
 from __future__ import annotations
 
 import copy
@@ -13,8 +14,9 @@ from efgcl_interface.policy import PolicyInterface
 from .runner import code_revision
 
 
-def export_student(student: torch.nn.Module, interface: PolicyInterface, history: int, path: str,
-                   training: Optional[Dict] = None) -> PolicyInterface:
+def export_student(
+    student: torch.nn.Module, interface: PolicyInterface, history: int, path: str, training: Optional[Dict] = None
+) -> PolicyInterface:
     iface = copy.deepcopy(interface)
     iface.history_length = int(history)
     info = {"code_revision": code_revision(), "torch": torch.__version__, "python": platform.python_version()}
@@ -36,16 +38,34 @@ def upgrade_artifact(path: str, out: Optional[str] = None) -> PolicyInterface:
     files = {METADATA_FILE: "", TRAINING_FILE: ""}
     module = torch.jit.load(str(path), map_location="cpu", _extra_files=files)
     old = json.loads(files[METADATA_FILE])
-    env = KleiynEnv(EnvConfig(task=old["task"], num_envs=1, action_scale=old["action_scale"],
-                              action_clip=old["action_clip"], truncate_first_episode=False))
+    env = KleiynEnv(
+        EnvConfig(
+            task=old["task"],
+            num_envs=1,
+            action_scale=old["action_scale"],
+            action_clip=old["action_clip"],
+            truncate_first_episode=False,
+        )
+    )
     iface = copy.deepcopy(env.interface)
     iface.history_length = int(old["history_length"])
-    for key in ("joint_names", "default_pose", "kp", "kd", "control_dt", "tau_lambda", "command_range",
-                "command_scale", "episode_length_s", "obs_layout"):
+    for key in (
+        "joint_names",
+        "default_pose",
+        "kp",
+        "kd",
+        "control_dt",
+        "tau_lambda",
+        "command_range",
+        "command_scale",
+        "episode_length_s",
+        "obs_layout",
+    ):
         mine = getattr(iface, key)
         theirs = old[key]
         if json.loads(json.dumps(mine)) != json.loads(json.dumps(theirs)) and key != "obs_layout":
             raise ValueError(f"{path}: {key} {theirs} differs from the task's {mine}: retrain, do not relabel")
-    torch.jit.save(module, str(out or path), _extra_files={METADATA_FILE: iface.to_json(),
-                                                           TRAINING_FILE: files[TRAINING_FILE]})
+    torch.jit.save(
+        module, str(out or path), _extra_files={METADATA_FILE: iface.to_json(), TRAINING_FILE: files[TRAINING_FILE]}
+    )
     return iface

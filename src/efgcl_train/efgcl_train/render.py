@@ -4,6 +4,7 @@ snapshot strip (PNG) of its flight phase. The teacher acts with the assist off.
 ``render policies/backflip_teacher.pt --out results/renders/backflip`` writes
 backflip.gif and backflip_strip.png.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -58,16 +59,26 @@ def record(checkpoint: str, command=None, seed: int = 3, height: int = 240, widt
     stats = env.pop_completed()
     if not len(stats.get("x", [])):
         raise RuntimeError(f"{checkpoint}: the episode did not end within {env.max_episode_length} steps")
-    return {"task": task, "frames": frames, "times": np.array(times), "airborne": np.array(airborne),
-            "control_dt": env.control_dt, "command": command, "x": float(stats["x"][0]),
-            "success": bool(stats["success"][0]), "fell": bool(stats["terminated"][0])}
+    return {
+        "task": task,
+        "frames": frames,
+        "times": np.array(times),
+        "airborne": np.array(airborne),
+        "control_dt": env.control_dt,
+        "command": command,
+        "x": float(stats["x"][0]),
+        "success": bool(stats["success"][0]),
+        "fell": bool(stats["terminated"][0]),
+    }
 
 
 def save_gif(frames, path: Path, fps: float) -> None:
     from PIL import Image
 
     images = [Image.fromarray(f).quantize(colors=128, method=Image.Quantize.MEDIANCUT) for f in frames]
-    images[0].save(path, save_all=True, append_images=images[1:], duration=int(round(1000 / fps)), loop=0, optimize=True)
+    images[0].save(
+        path, save_all=True, append_images=images[1:], duration=int(round(1000 / fps)), loop=0, optimize=True
+    )
 
 
 def save_strip(rec, path: Path, count: int = 8) -> None:
@@ -89,8 +100,11 @@ def save_strip(rec, path: Path, count: int = 8) -> None:
         ax.set_title(f"t = {rec['times'][i]:.2f} s", fontsize=8)
         ax.axis("off")
     cmd = "" if rec["command"] is None else f", command {rec['command']}"
-    fig.suptitle(f"{rec['task']} (teacher, assist off{cmd}): task variable {rec['x']:.2f}, "
-                 f"{'success' if rec['success'] else 'failure'}", fontsize=9)
+    fig.suptitle(
+        f"{rec['task']} (teacher, assist off{cmd}): task variable {rec['x']:.2f}, "
+        f"{'success' if rec['success'] else 'failure'}",
+        fontsize=9,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
@@ -110,8 +124,10 @@ def main(argv=None) -> int:
     every_s = rec["times"][1] - rec["times"][0]
     save_gif(rec["frames"], out.with_suffix(".gif"), fps=1.0 / every_s)
     save_strip(rec, out.parent / f"{out.name}_strip.png")
-    print(f"{rec['task']}: {len(rec['frames'])} frames, task variable {rec['x']:.3f}, success {rec['success']}, "
-          f"fell {rec['fell']} -> {out}.gif, {out}_strip.png")
+    print(
+        f"{rec['task']}: {len(rec['frames'])} frames, task variable {rec['x']:.3f}, success {rec['success']}, "
+        f"fell {rec['fell']} -> {out}.gif, {out}_strip.png"
+    )
     return 0
 
 

@@ -5,6 +5,7 @@ weights for every task; only the target variable x_t and its scale s_x change.
 All terms are multiplied by the control period (dt scaling): the -100
 termination penalty becomes -2, which trained stably in prototypes here.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -45,9 +46,20 @@ def angular_regularization(ang_vel: np.ndarray, non_target_axes: np.ndarray) -> 
 
 
 def compute(
-    w: RewardWeights, dt: float, x: np.ndarray, x_target: np.ndarray, s_x: float, h: np.ndarray,
-    q: np.ndarray, q_stand: np.ndarray, ang_vel: np.ndarray, non_target_axes: np.ndarray,
-    link_contact_force: np.ndarray, terminated: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
+    w: RewardWeights,
+    dt: float,
+    x: np.ndarray,
+    x_target: np.ndarray,
+    s_x: float,
+    h: np.ndarray,
+    q: np.ndarray,
+    q_stand: np.ndarray,
+    ang_vel: np.ndarray,
+    non_target_axes: np.ndarray,
+    link_contact_force: np.ndarray,
+    terminated: np.ndarray,
+    dq: np.ndarray,
+    ddq: np.ndarray,
 ) -> Dict[str, np.ndarray]:
     """Every term (already weighted and dt-scaled) and their sum under 'total'."""
     rho_task = task_progress(x, x_target, s_x)

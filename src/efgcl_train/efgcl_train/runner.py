@@ -5,6 +5,7 @@ updates alpha, so this runner keeps its loop (collect, compute returns,
 update) and adds: the curriculum step, checkpoints that carry the curriculum
 state, a wall-time budget, tensorboard + CSV logs and a progress line.
 """
+
 from __future__ import annotations
 
 import copy
@@ -25,24 +26,49 @@ from .curriculum import AdaptiveCurriculum
 from .env import KleiynEnv
 
 CSV_FIELDS = [
-    "iteration", "wall_s", "env_steps", "steps_per_s", "collect_s", "learn_s", "success_rate", "episodes",
-    "alpha", "stage", "mean_return", "flight_time", "task_x", "value_loss", "surrogate_loss", "action_std",
+    "iteration",
+    "wall_s",
+    "env_steps",
+    "steps_per_s",
+    "collect_s",
+    "learn_s",
+    "success_rate",
+    "episodes",
+    "alpha",
+    "stage",
+    "mean_return",
+    "flight_time",
+    "task_x",
+    "value_loss",
+    "surrogate_loss",
+    "action_std",
 ]
 
 
 def code_revision() -> str:
     try:
         here = Path(__file__).resolve().parent
-        rev = subprocess.run(["git", "-C", str(here), "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5)
-        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain"], capture_output=True, text=True, timeout=5)
+        rev = subprocess.run(
+            ["git", "-C", str(here), "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5
+        )
+        dirty = subprocess.run(
+            ["git", "-C", str(here), "status", "--porcelain"], capture_output=True, text=True, timeout=5
+        )
         return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "") if rev.returncode == 0 else "unknown"
     except (OSError, subprocess.SubprocessError):
         return "unknown"
 
 
 class EfgclRunner:
-    def __init__(self, env: KleiynEnv, cfg: Dict, log_dir: Optional[str], curriculum: AdaptiveCurriculum,
-                 min_episodes: int = 64, verbose: bool = True):
+    def __init__(
+        self,
+        env: KleiynEnv,
+        cfg: Dict,
+        log_dir: Optional[str],
+        curriculum: AdaptiveCurriculum,
+        min_episodes: int = 64,
+        verbose: bool = True,
+    ):
         self.env = env
         self.cfg = copy.deepcopy(cfg)
         self.runner_cfg = self.cfg["runner"]
@@ -60,15 +86,22 @@ class EfgclRunner:
         self.writer = None
         if self.log_dir:
             self.log_dir.mkdir(parents=True, exist_ok=True)
-            (self.log_dir / "config.json").write_text(json.dumps({**self.cfg, "code_revision": code_revision()}, indent=2))
+            (self.log_dir / "config.json").write_text(
+                json.dumps({**self.cfg, "code_revision": code_revision()}, indent=2)
+            )
 
     # ------------------------------------------------------------ checkpoints
     def save(self, path: Path) -> None:
         state = self.alg.save()
         state.update(
-            iter=self.iteration, curriculum=self.curriculum.state_dict(), wall_s=self.wall_offset,
-            env_steps=self.env_steps, config=self.cfg, interface=self.env.interface.to_json(),
-            torch_rng=torch.get_rng_state(), np_rng=self.env.rng.bit_generator.state,
+            iter=self.iteration,
+            curriculum=self.curriculum.state_dict(),
+            wall_s=self.wall_offset,
+            env_steps=self.env_steps,
+            config=self.cfg,
+            interface=self.env.interface.to_json(),
+            torch_rng=torch.get_rng_state(),
+            np_rng=self.env.rng.bit_generator.state,
         )
         tmp = Path(str(path) + ".tmp")
         torch.save(state, tmp)
@@ -130,10 +163,16 @@ class EfgclRunner:
                 env.set_alpha(self.curriculum.alpha)
                 wall = self.wall_offset + (time.time() - start_wall)
                 row = {
-                    "iteration": self.iteration, "wall_s": round(wall, 2), "env_steps": self.env_steps,
-                    "steps_per_s": round(steps / (collect_s + learn_s), 1), "collect_s": round(collect_s, 3),
-                    "learn_s": round(learn_s, 3), "success_rate": "" if success is None else round(success, 4),
-                    "episodes": n_ep, "alpha": round(self.curriculum.alpha, 4), "stage": self.curriculum.stage,
+                    "iteration": self.iteration,
+                    "wall_s": round(wall, 2),
+                    "env_steps": self.env_steps,
+                    "steps_per_s": round(steps / (collect_s + learn_s), 1),
+                    "collect_s": round(collect_s, 3),
+                    "learn_s": round(learn_s, 3),
+                    "success_rate": "" if success is None else round(success, 4),
+                    "episodes": n_ep,
+                    "alpha": round(self.curriculum.alpha, 4),
+                    "stage": self.curriculum.stage,
                     "mean_return": round(float(np.mean(stats["return"])), 4) if n_ep else "",
                     "flight_time": round(float(np.mean(stats["flight_time"])), 4) if n_ep else "",
                     "task_x": round(float(np.mean(stats["x"])), 4) if n_ep else "",
@@ -148,13 +187,19 @@ class EfgclRunner:
                         if key != "iteration" and value != "":
                             self.writer.add_scalar(f"train/{key}", float(value), self.iteration)
                     for key, value in extras.get("log", {}).items():
-                        self.writer.add_scalar(f"reward{key[len('/reward'):]}" if key.startswith("/reward") else key,
-                                               float(value), self.iteration)
+                        self.writer.add_scalar(
+                            f"reward{key[len('/reward') :]}" if key.startswith("/reward") else key,
+                            float(value),
+                            self.iteration,
+                        )
                 if self.verbose:
                     sr = "  -  " if success is None else f"{success:5.2f}"
-                    print(f"[{env.task.name}/{'efgcl' if self.curriculum.enabled else 'baseline'}] it {self.iteration:4d} "
-                          f"| {row['steps_per_s']:7.0f} steps/s | success {sr} ({n_ep:4d} ep) | alpha {self.curriculum.alpha:.2f}"
-                          f"{'*' if advanced else ' '} | return {row['mean_return'] if n_ep else '-'} | {wall:6.0f} s", flush=True)
+                    print(
+                        f"[{env.task.name}/{'efgcl' if self.curriculum.enabled else 'baseline'}] it {self.iteration:4d} "
+                        f"| {row['steps_per_s']:7.0f} steps/s | success {sr} ({n_ep:4d} ep) | alpha {self.curriculum.alpha:.2f}"
+                        f"{'*' if advanced else ' '} | return {row['mean_return'] if n_ep else '-'} | {wall:6.0f} s",
+                        flush=True,
+                    )
                 if self.log_dir and self.iteration % self.runner_cfg["save_interval"] == 0:
                     self._checkpoint(wall)
                 if stop_when is not None and stop_when(row):

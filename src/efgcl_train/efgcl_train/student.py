@@ -7,6 +7,7 @@ compute the same action from the same inputs, and TorchScript export is plain.
 The normaliser's statistics are frozen buffers of the module, so the exported
 file needs nothing else.
 """
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -16,8 +17,14 @@ from torch import nn
 
 
 class StudentPolicy(nn.Module):
-    def __init__(self, obs_dim: int, history: int, num_actions: int, num_privileged: int,
-                 hidden_dims: Sequence[int] = (256, 128, 64)):
+    def __init__(
+        self,
+        obs_dim: int,
+        history: int,
+        num_actions: int,
+        num_privileged: int,
+        hidden_dims: Sequence[int] = (256, 128, 64),
+    ):
         super().__init__()
         in_dim = obs_dim * history
         self.register_buffer("obs_mean", torch.zeros(in_dim))

@@ -21,6 +21,7 @@ the queue and its jobs with ``kill -- -PGID`` for each, or let a new queue wait 
 iteration budget with the assist off, the last one with ``final_episodes``
 episodes, and writes summary.json, summary.md and PNG plots.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -64,15 +65,37 @@ def runs_of(spec: Dict) -> List[Dict]:
         out_dir, run_name = Path(v.get("out", spec["out"])), v.get("run_name", variant)
         for seed in v.get("seeds", spec["seeds"]):
             overrides = {**spec["set"], **(v.get("set") or {})}
-            out.append({"variant": variant, "seed": int(seed), "dir": out_dir / f"{run_name}_s{seed}",
-                        "set": overrides, "label": v.get("label", variant)})
+            out.append(
+                {
+                    "variant": variant,
+                    "seed": int(seed),
+                    "dir": out_dir / f"{run_name}_s{seed}",
+                    "set": overrides,
+                    "label": v.get("label", variant),
+                }
+            )
     return out
 
 
 def train_command(spec: Dict, run: Dict) -> List[str]:
-    cmd = [sys.executable, "-u", "-m", "efgcl_train.cli", "--task", spec["task"], "--seed", str(run["seed"]),
-           "--iterations", str(spec["iterations"]), "--budget", str(spec["budget_s"]), "--log-dir", str(run["dir"]),
-           "--set", "threads=1"]
+    cmd = [
+        sys.executable,
+        "-u",
+        "-m",
+        "efgcl_train.cli",
+        "--task",
+        spec["task"],
+        "--seed",
+        str(run["seed"]),
+        "--iterations",
+        str(spec["iterations"]),
+        "--budget",
+        str(spec["budget_s"]),
+        "--log-dir",
+        str(run["dir"]),
+        "--set",
+        "threads=1",
+    ]
     for key, value in run["set"].items():
         cmd += ["--set", f"{key}={json.dumps(value)}"]  # JSON is YAML: cli parses it back
     return cmd
@@ -132,13 +155,16 @@ def run_queue(specs: List[Dict], jobs: int = 2, only: Optional[List[str]] = None
             run["dir"].mkdir(parents=True, exist_ok=True)
             log = open(run["dir"] / "train.log", "a")
             cmd = " ".join(_quote(c) for c in train_command(spec, run))
-            evaluate = " ".join(_quote(c) for c in [sys.executable, "-u", "-m", "efgcl_train.study", spec["path"],
-                                                     "--eval-run", str(run["dir"])])
+            evaluate = " ".join(
+                _quote(c)
+                for c in [sys.executable, "-u", "-m", "efgcl_train.study", spec["path"], "--eval-run", str(run["dir"])]
+            )
             # the job itself marks the run done, so a restarted queue never re-runs a finished one
             done = _quote(str(run["dir"] / "done.json"))
             job = f"{cmd} && {evaluate} && echo '{{\"returncode\": 0}}' > {done}"
-            proc = subprocess.Popen(["bash", "-c", job], stdout=log, stderr=subprocess.STDOUT, env=env,
-                                    start_new_session=True)
+            proc = subprocess.Popen(
+                ["bash", "-c", job], stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True
+            )
             pid_file.write_text(str(proc.pid))
             print(f"[study] started {run['dir']} (pid {proc.pid})", flush=True)
             active.append((proc, run, log, time.time()))
@@ -155,7 +181,9 @@ def run_queue(specs: List[Dict], jobs: int = 2, only: Optional[List[str]] = None
             if proc.returncode == 0:
                 print(f"[study] finished {run['dir']} in {time.time() - t0:.0f} s", flush=True)
             else:
-                print(f"[study] FAILED {run['dir']} (exit {proc.returncode}); see {run['dir'] / 'train.log'}", flush=True)
+                print(
+                    f"[study] FAILED {run['dir']} (exit {proc.returncode}); see {run['dir'] / 'train.log'}", flush=True
+                )
 
 
 def _rank(spec: Dict, run: Dict, only: Optional[List[str]]) -> Optional[int]:
@@ -202,9 +230,14 @@ def evaluate_run(folder: Path, ev: Dict, cap: int) -> List[Dict]:
         env.set_alpha(0.0)
         env.rng = np.random.default_rng(ev["seed"])
         r = summarize(run_episodes(env, policy), env.task.name)
-        cache[it] = {"iteration": it, "episodes": r["episodes"], "success_rate": r["success_rate"],
-                     "fall_rate": r["fall_rate"], "train_alpha": runner.curriculum.alpha,
-                     "mean_x": r.get("mean_rotation_rad", r.get("mean_apex_m"))}
+        cache[it] = {
+            "iteration": it,
+            "episodes": r["episodes"],
+            "success_rate": r["success_rate"],
+            "fall_rate": r["fall_rate"],
+            "train_alpha": runner.curriculum.alpha,
+            "mean_x": r.get("mean_rotation_rad", r.get("mean_apex_m")),
+        }
         cache_path.write_text(json.dumps([cache[i] for i in sorted(cache)], indent=1))
     return [cache[i] for i in its if i in cache]
 
@@ -218,15 +251,25 @@ def summarize_run(run: Dict, curve: List[Dict], cap: int, threshold: float) -> D
     last = curve[-1] if curve else None
     best = max(curve, key=lambda c: c["success_rate"]) if curve else None  # the first of equal rates
     return {
-        "variant": run["variant"], "seed": run["seed"], "task": cfg["task"], "iterations": int(m["iteration"][keep][-1]),
-        "wall_s": float(m["wall_s"][keep][-1]), "assist": cfg.get("assist"), "method": cfg["method"],
+        "variant": run["variant"],
+        "seed": run["seed"],
+        "task": cfg["task"],
+        "iterations": int(m["iteration"][keep][-1]),
+        "wall_s": float(m["wall_s"][keep][-1]),
+        "assist": cfg.get("assist"),
+        "method": cfg["method"],
         "schedule": cfg["curriculum"].get("schedule", "paper"),
         f"iters_to_{int(threshold * 100)}": first["iteration"] if first else None,
         f"wall_s_to_{int(threshold * 100)}": float(wall[first["iteration"]]) if first else None,
-        "final_success": last["success_rate"] if last else None, "final_episodes": last["episodes"] if last else None,
-        "final_mean_x": last["mean_x"] if last else None, "final_alpha": float(m["alpha"][keep][-1]),
-        "alpha_zero_at": (int(m["iteration"][keep][np.argmax(m["alpha"][keep] <= 0.0)])
-                          if cfg["method"] == "efgcl" and (m["alpha"][keep] <= 0).any() else None),
+        "final_success": last["success_rate"] if last else None,
+        "final_episodes": last["episodes"] if last else None,
+        "final_mean_x": last["mean_x"] if last else None,
+        "final_alpha": float(m["alpha"][keep][-1]),
+        "alpha_zero_at": (
+            int(m["iteration"][keep][np.argmax(m["alpha"][keep] <= 0.0)])
+            if cfg["method"] == "efgcl" and (m["alpha"][keep] <= 0).any()
+            else None
+        ),
         "best_success": best["success_rate"] if best else None,
         "best_iteration": best["iteration"] if best else None,
     }
@@ -251,14 +294,24 @@ def report(spec: Dict) -> Dict:
         walls = [r[key_wall] for r in vr if r[key_wall] is not None]
         finals = [r["final_success"] for r in vr if r["final_success"] is not None]
         variants[variant] = {
-            "runs": len(vr), "seeds": [r["seed"] for r in vr], "reached": len(reach),
-            f"mean_{key_it}": float(np.mean(reach)) if reach else None, f"std_{key_it}": float(np.std(reach)) if reach else None,
+            "runs": len(vr),
+            "seeds": [r["seed"] for r in vr],
+            "reached": len(reach),
+            f"mean_{key_it}": float(np.mean(reach)) if reach else None,
+            f"std_{key_it}": float(np.std(reach)) if reach else None,
             f"mean_{key_wall}": float(np.mean(walls)) if walls else None,
             "mean_final_success": float(np.mean(finals)) if finals else None,
             "std_final_success": float(np.std(finals)) if finals else None,
         }
-    summary = {"study": spec["name"], "task": spec["task"], "iterations": cap, "budget_s": spec["budget_s"],
-               "eval": ev, "variants": variants, "runs": rows}
+    summary = {
+        "study": spec["name"],
+        "task": spec["task"],
+        "iterations": cap,
+        "budget_s": spec["budget_s"],
+        "eval": ev,
+        "variants": variants,
+        "runs": rows,
+    }
     out = Path(spec["out"])
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     write_markdown(summary, spec, out / "summary.md")
@@ -270,29 +323,44 @@ def report(spec: Dict) -> Dict:
 def write_markdown(summary: Dict, spec: Dict, path: Path) -> None:
     thr = int(spec["eval"]["threshold"] * 100)
     ev = spec["eval"]
-    lines = [f"# Study {summary['study']}: {summary['task']}, up to {summary['iterations']} PPO iterations a run", "",
-             f"Assist-off success of every {ev['every']}th checkpoint ({ev['episodes']} episodes, the last checkpoint "
-             f"{ev['final_episodes']}, evaluation seed {ev['seed']}); 'iterations to {thr} %' is the first such checkpoint "
-             f"at or above {thr} %.", "",
-             f"| variant | seeds | reached {thr} % | iterations to {thr} % (mean +- std) | wall s to {thr} % | final success (mean +- std) |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        f"# Study {summary['study']}: {summary['task']}, up to {summary['iterations']} PPO iterations a run",
+        "",
+        f"Assist-off success of every {ev['every']}th checkpoint ({ev['episodes']} episodes, the last checkpoint "
+        f"{ev['final_episodes']}, evaluation seed {ev['seed']}); 'iterations to {thr} %' is the first such checkpoint "
+        f"at or above {thr} %.",
+        "",
+        f"| variant | seeds | reached {thr} % | iterations to {thr} % (mean +- std) | wall s to {thr} % | final success (mean +- std) |",
+        "|---|---|---|---|---|---|",
+    ]
     for name, v in summary["variants"].items():
         it_mean, it_std = v[f"mean_iters_to_{thr}"], v[f"std_iters_to_{thr}"]
         wall = v[f"mean_wall_s_to_{thr}"]
-        final = ("-" if v["mean_final_success"] is None  # no checkpoint evaluated yet
-                 else f"{v['mean_final_success']:.2f} +- {v['std_final_success']:.2f}")
-        lines.append(f"| {name} | {v['seeds']} | {v['reached']}/{v['runs']} | "
-                     f"{'-' if it_mean is None else f'{it_mean:.0f} +- {it_std:.0f}'} | {'-' if wall is None else f'{wall:.0f}'} | "
-                     f"{final} |")
-    lines += ["", f"| run | assist | iterations run | wall s | alpha 0 at | iterations to {thr} % | wall s to {thr} % | "
-              "final success | final mean x | best checkpoint |", "|---|---|---|---|---|---|---|---|---|---|"]
+        final = (
+            "-"
+            if v["mean_final_success"] is None  # no checkpoint evaluated yet
+            else f"{v['mean_final_success']:.2f} +- {v['std_final_success']:.2f}"
+        )
+        lines.append(
+            f"| {name} | {v['seeds']} | {v['reached']}/{v['runs']} | "
+            f"{'-' if it_mean is None else f'{it_mean:.0f} +- {it_std:.0f}'} | {'-' if wall is None else f'{wall:.0f}'} | "
+            f"{final} |"
+        )
+    lines += [
+        "",
+        f"| run | assist | iterations run | wall s | alpha 0 at | iterations to {thr} % | wall s to {thr} % | "
+        "final success | final mean x | best checkpoint |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in summary["runs"]:
         wall = r[f"wall_s_to_{thr}"]
-        lines.append(f"| {r['variant']}_s{r['seed']} | {_assist_text(r)} | {r['iterations']} | {r['wall_s']:.0f} | "
-                     f"{_dash(r['alpha_zero_at'])} | {_dash(r[f'iters_to_{thr}'])} | {'-' if wall is None else f'{wall:.0f}'} | "
-                     f"{r['final_success']} ({r['final_episodes']} ep.) | "
-                     f"{'-' if r['final_mean_x'] is None else round(r['final_mean_x'], 3)} | "
-                     f"{r['best_success']} at {r['best_iteration']} |")
+        lines.append(
+            f"| {r['variant']}_s{r['seed']} | {_assist_text(r)} | {r['iterations']} | {r['wall_s']:.0f} | "
+            f"{_dash(r['alpha_zero_at'])} | {_dash(r[f'iters_to_{thr}'])} | {'-' if wall is None else f'{wall:.0f}'} | "
+            f"{r['final_success']} ({r['final_episodes']} ep.) | "
+            f"{'-' if r['final_mean_x'] is None else round(r['final_mean_x'], 3)} | "
+            f"{r['best_success']} at {r['best_iteration']} |"
+        )
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -333,18 +401,35 @@ def plot(spec: Dict, curves: Dict, path: Path) -> None:
         for s in seeds:
             m = read_metrics(next(r["dir"] for r in runs_of(spec) if r["variant"] == variant and r["seed"] == s))
             keep = m["iteration"] <= spec["iterations"]
-            axes[1].plot(m["iteration"][keep], m["alpha"][keep], color=color, lw=1, alpha=0.8,
-                         label=variant if s == seeds[0] else None)
+            axes[1].plot(
+                m["iteration"][keep],
+                m["alpha"][keep],
+                color=color,
+                lw=1,
+                alpha=0.8,
+                label=variant if s == seeds[0] else None,
+            )
             sr = m["success_rate"][keep]
             ok = ~np.isnan(sr)
-            axes[2].plot(m["iteration"][keep][ok], _smooth(sr[ok]), color=color, lw=1, alpha=0.8,
-                         label=variant if s == seeds[0] else None)
-    axes[0].set(title=f"{spec['task']}: success rate, assist off (mean +- std over seeds)", xlabel="PPO iteration",
-                ylabel="success rate", ylim=(-0.02, 1.05))
+            axes[2].plot(
+                m["iteration"][keep][ok],
+                _smooth(sr[ok]),
+                color=color,
+                lw=1,
+                alpha=0.8,
+                label=variant if s == seeds[0] else None,
+            )
+    axes[0].set(
+        title=f"{spec['task']}: success rate, assist off (mean +- std over seeds)",
+        xlabel="PPO iteration",
+        ylabel="success rate",
+        ylim=(-0.02, 1.05),
+    )
     axes[0].axhline(spec["eval"]["threshold"], color="gray", lw=0.5, ls="--")
     axes[1].set(title="curriculum alpha (each seed)", xlabel="PPO iteration", ylabel="alpha", ylim=(-0.02, 1.05))
-    axes[2].set(title="training success rate with the current assist (10-it mean)", xlabel="PPO iteration",
-                ylim=(-0.02, 1.05))
+    axes[2].set(
+        title="training success rate with the current assist (10-it mean)", xlabel="PPO iteration", ylim=(-0.02, 1.05)
+    )
     axes[2].axhline(0.6, color="gray", lw=0.5, ls="--")
     for ax in axes:
         ax.legend(fontsize=7)
@@ -372,7 +457,9 @@ def plot_outcomes(summary: Dict, path: Path) -> None:
         if not finals:  # no checkpoint evaluated yet
             continue
         first = not axes[0].patches  # label the bars once, for the legend
-        axes[0].barh(row + 0.2, np.mean(bests), height=0.38, color="C0", alpha=0.35, label="best checkpoint" if first else None)
+        axes[0].barh(
+            row + 0.2, np.mean(bests), height=0.38, color="C0", alpha=0.35, label="best checkpoint" if first else None
+        )
         axes[0].barh(row - 0.2, np.mean(finals), height=0.38, color="C0", label="last checkpoint" if first else None)
         axes[0].plot(finals, [row - 0.2] * len(finals), "k.", ms=4)
         axes[0].plot(bests, [row + 0.2] * len(bests), "k.", ms=4)
@@ -384,11 +471,17 @@ def plot_outcomes(summary: Dict, path: Path) -> None:
         if missed:
             axes[1].plot([cap] * missed, [row] * missed, "rx", ms=7)
         axes[1].text(cap * 1.02, row, f"{len(reached)}/{len(runs)}", va="center", fontsize=8)
-    axes[0].set(yticks=range(len(names)), yticklabels=names, xlim=(0, 1.02),
-                xlabel=f"assist-off success ({summary['eval']['final_episodes']} episodes at the last checkpoint)")
+    axes[0].set(
+        yticks=range(len(names)),
+        yticklabels=names,
+        xlim=(0, 1.02),
+        xlabel=f"assist-off success ({summary['eval']['final_episodes']} episodes at the last checkpoint)",
+    )
     axes[0].axvline(summary["eval"]["threshold"], color="gray", lw=0.5, ls="--")
     axes[0].legend(fontsize=7, loc="lower right")
-    axes[1].set(xlim=(0, cap * 1.12), xlabel=f"PPO iterations to {thr} % assist-off (x: not within {cap}; seeds reached)")
+    axes[1].set(
+        xlim=(0, cap * 1.12), xlabel=f"PPO iterations to {thr} % assist-off (x: not within {cap}; seeds reached)"
+    )
     axes[0].invert_yaxis()
     fig.suptitle(f"{summary['study']}: outcome per variant (bars: mean over seeds, dots: seeds)", fontsize=10)
     fig.tight_layout()
@@ -408,7 +501,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="study", description="Run a study's training queue and/or report it.")
     parser.add_argument("spec", nargs="+", help="study YAML(s) (config/studies/*.yaml); several share one queue")
     parser.add_argument("--jobs", type=int, default=2, help="training processes at a time (one thread each)")
-    parser.add_argument("--only", nargs="+", help="what to train, in this order: VARIANT, VARIANT_sSEED or STUDY:either")
+    parser.add_argument(
+        "--only", nargs="+", help="what to train, in this order: VARIANT, VARIANT_sSEED or STUDY:either"
+    )
     parser.add_argument("--report-only", action="store_true", help="evaluate and report what exists; train nothing")
     parser.add_argument("--no-report", action="store_true")
     parser.add_argument("--eval-run", help="only evaluate this run folder's checkpoints (the queue calls it)")

@@ -1,4 +1,5 @@
 """Train a teacher from a YAML config and a seed: EFGCL or the baseline."""
+
 from __future__ import annotations
 
 import copy
@@ -51,12 +52,18 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
-def make_env(cfg: Dict, num_envs: Optional[int] = None, seed: Optional[int] = None, assist: Optional[bool] = None,
-             **overrides) -> KleiynEnv:
+def make_env(
+    cfg: Dict, num_envs: Optional[int] = None, seed: Optional[int] = None, assist: Optional[bool] = None, **overrides
+) -> KleiynEnv:
     env_cfg = EnvConfig(
-        task=cfg["task"], num_envs=num_envs or cfg["env"]["num_envs"], seed=cfg["seed"] if seed is None else seed,
-        nthread=cfg.get("threads", 1), action_scale=cfg["env"]["action_scale"], action_clip=cfg["env"]["action_clip"],
-        assist_enabled=(cfg["method"] == "efgcl") if assist is None else assist, **overrides,
+        task=cfg["task"],
+        num_envs=num_envs or cfg["env"]["num_envs"],
+        seed=cfg["seed"] if seed is None else seed,
+        nthread=cfg.get("threads", 1),
+        action_scale=cfg["env"]["action_scale"],
+        action_clip=cfg["env"]["action_clip"],
+        assist_enabled=(cfg["method"] == "efgcl") if assist is None else assist,
+        **overrides,
     )
     return KleiynEnv(env_cfg, task=task_for(cfg))
 
@@ -67,13 +74,20 @@ def task_for(cfg: Dict) -> TaskConfig:
     return dataclasses.replace(task, assist=apply_overrides(task.assist, cfg.get("assist")))
 
 
-def make_runner(cfg: Dict, log_dir: Optional[str], env: Optional[KleiynEnv] = None, verbose: bool = True) -> EfgclRunner:
+def make_runner(
+    cfg: Dict, log_dir: Optional[str], env: Optional[KleiynEnv] = None, verbose: bool = True
+) -> EfgclRunner:
     seed_everything(cfg["seed"])
     set_threads(cfg.get("threads", 1))
     env = env or make_env(cfg)
     cur = cfg["curriculum"]
-    curriculum = AdaptiveCurriculum(zeta=cur["zeta"], eps=cur["eps"], enabled=cfg["method"] == "efgcl",
-                                    schedule=cur.get("schedule", "paper"), margin_gain=cur.get("margin_gain", 4.0))
+    curriculum = AdaptiveCurriculum(
+        zeta=cur["zeta"],
+        eps=cur["eps"],
+        enabled=cfg["method"] == "efgcl",
+        schedule=cur.get("schedule", "paper"),
+        margin_gain=cur.get("margin_gain", 4.0),
+    )
     return EfgclRunner(env, cfg, log_dir, curriculum, min_episodes=cur.get("min_episodes", 64), verbose=verbose)
 
 
@@ -89,15 +103,24 @@ def early_stop_rule(cfg: Dict):
     def stop(row: Dict, peek: bool = False) -> bool:
         """Feed one iteration's row; `peek` only asks whether the rule has fired."""
         if not peek:
-            ok = row.get("alpha", 1.0) == 0.0 and row.get("success_rate", "") != "" and row["success_rate"] >= rule["success_rate"]
+            ok = (
+                row.get("alpha", 1.0) == 0.0
+                and row.get("success_rate", "") != ""
+                and row["success_rate"] >= rule["success_rate"]
+            )
             streak["n"] = streak["n"] + 1 if ok else 0
         return streak["n"] >= rule["iterations"]
 
     return stop
 
 
-def train(cfg: Dict, log_dir: str, resume: bool = True, max_iterations: Optional[int] = None,
-          wall_budget_s: Optional[float] = None) -> EfgclRunner:
+def train(
+    cfg: Dict,
+    log_dir: str,
+    resume: bool = True,
+    max_iterations: Optional[int] = None,
+    wall_budget_s: Optional[float] = None,
+) -> EfgclRunner:
     from .calibration import resolve_auto_magnitude
 
     cfg = copy.deepcopy(cfg)
@@ -118,8 +141,9 @@ def train(cfg: Dict, log_dir: str, resume: bool = True, max_iterations: Optional
         print(f"{log_dir} stopped early ({marker.read_text().strip()}): not trained further")
         return runner
     stop = early_stop_rule(cfg)
-    row = runner.learn(max_iterations or cfg["max_iterations"], wall_budget_s or cfg.get("wall_budget_s", float("inf")),
-                       stop_when=stop)
+    row = runner.learn(
+        max_iterations or cfg["max_iterations"], wall_budget_s or cfg.get("wall_budget_s", float("inf")), stop_when=stop
+    )
     if stop is not None and stop(row, peek=True):
         marker.write_text(json.dumps({"iteration": runner.iteration, "rule": cfg["early_stop"]}))
     return runner

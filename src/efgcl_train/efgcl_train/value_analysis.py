@@ -11,6 +11,7 @@ know what a successful motion is worth?
 ``value_analysis --reference runs/compare_jump/efgcl_s0/model_300.pt --runs runs/compare_jump/*_s*``
 writes JSON and a PNG.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -57,9 +58,14 @@ def record_reference(checkpoint: str, command: Optional[float] = None, seed: int
         raise RuntimeError(f"{checkpoint}: no successful full-length episode at command {command} in {tries} tries")
     k = int(ok[0])
     length = int(done_at[k])
-    return {"policy": np.stack([f["policy"][k].numpy() for f in frames[:length]]),
-            "privileged": np.stack([f["privileged"][k].numpy() for f in frames[:length]]),
-            "x": x[k], "command": command, "control_dt": env.control_dt, "checkpoint": str(checkpoint)}
+    return {
+        "policy": np.stack([f["policy"][k].numpy() for f in frames[:length]]),
+        "privileged": np.stack([f["privileged"][k].numpy() for f in frames[:length]]),
+        "x": x[k],
+        "command": command,
+        "control_dt": env.control_dt,
+        "checkpoint": str(checkpoint),
+    }
 
 
 def checkpoint_values(folder: Path, reference: Dict, iterations: List[int]) -> Dict[int, np.ndarray]:
@@ -67,8 +73,10 @@ def checkpoint_values(folder: Path, reference: Dict, iterations: List[int]) -> D
     cfg = torch.load(folder / f"model_{iterations[0]}.pt", weights_only=False, map_location="cpu")["config"]
     env = make_env(cfg, num_envs=1, seed=0, truncate_first_episode=False)
     runner = make_runner(cfg, None, env=env, verbose=False)
-    obs = TensorDict({"policy": torch.from_numpy(reference["policy"]), "privileged": torch.from_numpy(reference["privileged"])},
-                     batch_size=[len(reference["policy"])])
+    obs = TensorDict(
+        {"policy": torch.from_numpy(reference["policy"]), "privileged": torch.from_numpy(reference["privileged"])},
+        batch_size=[len(reference["policy"])],
+    )
     out = {}
     for it in iterations:
         runner.load(folder / f"model_{it}.pt", restore_rng=False)
@@ -80,8 +88,15 @@ def checkpoint_values(folder: Path, reference: Dict, iterations: List[int]) -> D
 
 def analyse(reference_ckpt: str, runs: List[Path], command: Optional[float], every: int, out: Path) -> Dict:
     reference = record_reference(reference_ckpt, command)
-    result = {"reference": {"checkpoint": reference_ckpt, "command": command, "x": reference["x"],
-                            "steps": len(reference["policy"])}, "runs": {}}
+    result = {
+        "reference": {
+            "checkpoint": reference_ckpt,
+            "command": command,
+            "x": reference["x"],
+            "steps": len(reference["policy"]),
+        },
+        "runs": {},
+    }
     ref_it = int(re.match(r"model_(\d+)\.pt$", Path(reference_ckpt).name).group(1))
     v_ref = checkpoint_values(Path(reference_ckpt).parent, reference, [ref_it])[ref_it]
     ref_scale = float(np.mean(np.abs(v_ref)))
@@ -93,7 +108,8 @@ def analyse(reference_ckpt: str, runs: List[Path], command: Optional[float], eve
         scale = float(np.mean(np.abs(final)))
         method = json.loads((folder / "config.json").read_text())["method"]
         result["runs"][folder.name] = {
-            "method": method, "iterations": its,
+            "method": method,
+            "iterations": its,
             "distance_to_final": [float(np.mean(np.abs(v[i] - final)) / scale) for i in its],
             # against one converged critic for all runs: the reference teacher's own
             "distance_to_reference_critic": [float(np.mean(np.abs(v[i] - v_ref)) / ref_scale) for i in its],
@@ -122,12 +138,19 @@ def plot(result: Dict, values: Dict, reference: Dict, path: Path) -> None:
             continue
         its = result["runs"][name]["iterations"]
         for i, it in enumerate(its):
-            ax.plot(t, values[name][it], color=cmap(i / max(1, len(its) - 1)), lw=1,
-                    label=f"it {it}" if (i % max(1, len(its) // 6) == 0 or it == its[-1]) else None)
+            ax.plot(
+                t,
+                values[name][it],
+                color=cmap(i / max(1, len(its) - 1)),
+                lw=1,
+                label=f"it {it}" if (i % max(1, len(its) // 6) == 0 or it == its[-1]) else None,
+            )
         ax.set(title=f"{name}: critic value along the reference motion", xlabel="time in episode (s)", ylabel="V")
         ax.legend(fontsize=7)
-    for ax, key, title in ((axes[2], "distance_to_final", "distance to the run's own final critic"),
-                           (axes[3], "distance_to_reference_critic", "distance to the reference teacher's critic")):
+    for ax, key, title in (
+        (axes[2], "distance_to_final", "distance to the run's own final critic"),
+        (axes[3], "distance_to_reference_critic", "distance to the reference teacher's critic"),
+    ):
         for method, color in (("efgcl", "C0"), ("baseline", "C3")):
             runs = [r for r in result["runs"].values() if r["method"] == method]
             if not runs:
@@ -137,14 +160,23 @@ def plot(result: Dict, values: Dict, reference: Dict, path: Path) -> None:
             d = np.full((len(runs), len(its)), np.nan)
             for k, r in enumerate(runs):
                 d[k, np.searchsorted(its, r["iterations"])] = r[key]
-            ax.plot(its, np.nanmean(d, axis=0), color=color, marker=".", ms=3,
-                    label=f"{method} ({len(runs)} seeds, min-max band)")
+            ax.plot(
+                its,
+                np.nanmean(d, axis=0),
+                color=color,
+                marker=".",
+                ms=3,
+                label=f"{method} ({len(runs)} seeds, min-max band)",
+            )
             ax.fill_between(its, np.nanmin(d, axis=0), np.nanmax(d, axis=0), color=color, alpha=0.2)
         ax.set(title=title, xlabel="PPO iteration", ylabel="mean |V_k - V| / mean |V|")
         ax.axhline(0.1, color="gray", lw=0.5, ls="--")
         ax.legend(fontsize=8)
-    fig.suptitle(f"reference: {Path(reference['checkpoint']).parent.name}/{Path(reference['checkpoint']).name}, "
-                 f"command {reference['command']:.3f}, reached {reference['x']:.3f}", fontsize=9)
+    fig.suptitle(
+        f"reference: {Path(reference['checkpoint']).parent.name}/{Path(reference['checkpoint']).name}, "
+        f"command {reference['command']:.3f}, reached {reference['x']:.3f}",
+        fontsize=9,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -152,7 +184,9 @@ def plot(result: Dict, values: Dict, reference: Dict, path: Path) -> None:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="value_analysis", description="Critic values along a fixed reference motion.")
-    parser.add_argument("--reference", required=True, help="teacher checkpoint whose successful episode is the reference")
+    parser.add_argument(
+        "--reference", required=True, help="teacher checkpoint whose successful episode is the reference"
+    )
     parser.add_argument("--runs", nargs="+", required=True, help="run folders whose checkpoints are analysed")
     parser.add_argument("--command", type=float, default=None, help="default: the middle of the task's command range")
     parser.add_argument("--every", type=int, default=20)

@@ -4,6 +4,7 @@ Both files are generated, never edited by hand: run
 ``python -m kleiyn_description.generate`` after changing the spec. A test
 regenerates them and fails if the committed files differ.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -62,8 +63,12 @@ def _mjcf_body(body: spec.BodySpec, depth: int) -> List[str]:
             f'{ind}  <joint name="{j.name}" axis="{f(*j.axis)}" range="{f(*j.range)}" armature="{f(j.armature)}"'
             f' damping="{f(j.damping)}" frictionloss="{f(j.frictionloss)}" actuatorfrcrange="{f(-j.torque_limit, j.torque_limit)}"/>'
         )
-    lines.append(f'{ind}  <geom name="{body.name}_collision" {_geom_attrs(body)} {ROBOT_COLLISION} rgba="0.55 0.6 0.7 1"/>')
-    lines.append(f'{ind}  <site name="{body.name}_touch" {_geom_attrs(body, TOUCH_MARGIN)} group="4" rgba="1 0 0 0.2"/>')
+    lines.append(
+        f'{ind}  <geom name="{body.name}_collision" {_geom_attrs(body)} {ROBOT_COLLISION} rgba="0.55 0.6 0.7 1"/>'
+    )
+    lines.append(
+        f'{ind}  <site name="{body.name}_touch" {_geom_attrs(body, TOUCH_MARGIN)} group="4" rgba="1 0 0 0.2"/>'
+    )
     if body.name.endswith("_calf"):
         leg = body.name.split("_")[0]
         foot = f"0 0 {-spec.CALF_LENGTH:.6g}"
@@ -137,7 +142,9 @@ def mjcf() -> str:
         lines.append(f'    <touch name="{foot}_touch" site="{foot}_touch"/>')
     lines.append("  </sensor>")
     lines.append("  <keyframe>")
-    lines.append(f'    <key name="stand" qpos="{f(*default_qpos_tree_order())}" ctrl="{f(*[j.default for j in spec.JOINTS])}"/>')
+    lines.append(
+        f'    <key name="stand" qpos="{f(*default_qpos_tree_order())}" ctrl="{f(*[j.default for j in spec.JOINTS])}"/>'
+    )
     lines.append("  </keyframe>")
     lines.append("</mujoco>")
     return "\n".join(lines) + "\n"

@@ -4,6 +4,7 @@ Everything a consumer needs to agree with training: model paths, joint names
 in policy order, default standing pose, PD gains, torque limits, the links the
 assist forces act on. All values come from ``spec.py``.
 """
+
 from __future__ import annotations
 
 from pathlib import Path

@@ -20,6 +20,7 @@ Conventions: x forward, y left, z up (REP 103). Legs are FL, FR, BL, BR
 the leg straight down; positive thigh angle swings the foot backward, the
 knee (calf) bends negative, as on Unitree-style robots.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -177,7 +178,10 @@ def build_bodies() -> List[BodySpec]:
         # Scapula: motor block; com halfway to the thigh motor [assumed]
         bodies.append(
             BodySpec(
-                f"{leg}_scapula", half, (hip_x, sy * HIP_Y, 0.0), SCAPULA_MASS,
+                f"{leg}_scapula",
+                half,
+                (hip_x, sy * HIP_Y, 0.0),
+                SCAPULA_MASS,
                 (0.0, sy * SCAPULA_OFFSET_Y / 2, 0.0),
                 _r(rod_inertia(SCAPULA_MASS, SCAPULA_LENGTH, 0.045, 0)),
                 ("capsule", (0.045, -SCAPULA_LENGTH / 2, 0.0, 0.0, SCAPULA_LENGTH / 2, 0.0, 0.0)),
@@ -186,7 +190,10 @@ def build_bodies() -> List[BodySpec]:
         # Thigh: carries the knee motor near the hip, so com sits high [assumed]
         bodies.append(
             BodySpec(
-                f"{leg}_thigh", f"{leg}_scapula", (0.0, sy * SCAPULA_OFFSET_Y, 0.0), THIGH_MASS,
+                f"{leg}_thigh",
+                f"{leg}_scapula",
+                (0.0, sy * SCAPULA_OFFSET_Y, 0.0),
+                THIGH_MASS,
                 (0.0, 0.0, -0.04),
                 _r(rod_inertia(THIGH_MASS, THIGH_LENGTH, 0.03, 2)),
                 ("capsule", (0.022, 0.0, 0.0, -0.03, 0.0, 0.0, -THIGH_LENGTH + 0.02)),
@@ -196,7 +203,10 @@ def build_bodies() -> List[BodySpec]:
         # excluded from the 14 collision links of the reward [paper]
         bodies.append(
             BodySpec(
-                f"{leg}_calf", f"{leg}_thigh", (0.0, 0.0, -THIGH_LENGTH), CALF_MASS,
+                f"{leg}_calf",
+                f"{leg}_thigh",
+                (0.0, 0.0, -THIGH_LENGTH),
+                CALF_MASS,
                 (0.0, 0.0, -0.09),
                 _r(rod_inertia(CALF_MASS, CALF_LENGTH, 0.012, 2)),
                 ("capsule", (0.013, 0.0, 0.0, -0.02, 0.0, 0.0, -CALF_LENGTH + 0.04)),
@@ -209,22 +219,65 @@ def build_joints() -> List[JointSpec]:
     """Joints in policy order: FL, FR, BL, BR x (scapula, thigh, calf), waist."""
     joints: List[JointSpec] = []
     leg_kw = dict(
-        torque_limit=LEG_TORQUE_LIMIT, velocity_limit=LEG_VELOCITY_LIMIT, armature=LEG_ARMATURE,
-        damping=LEG_DAMPING, frictionloss=LEG_FRICTIONLOSS, kp=LEG_KP, kd=LEG_KD,
+        torque_limit=LEG_TORQUE_LIMIT,
+        velocity_limit=LEG_VELOCITY_LIMIT,
+        armature=LEG_ARMATURE,
+        damping=LEG_DAMPING,
+        frictionloss=LEG_FRICTIONLOSS,
+        kp=LEG_KP,
+        kd=LEG_KD,
     )
     for leg in LEGS:
         half = "trunk_front" if leg[0] == "F" else "trunk_rear"
-        joints.append(JointSpec(f"{leg}_scapula_joint", half, f"{leg}_scapula", (1.0, 0.0, 0.0), SCAPULA_RANGE,
-                                default=DEFAULT_SCAPULA, **leg_kw))
-        joints.append(JointSpec(f"{leg}_thigh_joint", f"{leg}_scapula", f"{leg}_thigh", (0.0, 1.0, 0.0), THIGH_RANGE,
-                                default=DEFAULT_THIGH, **leg_kw))
-        joints.append(JointSpec(f"{leg}_calf_joint", f"{leg}_thigh", f"{leg}_calf", (0.0, 1.0, 0.0), CALF_RANGE,
-                                default=DEFAULT_CALF, **leg_kw))
+        joints.append(
+            JointSpec(
+                f"{leg}_scapula_joint",
+                half,
+                f"{leg}_scapula",
+                (1.0, 0.0, 0.0),
+                SCAPULA_RANGE,
+                default=DEFAULT_SCAPULA,
+                **leg_kw,
+            )
+        )
+        joints.append(
+            JointSpec(
+                f"{leg}_thigh_joint",
+                f"{leg}_scapula",
+                f"{leg}_thigh",
+                (0.0, 1.0, 0.0),
+                THIGH_RANGE,
+                default=DEFAULT_THIGH,
+                **leg_kw,
+            )
+        )
+        joints.append(
+            JointSpec(
+                f"{leg}_calf_joint",
+                f"{leg}_thigh",
+                f"{leg}_calf",
+                (0.0, 1.0, 0.0),
+                CALF_RANGE,
+                default=DEFAULT_CALF,
+                **leg_kw,
+            )
+        )
     joints.append(
-        JointSpec("waist_joint", "trunk_front", "trunk_rear", (0.0, 1.0, 0.0), WAIST_RANGE,
-                  torque_limit=WAIST_TORQUE_LIMIT, velocity_limit=WAIST_VELOCITY_LIMIT, armature=WAIST_ARMATURE,
-                  damping=WAIST_DAMPING, frictionloss=WAIST_FRICTIONLOSS, kp=WAIST_KP, kd=WAIST_KD,
-                  default=DEFAULT_WAIST)
+        JointSpec(
+            "waist_joint",
+            "trunk_front",
+            "trunk_rear",
+            (0.0, 1.0, 0.0),
+            WAIST_RANGE,
+            torque_limit=WAIST_TORQUE_LIMIT,
+            velocity_limit=WAIST_VELOCITY_LIMIT,
+            armature=WAIST_ARMATURE,
+            damping=WAIST_DAMPING,
+            frictionloss=WAIST_FRICTIONLOSS,
+            kp=WAIST_KP,
+            kd=WAIST_KD,
+            default=DEFAULT_WAIST,
+        )
     )
     return joints
 

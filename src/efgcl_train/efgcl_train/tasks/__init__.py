@@ -1,4 +1,5 @@
 """Task registry: one task a file on the shared env."""
+
 from . import backflip, jump, lateral_flip
 
 TASKS = {"jump": jump.make, "backflip": backflip.make, "lateral_flip": lateral_flip.make}

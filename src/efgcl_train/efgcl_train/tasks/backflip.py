@@ -6,6 +6,7 @@
 - Termination only on trunk-floor contact (checked every substep): a tilt
   limit would end every flip.
 """
+
 from .base import flip_task
 
 

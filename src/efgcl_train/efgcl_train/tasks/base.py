@@ -1,5 +1,6 @@
 """A task is a small config on the shared env: the paper's tasks differ only in
 the target variable, its command, the assist pattern and the success test."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -38,13 +39,20 @@ class TaskConfig:
         """The success test this task is judged by, everywhere (carried by the exported student)."""
         if self.target_variable == "jump_height":
             return SuccessTest("jump_height", self.target_tol, self.landing_tol, min_flight_time=self.min_flight_time)
-        return SuccessTest("rotation", self.target_tol, self.landing_tol, min_flight_time=self.min_flight_time,
-                           rotation_axis=self.target_variable)
+        return SuccessTest(
+            "rotation",
+            self.target_tol,
+            self.landing_tol,
+            min_flight_time=self.min_flight_time,
+            rotation_axis=self.target_variable,
+        )
 
     def command_meaning(self) -> str:
         if self.target_variable == "jump_height":
-            return (f"{self.command_name}: the commanded apex rise (m) of the whole-robot CoM above its standing "
-                    f"height, trained on {self.command_range[0]:g}-{self.command_range[1]:g}")
+            return (
+                f"{self.command_name}: the commanded apex rise (m) of the whole-robot CoM above its standing "
+                f"height, trained on {self.command_range[0]:g}-{self.command_range[1]:g}"
+            )
         return f"{self.command_name}: the commanded rotation (rad) about {self.target_variable}"
 
 

@@ -13,6 +13,7 @@ Choices where the paper is ambiguous:
   0.15-0.30 m a policy that always jumped 0.20 m scored 99 %), and within what
   KLEIYN's 24.8 Nm legs reach (results/jump.md).
 """
+
 from ..assist import AssistPattern
 from .base import TaskConfig
 

@@ -3,6 +3,7 @@
 - x_t = the roll rotation accumulated from the base rate (right side up positive).
 - Assist [paper]: 300 N upward on both right scapulae (FR, BR) at t = 1.0-1.1 s.
 """
+
 from .base import flip_task
 
 
