@@ -175,3 +175,46 @@ def test_two_lockstep_runs_with_the_same_gap_and_seed_command_the_same(tmp_path)
     b = [c for c in b if c[0] >= first]
     n = min(len(a), len(b))
     assert n > 200 and a[:n] == b[:n]
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_two_robots_in_two_namespaces_share_a_domain_without_crosstalk(tmp_path):
+    """Two demos at once in one ROS domain, under /r1 and /r2: both complete their motion, each bridge
+    accepted one command per tick from its own policy only, and each recording holds its own robot."""
+    import re
+    import time
+
+    domain = next_domain()
+    procs = {}
+    for ns, task in (("r1", "jump"), ("r2", "lateral_flip")):
+        procs[ns] = subprocess.Popen(
+            [
+                executable("efgcl_policy_node", "demo"),
+                "--task",
+                task,
+                "--namespace",
+                ns,
+                "--domain",
+                str(domain),
+                "--bag",
+                str(tmp_path / f"{ns}.mcap"),
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        time.sleep(0.5)
+    outputs = {ns: p.communicate(timeout=300)[0] for ns, p in procs.items()}
+    for ns, p in procs.items():
+        assert p.returncode == 0 and "SUCCESS" in outputs[ns], outputs[ns][-2000:]
+    for ns in procs:
+        log = (ROOT / "out" / "demo_logs" / ns / "sim_bridge.log").read_text()
+        m = re.search(r"commands: (\d+) accepted, (\d+) rejected, (\d+) ignored", log)
+        assert m and int(m.group(3)) == 0 and int(m.group(2)) == 0, log[-500:]
+        ticks = float(re.search(r"lockstep ended at ([0-9.]+) s", log).group(1)) / 0.02
+        assert abs(int(m.group(1)) - ticks) <= 2, (m.group(0), ticks)  # one command a tick, none from the other
+        with AnyReader([tmp_path / f"{ns}.mcap"]) as reader:
+            names = {c.topic for c in reader.connections}
+        assert f"/{ns}/joint_states" in names and f"/{ns}/clock" in names
+        assert not any(t.startswith("/r1" if ns == "r2" else "/r2") for t in names), names

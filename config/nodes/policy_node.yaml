@@ -1,5 +1,5 @@
 # ros2 run efgcl_policy_node policy_node --ros-args --params-file config/nodes/policy_node.yaml
-policy_node:
+/**/policy_node:
   ros__parameters:
     policy: policies/jump_student.pt
     command: 0.25              # target height (m) for Jump

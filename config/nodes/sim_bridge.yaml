@@ -1,6 +1,6 @@
 # ros2 run efgcl_sim_bridge sim_bridge --ros-args --params-file config/nodes/sim_bridge.yaml
 # The nominal robot: every reality-gap parameter off. kp/kd default to kleiyn_description's gains.
-sim_bridge:
+/**/sim_bridge:
   ros__parameters:
     physics_rate: 1000.0       # Hz, the motor drivers' PD loop runs at this rate
     publish_rate: 500.0        # Hz, /joint_states and /imu/data

@@ -22,13 +22,12 @@ from typing import List, Tuple
 import numpy as np
 import rclpy
 from rclpy.parameter_client import AsyncParameterClient
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
+from efgcl_interface import topics
 from efgcl_interface.timebase import stamp_seconds
 from kleiyn_description import robot
-
-COMMAND_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class Checker:
@@ -39,12 +38,15 @@ class Checker:
         self.js: List[Tuple[float, JointState]] = []
         self.imu: List[Tuple[float, Imu]] = []
         node.create_subscription(
-            JointState, "/joint_states", lambda m: self.js.append((time.monotonic(), m)), qos_profile_sensor_data
+            JointState,
+            topics.JOINT_STATES,
+            lambda m: self.js.append((time.monotonic(), m)),
+            topics.qos_profile(topics.SENSOR_QOS),
         )
         node.create_subscription(
-            Imu, "/imu/data", lambda m: self.imu.append((time.monotonic(), m)), qos_profile_sensor_data
+            Imu, topics.IMU, lambda m: self.imu.append((time.monotonic(), m)), topics.qos_profile(topics.SENSOR_QOS)
         )
-        self.pub = node.create_publisher(JointState, "/joint_commands", COMMAND_QOS)
+        self.pub = node.create_publisher(JointState, topics.JOINT_COMMANDS, topics.qos_profile(topics.COMMAND_QOS))
         self.results: List[Tuple[str, bool, str]] = []
 
     def spin_until(self, cond, timeout):
@@ -94,9 +96,9 @@ class Checker:
         )
         if not ok:
             return False
-        infos = self.node.get_publishers_info_by_topic("/joint_states") + self.node.get_publishers_info_by_topic(
-            "/imu/data"
-        )
+        infos = self.node.get_publishers_info_by_topic(
+            self.node.resolve_topic_name(topics.JOINT_STATES)
+        ) + self.node.get_publishers_info_by_topic(self.node.resolve_topic_name(topics.IMU))
         best_effort = all(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
         self.check(
             "sensor-data QoS (best effort)",
@@ -105,8 +107,9 @@ class Checker:
         )
         msg = self.js[-1][1]
         self.check("joint names", sorted(msg.name) == sorted(robot.JOINT_NAMES), f"{list(msg.name)}")
+        n = robot.NUM_JOINTS
         sizes = (len(msg.position), len(msg.velocity), len(msg.effort))
-        self.check("position/velocity/effort sizes", sizes == (13, 13, 13), f"{sizes}")
+        self.check("position/velocity/effort sizes", sizes == (n, n, n), f"{sizes}")
         q = {n: v for n, v in zip(msg.name, msg.position)}
         inside = all(
             robot.JOINT_LOWER[i] - 0.1 <= q.get(n, math.nan) <= robot.JOINT_UPPER[i] + 0.1
@@ -138,7 +141,11 @@ class Checker:
                     list(vals[1].double_array_value),
                     list(vals[2].double_array_value),
                 )
-                good = sorted(names) == sorted(robot.JOINT_NAMES) and len(kp) == 13 and len(kd) == 13
+                good = (
+                    sorted(names) == sorted(robot.JOINT_NAMES)
+                    and len(kp) == robot.NUM_JOINTS
+                    and len(kd) == robot.NUM_JOINTS
+                )
                 detail = f"kp {kp}, kd {kd}"
         self.check(f"driver parameters joint_names/kp/kd on '{self.driver_node}'", good, detail)
 
@@ -146,13 +153,15 @@ class Checker:
         self.stream(1.5, robot.DEFAULT_POSE)
         hold = self.efforts(0.3)
         q_hold = self._joint_positions()
-        bad_target = robot.DEFAULT_POSE + np.where(np.arange(13) % 3 == 1, 0.6, 0.0)
+        bad_target = robot.DEFAULT_POSE + np.where(np.arange(robot.NUM_JOINTS) % 3 == 1, 0.6, 0.0)
         malformed = [
             JointState(name=list(robot.JOINT_NAMES)[:-1] + ["bogus_joint"], position=bad_target.tolist()),
             JointState(name=list(robot.JOINT_NAMES), position=bad_target.tolist()[:-1]),
             JointState(name=list(robot.JOINT_NAMES), position=[math.nan] + bad_target.tolist()[1:]),
             JointState(name=list(robot.JOINT_NAMES), position=(bad_target + 10.0).tolist()),
-            JointState(name=list(robot.JOINT_NAMES), position=bad_target.tolist(), velocity=[math.inf] * 13),
+            JointState(
+                name=list(robot.JOINT_NAMES), position=bad_target.tolist(), velocity=[math.inf] * robot.NUM_JOINTS
+            ),
             JointState(name=list(robot.JOINT_NAMES)[:-1] + [robot.JOINT_NAMES[0]], position=bad_target.tolist()),
         ]
         for bad in malformed:

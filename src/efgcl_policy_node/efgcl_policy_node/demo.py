@@ -48,8 +48,18 @@ def ros_env(domain: int) -> Dict[str, str]:
     return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
 
 
-def bridge_args(params_dir: Path, gap_files: List[Path], lockstep: bool, extra: Optional[Dict] = None) -> List[str]:
-    args = ["--ros-args", "--params-file", str(params_dir / "sim_bridge.yaml")]
+def namespace_args(namespace: str) -> List[str]:
+    """ROS arguments that put a node under a namespace; /clock and /diagnostics follow it, so robots in
+    one ROS domain do not share a clock or a diagnostics stream."""
+    if not namespace:
+        return []
+    return ["-r", f"__ns:=/{namespace.strip('/')}", "-r", "/clock:=clock", "-r", "/diagnostics:=diagnostics"]
+
+
+def bridge_args(
+    params_dir: Path, gap_files: List[Path], lockstep: bool, extra: Optional[Dict] = None, namespace: str = ""
+) -> List[str]:
+    args = ["--ros-args", *namespace_args(namespace), "--params-file", str(params_dir / "sim_bridge.yaml")]
     for f in gap_files:
         args += ["--params-file", str(f)]
     args += ["-p", f"lockstep:={str(lockstep).lower()}"]
@@ -66,9 +76,11 @@ def policy_args(
     rotation_task: bool,
     sensor_timeout_periods: float,
     auto_start: bool = True,
+    namespace: str = "",
 ) -> List[str]:
     args = [
         "--ros-args",
+        *namespace_args(namespace),
         "--params-file",
         str(params_dir / "policy_node.yaml"),
         "-p",
@@ -97,7 +109,7 @@ def policy_args(
 class GraphWatcher:
     """A node of the launcher's own: follows /policy/state and /clock."""
 
-    def __init__(self, domain: int):
+    def __init__(self, domain: int, namespace: str = ""):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rosgraph_msgs.msg import Clock
@@ -108,7 +120,8 @@ class GraphWatcher:
 
         self.context = rclpy.Context()
         self.context.init(domain_id=domain)
-        self.node = rclpy.create_node("efgcl_demo", context=self.context)
+        ns = "/" + namespace.strip("/") if namespace else None
+        self.node = rclpy.create_node("efgcl_demo", context=self.context, namespace=ns)
         self.states: List[str] = []
         self.clock_ns = None
         self.node.create_subscription(
@@ -119,7 +132,8 @@ class GraphWatcher:
         )
 
         self._clock_sub = None
-        self._clock_args = (Clock, topics.CLOCK, topics.qos_profile(topics.DEFAULT_QOS), stamp_ns)
+        clock = "clock" if namespace else topics.CLOCK  # a namespaced robot's /clock is remapped under it
+        self._clock_args = (Clock, clock, topics.qos_profile(topics.DEFAULT_QOS), stamp_ns)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
 
@@ -192,6 +206,7 @@ def main(argv=None) -> int:
     )
     mode.add_argument("--paced", dest="lockstep", action="store_false", help="the bridge follows the wall clock")
     parser.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "17")))
+    parser.add_argument("--namespace", default="", help="put the whole graph under this namespace (several robots)")
     parser.add_argument("--timeout", type=float, default=120.0)
     parser.add_argument(
         "--sensor-timeout-periods",
@@ -222,27 +237,35 @@ def main(argv=None) -> int:
     params = root / "config" / "nodes"
     gaps = ([params / "sim_bridge_gap.yaml"] if args.gap else []) + [Path(f) for f in args.gap_file]
     procs: Dict[str, subprocess.Popen] = {}
-    watcher = GraphWatcher(args.domain)
+    watcher = GraphWatcher(args.domain, args.namespace)
     seen: List[str] = []
     try:
         procs["recorder"] = ros2_run(
             "efgcl_policy_node",
             "mcap_recorder",
-            ["--ros-args", "-p", f"output:={bag}"],
+            ["--ros-args", *namespace_args(args.namespace), "-p", f"output:={bag}"],
             env,
             open(logs / "recorder.log", "w"),
         )
         procs["sim_bridge"] = ros2_run(
             "efgcl_sim_bridge",
             "sim_bridge",
-            bridge_args(params, gaps, args.lockstep),
+            bridge_args(params, gaps, args.lockstep, namespace=args.namespace),
             env,
             open(logs / "sim_bridge.log", "w"),
         )
         procs["policy_node"] = ros2_run(
             "efgcl_policy_node",
             "policy_node",
-            policy_args(params, policy, command, args.lockstep, test.kind == "rotation", args.sensor_timeout_periods),
+            policy_args(
+                params,
+                policy,
+                command,
+                args.lockstep,
+                test.kind == "rotation",
+                args.sensor_timeout_periods,
+                namespace=args.namespace,
+            ),
             env,
             open(logs / "policy_node.log", "w"),
         )

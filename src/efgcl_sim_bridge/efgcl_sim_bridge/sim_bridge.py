@@ -166,6 +166,7 @@ class SimBridge(Node):
         self.tick_satisfied = False
         self.await_first_command = True
         self.misses = 0
+        self.ignored = 0  # lockstep: valid commands whose stamp was not the current tick's
         self._last_reject_log = {}
         self._rate_start = (time.monotonic(), 0.0)  # (wall, sim) at the last first command
         self.wall_start = time.monotonic()
@@ -346,6 +347,7 @@ class SimBridge(Node):
                     f"{self.sim.time:.3f} s{' (already commanded)' if self.tick_satisfied else ''}",
                     throttle_duration_sec=1.0,
                 )
+                self.ignored += 1
                 return
             self.tick_satisfied = True
         self.sim.command(cmd)
@@ -399,7 +401,8 @@ def main(argv=None) -> int:
             rate = (node.sim.time - sim0) / max(time.monotonic() - wall0, 1e-9)
             print(
                 f"sim_bridge: lockstep ended at {node.sim.time:.3f} s simulated, {node.misses} missed ticks, "
-                f"{rate:.2f}x real time since the last start",
+                f"{rate:.2f}x real time since the last start; commands: {node.gate.accepted} accepted, "
+                f"{node.gate.rejected} rejected, {node.ignored} ignored (stamped for another tick)",
                 flush=True,
             )
         executor.shutdown()

@@ -17,6 +17,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 import torch
 
+from efgcl_interface.success import tilt as tilt_of
+
 from .env import EnvConfig, KleiynEnv
 from .train import repo_root
 
@@ -80,7 +82,7 @@ def main(argv=None) -> int:
     # 1. stand under PD at the default pose
     env = make_env(assist=False)
     h_stand, _ = run_episode(env, None, 50)
-    tilt = np.degrees(np.arccos(np.clip(-env.get_observations()["policy"].numpy()[0, 28], -1, 1)))
+    tilt = np.degrees(tilt_of(env.qpos[0, 3:7]))
     print(
         f"[stand]  1.0 s under PD: CoM {env.standing_com_height:.3f} m, drift {np.abs(h_stand[:, 0]).max():.3f} m, "
         f"tilt {tilt:.1f} deg"
@@ -105,9 +107,11 @@ def main(argv=None) -> int:
         env, policy, _ = load_teacher(str(teacher), len(TARGETS), seed=7)
         env.set_commands(TARGETS)
         h_policy, frames_policy = run_episode(env, policy, env.max_episode_length - 1, renderer, camera)
-        up = env.get_observations()["policy"].numpy()[:, 28] < -0.9
+        up = tilt_of(env.qpos[:, 3:7]) < env.success_test.upright_tilt
         for i, target in enumerate(TARGETS):
-            ok = abs(env.h_max_air[i] - target) < 0.1 and abs(env.height()[i]) < 0.1 and env.flight_time[i] >= 0.05
+            ok = env.success_test.judge(
+                target, env.h_max_air[i], env.height()[i], tilt_of(env.qpos[i, 3:7]), env.flight_time[i]
+            )
             print(
                 f"[policy] target {target:.2f} m: apex {env.h_max_air[i]:.3f} m (error {env.h_max_air[i] - target:+.3f}), "
                 f"flight {env.flight_time[i]:.2f} s, landed {'upright' if up[i] else 'NOT upright'}, "

@@ -16,7 +16,7 @@ import yaml
 
 from .assist import apply_overrides
 from .curriculum import AdaptiveCurriculum
-from .env import EnvConfig, KleiynEnv
+from .env import EnvConfig, KleiynEnv, Randomization
 from .runner import EfgclRunner
 from .tasks import make_task
 from .tasks.base import TaskConfig
@@ -52,9 +52,20 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
+def randomization_from(values: Dict) -> Randomization:
+    """``env.randomization`` of a config: Randomization fields only (a misspelt key is an error)."""
+    known = {f.name for f in dataclasses.fields(Randomization)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ValueError(f"env.randomization has unknown keys {unknown}; valid: {sorted(known)}")
+    return Randomization(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+
+
 def make_env(
     cfg: Dict, num_envs: Optional[int] = None, seed: Optional[int] = None, assist: Optional[bool] = None, **overrides
 ) -> KleiynEnv:
+    if "randomization" in cfg["env"] and "randomization" not in overrides:
+        overrides["randomization"] = randomization_from(cfg["env"]["randomization"])
     env_cfg = EnvConfig(
         task=cfg["task"],
         num_envs=num_envs or cfg["env"]["num_envs"],
