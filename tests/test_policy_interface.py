@@ -1,6 +1,7 @@
 """Policy interface: parity with training, artifact validation, controller safety (no DDS)."""
 
 import json
+import math
 import zipfile
 
 import numpy as np
@@ -252,3 +253,18 @@ def test_flip_tasks_judge_rotation_about_their_axis_with_the_env_sign(task, axis
     assert test.rotation_sign == ROTATION_SIGN
     assert test.judge(2 * np.pi, 2 * np.pi - 0.29, 0.05, 0.1) and not test.judge(2 * np.pi, 2 * np.pi - 0.31, 0.05, 0.1)
     assert not test.judge(2 * np.pi, 2 * np.pi, 0.05, 0.5)  # not upright at the end
+
+
+def test_a_landing_stumble_in_hold_is_held_not_damped(artifact_path):
+    """Past max_tilt (0.8) but under max_tilt_hold (1.2) after the motion: hold the pose; beyond: FAULT."""
+    ctl, now = _ready_controller(artifact_path, auto_start=True, ready_duration=0.0)
+    while ctl.state != State.HOLD:
+        now += 0.02
+        _fresh(ctl, now)
+        ctl.tick(now)
+    roll = 0.9
+    _fresh(ctl, now + 0.02, quat=(math.cos(roll / 2), math.sin(roll / 2), 0.0, 0.0))
+    assert ctl.tick(now + 0.02).state == State.HOLD
+    roll = 1.3
+    _fresh(ctl, now + 0.04, quat=(math.cos(roll / 2), math.sin(roll / 2), 0.0, 0.0))
+    assert ctl.tick(now + 0.04).state == State.FAULT

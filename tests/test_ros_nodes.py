@@ -165,3 +165,45 @@ def test_policy_node_on_sim_time_and_the_bridge_reset_service(domain, procs, tmp
         assert future.result().success and "standing keyframe" in future.result().message
     finally:
         tn.close()
+
+
+def test_policy_node_parameters_are_declared_validated_and_applied(domain, procs, tmp_path, untrained_artifact):
+    """Through the real parameter services: described, `command` applied in READY within the trained range
+    and refused outside it, read-only parameters refused with a reason."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import DescribeParameters, SetParameters
+
+    tn = RosTestNode(domain, "sim_bridge")
+    try:
+        driver = FakeDriver(tn)
+        node = start_policy(domain, tmp_path, untrained_artifact)
+        procs.append(node)
+        _until_state(tn, driver, "READY")
+        describe = tn.node.create_client(DescribeParameters, "/policy_node/describe_parameters")
+        setp = tn.node.create_client(SetParameters, "/policy_node/set_parameters")
+        tn.spin_until(lambda: describe.service_is_ready() and setp.service_is_ready(), 30, "parameter services")
+
+        def call(client, request):
+            future = client.call_async(request)
+            tn.spin_until(future.done, 30, "the answer")
+            return future.result()
+
+        d = call(describe, DescribeParameters.Request(names=["command", "max_tilt", "stand_up_duration"]))
+        command, tilt, stand = d.descriptors
+        assert not command.read_only and "[0.1, 0.4]" in command.additional_constraints
+        assert tilt.read_only and tilt.description and tilt.floating_point_range[0].to_value == pytest.approx(3.2)
+        assert stand.read_only
+
+        def set_double(name, value):
+            v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+            return call(setp, SetParameters.Request(parameters=[Parameter(name=name, value=v)])).results[0]
+
+        ok = set_double("command", 0.3)
+        assert ok.successful, ok.reason
+        tn.spin_until(lambda: "command set to 0.3" in node.output(), 10, "the applied command in the log")
+        bad = set_double("command", 0.9)
+        assert not bad.successful and "outside the policy's trained range" in bad.reason
+        ro = set_double("max_tilt", 1.5)
+        assert not ro.successful and "read-only" in ro.reason.lower()
+    finally:
+        tn.close()

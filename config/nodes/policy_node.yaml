@@ -9,5 +9,6 @@
     sensor_timeout_periods: 2.0
     max_tilt: 0.8              # rad outside RUNNING
     max_tilt_running: 1.2      # rad during RUNNING (<= 0 disables, for flips)
+    max_tilt_hold: 1.2         # rad in HOLD after the motion: a landing stumble recovers instead of falling
     driver_node: sim_bridge    # whose kp/kd parameters are verified
     allow_unverified_gains: false

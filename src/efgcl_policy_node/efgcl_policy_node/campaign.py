@@ -33,7 +33,7 @@ from typing import Dict, List
 
 import numpy as np
 
-from .demo import GraphWatcher, bridge_args, policy_args, ros2_run, ros_env, stop, student_path
+from .demo import GraphWatcher, launch_arguments, ros2_run, ros_env, share_dir, start_graph, stop, student_path
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.96):
@@ -136,8 +136,8 @@ def run(args) -> int:
 
     from .analysis import RecordingError, describe_metrics, load_run, motion_metrics
 
-    root = Path(os.environ.get("EFGCL_ROOT", Path.cwd()))
-    policy = Path(args.policy) if args.policy else student_path(root, args.task)
+    share = share_dir()
+    policy = Path(args.policy) if args.policy else student_path(share, args.task)
     iface = load_artifact(str(policy)).interface
     test = iface.success_test()
     command = args.command if args.command is not None else sum(iface.command_range) / 2
@@ -149,20 +149,10 @@ def run(args) -> int:
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
     env = ros_env(args.domain)
-    params = root / "config" / "nodes"
     lockstep = not args.paced
-    procs = {
-        "sim_bridge": ros2_run(
-            "efgcl_sim_bridge", "sim_bridge", bridge_args(params, [], lockstep), env, open(logs / "sim_bridge.log", "w")
-        ),
-        "policy_node": ros2_run(
-            "efgcl_policy_node",
-            "policy_node",
-            policy_args(params, policy, command, lockstep, test.kind == "rotation", 2.0),
-            env,
-            open(logs / "policy_node.log", "w"),
-        ),
-    }
+    # the graph of sim.launch.xml without its recorder (each trial has its own)
+    arguments = launch_arguments(args.task, policy, command, lockstep, test.kind == "rotation", record=False)
+    procs = start_graph(share / "launch" / "sim.launch.xml", arguments, env, logs)
     camp = Campaign(args.domain)
     records: List[Dict] = []
     t_start = time.monotonic()
@@ -183,9 +173,12 @@ def run(args) -> int:
                 lambda: camp.subscribers("/sim/com") > before and camp.subscribers("/diagnostics") > 0, 30.0
             ):
                 raise RuntimeError("the trial's recorder did not subscribe")
-            camp.watcher.states.clear()
-            # the policy first: it then takes the bridge's restarted clock as a fresh start
+            # the policy first: it then takes the bridge's restarted clock as a fresh start. Its states
+            # count from its PASSIVE on: nothing of the previous trial's aftermath may end this one
             camp.call(camp.policy_reset, Trigger.Request())
+            if not camp.watcher.spin_until(lambda: camp.watcher.states and camp.watcher.states[-1] == "PASSIVE", 30.0):
+                raise RuntimeError("the policy node did not report PASSIVE after /policy/reset")
+            camp.watcher.states.clear()
             camp.call(camp.sim_reset, Trigger.Request())
             camp.watcher.spin_until(
                 lambda: "RUNNING" in camp.watcher.states

@@ -58,6 +58,9 @@ class ControllerConfig:
     sensor_timeout_periods: float = 2.0  # stale after this many control periods
     max_tilt: float = 0.8  # rad between base z and world z outside RUNNING
     max_tilt_running: float = 1.2  # rad during RUNNING; None/<=0 disables (flips turn over)
+    # rad in HOLD, after the motion: a stumble on landing may tilt the base past max_tilt for a moment;
+    # holding the pose lets it recover, where damping would let it fall. Beyond this it is a fall.
+    max_tilt_hold: float = 1.2
 
 
 @dataclass
@@ -200,7 +203,9 @@ class Controller:
                 return Command(State.PASSIVE, None)
         if stale is not None:
             return self.fault(now, stale)
-        limit = self.cfg.max_tilt_running if self.state == State.RUNNING else self.cfg.max_tilt
+        limit = {State.RUNNING: self.cfg.max_tilt_running, State.HOLD: self.cfg.max_tilt_hold}.get(
+            self.state, self.cfg.max_tilt
+        )
         if limit and limit > 0 and self.tilt() > limit:
             return self.fault(now, f"orientation beyond limits: tilt {self.tilt():.2f} rad > {limit:.2f} rad")
         elapsed = now - self.t_state

@@ -28,12 +28,11 @@ from typing import Dict, List, Optional
 from ament_index_python.packages import get_package_prefix
 
 TASKS = ("jump", "backflip", "lateral_flip")
-LOCKSTEP_WATCHDOG_S = 5.0  # wall s without a control tick before the policy node faults, in lockstep
 
 
-def student_path(root: Path, task: str) -> Path:
-    """Where a task's committed student lives."""
-    return root / "policies" / f"{task}_student.pt"
+def student_path(share: Path, task: str) -> Path:
+    """Where a task's student is installed (efgcl_bringup's share/policies, a copy of policies/)."""
+    return share / "policies" / f"{task}_student.pt"
 
 
 def ros2_run(package: str, executable: str, args, env, log):
@@ -48,62 +47,66 @@ def ros_env(domain: int) -> Dict[str, str]:
     return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
 
 
-def namespace_args(namespace: str) -> List[str]:
-    """ROS arguments that put a node under a namespace; /clock and /diagnostics follow it, so robots in
-    one ROS domain do not share a clock or a diagnostics stream."""
-    if not namespace:
-        return []
-    return ["-r", f"__ns:=/{namespace.strip('/')}", "-r", "/clock:=clock", "-r", "/diagnostics:=diagnostics"]
+def share_dir() -> Path:
+    """efgcl_bringup's installed share folder: launch files, node parameter files, gap files, students."""
+    from ament_index_python.packages import get_package_share_directory
+
+    return Path(get_package_share_directory("efgcl_bringup"))
 
 
-def bridge_args(
-    params_dir: Path, gap_files: List[Path], lockstep: bool, extra: Optional[Dict] = None, namespace: str = ""
-) -> List[str]:
-    args = ["--ros-args", *namespace_args(namespace), "--params-file", str(params_dir / "sim_bridge.yaml")]
-    for f in gap_files:
-        args += ["--params-file", str(f)]
-    args += ["-p", f"lockstep:={str(lockstep).lower()}"]
-    for key, value in (extra or {}).items():
-        args += ["-p", f"{key}:={value}"]
-    return args
-
-
-def policy_args(
-    params_dir: Path,
+def launch_arguments(
+    task: str,
     policy: Path,
     command: float,
     lockstep: bool,
     rotation_task: bool,
-    sensor_timeout_periods: float,
-    auto_start: bool = True,
+    gap_file: Optional[Path] = None,
     namespace: str = "",
-) -> List[str]:
-    args = [
-        "--ros-args",
-        *namespace_args(namespace),
-        "--params-file",
-        str(params_dir / "policy_node.yaml"),
-        "-p",
-        f"policy:={policy}",
-        "-p",
-        f"command:={command}",
-        "-p",
-        f"auto_start:={str(auto_start).lower()}",
-        "-p",
-        f"sensor_timeout_periods:={sensor_timeout_periods}",
-    ]
-    if lockstep:  # the node ticks on the driver's stamps; the wall-clock watchdog only catches a dead driver
-        args += [
-            "-p",
-            "tick_on_sensors:=true",
-            "-p",
-            "sensor_reliable:=true",
-            "-p",
-            f"sensor_watchdog_timeout:={LOCKSTEP_WATCHDOG_S}",
-        ]
-    if rotation_task:  # a flip turns the base over: no tilt limit while the motion runs
-        args += ["-p", "max_tilt_running:=0.0"]
-    return args
+    record: bool = True,
+    bag: Optional[Path] = None,
+    sensor_timeout_periods: float = 2.0,
+) -> Dict[str, str]:
+    """sim.launch.xml's arguments for a run (what `ros2 launch efgcl_bringup sim.launch.xml ...` would get)."""
+    out = {
+        "task": task,
+        "policy": str(policy),
+        "command": repr(float(command)),
+        "lockstep": str(lockstep).lower(),
+        "namespace": namespace,
+        "record": str(record).lower(),
+        # a flip turns the base over: no tilt limit while the motion runs
+        "max_tilt_running": "0.0" if rotation_task else "1.2",
+        "sensor_timeout_periods": repr(float(sensor_timeout_periods)),
+    }
+    if gap_file is not None:
+        out["gap_file"] = str(gap_file)
+    if bag is not None:
+        out["bag"] = str(bag)
+    return out
+
+
+def start_graph(launch_file: Path, arguments: Dict[str, str], env, logs: Path) -> Dict[str, subprocess.Popen]:
+    """Start every node the launch file describes, as `ros2 launch` would, one process each; the command
+    lines go to logs/graph.json."""
+    from .launch_xml import read_launch
+
+    procs, graph = {}, []
+    for spec in read_launch(str(launch_file), arguments):
+        args = spec.ros_args()
+        procs[spec.name] = ros2_run(spec.package, spec.executable, args, env, open(logs / f"{spec.name}.log", "w"))
+        graph.append(
+            {
+                "package": spec.package,
+                "executable": spec.executable,
+                "name": spec.name,
+                "namespace": spec.namespace,
+                "args": args,
+            }
+        )
+    (logs / "graph.json").write_text(
+        json.dumps({"launch_file": str(launch_file), "arguments": arguments, "nodes": graph}, indent=2)
+    )
+    return procs
 
 
 class GraphWatcher:
@@ -177,7 +180,7 @@ class GraphWatcher:
         self.context.try_shutdown()
 
 
-def stop(procs: Dict[str, subprocess.Popen], order=("policy_node", "sim_bridge", "recorder")) -> None:
+def stop(procs: Dict[str, subprocess.Popen], order=("policy_node", "sim_bridge", "mcap_recorder")) -> None:
     for name in order:
         p = procs.get(name)
         if p and p.poll() is None:
@@ -195,7 +198,7 @@ def main(argv=None) -> int:
     parser.add_argument("--policy", default=None, help="student artifact (default policies/<task>_student.pt)")
     parser.add_argument("--bag", default=None, help="recording (default bags/demo_<task>.mcap)")
     parser.add_argument("--gap", action="store_true", help="the shipped reality gap (config/nodes/sim_bridge_gap.yaml)")
-    parser.add_argument("--gap-file", action="append", default=[], help="a bridge parameter file with gap values")
+    parser.add_argument("--gap-file", default=None, help="a bridge parameter file with gap values (instead of --gap)")
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument(
         "--lockstep",
@@ -216,7 +219,8 @@ def main(argv=None) -> int:
     )
     args = parser.parse_args(argv)
     root = Path(os.environ.get("EFGCL_ROOT", Path.cwd()))
-    policy = Path(args.policy) if args.policy else student_path(root, args.task)
+    share = share_dir()
+    policy = Path(args.policy) if args.policy else student_path(share, args.task)
     if not policy.exists():
         print(f"no student for {args.task} at {policy}: distil one first (efgcl_train distill)")
         return 2
@@ -234,41 +238,29 @@ def main(argv=None) -> int:
     logs = root / "out" / "demo_logs" / bag.stem
     logs.mkdir(parents=True, exist_ok=True)
     env = ros_env(args.domain)
-    params = root / "config" / "nodes"
-    gaps = ([params / "sim_bridge_gap.yaml"] if args.gap else []) + [Path(f) for f in args.gap_file]
+    gap = (
+        Path(args.gap_file)
+        if args.gap_file
+        else (share / "config" / "nodes" / "sim_bridge_gap.yaml" if args.gap else None)
+    )
+    launch = share / "launch" / "sim.launch.xml"
+    arguments = launch_arguments(
+        args.task,
+        policy,
+        command,
+        args.lockstep,
+        test.kind == "rotation",
+        gap,
+        args.namespace,
+        True,
+        bag.resolve(),
+        args.sensor_timeout_periods,
+    )
     procs: Dict[str, subprocess.Popen] = {}
     watcher = GraphWatcher(args.domain, args.namespace)
     seen: List[str] = []
     try:
-        procs["recorder"] = ros2_run(
-            "efgcl_policy_node",
-            "mcap_recorder",
-            ["--ros-args", *namespace_args(args.namespace), "-p", f"output:={bag}"],
-            env,
-            open(logs / "recorder.log", "w"),
-        )
-        procs["sim_bridge"] = ros2_run(
-            "efgcl_sim_bridge",
-            "sim_bridge",
-            bridge_args(params, gaps, args.lockstep, namespace=args.namespace),
-            env,
-            open(logs / "sim_bridge.log", "w"),
-        )
-        procs["policy_node"] = ros2_run(
-            "efgcl_policy_node",
-            "policy_node",
-            policy_args(
-                params,
-                policy,
-                command,
-                args.lockstep,
-                test.kind == "rotation",
-                args.sensor_timeout_periods,
-                namespace=args.namespace,
-            ),
-            env,
-            open(logs / "policy_node.log", "w"),
-        )
+        procs = start_graph(launch, arguments, env, logs)
         print(
             f"[demo] {args.task}, command {command:.4g}, {'lockstep' if args.lockstep else 'paced'}, policy {policy}, "
             f"recording {bag} (logs in {logs})"

@@ -31,6 +31,7 @@ from std_srvs.srv import Trigger
 
 from efgcl_interface import topics
 from efgcl_interface.artifact import ArtifactError, load_artifact
+from efgcl_interface.params import declare
 from efgcl_interface.timebase import fill_stamp, ns_to_seconds, seconds_to_ns, stamp_ns
 from kleiyn_description import robot
 
@@ -43,8 +44,11 @@ CLOCK_OUTLIERS_ADOPTED = 50  # consecutive sensor pairs on a jumped driver clock
 class PolicyNode(Node):
     def __init__(self):
         super().__init__("policy_node")
-        p = self.declare_parameter
-        path = p("policy", "policies/jump_student.pt").value
+
+        def p(name, default, description, **kw):
+            return declare(self, name, default, description, **kw)
+
+        path = p("policy", "policies/jump_student.pt", "the exported student (.pt with its metadata)")
         try:
             self.artifact = load_artifact(path, robot.description())
         except ArtifactError as exc:
@@ -52,28 +56,67 @@ class PolicyNode(Node):
             raise
         iface = self.artifact.interface
         lo, hi = iface.command_range
+        command = float(
+            p(
+                "command",
+                0.5 * (lo + hi),
+                f"{iface.command_name}: the task command (below 0: the middle "
+                "of the trained range); settable outside RUNNING",
+                read_only=False,
+                constraints=f"within the trained range [{lo}, {hi}]",
+            )
+        )
         cfg = ControllerConfig(
-            command=float(p("command", 0.5 * (lo + hi)).value),
-            stand_up_duration=p("stand_up_duration", 2.0).value,
-            ready_duration=p("ready_duration", 1.0).value,
-            auto_start=p("auto_start", False).value,
-            sensor_timeout_periods=p("sensor_timeout_periods", 2.0).value,
-            start_at=float(p("start_at", -1.0).value),
-            max_tilt=p("max_tilt", 0.8).value,
-            max_tilt_running=p("max_tilt_running", 1.2).value,
+            command=0.5 * (lo + hi) if command < 0 else command,
+            stand_up_duration=p(
+                "stand_up_duration", 2.0, "s of interpolation to the default pose", value_range=(0.1, 30.0)
+            ),
+            ready_duration=p("ready_duration", 1.0, "s in READY before auto_start fires", value_range=(0.0, 60.0)),
+            auto_start=p("auto_start", False, "start the motion ready_duration s after standing up"),
+            sensor_timeout_periods=p(
+                "sensor_timeout_periods",
+                2.0,
+                "sensors are stale after this many control periods",
+                value_range=(1.0, 1000.0),
+            ),
+            start_at=float(
+                p("start_at", -1.0, ">= 0: start RUNNING at the first tick at or after this time (replays)")
+            ),
+            max_tilt=p(
+                "max_tilt", 0.8, "rad of base tilt that faults outside RUNNING and HOLD", value_range=(0.0, 3.2)
+            ),
+            max_tilt_running=p(
+                "max_tilt_running",
+                1.2,
+                "rad of tilt that faults in RUNNING (<= 0: off, for flips)",
+                value_range=(-1.0, 3.2),
+            ),
+            max_tilt_hold=p(
+                "max_tilt_hold",
+                1.2,
+                "rad of tilt that faults in HOLD (a landing stumble below it is held)",
+                value_range=(0.0, 3.2),
+            ),
         )
         self.controller = Controller(self.artifact, cfg)
-        self.driver_node = p("driver_node", "sim_bridge").value
-        self.allow_unverified = p("allow_unverified_gains", False).value
+        self.driver_node = p("driver_node", "sim_bridge", "the driver node whose kp/kd/joint_names are verified")
+        self.allow_unverified = p("allow_unverified_gains", False, "skip the PD gain check (warns)")
         self.names = list(iface.joint_names)
-        self.tick_on_sensors = p("tick_on_sensors", False).value
-        # wall seconds without a control tick before the tick_on_sensors watchdog faults (<= 0: 2 periods)
-        watchdog = float(p("sensor_watchdog_timeout", 0.0).value)
+        self.tick_on_sensors = p("tick_on_sensors", False, "tick on the driver's sensor stamps instead of a timer")
+        watchdog = float(
+            p(
+                "sensor_watchdog_timeout",
+                0.0,
+                "tick_on_sensors: wall s without a control tick before "
+                "FAULT (<= 0: sensor_timeout_periods control periods)",
+            )
+        )
         self.watchdog_s = watchdog if watchdog > 0 else cfg.sensor_timeout_periods * iface.control_dt
         # sensor-data QoS (best effort) with a deeper queue than its default 5: a starved process
         # must not lose the messages a sensor-synchronous tick is made of (1000 = 1 s per topic at 1 kHz)
         # sensor_reliable: a lockstep driver publishes reliably, and then no tick may be lost on the way
-        spec = topics.DEFAULT_QOS if p("sensor_reliable", False).value else topics.SENSOR_QOS
+        reliable = p("sensor_reliable", False, "subscribe the sensors reliably (a lockstep driver publishes so)")
+        spec = topics.DEFAULT_QOS if reliable else topics.SENSOR_QOS
         sensor_qos = topics.qos_profile(spec, depth=1000 if self.tick_on_sensors else 50)
         self.sub_js = self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state, sensor_qos)
         self.sub_imu = self.create_subscription(Imu, topics.IMU, self.on_imu, sensor_qos)
@@ -101,6 +144,7 @@ class PolicyNode(Node):
         else:
             self.timer = self.create_timer(iface.control_dt, self.timer_tick)
         self.create_timer(1.0, self.publish_diagnostics)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
         self._last_state = None
         self._last_warn = {}
         self.latency, self.compute, self.period = (deque(maxlen=1000) for _ in range(3))
@@ -158,6 +202,16 @@ class PolicyNode(Node):
                 self._last_tick_stamp = self._next_tick_index = None
                 self._expect_clock_restart = False
                 self._tick_on(js, imu, stamp)
+                return
+            if self._expect_clock_restart and stamp // self.period_ns >= self._next_tick_index:
+                # reset, waiting for the driver's clock to restart: no controller tick on the old clock (it
+                # would stand up and judge a robot that is about to be reset), only damping for this tick
+                self._next_tick_index = stamp // self.period_ns + 1
+                self._last_tick_stamp = stamp
+                self._last_tick_wall = time.monotonic()
+                damping = JointState(name=self.names, velocity=[0.0] * len(self.names))
+                fill_stamp(damping.header.stamp, stamp)
+                self.pub_cmd.publish(damping)
                 return
             if stamp <= self._last_tick_stamp:
                 self._warn(
@@ -313,6 +367,28 @@ class PolicyNode(Node):
         if reason:
             self._warn("imu", f"ignored /imu/data: {reason}")
 
+    def on_set_parameters(self, params):
+        """Runtime changes: `command` outside RUNNING, within the trained range; the rest is read-only."""
+        from rcl_interfaces.msg import SetParametersResult
+
+        c = self.controller
+        for prm in params:
+            if prm.name != "command":
+                return SetParametersResult(successful=False, reason=f"{prm.name} cannot change at run time")
+            lo, hi = self.artifact.interface.command_range
+            value = prm.value
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                return SetParametersResult(successful=False, reason="command must be a number")
+            if c.state == State.RUNNING:
+                return SetParametersResult(successful=False, reason="the command cannot change while RUNNING")
+            if not (lo - 1e-3 <= value <= hi + 1e-3):
+                return SetParametersResult(
+                    successful=False, reason=f"command {value} is outside the policy's trained range [{lo}, {hi}]"
+                )
+            c.cfg.command = float(min(max(value, lo), hi))
+            self.get_logger().info(f"command set to {c.cfg.command} ({self.artifact.interface.command_name})")
+        return SetParametersResult(successful=True)
+
     def _reset_state(self) -> None:
         verified = self.controller.gains_verified
         self.controller = Controller(self.artifact, self.controller.cfg)
@@ -328,8 +404,9 @@ class PolicyNode(Node):
         self._expect_clock_restart = self._last_tick_stamp is not None
         self._run_start_driver_ns = None
         self._pending = {"js": {}, "imu": {}}
-        self._last_state = None
+        self._last_state = State.PASSIVE
         self._last_tick = None
+        self.pub_state.publish(String(data=State.PASSIVE.value))  # at once: a campaign waits for it
         response.success, response.message = True, "reset to PASSIVE"
         self.get_logger().info("reset to PASSIVE")
         return response

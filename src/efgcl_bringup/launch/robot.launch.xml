@@ -1,0 +1,28 @@
+<!-- The real robot: policy node + MCAP recorder against a driver that honours docs/driver_contract.md.
+     Bring the driver up first and run `ros2 run efgcl_policy_node driver_conformance -driver-node NAME`.
+     ros2 launch efgcl_bringup robot.launch.xml driver_node:=kleiyn_driver task:=jump command:=0.2 -->
+<launch>
+  <arg name="task" default="jump"/>
+  <arg name="policy" default="$(find-pkg-share efgcl_bringup)/policies/$(var task)_student.pt"/>
+  <arg name="command" default="-1.0" description="below 0: the middle of the student's trained range"/>
+  <arg name="driver_node" default="kleiyn_driver" description="the driver node whose kp/kd are verified"/>
+  <arg name="namespace" default=""/>
+  <arg name="record" default="true"/>
+  <arg name="bag" default="robot.mcap"/>
+  <arg name="max_tilt_running" default="1.2"/>
+
+  <group>
+    <push-ros-namespace namespace="$(var namespace)"/>
+    <node pkg="efgcl_policy_node" exec="policy_node" name="policy_node" output="screen">
+      <param from="$(find-pkg-share efgcl_bringup)/config/nodes/policy_node.yaml"/>
+      <param name="policy" value="$(var policy)"/>
+      <param name="command" value="$(var command)"/>
+      <param name="driver_node" value="$(var driver_node)"/>
+      <param name="max_tilt_running" value="$(var max_tilt_running)"/>
+      <param name="auto_start" value="false"/>
+    </node>
+    <node pkg="efgcl_policy_node" exec="mcap_recorder" name="mcap_recorder" output="screen" if="$(var record)">
+      <param name="output" value="$(var bag)"/>
+    </node>
+  </group>
+</launch>

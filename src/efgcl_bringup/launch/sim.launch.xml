@@ -1,0 +1,46 @@
+<!-- The simulated robot: MuJoCo bridge + policy node + MCAP recorder.
+     ros2 launch efgcl_bringup sim.launch.xml task:=backflip
+     On a pip-only machine `ros2 run efgcl_policy_node demo` starts exactly these nodes, read from this file. -->
+<launch>
+  <arg name="task" default="jump" description="jump | backflip | lateral_flip"/>
+  <arg name="policy" default="$(find-pkg-share efgcl_bringup)/policies/$(var task)_student.pt"/>
+  <arg name="command" default="-1.0" description="task command; below 0: the middle of the student's trained range"/>
+  <arg name="gap_file" default="$(find-pkg-share efgcl_bringup)/config/nodes/sim_bridge.yaml"
+       description="a bridge parameter file with reality-gap values (e.g. config/nodes/sim_bridge_gap.yaml)"/>
+  <arg name="lockstep" default="true" description="bridge and policy in lockstep (false: the wall clock)"/>
+  <arg name="namespace" default="" description="the robot's namespace (several robots in one domain)"/>
+  <arg name="record" default="true"/>
+  <arg name="bag" default="demo.mcap"/>
+  <arg name="auto_start" default="true"/>
+  <arg name="max_tilt_running" default="1.2" description="0.0 for flips, which turn the base over"/>
+  <arg name="sensor_timeout_periods" default="2.0"/>
+
+  <group>
+    <push-ros-namespace namespace="$(var namespace)"/>
+    <node pkg="efgcl_sim_bridge" exec="sim_bridge" name="sim_bridge" output="screen">
+      <param from="$(find-pkg-share efgcl_bringup)/config/nodes/sim_bridge.yaml"/>
+      <param from="$(var gap_file)"/>
+      <param name="lockstep" value="$(var lockstep)"/>
+      <remap from="/clock" to="clock"/>
+      <remap from="/diagnostics" to="diagnostics"/>
+    </node>
+    <node pkg="efgcl_policy_node" exec="policy_node" name="policy_node" output="screen">
+      <param from="$(find-pkg-share efgcl_bringup)/config/nodes/policy_node.yaml"/>
+      <param name="policy" value="$(var policy)"/>
+      <param name="command" value="$(var command)"/>
+      <param name="auto_start" value="$(var auto_start)"/>
+      <param name="max_tilt_running" value="$(var max_tilt_running)"/>
+      <param name="sensor_timeout_periods" value="$(var sensor_timeout_periods)"/>
+      <param name="tick_on_sensors" value="$(var lockstep)"/>
+      <param name="sensor_reliable" value="$(var lockstep)"/>
+      <param name="sensor_watchdog_timeout" value="5.0"/>
+      <remap from="/clock" to="clock"/>
+      <remap from="/diagnostics" to="diagnostics"/>
+    </node>
+    <node pkg="efgcl_policy_node" exec="mcap_recorder" name="mcap_recorder" output="screen" if="$(var record)">
+      <param name="output" value="$(var bag)"/>
+      <remap from="/clock" to="clock"/>
+      <remap from="/diagnostics" to="diagnostics"/>
+    </node>
+  </group>
+</launch>

@@ -1,0 +1,68 @@
+"""One description of the graph: the launch files resolve in the install space, and the pip-only demo
+starts exactly what sim.launch.xml describes."""
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+import yaml
+from ament_index_python.packages import get_package_prefix, get_package_share_directory
+
+from efgcl_policy_node.launch_xml import LaunchFileError, read_launch
+from ros_harness import executable, next_domain
+
+SHARE = Path(get_package_share_directory("efgcl_bringup"))
+LAUNCH_FILES = sorted((SHARE / "launch").glob("*.launch.xml"))
+
+
+def test_both_launch_files_are_installed():
+    assert [p.name for p in LAUNCH_FILES] == ["robot.launch.xml", "sim.launch.xml"]
+
+
+@pytest.mark.parametrize("path", LAUNCH_FILES, ids=lambda p: p.name)
+@pytest.mark.parametrize("arguments", [{}, {"namespace": "robot1", "record": "false", "task": "backflip"}])
+def test_every_node_executable_parameter_file_and_remap_resolves(path, arguments):
+    nodes = read_launch(str(path), arguments)
+    assert nodes, path
+    for spec in nodes:
+        exe = Path(get_package_prefix(spec.package)) / "lib" / spec.package / spec.executable
+        assert exe.is_file() and os.access(exe, os.X_OK), exe
+        for f in spec.param_files:
+            data = yaml.safe_load(Path(f).read_text())
+            assert any(key in (spec.name, f"/**/{spec.name}") for key in data), (f, list(data))
+        for name, value in spec.params:
+            if name == "policy":
+                assert Path(value).is_file(), value  # the student comes from the install space
+        for src, dst in spec.remaps:
+            assert src.startswith("/") and dst and not dst.startswith("/"), (src, dst)
+        if arguments.get("namespace"):
+            assert spec.namespace == "/robot1"
+    names = [n.name for n in nodes]
+    assert ("mcap_recorder" in names) == (arguments.get("record", "true") == "true")
+
+
+def test_the_reader_refuses_what_it_does_not_understand(tmp_path):
+    bad = tmp_path / "x.launch.xml"
+    bad.write_text('<launch><include file="other.launch.xml"/></launch>')
+    with pytest.raises(LaunchFileError, match="include"):
+        read_launch(str(bad))
+    with pytest.raises(LaunchFileError, match="unknown launch arguments"):
+        read_launch(str(LAUNCH_FILES[1]), {"tsak": "jump"})
+
+
+@pytest.mark.ros
+def test_the_installed_demo_runs_outside_the_repository_and_starts_the_launch_files_graph(tmp_path):
+    env = dict(os.environ, EFGCL_ROOT=str(tmp_path))
+    proc = subprocess.run(
+        [executable("efgcl_policy_node", "demo"), "--task", "jump", "--domain", str(next_domain())],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert (tmp_path / "bags" / "demo_jump.mcap").stat().st_size > 10000
+    graph = json.loads((tmp_path / "out" / "demo_logs" / "demo_jump" / "graph.json").read_text())
+    assert Path(graph["launch_file"]) == SHARE / "launch" / "sim.launch.xml"
+    expected = [(s.package, s.executable, s.name, s.ros_args())
+                for s in read_launch(graph["launch_file"], graph["arguments"])]
+    started = [(n["package"], n["executable"], n["name"], n["args"]) for n in graph["nodes"]]
+    assert started == expected and len(started) == 3
