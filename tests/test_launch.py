@@ -57,12 +57,18 @@ def test_the_installed_demo_runs_outside_the_repository_and_starts_the_launch_fi
     env = dict(os.environ, EFGCL_ROOT=str(tmp_path))
     proc = subprocess.run(
         [executable("efgcl_policy_node", "demo"), "--task", "jump", "--domain", str(next_domain())],
-        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     assert (tmp_path / "bags" / "demo_jump.mcap").stat().st_size > 10000
     graph = json.loads((tmp_path / "out" / "demo_logs" / "demo_jump" / "graph.json").read_text())
     assert Path(graph["launch_file"]) == SHARE / "launch" / "sim.launch.xml"
-    expected = [(s.package, s.executable, s.name, s.ros_args())
-                for s in read_launch(graph["launch_file"], graph["arguments"])]
+    expected = [
+        (s.package, s.executable, s.name, s.ros_args()) for s in read_launch(graph["launch_file"], graph["arguments"])
+    ]
     started = [(n["package"], n["executable"], n["name"], n["args"]) for n in graph["nodes"]]
     assert started == expected and len(started) == 3
