@@ -55,7 +55,8 @@ def test_fault_sensor_synchronous_node_faults_on_a_clock_jump(procs, tmp_path, u
     tn = RosTestNode(domain, "sim_bridge")
     try:
         driver = StampedDriver(tn)
-        node = start_policy(domain, tmp_path, untrained_artifact, tick_on_sensors=True)
+        # a 1 s watchdog: the test side (the driver) may itself stall for tens of ms on a loaded machine
+        node = start_policy(domain, tmp_path, untrained_artifact, tick_on_sensors=True, sensor_watchdog_timeout=1.0)
         procs.append(node)
         _until_state(tn, driver, "READY")
         if jump > 0:  # one pair from the far future, then the normal clock again

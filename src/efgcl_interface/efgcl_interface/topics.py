@@ -30,7 +30,11 @@ STAMPED_SENSORS = (JOINT_STATES, IMU, GROUND_TRUTH, COM)
 # QoS as data: reliability, durability, depth
 SENSOR_QOS: Dict = {"reliability": "best_effort", "durability": "volatile", "depth": 5}
 COMMAND_QOS: Dict = {"reliability": "reliable", "durability": "volatile", "depth": 1}
-STATE_QOS: Dict = {"reliability": "reliable", "durability": "transient_local", "depth": 1}
+STATE_QOS: Dict = {
+    "reliability": "reliable",
+    "durability": "transient_local",
+    "depth": 10,
+}  # a late reader gets the recent transitions
 DEFAULT_QOS: Dict = {"reliability": "reliable", "durability": "volatile", "depth": 10}
 
 

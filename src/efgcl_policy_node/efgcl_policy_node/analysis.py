@@ -230,6 +230,9 @@ def motion_metrics(run: Run, test: SuccessTest, target: float, episode_length: f
         x = float(test.rotation_sign * np.sum(0.5 * (w[1:] + w[:-1]) * np.diff(t)))
         out.update({"axis": test.rotation_axis, "rotation_rad": x, "rotation_error_rad": x - target})
     out["success"] = bool(test.judge(target, x, m.h_end, m.tilt_end, flight))
+    if gaps:  # lost ground-truth samples make the flight time and the rotation unreliable: no verdict of success
+        out["success"] = False
+        out["judgement_error"] = f"{gaps} gaps in the recorded ground truth during the motion (samples lost)"
     return out
 
 
@@ -243,6 +246,7 @@ def describe_metrics(m: Dict) -> str:
         f"{what}, landing height error {m['landing_height_error_m']:+.3f} m, "
         f"{'landed upright' if m['landed_upright'] else 'did NOT land upright'} (tilt {m['tilt_at_end_rad']:.2f} rad), "
         f"{m['ballistic_time_s']:.2f} s ballistic: {'SUCCESS' if m['success'] else 'FAILURE'}"
+        + (f" ({m['judgement_error']})" if "judgement_error" in m else "")
     )
 
 

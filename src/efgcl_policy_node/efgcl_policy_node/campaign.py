@@ -33,6 +33,8 @@ from typing import Dict, List
 
 import numpy as np
 
+from efgcl_interface import topics
+
 from .demo import GraphWatcher, launch_arguments, ros2_run, ros_env, share_dir, start_graph, stop, student_path
 
 
@@ -125,8 +127,9 @@ class Campaign:
             if not r.successful:
                 raise RuntimeError(f"the bridge refused the gap: {r.reason}")
 
-    def subscribers(self, topic: str) -> int:
-        return self.watcher.node.count_subscribers(topic)
+    def subscribed(self, node_name: str, topic: str) -> bool:
+        """Whether the node of that name reads the topic (as this node's discovery sees it)."""
+        return any(i.node_name == node_name for i in self.watcher.node.get_subscriptions_info_by_topic(topic))
 
 
 def run(args) -> int:
@@ -161,18 +164,28 @@ def run(args) -> int:
             gap = dict(gap, seed=args.seed * 1000 + i)  # the sensor noise of each trial differs, reproducibly
             camp.set_gap(gap)
             bag = out / "bags" / f"trial_{i:03d}.mcap"
-            before = camp.subscribers("/sim/com")
+            # the recorder must hold every topic the judgement reads before the trial starts
+            watched = [
+                "/" + t
+                for t in (
+                    topics.JOINT_STATES,
+                    topics.IMU,
+                    topics.JOINT_COMMANDS,
+                    topics.POLICY_STATE,
+                    topics.GROUND_TRUTH,
+                    topics.COM,
+                )
+            ] + [topics.DIAGNOSTICS]
+            recorder = f"mcap_recorder_trial_{i:03d}"
             rec = ros2_run(
                 "efgcl_policy_node",
                 "mcap_recorder",
-                ["--ros-args", "-p", f"output:={bag}"],
+                ["--ros-args", "-r", f"__node:={recorder}", "-p", f"output:={bag}"],
                 env,
                 open(logs / f"recorder_{i:03d}.log", "w"),
             )
-            if not camp.watcher.spin_until(
-                lambda: camp.subscribers("/sim/com") > before and camp.subscribers("/diagnostics") > 0, 30.0
-            ):
-                raise RuntimeError("the trial's recorder did not subscribe")
+            if not camp.watcher.spin_until(lambda: all(camp.subscribed(recorder, t) for t in watched), 30.0):
+                raise RuntimeError("the trial's recorder did not subscribe to every topic")
             # the policy first: it then takes the bridge's restarted clock as a fresh start. Its states
             # count from its PASSIVE on: nothing of the previous trial's aftermath may end this one
             camp.call(camp.policy_reset, Trigger.Request())

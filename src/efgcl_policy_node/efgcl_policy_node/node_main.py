@@ -7,6 +7,7 @@ exits with code 2 and one clear line; SIGINT/SIGTERM end the spin quietly
 
 from __future__ import annotations
 
+import signal
 import sys
 from typing import Callable, Optional, Sequence, Tuple, Type
 
@@ -22,12 +23,27 @@ def run_node(
     build_errors: Tuple[Type[BaseException], ...] = (ValueError,),
     until: Optional[Callable] = None,
     on_exit: Optional[Callable] = None,
+    clean_signals: bool = False,
 ) -> int:
+    """``clean_signals``: SIGINT/SIGTERM only set a flag that the spin loop checks between callbacks, so a
+    signal never interrupts a callback half way (the recorder: a record half written would corrupt the file)."""
     args = list(sys.argv if argv is None else argv)
     if "--help" in args or "-h" in args:
         print(usage)
         return 0
-    rclpy.init(args=args)
+    stop = []
+    if clean_signals:
+        from rclpy.signals import SignalHandlerOptions
+
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: stop.append(True))
+        until_signal = until
+
+        def until(node):  # noqa: F811  (wraps the caller's condition)
+            return bool(stop) or (until_signal is not None and until_signal(node))
+    else:
+        rclpy.init(args=args)
     try:
         node = factory()
     except build_errors as exc:
@@ -40,8 +56,10 @@ def run_node(
         if until is None:
             rclpy.spin(node)
         else:
+            executor = rclpy.executors.SingleThreadedExecutor()
+            executor.add_node(node)
             while rclpy.ok() and not until(node):
-                rclpy.spin_once(node, timeout_sec=0.01)
+                executor.spin_once(timeout_sec=0.01)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     except SystemExit as exc:  # a node that ends itself (e.g. the recorder on a full disk) with its code

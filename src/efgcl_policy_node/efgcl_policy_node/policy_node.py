@@ -506,7 +506,10 @@ def main(argv=None) -> int:
         torch.set_num_interop_threads(1)
     except RuntimeError:  # already set in this process
         pass
-    return run_node("policy_node", usage, PolicyNode, argv, build_errors=(ArtifactError, ValueError))
+    # clean_signals: SIGINT ends the spin between callbacks (one in 19 stops used to end inside take_message)
+    return run_node(
+        "policy_node", usage, PolicyNode, argv, build_errors=(ArtifactError, ValueError), clean_signals=True
+    )
 
 
 if __name__ == "__main__":

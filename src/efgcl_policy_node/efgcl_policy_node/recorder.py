@@ -87,7 +87,7 @@ class McapRecorder(Node):
             latched = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
             qos = QoSProfile(
                 history=HistoryPolicy.KEEP_LAST,
-                depth=1000,
+                depth=10000,  # a recorder that falls seconds behind under load still keeps every message
                 reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                 durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
             )
@@ -174,6 +174,7 @@ def main(argv=None) -> int:
         argv,
         build_errors=(OSError, ValueError),
         on_exit=lambda node: node.finish(),
+        clean_signals=True,  # a signal must not land inside a half-written record
     )
 
 

@@ -48,6 +48,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import Trigger
 
 from efgcl_interface import topics
+from efgcl_interface.params import declare
 from efgcl_interface.timebase import fill_stamp, ns_to_seconds, period_ns, stamp_ns
 from kleiyn_description import robot
 
@@ -73,7 +74,25 @@ GAP_PARAMETERS = {
     "initial_joint_offset": "initial_joint_offset",
 }
 assert sorted(GAP_PARAMETERS.values()) == sorted(f.name for f in fields(RealityGap))
-LOCKSTEP_DEPTH = 100  # reliable publisher history in lockstep: a slow subscriber loses nothing
+GAP_DESCRIPTIONS = {
+    "mass_scale": "scale of every link's mass and inertia",
+    "friction_scale": "scale of the sliding friction",
+    "motor_strength": "scale of the torque limits",
+    "command_latency": "s from a command's arrival to the motors",
+    "joint_pos_noise": "rad std of joint position noise",
+    "joint_vel_noise": "rad/s std of joint velocity noise",
+    "gyro_noise": "rad/s std of gyro noise",
+    "gyro_bias": "rad/s gyro bias (x, y, z)",
+    "accel_noise": "m/s^2 std of accelerometer noise",
+    "link_mass_spread": "each link's mass x uniform(1 -+ s)",
+    "payload_mass": "kg fixed to the front trunk",
+    "payload_offset": "m, the payload's position in the base frame",
+    "imu_tilt": "rad (roll, pitch) IMU mounting error",
+    "joint_friction_scale": "scale of the joints' Coulomb friction",
+    "initial_joint_offset": "rad: each reset starts the joints uniform(-+) off the keyframe",
+}
+assert sorted(GAP_DESCRIPTIONS) == sorted(GAP_PARAMETERS)
+LOCKSTEP_DEPTH = 10000  # reliable publisher history in lockstep: a subscriber 4 s (wall) behind still loses nothing
 
 
 def fill_joint_state(js: JointState, sim: Simulator, order, stamp) -> JointState:
@@ -101,25 +120,46 @@ def imu_message(sim: Simulator, stamp, frame: str, imu: Imu = None) -> Imu:
 class SimBridge(Node):
     def __init__(self):
         super().__init__("sim_bridge")
-        p = self.declare_parameter
-        self.physics_rate = p("physics_rate", 1000.0).value
-        self.publish_rate = p("publish_rate", 500.0).value
-        self.real_time_factor = p("real_time_factor", 1.0).value  # <= 0: as fast as possible
-        self.lockstep = bool(p("lockstep", False).value)
-        self.control_rate = p("control_rate", 1.0 / robot.CONTROL_DT).value
-        self.lockstep_deadline = float(p("lockstep_deadline", 1.0).value)
-        timeout = p("command_timeout", 0.1).value
-        self.joint_names = list(p("joint_names", list(robot.JOINT_NAMES)).value)
-        kp = list(p("kp", robot.KP.tolist()).value)
-        kd = list(p("kd", robot.KD.tolist()).value)
-        self.damping_kd = p("damping_kd", 1.0).value
+
+        def p(name, default, description, **kw):
+            return declare(self, name, default, description, **kw)
+
+        self.physics_rate = p("physics_rate", 1000.0, "Hz of physics and of the motor drivers' PD loop")
+        self.publish_rate = p("publish_rate", 500.0, "Hz of joint_states/imu (paced) and of the ground truth")
+        self.real_time_factor = p(
+            "real_time_factor", 1.0, "paced mode: simulated s per wall s (<= 0: as fast as it goes)"
+        )
+        self.lockstep = bool(p("lockstep", False, "step one control period per policy command (see the node doc)"))
+        self.control_rate = p("control_rate", 1.0 / robot.CONTROL_DT, "Hz of the policy's ticks (lockstep)")
+        self.lockstep_deadline = float(
+            p(
+                "lockstep_deadline",
+                1.0,
+                "lockstep: wall s to wait for a tick's command before a counted miss",
+                value_range=(0.01, 60.0),
+            )
+        )
+        timeout = p(
+            "command_timeout", 0.1, "s of driver time without a valid command before damping", value_range=(0.001, 10.0)
+        )
+        self.joint_names = list(p("joint_names", list(robot.JOINT_NAMES), "the joints' order of kp, kd and the topics"))
+        kp = list(p("kp", robot.KP.tolist(), "PD stiffness per joint (Nm/rad), in joint_names order"))
+        kd = list(p("kd", robot.KD.tolist(), "PD damping per joint (Nm s/rad), in joint_names order"))
+        self.damping_kd = p("damping_kd", 1.0, "Nm s/rad of the damping mode")
         defaults = RealityGap()
         for name, attr in GAP_PARAMETERS.items():
             value = getattr(defaults, attr)
-            p(name, list(map(float, value)) if isinstance(value, tuple) else float(value))
-        self.publish_clock = p("publish_clock", True).value
-        self.frame_imu = p("imu_frame", "imu_link").value
-        self.seed = int(p("seed", 0).value)
+            p(
+                name,
+                list(map(float, value)) if isinstance(value, tuple) else float(value),
+                f"reality gap: {GAP_DESCRIPTIONS[name]} (changes apply at the next sim/reset)",
+                read_only=False,
+            )
+        self.publish_clock = p("publish_clock", True, "publish simulated time on /clock")
+        self.frame_imu = p("imu_frame", "imu_link", "frame_id of imu/data")
+        self.seed = int(
+            p("seed", 0, "seed of the sensor noise and the drawn gap terms (at the next sim/reset)", read_only=False)
+        )
         n = robot.NUM_JOINTS
         if sorted(self.joint_names) != sorted(robot.JOINT_NAMES) or len(kp) != n or len(kd) != n:
             raise ValueError(f"joint_names must be the robot's {n} joints and kp/kd {n} values each")
