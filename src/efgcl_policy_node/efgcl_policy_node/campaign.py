@@ -186,13 +186,23 @@ def run(args) -> int:
             )
             if not camp.watcher.spin_until(lambda: all(camp.subscribed(recorder, t) for t in watched), 30.0):
                 raise RuntimeError("the trial's recorder did not subscribe to every topic")
-            # the policy first: it then takes the bridge's restarted clock as a fresh start. Its states
-            # count from its PASSIVE on: nothing of the previous trial's aftermath may end this one
-            camp.call(camp.policy_reset, Trigger.Request())
-            if not camp.watcher.spin_until(lambda: camp.watcher.states and camp.watcher.states[-1] == "PASSIVE", 30.0):
-                raise RuntimeError("the policy node did not report PASSIVE after /policy/reset")
-            camp.watcher.states.clear()
-            camp.call(camp.sim_reset, Trigger.Request())
+            restarts = 0
+            while True:
+                # the policy first: it then takes the bridge's restarted clock as a fresh start. Its states
+                # count from its PASSIVE on: nothing of the previous trial's aftermath may end this one
+                camp.call(camp.policy_reset, Trigger.Request())
+                if not camp.watcher.spin_until(
+                    lambda: camp.watcher.states and camp.watcher.states[-1] == "PASSIVE", 30.0
+                ):
+                    raise RuntimeError("the policy node did not report PASSIVE after /policy/reset")
+                camp.watcher.states.clear()
+                camp.call(camp.sim_reset, Trigger.Request())
+                # seen about once in 60 trials: the restarted first tick never starts the policy (cause not
+                # found; no message is lost in the recordings). The trial is started again, and counted.
+                if camp.watcher.spin_until(lambda: bool(camp.watcher.states), 10.0) or restarts >= 2:
+                    break
+                restarts += 1
+                print(f"[campaign] trial {i + 1}: no policy state 10 s after the reset; resetting again", flush=True)
             camp.watcher.spin_until(
                 lambda: "RUNNING" in camp.watcher.states
                 and camp.watcher.states[-1] in ("HOLD", "FAULT")
@@ -204,7 +214,7 @@ def run(args) -> int:
             camp.watcher.wait_sim_time(0.5, 30.0)  # half a second of the aftermath
             rec.send_signal(signal.SIGINT)
             rec.wait(30)
-            record = {"trial": i, "gap": gap, "states": list(dict.fromkeys(states))}
+            record = {"trial": i, "gap": gap, "states": list(dict.fromkeys(states)), "restarts": restarts}
             try:
                 if not states or states[-1] != "HOLD":
                     raise RecordingError(f"the motion did not complete (states {record['states']})")

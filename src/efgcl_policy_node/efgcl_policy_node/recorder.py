@@ -87,7 +87,7 @@ class McapRecorder(Node):
             latched = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
             qos = QoSProfile(
                 history=HistoryPolicy.KEEP_LAST,
-                depth=10000,  # a recorder that falls seconds behind under load still keeps every message
+                depth=4000,  # a deep queue: bursts are not dropped (Fast DDS caps a reader at 5000 samples)
                 reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                 durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
             )

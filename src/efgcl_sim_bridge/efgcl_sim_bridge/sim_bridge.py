@@ -92,7 +92,7 @@ GAP_DESCRIPTIONS = {
     "initial_joint_offset": "rad: each reset starts the joints uniform(-+) off the keyframe",
 }
 assert sorted(GAP_DESCRIPTIONS) == sorted(GAP_PARAMETERS)
-LOCKSTEP_DEPTH = 10000  # reliable publisher history in lockstep: a subscriber 4 s (wall) behind still loses nothing
+LOCKSTEP_DEPTH = 4000  # reliable publisher history in lockstep: 1.4 s of ground truth for a lagging recorder (Fast DDS caps a writer at 5000 samples)
 
 
 def fill_joint_state(js: JointState, sim: Simulator, order, stamp) -> JointState:
