@@ -10,7 +10,7 @@ bridge's gap parameters, resets the policy node (/policy/reset) and then the
 bridge (/sim/reset), which rebuilds the model with the new gap. Each trial is
 recorded (contract topics plus /sim/ground_truth and /sim/com, so anyone can
 re-judge it) and judged from the recording as the demo judges it; `--record`
-keeps the recordings. FILE is YAML keyed by bridge parameter names:
+keeps every recording (a failed trial's is always kept). FILE is YAML keyed by bridge parameter names:
 
     sim_bridge: {mass_scale: [0.9, 1.1], command_latency: [0.0, 0.02], gyro_bias: [[-0.02, 0.02], [-0.02, 0.02], 0.0]}
 
@@ -224,7 +224,7 @@ def run(args) -> int:
             except RecordingError as exc:
                 record.update(metrics={"error": str(exc)}, success=False)
                 line = f"FAILURE: {exc}"
-            if args.record:
+            if args.record or not record["success"]:  # a failed trial's recording is always kept, to re-judge
                 record["bag"] = str(bag)
             else:
                 bag.unlink(missing_ok=True)
@@ -345,6 +345,8 @@ def report(summary: Dict, out: Path) -> None:
 
 
 def main(argv=None) -> int:
+    # SIGTERM (a timeout, a kill) ends like SIGINT: the graph's processes are stopped, none is orphaned on the domain
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     parser = argparse.ArgumentParser(prog="campaign", description=__doc__.splitlines()[0])
     parser.add_argument("--task", required=True, choices=("jump", "backflip", "lateral_flip"))
     parser.add_argument("--trials", type=int, default=50)

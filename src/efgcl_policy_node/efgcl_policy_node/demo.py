@@ -192,6 +192,8 @@ def stop(procs: Dict[str, subprocess.Popen], order=("policy_node", "sim_bridge",
 
 
 def main(argv=None) -> int:
+    # SIGTERM (a timeout, a kill) ends like SIGINT: the graph's processes are stopped, none is orphaned on the domain
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     parser = argparse.ArgumentParser(prog="demo", description=__doc__.splitlines()[0])
     parser.add_argument("--task", default="jump", choices=TASKS)
     parser.add_argument("--command", type=float, default=None, help="target height (m) / angle (rad)")

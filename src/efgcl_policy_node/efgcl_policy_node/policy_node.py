@@ -201,6 +201,8 @@ class PolicyNode(Node):
                 self._reset_state()
                 self._last_tick_stamp = self._next_tick_index = None
                 self._expect_clock_restart = False
+                # half pairs of the old clock still waiting would pair up later as a clock jump
+                self._pending = {"js": {}, "imu": {}}
                 self._tick_on(js, imu, stamp)
                 return
             if self._expect_clock_restart and stamp // self.period_ns >= self._next_tick_index:

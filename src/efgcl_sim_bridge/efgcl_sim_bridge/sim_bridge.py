@@ -20,7 +20,8 @@ Two ways to run the clock:
   counted, logged miss (the last command is held). The policy's inputs
   (joint_states, imu/data) and /clock are published once a tick, at the tick,
   and reliably (a reliable publisher also serves best-effort subscribers), so no
-  tick is lost on the way; sim/ground_truth and sim/com keep publish_rate. The first tick is published once a node that
+  tick is lost on the way; sim/ground_truth and sim/com come at
+  ground_truth_rate (100 Hz), sent while the policy computes. The first tick is published once a node that
   publishes joint_commands subscribes to the sensors; after start and after each
   reset the bridge waits for the first command without a deadline. Same
   student, gap and seed: the same run, whatever the machine's load.
@@ -131,6 +132,9 @@ class SimBridge(Node):
         )
         self.lockstep = bool(p("lockstep", False, "step one control period per policy command (see the node doc)"))
         self.control_rate = p("control_rate", 1.0 / robot.CONTROL_DT, "Hz of the policy's ticks (lockstep)")
+        self.ground_truth_rate = p(
+            "ground_truth_rate", 100.0, "lockstep: Hz of sim/ground_truth and sim/com (paced: publish_rate)"
+        )
         self.lockstep_deadline = float(
             p(
                 "lockstep_deadline",
@@ -173,6 +177,15 @@ class SimBridge(Node):
             )
         self.steps_per_publish = self.publish_ns // self.physics_ns
         self.publishes_per_tick = self.tick_ns // self.publish_ns
+        # lockstep: the ground truth at its own rate (100 Hz: apex within 0.1 mm and a flip's rotation within
+        # 0.01 rad of 500 Hz on the shipped recordings, at a fifth of the messages a recorder must keep up with)
+        truth_ns = period_ns(self.ground_truth_rate)
+        if truth_ns % self.publish_ns or self.tick_ns % truth_ns:
+            raise ValueError(
+                f"ground_truth_rate {self.ground_truth_rate} Hz must divide publish_rate and be a "
+                f"multiple of control_rate"
+            )
+        self.publishes_per_truth = truth_ns // self.publish_ns
         order = [self.joint_names.index(x) for x in robot.JOINT_NAMES]  # parameters in joint_names order
         self.kp, self.kd = np.asarray(kp)[order], np.asarray(kd)[order]
         self.gate = CommandGate(timeout)
@@ -303,13 +316,16 @@ class SimBridge(Node):
         self.await_first_command = False
         # the ground truth is sampled every publish period but sent after the tick's sensors, so this
         # process publishes it while the policy computes the next command
+        sampled = 0
         for k in range(self.publishes_per_tick):
             self.sim.step(self.steps_per_publish)
             self.check_command_timeout()
-            self.sample_truth(self.gt_buf[k], self.com_buf[k])
+            if (k + 1) % self.publishes_per_truth == 0:
+                self.sample_truth(self.gt_buf[sampled], self.com_buf[sampled])
+                sampled += 1
         self.sample_sensors()
         self.publish_sensors()
-        for gt, com in zip(self.gt_buf, self.com_buf):
+        for gt, com in zip(self.gt_buf[:sampled], self.com_buf[:sampled]):
             self.pub_gt.publish(gt)
             self.pub_com.publish(com)
 
