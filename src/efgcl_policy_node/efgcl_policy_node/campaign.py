@@ -37,6 +37,8 @@ from efgcl_interface import topics
 
 from .demo import GraphWatcher, launch_arguments, ros2_run, ros_env, share_dir, start_graph, stop, student_path
 
+RECORDING_RETRIES = 2  # a trial whose recording is incomplete runs again, at most this many times
+
 
 def wilson_interval(successes: int, n: int, z: float = 1.96):
     """95 % Wilson score interval of a success rate."""
@@ -163,71 +165,85 @@ def run(args) -> int:
         for i, gap in enumerate(gaps):
             gap = dict(gap, seed=args.seed * 1000 + i)  # the sensor noise of each trial differs, reproducibly
             camp.set_gap(gap)
-            bag = out / "bags" / f"trial_{i:03d}.mcap"
-            # the recorder must hold every topic the judgement reads before the trial starts
-            watched = [
-                "/" + t
-                for t in (
-                    topics.JOINT_STATES,
-                    topics.IMU,
-                    topics.JOINT_COMMANDS,
-                    topics.POLICY_STATE,
-                    topics.GROUND_TRUTH,
-                    topics.COM,
+            for attempt in range(1 + RECORDING_RETRIES):
+                bag = out / "bags" / f"trial_{i:03d}.mcap"
+                # the recorder must hold every topic the judgement reads before the trial starts
+                watched = [
+                    "/" + t
+                    for t in (
+                        topics.JOINT_STATES,
+                        topics.IMU,
+                        topics.JOINT_COMMANDS,
+                        topics.POLICY_STATE,
+                        topics.GROUND_TRUTH,
+                        topics.COM,
+                    )
+                ] + [topics.DIAGNOSTICS]
+                recorder = f"mcap_recorder_trial_{i:03d}_{attempt}"
+                rec = ros2_run(
+                    "efgcl_policy_node",
+                    "mcap_recorder",
+                    ["--ros-args", "-r", f"__node:={recorder}", "-p", f"output:={bag}"],
+                    env,
+                    open(logs / f"recorder_{i:03d}.log", "w"),
                 )
-            ] + [topics.DIAGNOSTICS]
-            recorder = f"mcap_recorder_trial_{i:03d}"
-            rec = ros2_run(
-                "efgcl_policy_node",
-                "mcap_recorder",
-                ["--ros-args", "-r", f"__node:={recorder}", "-p", f"output:={bag}"],
-                env,
-                open(logs / f"recorder_{i:03d}.log", "w"),
-            )
-            if not camp.watcher.spin_until(lambda: all(camp.subscribed(recorder, t) for t in watched), 30.0):
-                raise RuntimeError("the trial's recorder did not subscribe to every topic")
-            restarts = 0
-            while True:
-                # the policy first: it then takes the bridge's restarted clock as a fresh start. Its states
-                # count from its PASSIVE on: nothing of the previous trial's aftermath may end this one
-                camp.call(camp.policy_reset, Trigger.Request())
-                if not camp.watcher.spin_until(
-                    lambda: camp.watcher.states and camp.watcher.states[-1] == "PASSIVE", 30.0
-                ):
-                    raise RuntimeError("the policy node did not report PASSIVE after /policy/reset")
-                camp.watcher.states.clear()
-                camp.call(camp.sim_reset, Trigger.Request())
-                # seen about once in 60 trials: the restarted first tick never starts the policy (cause not
-                # found; no message is lost in the recordings). The trial is started again, and counted.
-                if camp.watcher.spin_until(lambda: bool(camp.watcher.states), 10.0) or restarts >= 2:
+                if not camp.watcher.spin_until(lambda: all(camp.subscribed(recorder, t) for t in watched), 30.0):
+                    raise RuntimeError("the trial's recorder did not subscribe to every topic")
+                restarts = 0
+                while True:
+                    # the policy first: it then takes the bridge's restarted clock as a fresh start. Its states
+                    # count from its PASSIVE on: nothing of the previous trial's aftermath may end this one
+                    camp.call(camp.policy_reset, Trigger.Request())
+                    if not camp.watcher.spin_until(
+                        lambda: camp.watcher.states and camp.watcher.states[-1] == "PASSIVE", 30.0
+                    ):
+                        raise RuntimeError("the policy node did not report PASSIVE after /policy/reset")
+                    camp.watcher.states.clear()
+                    camp.call(camp.sim_reset, Trigger.Request())
+                    # seen about once in 60 trials: the restarted first tick never starts the policy (cause not
+                    # found; no message is lost in the recordings). The trial is started again, and counted.
+                    if camp.watcher.spin_until(lambda: bool(camp.watcher.states), 10.0) or restarts >= 2:
+                        break
+                    restarts += 1
+                    print(
+                        f"[campaign] trial {i + 1}: no policy state 10 s after the reset; resetting again", flush=True
+                    )
+                camp.watcher.spin_until(
+                    lambda: "RUNNING" in camp.watcher.states
+                    and camp.watcher.states[-1] in ("HOLD", "FAULT")
+                    or (camp.watcher.states and camp.watcher.states[-1] == "FAULT"),
+                    args.trial_timeout,
+                    list(procs.values()),
+                )
+                states = list(camp.watcher.states)
+                camp.watcher.wait_sim_time(0.5, 30.0)  # half a second of the aftermath
+                rec.send_signal(signal.SIGINT)
+                rec.wait(30)
+                record = {"trial": i, "gap": gap, "states": list(dict.fromkeys(states)), "restarts": restarts}
+                try:
+                    if not states or states[-1] != "HOLD":
+                        raise RecordingError(f"the motion did not complete (states {record['states']})")
+                    m = motion_metrics(load_run(str(bag), after_restart=True), test, command, iface.episode_length_s)
+                    record.update(metrics=m, success=bool(m["success"]), recording_failed="judgement_error" in m)
+                    line = describe_metrics(m)
+                except RecordingError as exc:
+                    record.update(metrics={"error": str(exc)}, success=False)
+                    line = f"FAILURE: {exc}"
+                    # lost ground truth, or a file that cannot be read: a recording failure, not the robot's
+                    record["recording_failed"] = "motion did not complete" not in str(exc)
+                if args.record or not record["success"]:  # a failed trial's recording is always kept, to re-judge
+                    record["bag"] = str(bag)
+                else:
+                    bag.unlink(missing_ok=True)
+                if not record.get("recording_failed") or attempt == RECORDING_RETRIES:
                     break
-                restarts += 1
-                print(f"[campaign] trial {i + 1}: no policy state 10 s after the reset; resetting again", flush=True)
-            camp.watcher.spin_until(
-                lambda: "RUNNING" in camp.watcher.states
-                and camp.watcher.states[-1] in ("HOLD", "FAULT")
-                or (camp.watcher.states and camp.watcher.states[-1] == "FAULT"),
-                args.trial_timeout,
-                list(procs.values()),
-            )
-            states = list(camp.watcher.states)
-            camp.watcher.wait_sim_time(0.5, 30.0)  # half a second of the aftermath
-            rec.send_signal(signal.SIGINT)
-            rec.wait(30)
-            record = {"trial": i, "gap": gap, "states": list(dict.fromkeys(states)), "restarts": restarts}
-            try:
-                if not states or states[-1] != "HOLD":
-                    raise RecordingError(f"the motion did not complete (states {record['states']})")
-                m = motion_metrics(load_run(str(bag), after_restart=True), test, command, iface.episode_length_s)
-                record.update(metrics=m, success=bool(m["success"]))
-                line = describe_metrics(m)
-            except RecordingError as exc:
-                record.update(metrics={"error": str(exc)}, success=False)
-                line = f"FAILURE: {exc}"
-            if args.record or not record["success"]:  # a failed trial's recording is always kept, to re-judge
-                record["bag"] = str(bag)
-            else:
-                bag.unlink(missing_ok=True)
+                # the physics is deterministic: a trial whose recording lost the ground truth runs again
+                print(
+                    f"[campaign] trial {i + 1}: {record['metrics'].get('judgement_error') or record['metrics'].get('error')}; "
+                    "running it again",
+                    flush=True,
+                )
+            record["attempts"] = attempt + 1
             records.append(record)
             done = sum(r["success"] for r in records)
             print(
