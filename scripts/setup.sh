@@ -22,9 +22,9 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   echo "$want" > "$stamp"
 fi
 
-# colcon build only when a package source changed since the last build
+# colcon build only when a package source, or a file efgcl_bringup installs (config/, policies/), changed
 build_stamp="$ROOT/install/.build-stamp"
-if [ ! -f "$build_stamp" ] || [ -n "$(find src -newer "$build_stamp" -type f -not -name '*.pyc' -print -quit)" ]; then
+if [ ! -f "$build_stamp" ] || [ -n "$(find src config policies -newer "$build_stamp" -type f -not -name '*.pyc' -print -quit)" ]; then
   echo "[setup] colcon build"
   (
     export PATH="$VENV/bin:$PATH"

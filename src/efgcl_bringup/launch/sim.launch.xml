@@ -14,17 +14,19 @@
   <arg name="auto_start" default="true"/>
   <arg name="max_tilt_running" default="1.2" description="0.0 for flips, which turn the base over"/>
   <arg name="sensor_timeout_periods" default="2.0"/>
+  <arg name="sim_prefix" default="nice -n 5"
+       description="launch prefix of bridge and policy: in lockstep they run flat out, and the recorder must keep up"/>
 
   <group>
     <push-ros-namespace namespace="$(var namespace)"/>
-    <node pkg="efgcl_sim_bridge" exec="sim_bridge" name="sim_bridge" output="screen">
+    <node pkg="efgcl_sim_bridge" exec="sim_bridge" name="sim_bridge" output="screen" launch-prefix="$(var sim_prefix)">
       <param from="$(find-pkg-share efgcl_bringup)/config/nodes/sim_bridge.yaml"/>
       <param from="$(var gap_file)"/>
       <param name="lockstep" value="$(var lockstep)"/>
       <remap from="/clock" to="clock"/>
       <remap from="/diagnostics" to="diagnostics"/>
     </node>
-    <node pkg="efgcl_policy_node" exec="policy_node" name="policy_node" output="screen">
+    <node pkg="efgcl_policy_node" exec="policy_node" name="policy_node" output="screen" launch-prefix="$(var sim_prefix)">
       <param from="$(find-pkg-share efgcl_bringup)/config/nodes/policy_node.yaml"/>
       <param name="policy" value="$(var policy)"/>
       <param name="command" value="$(var command)"/>

@@ -36,6 +36,8 @@ STATE_QOS: Dict = {
     "depth": 10,
 }  # a late reader gets the recent transitions
 DEFAULT_QOS: Dict = {"reliability": "reliable", "durability": "volatile", "depth": 10}
+# diagnostics carry the policy start on the driver clock: deep enough for a recorder that lags behind
+DIAGNOSTICS_QOS: Dict = {"reliability": "reliable", "durability": "volatile", "depth": 100}
 
 
 def qos_profile(spec: Dict, depth: int = None):

@@ -35,11 +35,11 @@ def student_path(share: Path, task: str) -> Path:
     return share / "policies" / f"{task}_student.pt"
 
 
-def ros2_run(package: str, executable: str, args, env, log):
-    """Start <prefix>/lib/<package>/<executable>, as `ros2 run` resolves it."""
+def ros2_run(package: str, executable: str, args, env, log, prefix=()):
+    """Start <prefix>/lib/<package>/<executable>, as `ros2 run` resolves it (after a launch-prefix, if any)."""
     path = Path(get_package_prefix(package)) / "lib" / package / executable
     return subprocess.Popen(
-        [str(path)] + list(args), env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+        list(prefix) + [str(path)] + list(args), env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
     )
 
 
@@ -93,7 +93,9 @@ def start_graph(launch_file: Path, arguments: Dict[str, str], env, logs: Path) -
     procs, graph = {}, []
     for spec in read_launch(str(launch_file), arguments):
         args = spec.ros_args()
-        procs[spec.name] = ros2_run(spec.package, spec.executable, args, env, open(logs / f"{spec.name}.log", "w"))
+        procs[spec.name] = ros2_run(
+            spec.package, spec.executable, args, env, open(logs / f"{spec.name}.log", "w"), spec.prefix
+        )
         graph.append(
             {
                 "package": spec.package,
@@ -101,6 +103,7 @@ def start_graph(launch_file: Path, arguments: Dict[str, str], env, logs: Path) -
                 "name": spec.name,
                 "namespace": spec.namespace,
                 "args": args,
+                "prefix": spec.prefix,
             }
         )
     (logs / "graph.json").write_text(

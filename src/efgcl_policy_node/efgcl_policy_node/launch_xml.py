@@ -6,7 +6,7 @@ description of the graph, whichever way it is started. The subset read here is w
 launch files use, and anything else is refused with the element's name, never skipped in silence:
 
     <launch> <arg name default/> <group> <push-ros-namespace namespace/>
-    <node pkg exec name namespace output if unless> <param name value/> <param from/> <remap from to/>
+    <node pkg exec name namespace output launch-prefix if unless> <param name value/> <param from/> <remap from to/>
     substitutions $(var NAME) and $(find-pkg-share PKG); conditions "true" / "false" (after substitution)
 """
 
@@ -32,6 +32,7 @@ class NodeSpec:
     param_files: List[str] = field(default_factory=list)
     params: List[Tuple[str, str]] = field(default_factory=list)
     remaps: List[Tuple[str, str]] = field(default_factory=list)
+    prefix: List[str] = field(default_factory=list)  # launch-prefix, split like a shell would (no quoting)
 
     def ros_args(self, extra_params: Optional[Dict[str, str]] = None) -> List[str]:
         """The command-line arguments `ros2 launch` gives this node (parameters in file order, then values)."""
@@ -121,7 +122,9 @@ def read_launch(path: str, overrides: Optional[Dict[str, str]] = None) -> List[N
                 ns = namespace
                 if a.get("namespace"):
                     ns = f"{ns.rstrip('/')}/{a['namespace'].strip('/')}" if ns else f"/{a['namespace'].strip('/')}"
-                spec = NodeSpec(a["pkg"], a["exec"], a.get("name", a["exec"]), ns)
+                spec = NodeSpec(
+                    a["pkg"], a["exec"], a.get("name", a["exec"]), ns, prefix=a.get("launch-prefix", "").split()
+                )
                 for sub in child:
                     sw = f"{where}<{sub.tag}>"
                     if not _condition(sub, args, sw):

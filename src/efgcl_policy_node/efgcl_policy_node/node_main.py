@@ -15,6 +15,10 @@ import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 
 
+class _Stop(Exception):
+    """Raised by the guard condition a clean signal triggers: ends the spin."""
+
+
 def run_node(
     name: str,
     usage: str,
@@ -25,7 +29,7 @@ def run_node(
     on_exit: Optional[Callable] = None,
     clean_signals: bool = False,
 ) -> int:
-    """``clean_signals``: SIGINT/SIGTERM only set a flag that the spin loop checks between callbacks, so a
+    """``clean_signals``: SIGINT/SIGTERM only trigger a guard condition whose callback ends the spin, so a
     signal never interrupts a callback half way (the recorder: a record half written would corrupt the file)."""
     args = list(sys.argv if argv is None else argv)
     if "--help" in args or "-h" in args:
@@ -36,12 +40,6 @@ def run_node(
         from rclpy.signals import SignalHandlerOptions
 
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: stop.append(True))
-        until_signal = until
-
-        def until(node):  # noqa: F811  (wraps the caller's condition)
-            return bool(stop) or (until_signal is not None and until_signal(node))
     else:
         rclpy.init(args=args)
     try:
@@ -51,15 +49,23 @@ def run_node(
         rclpy.try_shutdown()
         return 2
     code = 0
+    if clean_signals:
+        # the signal only triggers a guard condition; its callback ends the spin between two callbacks
+        def _raise_stop():
+            raise _Stop()
+
+        guard = node.create_guard_condition(_raise_stop)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: (stop.append(True), guard.trigger()))
     try:
         # single-threaded executor: rclpy 7.1.6's multi-threaded one stalls under load
         if until is None:
             rclpy.spin(node)
         else:
-            executor = rclpy.executors.SingleThreadedExecutor()
-            executor.add_node(node)
             while rclpy.ok() and not until(node):
-                executor.spin_once(timeout_sec=0.01)
+                rclpy.spin_once(node, timeout_sec=0.01)
+    except _Stop:
+        pass
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     except SystemExit as exc:  # a node that ends itself (e.g. the recorder on a full disk) with its code

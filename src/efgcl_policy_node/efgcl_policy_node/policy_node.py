@@ -123,7 +123,7 @@ class PolicyNode(Node):
         self.pub_cmd = self.create_publisher(JointState, topics.JOINT_COMMANDS, topics.qos_profile(topics.COMMAND_QOS))
         self.pub_state = self.create_publisher(String, topics.POLICY_STATE, topics.qos_profile(topics.STATE_QOS))
         self.pub_diag = self.create_publisher(
-            DiagnosticArray, topics.DIAGNOSTICS, topics.qos_profile(topics.DEFAULT_QOS)
+            DiagnosticArray, topics.DIAGNOSTICS, topics.qos_profile(topics.DIAGNOSTICS_QOS)
         )
         self.create_service(Trigger, topics.POLICY_START, self.on_start)
         self.create_service(Trigger, topics.POLICY_RESET, self.on_reset)

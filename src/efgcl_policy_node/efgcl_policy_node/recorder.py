@@ -52,7 +52,10 @@ class McapRecorder(Node):
         self.writer.start(profile="ros2", library="efgcl_policy_node mcap_recorder")
         self.writer.flush()  # the header reaches the disk now: a recorder killed at once leaves a valid start
         self.exit_code = 0
-        self.create_timer(float(self.declare_parameter("flush_period", 1.0).value), self.flush)
+        flush_period = float(self.declare_parameter("flush_period", 1.0).value)
+        self._flush_period_ns = int(flush_period * 1e9)
+        self._last_discover_ns = self._last_flush_ns = self.get_clock().now().nanoseconds
+        self.create_timer(flush_period, self.flush)
         self.schemas: Dict[str, int] = {}
         self.channels: Dict[str, int] = {}
         self.counts: Dict[str, int] = {}
@@ -63,6 +66,7 @@ class McapRecorder(Node):
         self.get_logger().info(f"recording {self.topics} to {self.path}")
 
     def discover(self) -> None:
+        self._last_discover_ns = self.get_clock().now().nanoseconds
         types = dict(self.get_topic_names_and_types())
         for topic in self.topics:
             if topic in self.subs or topic not in types:
@@ -119,8 +123,15 @@ class McapRecorder(Node):
             self.fail(exc)
             return
         self.counts[topic] += 1
+        # topics that appear later are looked for here too: under a steady stream of messages the
+        # executor was seen never to run the discovery timer again (the policy's topics went unrecorded)
+        if now - self._last_discover_ns > 500_000_000:
+            self.discover()
+            if now - self._last_flush_ns > self._flush_period_ns:
+                self.flush()
 
     def flush(self) -> None:
+        self._last_flush_ns = self.get_clock().now().nanoseconds
         if not self.finished:
             try:
                 self.writer.flush()
