@@ -159,6 +159,11 @@ class SimBridge(Node):
                 f"reality gap: {GAP_DESCRIPTIONS[name]} (changes apply at the next sim/reset)",
                 read_only=False,
             )
+        self.wait_for_node = p(
+            "wait_for_node",
+            "",
+            "lockstep: start only once this node (a recorder) reads every topic of the run ('': do not wait)",
+        )
         self.publish_clock = p("publish_clock", True, "publish simulated time on /clock")
         self.frame_imu = p("imu_frame", "imu_link", "frame_id of imu/data")
         self.seed = int(
@@ -343,10 +348,32 @@ class SimBridge(Node):
             commanders &= readers
         return bool(commanders)
 
+    def recorder_present(self) -> bool:
+        """The node named by `wait_for_node` (a recorder) reads every topic of a run, or no node is named."""
+        if not self.wait_for_node:
+            return True
+        for topic in (
+            topics.JOINT_STATES,
+            topics.IMU,
+            topics.GROUND_TRUTH,
+            topics.COM,
+            topics.JOINT_COMMANDS,
+            topics.POLICY_STATE,
+            topics.DIAGNOSTICS,
+        ):
+            readers = self.get_subscriptions_info_by_topic(self.resolve_topic_name(topic))
+            if not any(i.node_name == self.wait_for_node for i in readers):
+                return False
+        return True
+
     def wait_for_controller(self, executor) -> None:
-        """Lockstep start: publish the first tick only once the policy can receive it."""
-        self.get_logger().info("lockstep: waiting for a node that publishes joint_commands and reads the sensors")
-        while rclpy.ok() and not self.controller_present():
+        """Lockstep start: publish the first tick only once the policy can receive it (and the recorder, if
+        one is named, records all of the run: at 5x real time a late subscription misses its start)."""
+        self.get_logger().info(
+            "lockstep: waiting for a node that publishes joint_commands and reads the sensors"
+            + (f", and for '{self.wait_for_node}' to subscribe" if self.wait_for_node else "")
+        )
+        while rclpy.ok() and not (self.controller_present() and self.recorder_present()):
             executor.spin_once(timeout_sec=0.05)
 
     def publish_state(self) -> None:
