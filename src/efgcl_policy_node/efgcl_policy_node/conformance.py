@@ -4,7 +4,7 @@ today, the real-robot driver tomorrow) before a policy touches it.
     ros2 run efgcl_policy_node driver_conformance --driver-node sim_bridge
 
 Checks the contract of docs/driver_contract.md: joint names and array sizes,
-units and limits, sensor-data QoS, >= 500 Hz by header stamps, IMU frame and
+units and limits, sensor-data QoS, >= 500 Hz by header stamps that strictly increase, IMU frame and
 REP 145 conventions, the driver's kp/kd/joint_names parameters, that a
 malformed command is rejected while the last valid one is held, and that
 stale commands end in damping. The robot must be able to stand (or hang) at
@@ -26,7 +26,7 @@ from rclpy.qos import ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
 from efgcl_interface import topics
-from efgcl_interface.timebase import stamp_seconds
+from efgcl_interface.timebase import first_backward_step, stamp_ns, stamp_seconds
 from kleiyn_description import robot
 
 
@@ -122,6 +122,16 @@ class Checker:
         istamps = np.array([self.stamp(m) for _, m in self.imu[-200:]])
         idt = float(np.median(np.diff(istamps))) if len(istamps) > 2 else math.inf
         self.check("imu >= 500 Hz (header stamps)", idt <= 0.002 + 1e-6, f"median period {idt * 1e3:.2f} ms")
+        for topic, msgs in ((topics.JOINT_STATES, self.js), (topics.IMU, self.imu)):
+            ns = [stamp_ns(m.header.stamp) for _, m in msgs]
+            i = first_backward_step(ns)
+            self.check(
+                f"{topic} stamps strictly increase",
+                i is None,
+                f"{len(ns)} messages"
+                if i is None
+                else f"message {i}: {ns[i] * 1e-9:.9f} s after {ns[i - 1] * 1e-9:.9f} s",
+            )
         imu = self.imu[-1][1]
         qn = math.sqrt(imu.orientation.x**2 + imu.orientation.y**2 + imu.orientation.z**2 + imu.orientation.w**2)
         self.check("imu frame_id set", bool(imu.header.frame_id), imu.header.frame_id)

@@ -120,7 +120,10 @@ class PolicyNode(Node):
         sensor_qos = topics.qos_profile(spec, depth=1000 if self.tick_on_sensors else 50)
         self.sub_js = self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state, sensor_qos)
         self.sub_imu = self.create_subscription(Imu, topics.IMU, self.on_imu, sensor_qos)
-        self.pub_cmd = self.create_publisher(JointState, topics.JOINT_COMMANDS, topics.qos_profile(topics.COMMAND_QOS))
+        # the driver reads keep-last-1; the writer keeps 10 so that a recorder a few messages behind loses none
+        self.pub_cmd = self.create_publisher(
+            JointState, topics.JOINT_COMMANDS, topics.qos_profile(topics.COMMAND_QOS, depth=10)
+        )
         self.pub_state = self.create_publisher(String, topics.POLICY_STATE, topics.qos_profile(topics.STATE_QOS))
         self.pub_diag = self.create_publisher(
             DiagnosticArray, topics.DIAGNOSTICS, topics.qos_profile(topics.DIAGNOSTICS_QOS)
