@@ -1,6 +1,7 @@
 """Lockstep speed (printed, never asserted): each committed student through `demo` (bridge + policy node +
 recorder as separate processes, lockstep), the bridge's own real-time factor from the policy's first
-command to the end, and the run's verdict.
+command to the end, and the run's verdict; then bridge + policy alone (sim.launch.xml with record:=false),
+the pair the lockstep speed is made of.
 
     python benchmarks/lockstep_rate.py            # ends with RESULT lines, one figure each
 """
@@ -40,10 +41,47 @@ def main() -> int:
         verdict = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-300:]
         print(f"{task}: {m.group(1)} s simulated, {m.group(2)} missed ticks, {m.group(3)}x real time; {verdict}")
         results[task] = float(m.group(3))
+    alone = bridge_and_policy_alone("backflip")
+    print(f"backflip, bridge + policy without a recorder: {alone:.2f}x real time")
     for task, rate in results.items():
         print(f"RESULT lockstep_real_time_factor_{task}={rate:.2f}")
     print(f"RESULT lockstep_real_time_factor_min={min(results.values()):.2f}")
+    print(f"RESULT lockstep_real_time_factor_no_recorder_backflip={alone:.2f}")
     return 0
+
+
+def bridge_and_policy_alone(task: str) -> float:
+    from efgcl_interface.artifact import load_artifact
+    from efgcl_policy_node.demo import (
+        GraphWatcher,
+        launch_arguments,
+        ros_env,
+        share_dir,
+        start_graph,
+        stop,
+        student_path,
+    )
+
+    share = share_dir()
+    policy = student_path(share, task)
+    iface = load_artifact(str(policy)).interface
+    domain = next_domain()
+    logs = ROOT / "out" / "bench" / "alone"
+    logs.mkdir(parents=True, exist_ok=True)
+    args = launch_arguments(
+        task, policy, sum(iface.command_range) / 2, True, iface.success_test().kind == "rotation", record=False
+    )
+    procs = start_graph(share / "launch" / "sim.launch.xml", args, ros_env(domain), logs)
+    watcher = GraphWatcher(domain)
+    try:
+        watcher.spin_until(
+            lambda: watcher.states and watcher.states[-1] in ("HOLD", "FAULT"), 120, list(procs.values())
+        )
+    finally:
+        watcher.close()
+        stop(procs)
+    log = (logs / "sim_bridge.log").read_text()
+    return float(re.search(r"([0-9.]+)x real time", log).group(1))
 
 
 if __name__ == "__main__":
