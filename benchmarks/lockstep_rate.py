@@ -8,13 +8,12 @@ the pair the lockstep speed is made of.
 
 import os
 import re
-import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(os.environ.get("EFGCL_ROOT", Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(ROOT / "tests"))
-from ros_harness import executable, next_domain  # noqa: E402
+from ros_harness import next_domain, run_demo  # noqa: E402
 
 
 def main() -> int:
@@ -22,20 +21,7 @@ def main() -> int:
     for task in ("jump", "backflip", "lateral_flip"):
         bag = ROOT / "out" / "bench" / f"lockstep_{task}.mcap"
         bag.parent.mkdir(parents=True, exist_ok=True)
-        proc = subprocess.run(
-            [
-                executable("efgcl_policy_node", "demo"),
-                "--task",
-                task,
-                "--bag",
-                str(bag),
-                "--domain",
-                str(next_domain()),
-            ],
-            capture_output=True,
-            text=True,
-            timeout=300,
-        )
+        proc = run_demo(bag, task)
         log = (ROOT / "out" / "demo_logs" / bag.stem / "sim_bridge.log").read_text()
         m = re.search(r"lockstep ended at ([0-9.]+) s simulated, (\d+) missed ticks, ([0-9.]+)x real time", log)
         verdict = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-300:]

@@ -109,3 +109,25 @@ class RosTestNode:
         self.executor.shutdown()
         self.node.destroy_node()
         self.context.try_shutdown()
+
+
+def run_demo(
+    bag: Path, task: str = "jump", *extra: str, domain: Optional[int] = None, timeout: float = 300, **kwargs
+) -> subprocess.CompletedProcess:
+    """`demo --task TASK --bag BAG` on a fresh domain (lockstep unless extra says --paced), output captured."""
+    return subprocess.run(
+        [
+            executable("efgcl_policy_node", "demo"),
+            "--task",
+            task,
+            "--bag",
+            str(bag),
+            "--domain",
+            str(next_domain() if domain is None else domain),
+            *extra,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        **kwargs,
+    )

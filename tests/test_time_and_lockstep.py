@@ -19,7 +19,7 @@ from efgcl_interface.timebase import (
     stamp_ns,
 )
 from efgcl_sim_bridge.simulator import Simulator
-from ros_harness import Proc, RosTestNode, executable, next_domain
+from ros_harness import Proc, RosTestNode, executable, next_domain, run_demo
 
 ROOT = Path(__file__).resolve().parents[1]
 SENSOR_TOPICS = ("/joint_states", "/imu/data", "/sim/ground_truth", "/sim/com")
@@ -130,22 +130,7 @@ def test_analysis_refuses_a_recording_whose_stamps_go_back(tmp_path):
 
 def _demo(tmp_path, name, task="jump", extra=()):
     bag = tmp_path / f"{name}.mcap"
-    proc = subprocess.run(
-        [
-            executable("efgcl_policy_node", "demo"),
-            "--task",
-            task,
-            "--bag",
-            str(bag),
-            "--domain",
-            str(next_domain()),
-            *extra,
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    return proc, bag
+    return run_demo(bag, task, *extra), bag
 
 
 def _commands(bag):
