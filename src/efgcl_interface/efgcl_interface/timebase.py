@@ -77,6 +77,13 @@ def first_backward_step(stamps_ns: Sequence[int]):
     return int(bad[0]) + 1 if bad.size else None
 
 
+def last_restart(stamps_ns: Sequence[int]) -> int:
+    """Index where the clock last restarted (the last stamp not above its predecessor), 0 if it never did."""
+    a = np.asarray(stamps_ns, dtype=np.int64)
+    back = np.nonzero(np.diff(a) <= 0)[0] if a.size > 1 else np.zeros(0, dtype=np.int64)
+    return int(back[-1]) + 1 if back.size else 0
+
+
 def check_increasing(stamps_ns: Sequence[int], what: str = "stamps") -> None:
     """Raise StampOrderError unless the stamps strictly increase."""
     i = first_backward_step(stamps_ns)

@@ -24,6 +24,8 @@ POLICY_RESET = "policy/reset"  # std_srvs/Trigger
 
 # what a recording of a run holds by default
 RECORDED = (JOINT_STATES, IMU, JOINT_COMMANDS, POLICY_STATE, DIAGNOSTICS, GROUND_TRUTH, COM, CLOCK)
+# what a run is judged from: a run's recorder must read all of these before the run starts
+JUDGED = (JOINT_STATES, IMU, GROUND_TRUTH, COM, JOINT_COMMANDS, POLICY_STATE, DIAGNOSTICS)
 # sensor topics whose header stamps must strictly increase
 STAMPED_SENSORS = (JOINT_STATES, IMU, GROUND_TRUTH, COM)
 
@@ -52,6 +54,18 @@ def qos_profile(spec: Dict, depth: int = None):
         durability={"volatile": DurabilityPolicy.VOLATILE, "transient_local": DurabilityPolicy.TRANSIENT_LOCAL}[
             spec["durability"]
         ],
+    )
+
+
+def reads_all(graph_node, node_name: str, names=JUDGED) -> bool:
+    """Whether the node called ``node_name`` subscribes to every topic, as ``graph_node``'s discovery sees it
+    (names resolve in graph_node's namespace)."""
+    return all(
+        any(
+            i.node_name == node_name
+            for i in graph_node.get_subscriptions_info_by_topic(graph_node.resolve_topic_name(t))
+        )
+        for t in names
     )
 
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from efgcl_interface import topics
 from efgcl_interface.success import SuccessTest, tilt
-from efgcl_interface.timebase import StampOrderError, check_increasing, ns_to_seconds, stamp_ns
+from efgcl_interface.timebase import StampOrderError, check_increasing, last_restart, ns_to_seconds, stamp_ns
 
 
 class RecordingError(ValueError):
@@ -48,16 +48,9 @@ class Run:
         return next((t for t, s in self.states if s == state), None)
 
 
-def _after_last_restart(rows, first_log_t=None, stamp_index=0, log_index=None):
-    """The rows after the driver clock last restarted (a stamp not above its predecessor), or, for
-    unstamped rows, those logged at or after ``first_log_t``."""
-    if log_index is not None:
-        return [r for r in rows if first_log_t is None or r[log_index] >= first_log_t]
-    cut = 0
-    for i in range(1, len(rows)):
-        if rows[i][stamp_index] <= rows[i - 1][stamp_index]:
-            cut = i
-    return rows[cut:]
+def _after_last_restart(rows):
+    """The rows (stamp first) from the driver clock's last restart on."""
+    return rows[last_restart([r[0] for r in rows]) :]
 
 
 def load_run(path: str, after_restart: bool = False) -> Run:
@@ -112,13 +105,11 @@ def load_run(path: str, after_restart: bool = False) -> Run:
     if not js:
         raise RecordingError(f"recording {p} has no {topics.JOINT_STATES}: not a driver-contract recording")
     if after_restart:
-        js = _after_last_restart(js)
-        imu, com, gt = (_after_last_restart(rows) for rows in (imu, com, gt))
-        clock = [c for c in _after_last_restart([(c,) for c in clock])]
-        clock = [c[0] for c in clock]
-        first = js[0][4]
-        cmd = _after_last_restart(cmd, first, log_index=0)
-        run.states = _after_last_restart(run.states, first, log_index=0)
+        js, imu, com, gt = (_after_last_restart(rows) for rows in (js, imu, com, gt))
+        clock = clock[last_restart(clock) :]
+        first = js[0][4]  # unstamped rows count from the recorder's arrival time of the first joint state
+        cmd = [r for r in cmd if r[0] >= first]
+        run.states = [r for r in run.states if r[0] >= first]
         run.run_start = run.run_start_last
     for name, stamps in (
         (topics.JOINT_STATES, [x[0] for x in js]),

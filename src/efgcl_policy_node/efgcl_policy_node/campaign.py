@@ -78,7 +78,8 @@ def _draw_one(spec, rng):
 
 def draw_gap(ranges: Dict, rng) -> Dict:
     """One trial's bridge parameters from the ranges (vectors: one spec per component)."""
-    vector = {"gyro_bias": 3, "payload_offset": 3, "imu_tilt": 2}
+    from efgcl_sim_bridge.sim_bridge import GAP_VECTOR_SIZES as vector
+
     out = {}
     for name in sorted(ranges):
         spec = ranges[name]
@@ -113,25 +114,15 @@ class Campaign:
         return future.result()
 
     def set_gap(self, gap: Dict) -> None:
-        from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
         from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
 
-        req = SetParameters.Request()
-        for name, value in gap.items():
-            if isinstance(value, list):
-                v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=value)
-            elif isinstance(value, int):
-                v = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
-            else:
-                v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
-            req.parameters.append(Parameter(name=name, value=v))
+        req = SetParameters.Request(
+            parameters=[Parameter(name, value=value).to_parameter_msg() for name, value in gap.items()]
+        )
         for r in self.call(self.set_params, req).results:
             if not r.successful:
                 raise RuntimeError(f"the bridge refused the gap: {r.reason}")
-
-    def subscribed(self, node_name: str, topic: str) -> bool:
-        """Whether the node of that name reads the topic (as this node's discovery sees it)."""
-        return any(i.node_name == node_name for i in self.watcher.node.get_subscriptions_info_by_topic(topic))
 
 
 def run(args) -> int:
@@ -168,17 +159,6 @@ def run(args) -> int:
             for attempt in range(1 + RECORDING_RETRIES):
                 bag = out / "bags" / f"trial_{i:03d}.mcap"
                 # the recorder must hold every topic the judgement reads before the trial starts
-                watched = [
-                    "/" + t
-                    for t in (
-                        topics.JOINT_STATES,
-                        topics.IMU,
-                        topics.JOINT_COMMANDS,
-                        topics.POLICY_STATE,
-                        topics.GROUND_TRUTH,
-                        topics.COM,
-                    )
-                ] + [topics.DIAGNOSTICS]
                 recorder = f"mcap_recorder_trial_{i:03d}_{attempt}"
                 rec = ros2_run(
                     "efgcl_policy_node",
@@ -187,7 +167,7 @@ def run(args) -> int:
                     env,
                     open(logs / f"recorder_{i:03d}.log", "w"),
                 )
-                if not camp.watcher.spin_until(lambda: all(camp.subscribed(recorder, t) for t in watched), 30.0):
+                if not camp.watcher.spin_until(lambda: topics.reads_all(camp.watcher.node, recorder), 30.0):
                     raise RuntimeError("the trial's recorder did not subscribe to every topic")
                 restarts = 0
                 while True:

@@ -163,8 +163,13 @@ class Controller:
         g = gravity_in_base(self.quat[None])[0]
         return math.acos(float(np.clip(-g[2], -1.0, 1.0)))
 
+    @property
+    def stale_limit(self) -> float:
+        """Seconds after which a sensor stream counts as stale."""
+        return self.cfg.sensor_timeout_periods * self.period
+
     def _stale(self, now: float) -> Optional[str]:
-        limit = self.cfg.sensor_timeout_periods * self.period
+        limit = self.stale_limit
         if self.t_js is None or now - self.t_js > limit:
             age = "never received" if self.t_js is None else f"{now - self.t_js:.3f} s old"
             return f"joint_states stale ({age}, limit {limit:.3f} s)"
@@ -184,8 +189,7 @@ class Controller:
         if self.state == State.FAULT:
             return Command(State.FAULT, None)
         stale = self._stale(now)
-        limit = self.cfg.sensor_timeout_periods * self.period
-        if self._last_tick_time is not None and now - self._last_tick_time > limit:
+        if self._last_tick_time is not None and now - self._last_tick_time > self.stale_limit:
             # this node itself did not run for longer than the limit (a stalled process: its DDS threads did
             # not read the sensors either): judge the driver only once a control period has passed since it
             # resumed, when the data queued meanwhile is in

@@ -35,7 +35,6 @@ def run_node(
     if "--help" in args or "-h" in args:
         print(usage)
         return 0
-    stop = []
     if clean_signals:
         from rclpy.signals import SignalHandlerOptions
 
@@ -56,7 +55,7 @@ def run_node(
 
         guard = node.create_guard_condition(_raise_stop)
         for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: (stop.append(True), guard.trigger()))
+            signal.signal(sig, lambda *_: guard.trigger())
     try:
         # single-threaded executor: rclpy 7.1.6's multi-threaded one stalls under load
         if until is None:

@@ -111,7 +111,7 @@ class PolicyNode(Node):
                 "FAULT (<= 0: sensor_timeout_periods control periods)",
             )
         )
-        self.watchdog_s = watchdog if watchdog > 0 else cfg.sensor_timeout_periods * iface.control_dt
+        self.watchdog_s = watchdog if watchdog > 0 else self.controller.stale_limit
         # sensor-data QoS (best effort) with a deeper queue than its default 5: a starved process
         # must not lose the messages a sensor-synchronous tick is made of (1000 = 1 s per topic at 1 kHz)
         # sensor_reliable: a lockstep driver publishes reliably, and then no tick may be lost on the way
@@ -132,7 +132,7 @@ class PolicyNode(Node):
         self.create_service(Trigger, topics.POLICY_RESET, self.on_reset)
         self.period_ns = seconds_to_ns(iface.control_dt)
         # tick_on_sensors: a driver-clock step beyond this between two ticks is a driver fault
-        self.max_clock_step_ns = seconds_to_ns((cfg.sensor_timeout_periods + 1) * iface.control_dt)
+        self.max_clock_step_ns = seconds_to_ns(self.controller.stale_limit + iface.control_dt)
         self._sensor_now = None  # in tick_on_sensors mode: the stamp (ns) of the sensor pair being processed
         self._last_tick_stamp = None  # ns
         self._last_tick_wall = None
@@ -201,11 +201,9 @@ class PolicyNode(Node):
             if stamp <= self._last_tick_stamp and self._expect_clock_restart:
                 # after /policy/reset, the driver's reset restarts its clock: a fresh episode from this pair
                 # (whatever the node did on the old clock meanwhile is forgotten)
-                self._reset_state()
+                self._reset_state()  # also drops half pairs of the old clock, which would pair up as a jump
                 self._last_tick_stamp = self._next_tick_index = None
                 self._expect_clock_restart = False
-                # half pairs of the old clock still waiting would pair up later as a clock jump
-                self._pending = {"js": {}, "imu": {}}
                 self._tick_on(js, imu, stamp)
                 return
             if self._expect_clock_restart and stamp // self.period_ns >= self._next_tick_index:
@@ -214,9 +212,7 @@ class PolicyNode(Node):
                 self._next_tick_index = stamp // self.period_ns + 1
                 self._last_tick_stamp = stamp
                 self._last_tick_wall = time.monotonic()
-                damping = JointState(name=self.names, velocity=[0.0] * len(self.names))
-                fill_stamp(damping.header.stamp, stamp)
-                self.pub_cmd.publish(damping)
+                self.pub_cmd.publish(self._command_message(None, stamp))
                 return
             if stamp <= self._last_tick_stamp:
                 self._warn(
@@ -358,7 +354,7 @@ class PolicyNode(Node):
     def on_joint_state(self, msg: JointState) -> None:
         self._latest_js_stamp_ns = stamp_ns(msg.header.stamp)
         if self.tick_on_sensors:
-            self._sensor_arrived("js", msg, stamp_ns(msg.header.stamp))
+            self._sensor_arrived("js", msg, self._latest_js_stamp_ns)
             return
         reason = self.controller.on_joint_state(*joint_state_arrays(msg), self.now())
         if reason:
@@ -395,11 +391,14 @@ class PolicyNode(Node):
         return SetParametersResult(successful=True)
 
     def _reset_state(self) -> None:
+        """A fresh episode: new controller (the verified gains stay verified), no pending sensors."""
         verified = self.controller.gains_verified
         self.controller = Controller(self.artifact, self.controller.cfg)
         self.controller.gains_verified = verified
         self._last_state = None
         self._last_tick = None
+        self._run_start_driver_ns = None
+        self._pending = {"js": {}, "imu": {}}
 
     def on_reset(self, request, response):
         """Back to PASSIVE (damping) with a fresh episode, forgetting the driver clock: between trials of a
@@ -407,10 +406,7 @@ class PolicyNode(Node):
         self._reset_state()
         # tick_on_sensors: keep ticking on the old clock (damping) until the driver's reset restarts it
         self._expect_clock_restart = self._last_tick_stamp is not None
-        self._run_start_driver_ns = None
-        self._pending = {"js": {}, "imu": {}}
         self._last_state = State.PASSIVE
-        self._last_tick = None
         self.pub_state.publish(String(data=State.PASSIVE.value))  # at once: a campaign waits for it
         response.success, response.message = True, "reset to PASSIVE"
         self.get_logger().info("reset to PASSIVE")
@@ -425,6 +421,16 @@ class PolicyNode(Node):
         self._drain_sensors()
         self.on_tick()
 
+    def _command_message(self, position, stamp: int) -> JointState:
+        """A joint_commands message: position targets, or damping (no positions, zero velocity targets)."""
+        msg = JointState(name=self.names)
+        fill_stamp(msg.header.stamp, stamp)
+        if position is None:
+            msg.velocity = [0.0] * len(self.names)
+        else:
+            msg.position = position.tolist()
+        return msg
+
     def on_tick(self) -> None:
         t_tick, wall0 = self.now(), time.perf_counter()
         stalls = self.controller.node_stalls
@@ -435,13 +441,8 @@ class PolicyNode(Node):
                 "check waits one tick for the sensors queued meanwhile",
                 throttle_duration_sec=1.0,
             )
-        msg = JointState()
-        msg.header.stamp = self.stamp()  # in tick_on_sensors mode: the sensor time it was computed from
-        msg.name = self.names
-        if cmd.position is None:  # damping: no position targets, zero velocity targets
-            msg.velocity = [0.0] * len(self.names)
-        else:
-            msg.position = cmd.position.tolist()
+        # stamped in tick_on_sensors mode with the sensor time it was computed from
+        msg = self._command_message(cmd.position, self.now_ns())
         if cmd.state != State.PASSIVE or self.controller.gains_verified:
             self.pub_cmd.publish(msg)
         if cmd.state == State.RUNNING:  # timing of the policy loop, reported in /diagnostics

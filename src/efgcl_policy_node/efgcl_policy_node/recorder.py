@@ -31,6 +31,7 @@ from efgcl_interface import topics
 from .mcap_io import qos_metadata, ros2msg_schema
 from .node_main import run_node
 
+DISCOVER_PERIOD_NS = 500_000_000  # how often topics that appeared later are looked for
 DEFAULT_TOPICS = list(topics.RECORDED)  # relative names resolve in the recorder's namespace
 
 
@@ -62,7 +63,7 @@ class McapRecorder(Node):
         self.subs = {}
         self.finished = False
         self.discover()
-        self.create_timer(0.5, self.discover)
+        self.create_timer(DISCOVER_PERIOD_NS * 1e-9, self.discover)
         self.get_logger().info(f"recording {self.topics} to {self.path}")
 
     def discover(self) -> None:
@@ -123,12 +124,12 @@ class McapRecorder(Node):
             self.fail(exc)
             return
         self.counts[topic] += 1
-        # topics that appear later are looked for here too: under a steady stream of messages the
-        # executor was seen never to run the discovery timer again (the policy's topics went unrecorded)
-        if now - self._last_discover_ns > 500_000_000:
+        # discovery and flushing are also driven from here: under a steady stream of messages the
+        # executor was seen never to run the timers again (the policy's topics went unrecorded)
+        if now - self._last_discover_ns > DISCOVER_PERIOD_NS:
             self.discover()
-            if now - self._last_flush_ns > self._flush_period_ns:
-                self.flush()
+        if now - self._last_flush_ns > self._flush_period_ns:
+            self.flush()
 
     def flush(self) -> None:
         self._last_flush_ns = self.get_clock().now().nanoseconds

@@ -121,6 +121,11 @@ class CommandGate:
             self.timed_out = False
         return cmd, reason
 
+    def reset(self) -> None:
+        """A new episode of the driver: no valid command yet, no timeout pending (counts are kept)."""
+        self.last_valid_time = None
+        self.timed_out = False
+
     def check_timeout(self, now: float) -> bool:
         """True once, when the last valid command has become older than the timeout."""
         if self.last_valid_time is None or self.timed_out:

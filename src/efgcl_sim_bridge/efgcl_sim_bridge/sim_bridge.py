@@ -75,6 +75,12 @@ GAP_PARAMETERS = {
     "initial_joint_offset": "initial_joint_offset",
 }
 assert sorted(GAP_PARAMETERS.values()) == sorted(f.name for f in fields(RealityGap))
+# gap parameters that are vectors, with their length (from RealityGap's defaults)
+GAP_VECTOR_SIZES = {
+    name: len(getattr(RealityGap(), attr))
+    for name, attr in GAP_PARAMETERS.items()
+    if isinstance(getattr(RealityGap(), attr), tuple)
+}
 GAP_DESCRIPTIONS = {
     "mass_scale": "scale of every link's mass and inertia",
     "friction_scale": "scale of the sliding friction",
@@ -213,8 +219,9 @@ class SimBridge(Node):
         # messages built once and refilled (no per-publish allocation of the message objects)
         self.js = JointState(name=self.joint_names)
         self.imu = Imu()
-        self.gt_buf = [Odometry() for _ in range(self.publishes_per_tick)]
-        self.com_buf = [PointStamped() for _ in range(self.publishes_per_tick)]
+        truths_per_tick = self.publishes_per_tick // self.publishes_per_truth
+        self.gt_buf = [Odometry() for _ in range(truths_per_tick)]
+        self.com_buf = [PointStamped() for _ in range(truths_per_tick)]
         for gt, com in zip(self.gt_buf, self.com_buf):
             gt.header.frame_id = com.header.frame_id = "world"
             gt.child_frame_id = robot.BASE_LINK
@@ -263,7 +270,7 @@ class SimBridge(Node):
                     reason=f"{prm.name} is read-only while running; "
                     "only the reality-gap parameters can change (at the next sim/reset)",
                 )
-            size = {"gyro_bias": 3, "payload_offset": 3, "imu_tilt": 2}.get(prm.name)
+            size = GAP_VECTOR_SIZES.get(prm.name)
             v = prm.value
             is_seq = hasattr(v, "__len__") and not isinstance(v, str)
             if size is not None and (not is_seq or len(v) != size):
@@ -319,7 +326,7 @@ class SimBridge(Node):
         if self.await_first_command:
             self._rate_start = (time.monotonic(), self.sim.time)
         self.await_first_command = False
-        # the ground truth is sampled every publish period but sent after the tick's sensors, so this
+        # the ground truth is sampled at ground_truth_rate but sent after the tick's sensors, so this
         # process publishes it while the policy computes the next command
         sampled = 0
         for k in range(self.publishes_per_tick):
@@ -350,21 +357,7 @@ class SimBridge(Node):
 
     def recorder_present(self) -> bool:
         """The node named by `wait_for_node` (a recorder) reads every topic of a run, or no node is named."""
-        if not self.wait_for_node:
-            return True
-        for topic in (
-            topics.JOINT_STATES,
-            topics.IMU,
-            topics.GROUND_TRUTH,
-            topics.COM,
-            topics.JOINT_COMMANDS,
-            topics.POLICY_STATE,
-            topics.DIAGNOSTICS,
-        ):
-            readers = self.get_subscriptions_info_by_topic(self.resolve_topic_name(topic))
-            if not any(i.node_name == self.wait_for_node for i in readers):
-                return False
-        return True
+        return not self.wait_for_node or topics.reads_all(self, self.wait_for_node)
 
     def wait_for_controller(self, executor) -> None:
         """Lockstep start: publish the first tick only once the policy can receive it (and the recorder, if
@@ -437,8 +430,7 @@ class SimBridge(Node):
 
     def on_reset(self, request, response):
         self._build_sim()  # picks up changed reality-gap parameters
-        self.gate.last_valid_time = None
-        self.gate.timed_out = False
+        self.gate.reset()
         self.wall_start = time.monotonic()
         self.sim_start = self.sim.time
         self.await_first_command = True
