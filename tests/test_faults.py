@@ -4,14 +4,13 @@ Every test drives the real executables as separate processes over DDS on loopbac
 the test side plays the driver, the sensor publisher or the operator.
 """
 
-import json
 import signal
 import subprocess
 import time
-import zipfile
 
 import numpy as np
 import pytest
+from artifact_edit import edit_metadata
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import Imu, JointState
@@ -229,15 +228,6 @@ def test_fault_a_full_disk_is_one_line_and_exit_2(tmp_path):
     assert len(lines) == 1 and "No space left on device" in lines[0], proc.stderr
 
 
-def _edited(src, dst, edit):
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
-        for item in zin.infolist():
-            data = zin.read(item.filename)
-            if item.filename.endswith("extra/metadata.json"):
-                data = json.dumps(edit(json.loads(data))).encode()
-            zout.writestr(item, data)
-
-
 @pytest.mark.parametrize(
     "edit,message",
     [
@@ -248,10 +238,10 @@ def _edited(src, dst, edit):
         (lambda m: {**m, "success": {"kind": "teleport"}}, "success test"),
     ],
 )
-def test_fault_bad_artifact_values_exit_2_in_one_line(tmp_path, untrained_artifact, edit, message):
-    """Case 7: metadata validated by type and range on load."""
-    bad = tmp_path / "bad.pt"
-    _edited(untrained_artifact, bad, edit)
+@pytest.mark.parametrize("suffix", [".pt", ".onnx"])
+def test_fault_bad_artifact_values_exit_2_in_one_line(tmp_path, untrained_artifact, edit, message, suffix):
+    """Case 7: metadata validated by type and range on load, TorchScript or ONNX."""
+    bad = edit_metadata(untrained_artifact.with_suffix(suffix), tmp_path / f"bad{suffix}", edit)
     proc = subprocess.run(
         [executable("efgcl_policy_node", "policy_node"), "--ros-args", "-p", f"policy:={bad}"],
         capture_output=True,

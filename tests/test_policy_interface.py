@@ -1,12 +1,11 @@
 """Policy interface: parity with training, artifact validation, controller safety (no DDS)."""
 
-import json
 import math
-import zipfile
 
 import numpy as np
 import pytest
 import torch
+from artifact_edit import edit_metadata
 from builtin_interfaces.msg import Time
 from sensor_msgs.msg import JointState
 
@@ -66,18 +65,7 @@ def test_artifact_round_trip_and_metadata(artifact_path, env):
     assert art.interface.command_range == env.task.command_range
     assert art.training["note"] == "untrained, for tests" and "code_revision" in art.training
     x = torch.randn(3, 170)
-    torch.testing.assert_close(art.module(x), art.act(x))
-
-
-def _rewrite_metadata(src, dst, edit):
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
-        for item in zin.infolist():
-            data = zin.read(item.filename)
-            if item.filename.endswith("extra/metadata.json"):
-                data = edit(data)
-                if data is None:
-                    continue
-            zout.writestr(item, data)
+    np.testing.assert_array_equal(art.module(x).detach().numpy(), art.act(x.numpy()))
 
 
 @pytest.mark.parametrize(
@@ -91,16 +79,17 @@ def _rewrite_metadata(src, dst, edit):
         (lambda m: {**m, "robot": "go2"}, "robot 'go2'"),
     ],
 )
-def test_metadata_mismatch_is_refused(artifact_path, tmp_path, edit, message):
-    bad = tmp_path / "bad.pt"
-    _rewrite_metadata(artifact_path, bad, lambda d: json.dumps(edit(json.loads(d))).encode())
+@pytest.mark.parametrize("suffix", [".pt", ".onnx"])
+def test_metadata_mismatch_is_refused(artifact_path, tmp_path, edit, message, suffix):
+    """Either format: the same checks against the robot description."""
+    bad = edit_metadata(artifact_path.with_suffix(suffix), tmp_path / f"bad{suffix}", edit)
     with pytest.raises(ArtifactError, match=message):
         load_artifact(str(bad), robot.description())
 
 
-def test_missing_metadata_is_refused(artifact_path, tmp_path):
-    bad = tmp_path / "nometa.pt"
-    _rewrite_metadata(artifact_path, bad, lambda d: None)
+@pytest.mark.parametrize("suffix", [".pt", ".onnx"])
+def test_missing_metadata_is_refused(artifact_path, tmp_path, suffix):
+    bad = edit_metadata(artifact_path.with_suffix(suffix), tmp_path / f"nometa{suffix}", lambda m: None)
     with pytest.raises(ArtifactError, match="no embedded metadata.json"):
         load_artifact(str(bad))
 

@@ -17,7 +17,9 @@ setup(
         ("share/" + package_name + "/config/campaign", glob("../../config/campaign/*.yaml")),
         (
             "share/" + package_name + "/policies",
-            glob("../../policies/*_student.pt") + glob("../../policies/*_student.json"),
+            glob("../../policies/*_student.pt")
+            + glob("../../policies/*_student.onnx")
+            + glob("../../policies/*_student.json"),
         ),
     ],
     install_requires=["setuptools"],

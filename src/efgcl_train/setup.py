@@ -28,6 +28,7 @@ setup(
             "value_analysis = efgcl_train.value_analysis:main",
             "render = efgcl_train.render:main",
             "calibrate = efgcl_train.calibration:main",
+            "export_onnx = efgcl_train.export:export_onnx_main",
         ],
     },
 )

@@ -1,10 +1,12 @@
-"""Load and validate an exported student (TorchScript + embedded metadata).
+"""Load and validate an exported student: TorchScript (the default) or ONNX, with embedded metadata.
 
-Needs only torch and numpy. The artifact carries its interface (joint order,
-default pose, gains, scales, control period, observation layout, history
-length) as the TorchScript extra file ``metadata.json``; ``load_artifact``
-refuses a file that is corrupt, lacks that metadata, or disagrees with the
-robot description it is meant to drive.
+Needs only torch and numpy (onnxruntime for an ``.onnx`` file). The artifact
+carries its interface (joint order, default pose, gains, scales, control
+period, observation layout, history length) as the TorchScript extra file
+``metadata.json``, or in an ONNX file as the ``metadata_props`` entry of the
+same name; ``load_artifact`` refuses a file that is corrupt, lacks that
+metadata, or disagrees with the robot description it is meant to drive.
+Either format answers ``act(obs_history) -> numpy (N, joints)``.
 """
 
 from __future__ import annotations
@@ -12,8 +14,9 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, Optional
+from typing import Any, Dict, Optional
 
+import numpy as np
 import torch
 
 from .policy import PolicyInterface
@@ -26,16 +29,28 @@ class ArtifactError(ValueError):
     """The policy file cannot be used; the message says why."""
 
 
+ONNX_INPUT, ONNX_OUTPUT = "obs_history", "action"
+
+
 @dataclass
 class PolicyArtifact:
-    module: torch.jit.ScriptModule
+    module: Optional[torch.jit.ScriptModule]  # TorchScript; None for ONNX
     interface: PolicyInterface
     training: Dict
     path: str
+    session: Any = None  # onnxruntime.InferenceSession for an .onnx file
 
-    def act(self, obs_history) -> "torch.Tensor":
+    @property
+    def format(self) -> str:
+        return "onnx" if self.session is not None else "torchscript"
+
+    def act(self, obs_history) -> np.ndarray:
+        """Actions (N, joints) as float32 from stacked histories (N, obs_dim)."""
+        x = np.ascontiguousarray(obs_history, dtype=np.float32)
+        if self.session is not None:
+            return self.session.run(None, {ONNX_INPUT: x})[0]
         with torch.inference_mode():
-            return self.module(torch.as_tensor(obs_history, dtype=torch.float32))
+            return self.module(torch.from_numpy(x)).numpy()
 
 
 def save_artifact(
@@ -47,10 +62,60 @@ def save_artifact(
     torch.jit.save(scripted, str(path), _extra_files=files)
 
 
+def save_onnx_artifact(
+    module: torch.nn.Module, interface: PolicyInterface, path: str, training: Optional[Dict] = None
+) -> None:
+    """The same student as ONNX (opset 18, batch dimension dynamic), its metadata in ``metadata_props``."""
+    import onnx
+
+    module = module.eval()
+    example = torch.zeros(2, interface.obs_dim)
+    batch = torch.export.Dim("batch", min=1, max=1 << 16)
+    program = torch.onnx.export(
+        module,
+        (example,),
+        input_names=[ONNX_INPUT],
+        output_names=[ONNX_OUTPUT],
+        dynamic_shapes=({0: batch},),
+        dynamo=True,
+        verbose=False,
+    )
+    model = program.model_proto
+    for key, value in ((METADATA_FILE, interface.to_json()), (TRAINING_FILE, json.dumps(training or {}, default=str))):
+        entry = model.metadata_props.add()
+        entry.key, entry.value = key, value
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    onnx.save(model, str(path))
+
+
+def _load_onnx(p: Path):
+    """(session, metadata text, training text) of an ONNX student."""
+    import onnxruntime
+
+    options = onnxruntime.SessionOptions()
+    # one thread each, as for TorchScript in the node: beside a driver on the same cores more threads cost
+    options.intra_op_num_threads = options.inter_op_num_threads = 1
+    options.execution_mode = onnxruntime.ExecutionMode.ORT_SEQUENTIAL
+    options.log_severity_level = 3
+    try:
+        session = onnxruntime.InferenceSession(str(p), options, providers=["CPUExecutionProvider"])
+    except Exception as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ArtifactError(f"policy file {p} is not a readable ONNX model (corrupt or truncated?): {first}") from None
+    props = session.get_modelmeta().custom_metadata_map
+    names = [i.name for i in session.get_inputs()]
+    if names != [ONNX_INPUT]:
+        raise ArtifactError(f"policy file {p} takes inputs {names}, expected [{ONNX_INPUT!r}]")
+    return session, props.get(METADATA_FILE, ""), props.get(TRAINING_FILE, "")
+
+
 def load_artifact(path: str, robot_description: Optional[Dict] = None) -> PolicyArtifact:
     p = Path(path)
     if not p.is_file():
         raise ArtifactError(f"policy file {p} does not exist")
+    if p.suffix == ".onnx":
+        session, metadata, training = _load_onnx(p)
+        return _checked(PolicyArtifact(None, None, {}, str(p), session), metadata, training, robot_description)
     files = {METADATA_FILE: "", TRAINING_FILE: ""}
     try:
         module = torch.jit.load(str(p), map_location="cpu", _extra_files=files)
@@ -59,23 +124,30 @@ def load_artifact(path: str, robot_description: Optional[Dict] = None) -> Policy
         raise ArtifactError(
             f"policy file {p} is not a readable TorchScript archive (corrupt or truncated?): {first}"
         ) from None
-    if not files[METADATA_FILE]:
+    module.eval()
+    artifact = PolicyArtifact(module=module, interface=None, training={}, path=str(p))
+    return _checked(artifact, files[METADATA_FILE], files[TRAINING_FILE], robot_description)
+
+
+def _checked(artifact: PolicyArtifact, metadata: str, training: str, robot_description) -> PolicyArtifact:
+    """Parse and check the metadata against the robot, then the model against its declared shapes."""
+    p = artifact.path
+    if not metadata:
         raise ArtifactError(f"policy file {p} has no embedded {METADATA_FILE}: export it with efgcl_train's exporter")
     try:
-        interface = PolicyInterface.from_json(files[METADATA_FILE])
+        interface = PolicyInterface.from_json(metadata)
     except ValueError as exc:
         raise ArtifactError(f"policy file {p}: {exc}") from None
     if robot_description is not None:
         problems = interface.mismatches(robot_description)
         if problems:
             raise ArtifactError(f"policy file {p} does not match the robot description: " + "; ".join(problems))
-    module.eval()
+    artifact.interface = interface
     try:
-        with torch.inference_mode():
-            # a few calls also warm TorchScript's profiling executor, so the
-            # first control ticks are not the slow ones
-            for _ in range(3):
-                out = module(torch.zeros(1, interface.obs_dim))
+        # a few calls also warm TorchScript's profiling executor (and onnxruntime's allocator), so the
+        # first control ticks are not the slow ones
+        for _ in range(3):
+            out = artifact.act(np.zeros((1, interface.obs_dim), np.float32))
     except Exception as exc:  # TorchScript errors are long tracebacks: keep the line that says what is wrong
         lines = [x.strip() for x in str(exc).splitlines() if x.strip()]
         why = next(
@@ -88,5 +160,5 @@ def load_artifact(path: str, robot_description: Optional[Dict] = None) -> Policy
         ) from None
     if tuple(out.shape) != (1, interface.num_joints):
         raise ArtifactError(f"policy file {p} outputs shape {tuple(out.shape)}, expected (1, {interface.num_joints})")
-    training = json.loads(files[TRAINING_FILE]) if files[TRAINING_FILE] else {}
-    return PolicyArtifact(module=module, interface=interface, training=training, path=str(p))
+    artifact.training = json.loads(training) if training else {}
+    return artifact

@@ -239,7 +239,7 @@ class Controller:
                 self._history_started = True
             else:
                 self.history.push(obs)
-            action = self.artifact.act(self.history.stacked()).numpy()[0].astype(np.float64)
+            action = self.artifact.act(self.history.stacked())[0].astype(np.float64)
             if not np.all(np.isfinite(action)):
                 return self.fault(now, "NaN/inf in the policy action")
             self.last_obs, self.last_action = obs[0], action

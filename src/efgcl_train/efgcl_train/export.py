@@ -1,4 +1,11 @@
-"""Export a student as the self-describing TorchScript artifact the policy node runs."""
+"""Export a student as the self-describing artifact the policy node runs: TorchScript (the default) and ONNX.
+
+    export_onnx policies/jump_student.pt [--out policies/jump_student.onnx]
+
+writes the ONNX twin of a TorchScript student (same weights, same metadata, in
+``metadata_props``) and checks their parity on the observations of
+``policies/parity/TASK_obs.npz`` or, without it, on random histories.
+"""
 
 from __future__ import annotations
 
@@ -8,10 +15,11 @@ from typing import Dict, Optional
 
 import torch
 
-from efgcl_interface.artifact import save_artifact
+from efgcl_interface.artifact import load_artifact, save_artifact, save_onnx_artifact
 from efgcl_interface.policy import PolicyInterface
 
 from .runner import code_revision
+from .student import StudentPolicy
 
 
 def export_student(
@@ -22,7 +30,64 @@ def export_student(
     info = {"code_revision": code_revision(), "torch": torch.__version__, "python": platform.python_version()}
     info.update(training or {})
     save_artifact(copy.deepcopy(student).eval(), iface, path, info)
+    if str(path).endswith(".pt"):  # the ONNX twin beside it
+        save_onnx_artifact(copy.deepcopy(student).eval(), iface, str(path)[:-3] + ".onnx", info)
     return iface
+
+
+def student_from_torchscript(module: torch.jit.ScriptModule, interface: PolicyInterface) -> StudentPolicy:
+    """The StudentPolicy of a TorchScript student, its sizes read from the weights."""
+    state = {k: v for k, v in module.state_dict().items()}
+    layers = sorted(
+        (int(k.split(".")[1]), state[k].shape[0]) for k in state if k.startswith("backbone.") and k.endswith(".weight")
+    )
+    student = StudentPolicy(
+        obs_dim=interface.obs_dim // interface.history_length,
+        history=interface.history_length,
+        num_actions=state["action_head.weight"].shape[0],
+        num_privileged=state["recon_head.weight"].shape[0],
+        hidden_dims=[h for _, h in layers],
+    )
+    student.load_state_dict(state)
+    return student.eval()
+
+
+def parity(a, b, observations) -> float:
+    """Max abs difference of two artifacts' actions over the same stacked observations."""
+    import numpy as np
+
+    return float(np.max(np.abs(a.act(observations) - b.act(observations))))
+
+
+def export_onnx(pt_path: str, out: Optional[str] = None) -> str:
+    """Write the ONNX twin of a TorchScript student; returns its path."""
+    art = load_artifact(pt_path)
+    out = out or (str(pt_path)[:-3] + ".onnx" if str(pt_path).endswith(".pt") else str(pt_path) + ".onnx")
+    save_onnx_artifact(student_from_torchscript(art.module, art.interface), art.interface, out, art.training)
+    return out
+
+
+def export_onnx_main(argv=None) -> int:
+    import argparse
+    from pathlib import Path
+
+    import numpy as np
+
+    parser = argparse.ArgumentParser(prog="export_onnx", description=__doc__.splitlines()[0])
+    parser.add_argument("policy", help="a TorchScript student (.pt)")
+    parser.add_argument("--out", help="the .onnx file (default: beside the .pt)")
+    parser.add_argument("--observations", help="an .npz with obs_history (N, obs_dim) for the parity check")
+    parser.add_argument("--tolerance", type=float, default=1e-5, help="largest allowed action difference")
+    args = parser.parse_args(argv)
+    out = export_onnx(args.policy, args.out)
+    ts, ox = load_artifact(args.policy), load_artifact(out)
+    if args.observations:
+        obs = np.load(args.observations)["obs_history"].astype(np.float32)
+    else:
+        obs = np.random.default_rng(0).normal(size=(1024, ts.interface.obs_dim)).astype(np.float32)
+    diff = parity(ts, ox, obs)
+    print(f"wrote {out} ({Path(out).stat().st_size} bytes); parity over {len(obs)} observations: max abs {diff:.3g}")
+    return 0 if diff <= args.tolerance else 1
 
 
 def upgrade_artifact(path: str, out: Optional[str] = None) -> PolicyInterface:
