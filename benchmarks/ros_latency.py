@@ -1,23 +1,38 @@
 """ROS 2 loop figures (printed, never asserted), with the committed Jump student.
 
-- policy node: newest joint state -> command latency, compute time, 50 Hz period jitter (its /diagnostics)
-- sim bridge: real-time factor at 1 kHz physics (/clock vs wall), and its speed with real_time_factor 0
+Policy node, in RUNNING, from its /diagnostics (p50 / p99 / max over the motion's ticks):
+- obs_to_command: timer mode (paced bridge): the newest joint state's arrival -> command out, i.e. the
+  sensor's age at the 50 Hz tick plus compute; lockstep (tick_on_sensors): the sensor pair complete ->
+  command out
+- compute: one control tick (observation, history, forward pass, command message, publish)
+- period: between RUNNING ticks (the driver's clock in lockstep, where it says nothing about wall time)
+for each executor (SingleThreadedExecutor, EventsExecutor) and each format (TorchScript, ONNX), all in
+one run. Then the sim bridge's real-time factor at 1 kHz physics, and flat out.
+
+    python benchmarks/ros_latency.py [--motions 3]
+
+Ends with one `RESULT name=value` line per figure.
 """
 
+import argparse
 import os
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Clock
 
 ROOT = Path(os.environ.get("EFGCL_ROOT", Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(ROOT / "tests"))
-from ros_harness import Proc, RosTestNode  # noqa: E402  (the tests' process and listener helpers)
+from ros_harness import Proc, RosTestNode, next_domain  # noqa: E402  (the tests' process and listener helpers)
+
+RESULTS = {}
 
 
-def clock_rate(domain, rtf, seconds=5.0):
+def clock_rate(rtf, seconds=5.0):
+    domain = next_domain()
     bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {"real_time_factor": rtf})
     listener = RosTestNode(domain, "efgcl_bench")
     clocks = []
@@ -33,14 +48,14 @@ def clock_rate(domain, rtf, seconds=5.0):
     return (s1 - s0) / (w1 - w0), len(clocks) / (w1 - w0)
 
 
-def policy_timing(domain):
-    bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain)
-    policy = Proc(
-        "efgcl_policy_node",
-        "policy_node",
-        domain,
-        {"policy": str(ROOT / "policies" / "jump_student.pt"), "auto_start": True, "command": 0.25},
-    )
+def policy_run(executor: str, policy: Path, lockstep: bool) -> dict:
+    """One motion: bridge + policy node; the policy's last /diagnostics in HOLD."""
+    domain = next_domain()
+    bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {"lockstep": lockstep})
+    params = {"policy": str(policy), "auto_start": True, "command": 0.25, "executor": executor}
+    if lockstep:
+        params.update(tick_on_sensors=True, sensor_reliable=True, sensor_watchdog_timeout=5.0)
+    node = Proc("efgcl_policy_node", "policy_node", domain, params)
     listener = RosTestNode(domain, "efgcl_bench")
     diag = {}
 
@@ -52,25 +67,52 @@ def policy_timing(domain):
 
     listener.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
     listener.spin_until(
-        lambda: diag.get("state") == "HOLD" and "period_ms_p50" in diag, 90, "the policy node to finish its motion"
+        lambda: diag.get("state") == "HOLD" and "period_ms_p50" in diag, 120, "the policy node to finish its motion"
     )
-    for proc in (policy, bridge):
+    for proc in (node, bridge):
         proc.stop()
     listener.close()
     return diag
 
 
 def main():
-    d = policy_timing(91)
-    print("policy node (RUNNING, %s ticks):" % d.get("period_ms_n"))
-    for key in ("obs_to_command_ms", "compute_ms", "period_ms"):
-        print(f"  {key:18s} p50 {d.get(key + '_p50')} ms   p99 {d.get(key + '_p99')} ms")
-    rtf, hz = clock_rate(92, 1.0)
-    print(
-        f"sim bridge at 1 kHz physics, real_time_factor 1: achieved real-time factor {rtf:.3f}, {hz:.0f} state msgs/s"
-    )
-    fast, hz = clock_rate(93, 0.0)
-    print(f"sim bridge as fast as possible (real_time_factor 0): {fast:.2f}x real time, {hz:.0f} state msgs/s")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--motions", type=int, default=3, help="motions (100 RUNNING ticks each) per variant")
+    args = parser.parse_args()
+    keys = ("obs_to_command_ms", "compute_ms", "period_ms")
+    variants = [
+        (executor, fmt, lockstep)
+        for lockstep in (False, True)
+        for fmt in ("pt", "onnx")
+        for executor in ("single", "events")
+    ]
+    figures = {v: {k: [] for k in keys} for v in variants}
+    for motion in range(args.motions):  # interleaved, so that a noisy minute spreads over all variants
+        for executor, fmt, lockstep in variants:
+            d = policy_run(executor, ROOT / "policies" / f"jump_student.{fmt}", lockstep)
+            for k in keys:
+                # p50/p99/max of one motion's 100 ticks; across motions the p99s' median and the max's max
+                figures[(executor, fmt, lockstep)][k].append(
+                    (float(d[k + "_p50"]), float(d[k + "_p99"]), float(d[k + "_max"]))
+                )
+    print(f"policy node in RUNNING ({args.motions} motions x 100 ticks per variant; p50 / p99 / max in ms)")
+    for (executor, fmt, lockstep), per_key in figures.items():
+        mode = "lockstep" if lockstep else "timer"
+        parts = []
+        for k, runs in per_key.items():
+            a = np.asarray(runs)
+            p50, p99, mx = float(np.median(a[:, 0])), float(np.median(a[:, 1])), float(a[:, 2].max())
+            parts.append(f"{k} {p50:.3f} / {p99:.3f} / {mx:.3f}")
+            name = f"policy_{mode}_{executor}_{fmt}_{k[:-3]}"
+            RESULTS[name + "_p50_ms"], RESULTS[name + "_p99_ms"], RESULTS[name + "_max_ms"] = p50, p99, mx
+        print(f"  {mode:8s} {executor:6s} {fmt:4s}  " + "   ".join(parts))
+    rtf, hz = clock_rate(1.0)
+    print(f"sim bridge at 1 kHz physics, real_time_factor 1: real-time factor {rtf:.3f}, {hz:.0f} /clock msgs/s")
+    fast, hz = clock_rate(0.0)
+    print(f"sim bridge flat out (real_time_factor 0): {fast:.2f}x real time, {hz:.0f} /clock msgs/s")
+    RESULTS["bridge_paced_real_time_factor"], RESULTS["bridge_free_running_x_real_time"] = rtf, fast
+    for name, value in RESULTS.items():
+        print(f"RESULT {name}={value:.4g}")
 
 
 if __name__ == "__main__":

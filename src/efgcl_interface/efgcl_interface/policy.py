@@ -224,31 +224,49 @@ class PolicyInterface:
         return out
 
     # --- the observation and action maps -----------------------------------
+    def _arrays(self) -> Dict:
+        """The numbers of the maps as arrays, made once (the interface is not changed after first use): the
+        policy node calls the maps every 20 ms, and rebuilding them each time was most of a tick."""
+        cache = self.__dict__.get("_array_cache")
+        if cache is None:
+            start, slices = 0, {}
+            for name, size, scale in self.obs_layout:
+                slices[name] = (start, start + int(size), float(scale))
+                start += int(size)
+            cache = self.__dict__["_array_cache"] = {
+                "default_pose": np.asarray(self.default_pose, dtype=np.float64),
+                "lower": np.asarray(self.joint_lower, dtype=np.float64),
+                "upper": np.asarray(self.joint_upper, dtype=np.float64),
+                "slices": slices,
+                "frame_dim": start,
+            }
+        return cache
+
     def observation(self, q, dq, quat_wxyz, ang_vel, command, t) -> np.ndarray:
         """(N, obs_dim) float32 observation from (N, ...) states; see the module doc."""
+        a = self._arrays()
         q = np.atleast_2d(np.asarray(q, dtype=np.float64))
-        dq = np.atleast_2d(np.asarray(dq, dtype=np.float64))
-        scales = {name: float(scale) for name, _, scale in self.obs_layout}
         n = q.shape[0]
-        parts = {
-            "joint_pos": (q - np.asarray(self.default_pose)) * scales["joint_pos"],
-            "joint_vel": dq * scales["joint_vel"],
-            "gravity": gravity_in_base(np.atleast_2d(quat_wxyz)) * scales["gravity"],
-            "ang_vel": np.atleast_2d(np.asarray(ang_vel, dtype=np.float64)) * scales["ang_vel"],
-            "command": np.broadcast_to(
-                np.asarray(command, dtype=np.float64).reshape(-1, 1) * self.command_scale, (n, 1)
-            )
-            * scales["command"],
-            "tau": np.broadcast_to(time_encoding(np.asarray(t).reshape(-1, 1), self.tau_lambda), (n, 1))
-            * scales["tau"],
-        }
-        return np.concatenate([parts[name] for name, _, _ in self.obs_layout], axis=1).astype(np.float32)
+        out = np.empty((n, a["frame_dim"]), dtype=np.float32)
+        s = a["slices"]
+
+        def put(name, value):
+            lo, hi, scale = s[name]
+            out[:, lo:hi] = value * scale
+
+        put("joint_pos", q - a["default_pose"])
+        put("joint_vel", np.atleast_2d(np.asarray(dq, dtype=np.float64)))
+        put("gravity", gravity_in_base(np.atleast_2d(quat_wxyz)))
+        put("ang_vel", np.atleast_2d(np.asarray(ang_vel, dtype=np.float64)))
+        put("command", np.asarray(command, dtype=np.float64).reshape(-1, 1) * self.command_scale)
+        put("tau", time_encoding(np.asarray(t).reshape(-1, 1), self.tau_lambda))
+        return out
 
     def action_to_target(self, action) -> np.ndarray:
         """Joint position targets (N, 13) from raw policy actions (N, 13)."""
-        a = np.clip(np.asarray(action, dtype=np.float64), -self.action_clip, self.action_clip)
-        target = np.asarray(self.default_pose) + self.action_scale * a
-        return np.clip(target, np.asarray(self.joint_lower), np.asarray(self.joint_upper))
+        a = self._arrays()
+        clipped = np.clip(np.asarray(action, dtype=np.float64), -self.action_clip, self.action_clip)
+        return np.clip(a["default_pose"] + self.action_scale * clipped, a["lower"], a["upper"])
 
 
 def conventions(command_meaning: str, pd_rate_hz: float, nominal_randomization: Dict) -> Dict:

@@ -25,7 +25,7 @@ from typing import List, Optional, Sequence
 import numpy as np
 
 from efgcl_interface.artifact import PolicyArtifact
-from efgcl_interface.policy import ObservationHistory, gravity_in_base
+from efgcl_interface.policy import ObservationHistory
 
 
 def imu_arrays(msg):
@@ -160,8 +160,10 @@ class Controller:
         return Command(State.FAULT, None)
 
     def tilt(self) -> float:
-        g = gravity_in_base(self.quat[None])[0]
-        return math.acos(float(np.clip(-g[2], -1.0, 1.0)))
+        """Angle between base z and world z: acos of -gravity_in_base(q)[2] = 1 - 2 (x^2 + y^2), in floats
+        (a few numpy calls on 4 numbers cost more than the policy's forward pass after the node slept)."""
+        _, x, y, _ = self.quat.tolist()
+        return math.acos(min(1.0, max(-1.0, 1.0 - 2.0 * (x * x + y * y))))
 
     @property
     def stale_limit(self) -> float:
@@ -210,8 +212,8 @@ class Controller:
         limit = {State.RUNNING: self.cfg.max_tilt_running, State.HOLD: self.cfg.max_tilt_hold}.get(
             self.state, self.cfg.max_tilt
         )
-        if limit and limit > 0 and self.tilt() > limit:
-            return self.fault(now, f"orientation beyond limits: tilt {self.tilt():.2f} rad > {limit:.2f} rad")
+        if limit and limit > 0 and (tilt := self.tilt()) > limit:
+            return self.fault(now, f"orientation beyond limits: tilt {tilt:.2f} rad > {limit:.2f} rad")
         elapsed = now - self.t_state
         if self.state == State.STAND_UP:
             s = min(1.0, elapsed / self.cfg.stand_up_duration)

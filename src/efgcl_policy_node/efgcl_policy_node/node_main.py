@@ -14,9 +14,19 @@ from typing import Callable, Optional, Sequence, Tuple, Type
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 
+EXECUTORS = ("single", "events")
 
-class _Stop(Exception):
-    """Raised by the guard condition a clean signal triggers: ends the spin."""
+
+def make_executor(kind: str):
+    """'single': rclpy's SingleThreadedExecutor (rclpy 7.1.6's multi-threaded one stalls under load);
+    'events': rclpy.experimental.EventsExecutor, driven by spin_once (its spin() delivered no callbacks here)."""
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    if kind != "single":
+        raise ValueError(f"executor must be one of {list(EXECUTORS)}, not {kind!r}")
+    return rclpy.executors.SingleThreadedExecutor()
 
 
 def run_node(
@@ -29,7 +39,7 @@ def run_node(
     on_exit: Optional[Callable] = None,
     clean_signals: bool = False,
 ) -> int:
-    """``clean_signals``: SIGINT/SIGTERM only trigger a guard condition whose callback ends the spin, so a
+    """``clean_signals``: SIGINT/SIGTERM only set a flag that ends the spin between two callbacks, so a
     signal never interrupts a callback half way (the recorder: a record half written would corrupt the file)."""
     args = list(sys.argv if argv is None else argv)
     if "--help" in args or "-h" in args:
@@ -48,23 +58,17 @@ def run_node(
         rclpy.try_shutdown()
         return 2
     code = 0
+    stop = []
     if clean_signals:
-        # the signal only triggers a guard condition; its callback ends the spin between two callbacks
-        def _raise_stop():
-            raise _Stop()
-
-        guard = node.create_guard_condition(_raise_stop)
+        # the handler only takes note; the spin loop ends between two callbacks (the wait wakes at least
+        # every 0.1 s). A flag, not a guard condition: the EventsExecutor supports none.
         for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: guard.trigger())
+            signal.signal(sig, lambda *_: stop.append(True))
     try:
-        # single-threaded executor: rclpy 7.1.6's multi-threaded one stalls under load
-        if until is None:
-            rclpy.spin(node)
-        else:
-            while rclpy.ok() and not until(node):
-                rclpy.spin_once(node, timeout_sec=0.01)
-    except _Stop:
-        pass
+        executor = make_executor(getattr(node, "executor_kind", "single"))
+        executor.add_node(node)
+        while rclpy.ok() and not stop and not (until is not None and until(node)):
+            executor.spin_once(timeout_sec=0.01 if until is not None else 0.1)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     except SystemExit as exc:  # a node that ends itself (e.g. the recorder on a full disk) with its code

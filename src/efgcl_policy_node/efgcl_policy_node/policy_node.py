@@ -36,7 +36,7 @@ from efgcl_interface.timebase import fill_stamp, ns_to_seconds, seconds_to_ns, s
 from kleiyn_description import robot
 
 from .controller import Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
-from .node_main import run_node
+from .node_main import EXECUTORS, run_node
 
 CLOCK_OUTLIERS_ADOPTED = 50  # consecutive sensor pairs on a jumped driver clock before it is taken as the clock
 
@@ -102,6 +102,13 @@ class PolicyNode(Node):
         self.driver_node = p("driver_node", "sim_bridge", "the driver node whose kp/kd/joint_names are verified")
         self.allow_unverified = p("allow_unverified_gains", False, "skip the PD gain check (warns)")
         self.names = list(iface.joint_names)
+        self._position_msg = JointState(name=self.names)
+        self._damping_msg = JointState(name=self.names, velocity=[0.0] * len(self.names))
+        self.executor_kind = p(
+            "executor", "single", "rclpy executor: single (SingleThreadedExecutor) or events (EventsExecutor)"
+        )
+        if self.executor_kind not in EXECUTORS:
+            raise ValueError(f"executor must be one of {list(EXECUTORS)}, not {self.executor_kind!r}")
         self.tick_on_sensors = p("tick_on_sensors", False, "tick on the driver's sensor stamps instead of a timer")
         watchdog = float(
             p(
@@ -141,6 +148,7 @@ class PolicyNode(Node):
         self._expect_clock_restart = False
         self._pending = {"js": {}, "imu": {}}  # sensor messages by stamp (ns) awaiting their pair
         self._next_tick_index = None
+        self._pair_wall = 0.0
         self._latest_js_stamp_ns = self._run_start_driver_ns = None
         if self.tick_on_sensors:
             self.timer = self.create_timer(iface.control_dt, self.sensor_watchdog)
@@ -190,6 +198,7 @@ class PolicyNode(Node):
         other = self._pending["js" if kind == "imu" else "imu"]
         if stamp not in other:
             return
+        self._pair_wall = time.perf_counter()  # the pair is complete: obs_to_command counts from here
         js, imu = self._pending["js"].pop(stamp), self._pending["imu"].pop(stamp)
         for buf in self._pending.values():  # anything older can no longer complete a newer tick
             for old in [k for k in buf if k < stamp]:
@@ -422,13 +431,14 @@ class PolicyNode(Node):
         self.on_tick()
 
     def _command_message(self, position, stamp: int) -> JointState:
-        """A joint_commands message: position targets, or damping (no positions, zero velocity targets)."""
-        msg = JointState(name=self.names)
-        fill_stamp(msg.header.stamp, stamp)
+        """A joint_commands message: position targets, or damping (no positions, zero velocity targets).
+        The two messages are built once and refilled: publish() serialises at once, so reuse is safe."""
         if position is None:
-            msg.velocity = [0.0] * len(self.names)
+            msg = self._damping_msg
         else:
+            msg = self._position_msg
             msg.position = position.tolist()
+        fill_stamp(msg.header.stamp, stamp)
         return msg
 
     def on_tick(self) -> None:
@@ -446,9 +456,12 @@ class PolicyNode(Node):
         if cmd.state != State.PASSIVE or self.controller.gains_verified:
             self.pub_cmd.publish(msg)
         if cmd.state == State.RUNNING:  # timing of the policy loop, reported in /diagnostics
-            self.compute.append(time.perf_counter() - wall0)
-            if not self.tick_on_sensors:
-                self.latency.append(self.now() - self.controller.t_js)  # newest joint state used -> command out
+            done = time.perf_counter()
+            self.compute.append(done - wall0)
+            if self.tick_on_sensors:  # the sensor pair complete (its last message taken) -> command out
+                self.latency.append(done - self._pair_wall)
+            else:  # newest joint state's arrival -> command out: its age at the timer tick plus compute
+                self.latency.append(self.now() - self.controller.t_js)
             if self._last_tick is not None:
                 self.period.append(t_tick - self._last_tick)
             self._last_tick = t_tick
@@ -492,6 +505,7 @@ class PolicyNode(Node):
                 status.values += [
                     KeyValue(key=f"{name}_p50", value=f"{np.percentile(v, 50):.3f}"),
                     KeyValue(key=f"{name}_p99", value=f"{np.percentile(v, 99):.3f}"),
+                    KeyValue(key=f"{name}_max", value=f"{v.max():.3f}"),
                     KeyValue(key=f"{name}_n", value=str(len(v))),
                 ]
         arr = DiagnosticArray(status=[status])
