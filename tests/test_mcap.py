@@ -14,9 +14,12 @@ from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosbags.highlevel import AnyReader
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
+from efgcl_interface.timebase import stamp_ns
+from efgcl_policy_node.replay import ReplayError, ReplaySchedule
 from kleiyn_description import robot
 from ros_harness import Proc, RosTestNode, executable, next_domain
 
@@ -76,10 +79,11 @@ def test_recording_decodes_to_the_published_values(tmp_path):
         tn.close()
     assert "wrote" in rec.output()
     # 1: rosbags
-    got = {"/joint_states": [], "/imu/data": [], "/policy/state": []}
+    got = {}
     with AnyReader([bag]) as reader:
         for conn, _, raw in reader.messages():
-            got[conn.topic].append(reader.deserialize(raw, conn.msgtype))
+            got.setdefault(conn.topic, []).append(reader.deserialize(raw, conn.msgtype))
+    assert "/rosout" in got, sorted(got)  # all topics by default, like `ros2 bag record -a`
     assert len(got["/joint_states"]) == len(got["/imu/data"]) == len(got["/policy/state"]) == 300
     for i, m in enumerate(got["/joint_states"]):
         assert list(m.name) == list(robot.JOINT_NAMES)
@@ -115,7 +119,13 @@ def test_sigkill_loses_at_most_the_last_chunk(tmp_path):
     pub = tn.node.create_publisher(
         JointState, "/joint_states", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     )
-    rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag), "chunk_size": 16384}, tmp_path)
+    rec = Proc(
+        "efgcl_policy_node",
+        "mcap_recorder",
+        domain,
+        {"output": str(bag), "chunk_size": 16384, "include": "^/joint_states$"},
+        tmp_path,
+    )
     try:
         tn.spin_until(lambda: tn.node.count_subscribers("/joint_states") > 0, 30, "the recorder")
         for i in range(2000):
@@ -167,15 +177,16 @@ def test_replay_publishes_with_recorded_timing_and_qos(tmp_path):
         tn.close()
     domain2 = next_domain()
     tn2 = RosTestNode(domain2)
-    arrivals = []
+    arrivals, clocks = [], []
     tn2.node.create_subscription(
         JointState, "/joint_states", lambda m: arrivals.append((time.monotonic(), m)), qos_profile_sensor_data
     )
+    tn2.node.create_subscription(Clock, "/clock", lambda m: clocks.append(stamp_ns(m.clock)), 100)
     rep = Proc(
         "efgcl_policy_node",
         "mcap_replay",
         domain2,
-        {"bag": str(bag), "rate": 2.0, "topics": ["/joint_states"], "wait_for_subscribers": 1},
+        {"bag": str(bag), "rate": 2.0, "topics": ["/joint_states"], "wait_for_subscribers": 1, "publish_clock": True},
         tmp_path,
     )
     try:
@@ -192,10 +203,28 @@ def test_replay_publishes_with_recorded_timing_and_qos(tmp_path):
     # first arrival on, all of them must come
     first = arrivals[0][1].header.stamp.sec
     assert first < i / 3 and len(arrivals) >= 0.95 * (i - first), f"{len(arrivals)} of {i - first} arrived"
-    span = arrivals[-1][0] - arrivals[0][0]
-    assert 0.3 < span < 0.8, f"1 s recorded at rate 2 replayed over {span:.2f} s"
     stamps = [m.header.stamp.sec for _, m in arrivals]
     assert stamps == sorted(stamps)
+    # the timing itself is judged by stamps, not by the wall clock: /clock carries each message's
+    # recorded log time, in order, over the recorded span
+    with open(bag, "rb") as f:
+        logged = [m.log_time for _, _, m in make_reader(f).iter_messages(topics=["/joint_states"])]
+    assert clocks == sorted(clocks) and set(clocks) <= set(logged) and clocks[-1] == logged[-1]
+
+
+def test_replay_schedule_follows_the_rate():
+    """At rate 2, the messages logged within 2 x elapsed of the first are due; none twice, none early."""
+    log_times = [1_000_000_000 + 10_000_000 * k for k in range(101)]  # 1 s at 100 Hz
+    schedule = ReplaySchedule(log_times, rate=2.0)
+    assert list(schedule.due(0.0)) == [0]
+    assert list(schedule.due(0.1)) == list(range(1, 21))  # 0.1 s of replay = 0.2 s of recording
+    assert list(schedule.due(0.1)) == []
+    assert list(schedule.due(0.4999)) == list(range(21, 100))
+    assert not schedule.finished and list(schedule.due(0.5)) == [100] and schedule.finished
+    schedule.restart()
+    assert list(schedule.due(10.0)) == list(range(101))
+    with pytest.raises(ReplayError, match="rate must be > 0"):
+        ReplaySchedule(log_times, rate=0.0)
 
 
 @pytest.mark.parametrize("tool", ["compare", "mcap_replay"])

@@ -1,17 +1,24 @@
-"""ROS 2 node: record topics to MCAP (ros2 profile), straight from the wire.
+"""ROS 2 node: record topics to MCAP (ros2 profile), straight from the wire, like `ros2 bag record`.
 
     ros2 run efgcl_policy_node mcap_recorder --ros-args -p output:=bags/run.mcap
+    ros2 run efgcl_policy_node mcap_recorder --ros-args -p output:=bags/run.mcap \
+        -p exclude:='^/rosout$|^/parameter_events$' -p max_bag_duration:=60.0
 
-Raw subscriptions hand over the CDR bytes, which are written unchanged (no
-deserialise/serialise round trip), in zstd-compressed chunks, with full
-``ros2msg`` schemas and each channel's ``offered_qos_profiles``, so
-``ros2 bag info/play`` and Foxglove open the file. SIGINT/SIGTERM finish the
-file (summary and index). The header is on disk as soon as recording starts
-and the open chunk is written out every `flush_period` s (default 1 s), so a
-SIGKILL loses at most that last second; `mcap_repair FILE` turns what is left
-into a complete file. A write error (full disk) ends the recorder with one
-line and exit code 2, the file written so far left repairable.
-Topics that appear later are picked up while recording.
+All topics by default (`/clock` too; in a namespace, the topics of that
+namespace), or the `topics` listed; then the `include` / `exclude` regular
+expressions. Topics that appear later are picked up while recording. Raw
+subscriptions hand over the CDR bytes, which are written unchanged; each
+wake-up of the executor takes every message already queued on that
+subscription, and a writer thread (bag_writer.BagWriter) writes them in zstd
+chunks with full ``ros2msg`` schemas, each channel's ``offered_qos_profiles``
+and rosbag2's ``serialized_metadata`` record, so ``ros2 bag info/play`` and
+Foxglove open the file. `max_bag_size` (bytes) / `max_bag_duration` (s) split
+the bag into a rosbag2 bag folder. SIGINT/SIGTERM finish the file (summary and
+index). The header is on disk as soon as recording starts and the open chunk
+is written out every `flush_period` s (default 1 s), so a SIGKILL loses at
+most that last second; `mcap_repair FILE` turns what is left into a complete
+file. A write error (full disk) ends the recorder with one line and exit
+code 2, the file written so far left repairable.
 """
 
 from __future__ import annotations
@@ -22,17 +29,17 @@ import time
 from pathlib import Path
 from typing import Dict
 
-from mcap.writer import CompressionType, Writer
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from efgcl_interface import topics
+from efgcl_interface.params import declare
 
+from .bag_writer import BagWriter, TopicFilter
 from .mcap_io import qos_metadata, ros2msg_schema
 from .node_main import run_node
 
 DISCOVER_PERIOD_NS = 500_000_000  # how often topics that appeared later are looked for
-DEFAULT_TOPICS = list(topics.RECORDED)  # relative names resolve in the recorder's namespace
+TAKE_BATCH = 10_000  # messages taken from one subscription per executor wake-up, at most
 
 
 def message_class(type_name: str):
@@ -43,38 +50,52 @@ def message_class(type_name: str):
 class McapRecorder(Node):
     def __init__(self):
         super().__init__("mcap_recorder")
-        self.topics = [self.resolve_topic_name(t) for t in self.declare_parameter("topics", DEFAULT_TOPICS).value]
-        out = self.declare_parameter("output", f"bags/run_{time.strftime('%Y%m%d_%H%M%S')}.mcap").value
-        chunk = int(self.declare_parameter("chunk_size", 256 * 1024).value)
-        self.path = Path(out)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.stream = open(self.path, "wb")
-        self.writer = Writer(self.stream, chunk_size=chunk, compression=CompressionType.ZSTD)
-        self.writer.start(profile="ros2", library="efgcl_policy_node mcap_recorder")
-        self.writer.flush()  # the header reaches the disk now: a recorder killed at once leaves a valid start
+
+        def p(name, default, description, **kw):
+            return declare(self, name, default, description, **kw)
+
+        listed = p("topics", [""], "topics to record; empty: all (in a namespace: all of that namespace)")
+        self.filter = TopicFilter(
+            [self.resolve_topic_name(t) for t in listed if t],
+            self.get_namespace(),
+            p("include", "", "record only topics whose name matches this regular expression"),
+            p("exclude", "", "do not record topics whose name matches this regular expression"),
+        )
+        out = p("output", f"bags/run_{time.strftime('%Y%m%d_%H%M%S')}.mcap", "the MCAP file (split: its folder)")
+        self.bag = BagWriter(
+            Path(out),
+            chunk_size=int(p("chunk_size", 1 << 20, "bytes of an MCAP chunk before zstd", value_range=(1024, 1 << 28))),
+            flush_period=float(p("flush_period", 1.0, "s between writes of the open chunk", value_range=(0.05, 60.0))),
+            max_bag_size=int(p("max_bag_size", 0, "bytes per file before the next (0: one file)")),
+            max_bag_duration=float(p("max_bag_duration", 0.0, "s per file before the next (0: one file)")),
+        )
+        self.path = self.bag.path
         self.exit_code = 0
-        flush_period = float(self.declare_parameter("flush_period", 1.0).value)
-        self._flush_period_ns = int(flush_period * 1e9)
-        self._last_discover_ns = self._last_flush_ns = self.get_clock().now().nanoseconds
-        self.create_timer(flush_period, self.flush)
-        self.schemas: Dict[str, int] = {}
-        self.channels: Dict[str, int] = {}
-        self.counts: Dict[str, int] = {}
         self.subs = {}
+        self.counts: Dict[str, int] = {}
         self.finished = False
+        self._last_discover_ns = 0
         self.discover()
         self.create_timer(DISCOVER_PERIOD_NS * 1e-9, self.discover)
-        self.get_logger().info(f"recording {self.topics} to {self.path}")
+        self.create_timer(0.5, self.check_writer)
+        what = self.filter.topics or f"all topics under {self.filter.namespace}"
+        self.get_logger().info(f"recording {what} to {self.bag.folder if self.bag.split else self.path}")
 
     def discover(self) -> None:
-        self._last_discover_ns = self.get_clock().now().nanoseconds
-        types = dict(self.get_topic_names_and_types())
-        for topic in self.topics:
-            if topic in self.subs or topic not in types:
+        self._last_discover_ns = time.monotonic_ns()
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subs or not self.filter(topic):
                 continue
-            type_name = types[topic][0]
+            type_name = types[0]
             infos = self.get_publishers_info_by_topic(topic)
             if not infos:
+                continue
+            try:
+                schema = ros2msg_schema(type_name)
+                msg_type = message_class(type_name)
+            except (OSError, ImportError, AttributeError, LookupError, ValueError) as exc:
+                self.subs[topic] = None  # asked once
+                self.get_logger().warn(f"not recording {topic}: no message definition for {type_name} ({exc})")
                 continue
             profiles = [
                 {
@@ -96,48 +117,42 @@ class McapRecorder(Node):
                 reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                 durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
             )
-            if type_name not in self.schemas:
-                self.schemas[type_name] = self.writer.register_schema(
-                    name=type_name, encoding="ros2msg", data=ros2msg_schema(type_name).encode()
-                )
-            self.channels[topic] = self.writer.register_channel(
-                topic=topic,
-                message_encoding="cdr",
-                schema_id=self.schemas[type_name],
-                metadata={"offered_qos_profiles": qos_metadata(profiles)},
-            )
+            self.bag.add_channel(topic, type_name, schema, qos_metadata(profiles))
             self.counts[topic] = 0
-            self.subs[topic] = self.create_subscription(
-                message_class(type_name), topic, lambda data, t=topic: self.on_message(t, data), qos, raw=True
+            holder = []  # the callback takes the rest of the queue from its own subscription
+            sub = self.create_subscription(
+                msg_type, topic, lambda data, t=topic, h=holder: self.on_message(t, data, h[0]), qos, raw=True
             )
+            holder.append(sub)
+            self.subs[topic] = sub
             self.get_logger().info(f"recording {topic} [{type_name}]")
 
-    def on_message(self, topic: str, data: bytes) -> None:
+    def on_message(self, topic: str, data: bytes, sub) -> None:
+        """One executor wake-up: this message, then every one already queued on the subscription (the
+        executor's per-callback cost was the recorder's ceiling)."""
         if self.finished:
             return
-        now = self.get_clock().now().nanoseconds
-        try:
-            self.writer.add_message(
-                self.channels[topic], log_time=now, data=data, publish_time=now, sequence=self.counts[topic]
-            )
-        except OSError as exc:
-            self.fail(exc)
-            return
-        self.counts[topic] += 1
-        # discovery and flushing are also driven from here: under a steady stream of messages the
-        # executor was seen never to run the timers again (the policy's topics went unrecorded)
-        if now - self._last_discover_ns > DISCOVER_PERIOD_NS:
+        clock = time.time_ns
+        batch = [(clock(), data)]
+        take, msg_type = sub.handle.take_message, sub.msg_type
+        with sub.handle:  # one lock for the whole batch
+            for _ in range(TAKE_BATCH):
+                taken = take(msg_type, True)
+                if taken is None:
+                    break
+                batch.append((clock(), taken[0]))
+        self.bag.put_batch(topic, batch)
+        n = len(batch)
+        self.counts[topic] += n
+        # discovery is also driven from here: under a steady stream of messages the executor was seen
+        # never to run the timers again (the policy's topics went unrecorded)
+        if time.monotonic_ns() - self._last_discover_ns > DISCOVER_PERIOD_NS:
             self.discover()
-        if now - self._last_flush_ns > self._flush_period_ns:
-            self.flush()
+            self.check_writer()
 
-    def flush(self) -> None:
-        self._last_flush_ns = self.get_clock().now().nanoseconds
-        if not self.finished:
-            try:
-                self.writer.flush()
-            except OSError as exc:
-                self.fail(exc)
+    def check_writer(self) -> None:
+        if self.bag.error is not None and not self.finished:
+            self.fail(self.bag.error)
 
     def fail(self, exc: OSError) -> None:
         """A write failed (full disk, device gone): stop recording, say so once, exit 2."""
@@ -149,29 +164,25 @@ class McapRecorder(Node):
             file=sys.stderr,
             flush=True,
         )
-        try:
-            self.stream.close()
-        except OSError:
-            pass
         raise SystemExit(2)
 
     def finish(self) -> None:
-        if not self.finished:
-            self.finished = True
-            try:
-                self.writer.finish()
-                self.stream.close()
-            except OSError as exc:
-                self.exit_code = 2
-                print(
-                    f"mcap_recorder: cannot finish {self.path}: {exc.strerror or exc} "
-                    f"(mcap_repair {self.path} recovers the complete chunks)",
-                    file=sys.stderr,
-                    flush=True,
-                )
-                return
-            summary = ", ".join(f"{t}: {n}" for t, n in self.counts.items())
-            print(f"mcap_recorder: wrote {self.path} ({summary})", flush=True)
+        if self.finished:
+            return
+        self.finished = True
+        self.bag.close()
+        if self.bag.error is not None:
+            self.exit_code = 2
+            print(
+                f"mcap_recorder: cannot finish {self.path}: {self.bag.error.strerror or self.bag.error} "
+                f"(mcap_repair {self.path} recovers the complete chunks)",
+                file=sys.stderr,
+                flush=True,
+            )
+            return
+        summary = ", ".join(f"{t}: {n}" for t, n in self.bag.per_topic.items())
+        where = f"{self.bag.folder} ({len(self.bag.files)} files)" if self.bag.split else str(self.path)
+        print(f"mcap_recorder: wrote {where} ({summary})", flush=True)
 
 
 def main(argv=None) -> int:

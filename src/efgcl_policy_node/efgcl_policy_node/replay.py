@@ -26,6 +26,31 @@ class ReplayError(ValueError):
     """The recording cannot be replayed; the message says why."""
 
 
+class ReplaySchedule:
+    """Which recorded messages are due after ``elapsed`` s of replay at ``rate``: those whose log time is
+    at most ``rate * elapsed`` past the first one's. Plain logic (tested without a clock)."""
+
+    def __init__(self, log_times: List[int], rate: float):
+        if rate <= 0:
+            raise ReplayError("rate must be > 0")
+        self.log_times, self.rate, self.index = log_times, rate, 0
+
+    def restart(self) -> None:
+        self.index = 0
+
+    def due(self, elapsed: float) -> range:
+        """Indices of the messages due now and not yet handed out."""
+        limit = self.log_times[0] + int(elapsed * self.rate * 1e9)
+        start = self.index
+        while self.index < len(self.log_times) and self.log_times[self.index] <= limit:
+            self.index += 1
+        return range(start, self.index)
+
+    @property
+    def finished(self) -> bool:
+        return self.index >= len(self.log_times)
+
+
 def read_messages(path: str, topics: List[str]) -> Tuple[List, Dict[str, Tuple[str, str]]]:
     """All (log_time_ns, topic, data) in order, and per topic (type, qos yaml)."""
     from mcap.exceptions import McapError
@@ -75,8 +100,6 @@ class McapReplay(Node):
         self.publish_clock = p("publish_clock", False).value
         # like rosbag2's delay: do not start before this many subscribers matched each topic (10 s at most)
         self.wait_for_subscribers = int(p("wait_for_subscribers", 0).value)
-        if self.rate <= 0:
-            raise ReplayError("rate must be > 0")
         self.messages, channels = read_messages(self.path, topics)
         t0 = self.messages[0][0] + int(self.start_offset * 1e9)
         self.messages = [m for m in self.messages if m[0] >= t0]
@@ -87,7 +110,7 @@ class McapReplay(Node):
             for topic, (type_name, qos) in channels.items()
         }
         self.clock_pub = self.create_publisher(Clock, "/clock", 10) if self.publish_clock else None
-        self.index = 0
+        self.schedule = ReplaySchedule([m[0] for m in self.messages], self.rate)
         self.published = 0
         self.done = False
         self.created, self.waited = time.monotonic(), 0.0
@@ -100,9 +123,8 @@ class McapReplay(Node):
         )
 
     def _restart(self) -> None:
-        self.index = 0
+        self.schedule.restart()
         self.wall0 = time.monotonic()
-        self.log0 = self.messages[0][0]
 
     def tick(self) -> None:
         if self.wait_for_subscribers and self.waited < 10.0:
@@ -111,17 +133,15 @@ class McapReplay(Node):
                 self._restart()
                 return
             self.wait_for_subscribers = 0
-        now_log = self.log0 + int((time.monotonic() - self.wall0) * self.rate * 1e9)
-        while self.index < len(self.messages) and self.messages[self.index][0] <= now_log:
-            log_time, topic, data = self.messages[self.index]
+        for index in self.schedule.due(time.monotonic() - self.wall0):
+            log_time, topic, data = self.messages[index]
             if self.clock_pub is not None:
                 c = Clock()
                 c.clock.sec, c.clock.nanosec = divmod(log_time, 1_000_000_000)
                 self.clock_pub.publish(c)
             self.pubs[topic].publish(data)  # serialized CDR, published as recorded
-            self.index += 1
             self.published += 1
-        if self.index >= len(self.messages):
+        if self.schedule.finished:
             if self.loop:
                 self._restart()
             elif not self.done:

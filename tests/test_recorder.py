@@ -1,0 +1,127 @@
+"""The recorder's topic choice and bag writer (no DDS), and include/exclude/split through real topics."""
+
+import signal
+from pathlib import Path
+
+import pytest
+import yaml
+from mcap.reader import make_reader
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
+from rosbags.highlevel import AnyReader
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from efgcl_interface.timebase import fill_stamp
+from efgcl_policy_node.bag_writer import BagWriter, TopicFilter
+from efgcl_policy_node.mcap_io import qos_metadata, ros2msg_schema
+from kleiyn_description import robot
+from ros_harness import Proc, RosTestNode, next_domain
+
+QOS = qos_metadata([{"history": 1, "depth": 10, "reliability": 1, "durability": 2, "liveliness": 1}])
+
+
+def test_topic_filter_like_ros2_bag_record():
+    everything = TopicFilter()
+    assert everything("/clock") and everything("/r1/joint_states")
+    r1 = TopicFilter(namespace="/r1")
+    assert r1("/r1/joint_states") and r1("/r1/clock") and not r1("/r2/joint_states") and not r1("/rosout")
+    listed = TopicFilter(["/a", "/b"])
+    assert listed("/a") and not listed("/c")
+    regex = TopicFilter(include=r"^/(joint|imu)", exclude=r"commands$")
+    assert regex("/joint_states") and regex("/imu/data") and not regex("/joint_commands") and not regex("/clock")
+    with pytest.raises(ValueError, match="bad topic regular expression"):
+        TopicFilter(include="(")
+
+
+def _joint_state(i: int) -> bytes:
+    msg = JointState(name=list(robot.JOINT_NAMES), position=[0.01 * i] * 13, velocity=[0.0] * 13, effort=[0.0] * 13)
+    fill_stamp(msg.header.stamp, i * 1_000_000)
+    return serialize_message(msg)
+
+
+def _rosbag2_record(path: Path) -> dict:
+    with open(path, "rb") as f:
+        records = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
+    assert records["rosbag2"]["ROS_DISTRO"] == "jazzy"
+    return yaml.safe_load(records["rosbag2"]["serialized_metadata"])
+
+
+@pytest.mark.parametrize("split", ["size", "duration"])
+def test_split_bag_is_a_rosbag2_folder_that_reads_back(tmp_path, split):
+    kw = {"max_bag_size": 64 * 1024} if split == "size" else {"max_bag_duration": 1.0}
+    bag = BagWriter(tmp_path / "run.mcap", chunk_size=16 * 1024, **kw)
+    bag.add_channel("/joint_states", "sensor_msgs/msg/JointState", ros2msg_schema("sensor_msgs/msg/JointState"), QOS)
+    bag.add_channel("/policy/state", "std_msgs/msg/String", ros2msg_schema("std_msgs/msg/String"), QOS)
+    n = 3000
+    for i in range(n):  # 3 s of receive times at 1 kHz
+        bag.put("/joint_states", 10**12 + i * 1_000_000, _joint_state(i))
+        if i % 100 == 0:
+            bag.put("/policy/state", 10**12 + i * 1_000_000, serialize_message(String(data=f"s{i}")))
+    bag.close()
+    assert bag.error is None
+    files = sorted((tmp_path / "run").glob("run_*.mcap"))
+    assert len(files) >= 3 and len(files) == len(bag.files)
+    if split == "duration":
+        assert len(files) == 3
+    # each file ends with rosbag2's metadata record, counting its own messages
+    counts = [_rosbag2_record(f)["message_count"] for f in files]
+    assert sum(counts) == n + n // 100 and all(c > 0 for c in counts)
+    # the folder's metadata.yaml lets an independent rosbag2 reader open the whole bag
+    info = yaml.safe_load((tmp_path / "run" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["relative_file_paths"] == [f.name for f in files] and info["message_count"] == n + n // 100
+    stamps = []
+    with AnyReader([tmp_path / "run"]) as reader:
+        for conn, _, raw in reader.messages():
+            if conn.topic == "/joint_states":
+                st = reader.deserialize(raw, conn.msgtype).header.stamp
+                stamps.append(st.sec * 10**9 + st.nanosec)
+    assert stamps == [i * 1_000_000 for i in range(n)]
+
+
+def test_one_file_bag_carries_the_rosbag2_record(tmp_path):
+    bag = BagWriter(tmp_path / "one.mcap")
+    bag.add_channel("/joint_states", "sensor_msgs/msg/JointState", ros2msg_schema("sensor_msgs/msg/JointState"), QOS)
+    for i in range(10):
+        bag.put("/joint_states", 10**12 + i, _joint_state(i))
+    bag.close()
+    meta = _rosbag2_record(tmp_path / "one.mcap")
+    assert meta["message_count"] == 10 and meta["storage_identifier"] == "mcap"
+    topic = meta["topics_with_message_count"][0]
+    assert topic["topic_metadata"]["name"] == "/joint_states" and topic["message_count"] == 10
+    assert not (tmp_path / "metadata.yaml").exists()
+
+
+@pytest.mark.ros
+def test_recorder_include_exclude_and_split_through_dds(tmp_path):
+    domain = next_domain()
+    out = tmp_path / "sel.mcap"
+    tn = RosTestNode(domain)
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    pubs = {t: tn.node.create_publisher(JointState, t, qos) for t in ("/a/x", "/a/y", "/b/x")}
+    rec = Proc(
+        "efgcl_policy_node",
+        "mcap_recorder",
+        domain,
+        {"output": str(out), "include": "^/a/", "exclude": "y$", "max_bag_duration": 0.5},
+        tmp_path,
+    )
+    try:
+        tn.spin_until(lambda: tn.node.count_subscribers("/a/x") > 0, 30, "the recorder's /a/x subscription")
+        for i in range(150):  # ~1.5 s: three files or more
+            for pub in pubs.values():
+                pub.publish(JointState(name=["j"], position=[float(i)]))
+            tn.spin_for(0.01)
+        tn.spin_for(0.5)
+        assert tn.node.count_subscribers("/a/y") == 0 and tn.node.count_subscribers("/b/x") == 0
+    finally:
+        assert rec.stop(signal.SIGINT) == 0, rec.output()
+        tn.close()
+    folder = tmp_path / "sel"
+    assert len(list(folder.glob("sel_*.mcap"))) >= 2
+    positions = []
+    with AnyReader([folder]) as reader:
+        assert {c.topic for c in reader.connections} == {"/a/x"}
+        for conn, _, raw in reader.messages():
+            positions.append(reader.deserialize(raw, conn.msgtype).position[0])
+    assert positions == [float(i) for i in range(150)]  # reliable: none lost across the splits
