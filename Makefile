@@ -4,7 +4,7 @@ SHELL := /bin/bash
 TASK ?= jump
 PYTEST_ARGS ?=
 
-.PHONY: setup demo demo-mujoco lint test test-fast bench clean
+.PHONY: setup demo demo-mujoco lint test test-fast bench soak clean
 
 setup:
 	@bash scripts/setup.sh
@@ -28,10 +28,15 @@ test-fast: setup
 lint: setup
 	@.venv/bin/ruff check . && .venv/bin/ruff format --check .
 
+# every benchmark prints its figures and ends with RESULT name=value lines (one figure each)
 bench: setup
 	@. ./env.sh && python benchmarks/physics_rollout.py && python benchmarks/env_throughput.py \
-		&& python benchmarks/ros_latency.py && python benchmarks/recorder_ceiling.py \
-		&& python benchmarks/lockstep_rate.py
+		&& python benchmarks/policy_inference.py && python benchmarks/ros_latency.py \
+		&& python benchmarks/recorder_ceiling.py && python benchmarks/lockstep_rate.py
+
+# 10 minutes of bridge + policy (READY/RUNNING cycles) + recorder: losses, RSS growth, period p99
+soak: setup
+	@. ./env.sh && python benchmarks/soak.py --minutes 10
 
 clean:
 	rm -rf build install log env.sh

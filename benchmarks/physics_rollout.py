@@ -42,6 +42,7 @@ def main():
         r.rollout(model, datas, init, ctrl)
         dt = time.perf_counter() - t
     print(f"mujoco.rollout        nsim={args.nsim} threads={args.threads}: {total / dt:10.0f} physics steps/s")
+    print(f"RESULT rollout_physics_steps_per_s={total / dt:.0f}")
 
     b = mujoco.batch.Batch(model, nsim=args.nsim, nthread=args.threads)
     b.reset(keyframe=0)
@@ -51,6 +52,7 @@ def main():
     b.rollout(args.nstep, control=ctrl)
     dt = time.perf_counter() - t
     print(f"mujoco.batch.rollout  nsim={args.nsim} threads={args.threads}: {total / dt:10.0f} physics steps/s")
+    print(f"RESULT batch_rollout_physics_steps_per_s={total / dt:.0f}")
 
     n = 2000
     t = time.perf_counter()
@@ -59,6 +61,7 @@ def main():
         mujoco.mj_step(model, data)
     dt = time.perf_counter() - t
     print(f"python loop, 1 MjData, 1 thread:         {n / dt:10.0f} physics steps/s")
+    print(f"RESULT python_loop_physics_steps_per_s={n / dt:.0f}")
 
 
 if __name__ == "__main__":

@@ -157,7 +157,7 @@ def test_observation_groups_and_sizes():
     np.testing.assert_allclose(p[:, 26:29], [[0, 0, -1]] * 4, atol=0.08)  # the settled PD sag tilts ~0.05 rad
     np.testing.assert_allclose(np.linalg.norm(p[:, 26:29], axis=1), 1.0, atol=1e-5)
     np.testing.assert_allclose(p[:, 33], 0.0)
-    settled_q = env.settled_state[1 : 1 + env.model.nq][env.qpos_idx]  # state row: time, qpos, ...
+    settled_q = env.settled_data.qpos[env.qpos_idx]
     offsets = p[:, :13] - (settled_q - robot.DEFAULT_POSE)
     assert np.all(np.abs(offsets) <= env.task.init_joint_noise + 1e-6)
     assert np.abs(offsets).max() > 0.01 and not np.allclose(p[0], p[1]), "episodes must start differently"

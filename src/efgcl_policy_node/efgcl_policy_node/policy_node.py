@@ -149,6 +149,7 @@ class PolicyNode(Node):
         self._pending = {"js": {}, "imu": {}}  # sensor messages by stamp (ns) awaiting their pair
         self._next_tick_index = None
         self._pair_wall = 0.0
+        self.commands_published = 0  # in /diagnostics: a soak run compares it with what was recorded
         self._latest_js_stamp_ns = self._run_start_driver_ns = None
         if self.tick_on_sensors:
             self.timer = self.create_timer(iface.control_dt, self.sensor_watchdog)
@@ -222,6 +223,7 @@ class PolicyNode(Node):
                 self._last_tick_stamp = stamp
                 self._last_tick_wall = time.monotonic()
                 self.pub_cmd.publish(self._command_message(None, stamp))
+                self.commands_published += 1
                 return
             if stamp <= self._last_tick_stamp:
                 self._warn(
@@ -455,6 +457,7 @@ class PolicyNode(Node):
         msg = self._command_message(cmd.position, self.now_ns())
         if cmd.state != State.PASSIVE or self.controller.gains_verified:
             self.pub_cmd.publish(msg)
+            self.commands_published += 1
         if cmd.state == State.RUNNING:  # timing of the policy loop, reported in /diagnostics
             done = time.perf_counter()
             self.compute.append(done - wall0)
@@ -490,6 +493,7 @@ class PolicyNode(Node):
             KeyValue(key="reason", value=c.reason),
             KeyValue(key="gains_verified", value=str(c.gains_verified)),
             KeyValue(key="policy", value=self.artifact.path),
+            KeyValue(key="commands_published", value=str(self.commands_published)),
         ]
         if c.run_start is not None:  # the policy start on this node's clock (the driver's with tick_on_sensors)
             status.values.append(KeyValue(key="run_start", value=f"{c.run_start:.6f}"))
@@ -528,7 +532,13 @@ def main(argv=None) -> int:
         pass
     # clean_signals: SIGINT ends the spin between callbacks (one in 19 stops used to end inside take_message)
     return run_node(
-        "policy_node", usage, PolicyNode, argv, build_errors=(ArtifactError, ValueError), clean_signals=True
+        "policy_node",
+        usage,
+        PolicyNode,
+        argv,
+        build_errors=(ArtifactError, ValueError),
+        clean_signals=True,
+        on_exit=lambda node: print(f"policy_node: {node.commands_published} commands published", flush=True),
     )
 
 

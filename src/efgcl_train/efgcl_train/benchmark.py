@@ -15,11 +15,12 @@ import torch
 from .train import load_config, make_runner, set_threads
 
 
-def run(num_envs: int = 512, threads: int = 2, steps: int = 200, iterations: int = 5) -> None:
+def run(num_envs: int = 512, threads: int = 2, steps: int = 200, iterations: int = 5, backend: str = "cpu") -> None:
     set_threads(threads)
     cfg = load_config("jump")
     cfg["threads"] = threads
     cfg["env"]["num_envs"] = num_envs
+    cfg["env"]["backend"] = backend
     runner = make_runner(cfg, None, verbose=False)
     env = runner.env
     policy = runner.alg.get_policy()
@@ -34,7 +35,7 @@ def run(num_envs: int = 512, threads: int = 2, steps: int = 200, iterations: int
         env_s = time.perf_counter() - t
     physics_s = env.physics_seconds
     n = steps * num_envs
-    print(f"env: {num_envs} envs, {threads} threads, {env.substeps} substeps/control step")
+    print(f"env ({backend} physics): {num_envs} envs, {threads} threads, {env.substeps} substeps/control step")
     print(f"  env control steps/s          {n / env_s:10.0f}")
     print(f"  raw physics control steps/s  {n / physics_s:10.0f}  ({n * env.substeps / physics_s:.0f} physics steps/s)")
     print(f"  env / raw physics ratio      {physics_s / env_s:10.3f}")
@@ -46,3 +47,9 @@ def run(num_envs: int = 512, threads: int = 2, steps: int = 200, iterations: int
         f"{cfg['runner']['actor']['hidden_dims']}), median of {iterations}:"
     )
     print(f"  collect {collect:.3f} s + learn {learn:.3f} s = {collect + learn:.3f} s")
+    tag = f"{backend}_{num_envs}"
+    print(f"RESULT env_control_steps_per_s_{tag}={n / env_s:.0f}")
+    print(f"RESULT env_over_raw_physics_{tag}={physics_s / env_s:.3f}")
+    print(f"RESULT ppo_iteration_s_{tag}={collect + learn:.3f}")
+    print(f"RESULT ppo_collect_s_{tag}={collect:.3f}")
+    print(f"RESULT ppo_learn_s_{tag}={learn:.3f}")

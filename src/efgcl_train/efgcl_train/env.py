@@ -3,7 +3,9 @@
 All simulations step natively in ``mujoco.batch.Batch`` (one ``rollout`` call
 per control step records every physics substep's sensors), so there is no
 per-env Python loop in the hot path; rewards and observations are numpy
-operations over the whole batch.
+operations over the whole batch. ``EnvConfig.backend: warp`` steps them in
+MuJoCo Warp instead (physics.py), with the same tasks, rewards, assist,
+observations and exported student.
 
 Timing: physics at the model's timestep (5 ms), the policy at 50 Hz (4
 substeps). The PD loop is MuJoCo's position actuators (kp, kd, torque limit),
@@ -20,7 +22,6 @@ from dataclasses import asdict, dataclass, field
 from typing import Dict, List, Optional
 
 import mujoco
-import mujoco.batch
 import numpy as np
 import torch
 from tensordict import TensorDict
@@ -30,6 +31,7 @@ from efgcl_interface.success import AXES, ROTATION_SIGN, tilt
 from kleiyn_description import robot
 
 from . import rewards
+from .physics import make_physics, settle
 from .tasks import make_task
 from .tasks.base import TaskConfig
 
@@ -62,6 +64,8 @@ class EnvConfig:
     randomization: Randomization = field(default_factory=Randomization)
     reward: rewards.RewardWeights = field(default_factory=rewards.RewardWeights)
     truncate_first_episode: bool = True
+    backend: str = "cpu"  # physics: cpu (mujoco.batch) or warp (MuJoCo Warp, GPU if warp finds one)
+    backend_device: str = ""  # warp device ("cuda:0", "cpu"); empty: warp's default
 
 
 class KleiynEnv:
@@ -98,22 +102,25 @@ class KleiynEnv:
         )
         self.success_test = self.task.success_test()
         self._index_model()
-        self.batch = mujoco.batch.Batch(m, nsim=n, nthread=cfg.nthread)
-        self.qpos = self.batch.bind("qpos")
-        self.qvel = self.batch.bind("qvel")
-        self.ctrl = self.batch.bind("ctrl")
-        self.xfrc = self.batch.bind("xfrc_applied")
-        self.xpos = self.batch.bind("xpos")
-        self.xipos = self.batch.bind("xipos")
-        self._rollout_out = {"sensordata": np.empty((n, self.substeps, m.nsensordata))}
-        # per-env model fields for randomisation
-        self._friction = self.batch.expand("geom_friction")
-        self._mass = self.batch.expand("body_mass")
-        self._inertia = self.batch.expand("body_inertia")
-        self._gain = self.batch.expand("actuator_gainprm")
-        self._bias = self.batch.expand("actuator_biasprm")
-        self._forcerange = self.batch.expand("actuator_forcerange")
         self._settle()
+        self.physics = make_physics(cfg.backend, m, n, self.settled_data, cfg.nthread, cfg.backend_device)
+        self.batch = getattr(self.physics, "batch", None)  # the CPU backend's mujoco.batch.Batch (render, demo)
+        p = self.physics
+        self.qpos, self.qvel, self.ctrl, self.xfrc, self.xpos, self.xipos = (
+            p.qpos,
+            p.qvel,
+            p.ctrl,
+            p.xfrc_applied,
+            p.xpos,
+            p.xipos,
+        )
+        # per-env model fields for randomisation
+        self._friction = p.fields["geom_friction"]
+        self._mass = p.fields["body_mass"]
+        self._inertia = p.fields["body_inertia"]
+        self._gain = p.fields["actuator_gainprm"]
+        self._bias = p.fields["actuator_biasprm"]
+        self._forcerange = p.fields["actuator_forcerange"]
         self.alpha = 1.0 if cfg.assist_enabled else 0.0
         # per-env multiplier of the assist (1 in training; calibration.py sweeps magnitudes with it)
         self.assist_gain = np.ones(n)
@@ -136,7 +143,7 @@ class KleiynEnv:
         self.episode_alpha = np.zeros(n)
         self.completed: List[Dict[str, np.ndarray]] = []  # finished-episode stats since last pop
         self._com_z = np.full(n, self.standing_com_height)  # CoM height of the latest substep
-        self.physics_seconds = 0.0  # time spent inside MuJoCo's rollout
+        self.physics_seconds = 0.0  # time spent inside the physics backend's rollout
         self._reset_envs(np.arange(n))
         if cfg.truncate_first_episode:
             self.episode_limit[:] = self.rng.integers(1, self.max_episode_length + 1, n)
@@ -168,13 +175,8 @@ class KleiynEnv:
 
     def _settle(self) -> None:
         """The initial state: the keyframe, settled under PD for 1.5 s."""
-        b = mujoco.batch.Batch(self.model, nsim=1, nthread=1)
-        com = b.bind("subtree_com")  # bound before the calls: derived fields refresh after each
-        b.reset(keyframe=0)
-        b.step(nstep=int(1.5 / self.physics_dt))
-        b.forward()
-        self.settled_state = b.state[0].copy()
-        self.standing_com_height = float(com[0, 1, 2])
+        self.settled_data = settle(self.model, 1.5)
+        self.standing_com_height = float(self.settled_data.subtree_com[1, 2])
         self.nominal = {
             "friction": self.model.geom_friction.copy(),
             "mass": self.model.body_mass.copy(),
@@ -194,7 +196,7 @@ class KleiynEnv:
         k = len(ids)
         r = self.cfg.randomization
         rng = self.rng
-        self.batch.state[ids] = self.settled_state
+        self.physics.reset_to_settled(ids)
         q = self.qpos[ids]
         q[:, self.qpos_idx] += rng.uniform(
             -self.task.init_joint_noise, self.task.init_joint_noise, (k, self.num_actions)
@@ -305,7 +307,7 @@ class KleiynEnv:
         self.ctrl[:] = self.target_queue[self.latency, np.arange(n)]
         self._apply_assist()
         t_physics = time.perf_counter()
-        sd = self.batch.rollout(self.substeps, record=("sensordata",), out=self._rollout_out)["sensordata"]
+        sd = self.physics.rollout(self.substeps)
         self.physics_seconds += time.perf_counter() - t_physics  # for the benchmark's overhead ratio
         self.t += self.control_dt
         self.episode_length_buf += 1

@@ -14,196 +14,29 @@ A study is a YAML file (config/studies/*.yaml)::
       efgcl_auto: {set: {method: efgcl, assist.auto_magnitude: true}}
       baseline: {set: {method: baseline}, seeds: [0, 1, 2]}
 
-Each run is one ``train`` process with one thread, ``--jobs`` at a time (two on a
-2-core machine); a run folder with checkpoints resumes, a finished one (done.json)
-is skipped. Each job leads its own process group (its id is in running.pid): stop
-the queue and its jobs with ``kill -- -PGID`` for each, or let a new queue wait for them. The report evaluates every ``eval.every``-th checkpoint up to the
-iteration budget with the assist off, the last one with ``final_episodes``
-episodes, and writes summary.json, summary.md and PNG plots.
+Each run is one ``train`` job with one thread (then its evaluation), run by
+study_queue.py: on Ray by default (``--runner ray``: a local Ray instance with
+``--jobs`` CPUs, or an existing cluster with ``--address``), or as local
+processes (``--runner processes``). A run folder with checkpoints resumes, a
+finished one (done.json) is skipped. The report evaluates every
+``eval.every``-th checkpoint up to the iteration budget with the assist off,
+the last one with ``final_episodes`` episodes, and writes summary.json,
+summary.md and PNG plots.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
 import sys
-import time
 from pathlib import Path
-from typing import Dict, List, Optional
+from typing import Dict, List
 
 import numpy as np
-import yaml
 
 from .experiments import checkpoint_iterations, read_metrics
-
-
-# ------------------------------------------------------------------ the spec
-def load_study(path: str) -> Dict:
-    spec = yaml.safe_load(Path(path).read_text())
-    for key in ("task", "out", "iterations", "variants"):
-        if key not in spec:
-            raise ValueError(f"study {path}: missing {key!r}")
-    spec.setdefault("seeds", [0])
-    spec.setdefault("budget_s", 3600)
-    spec.setdefault("set", {})
-    ev = {"every": 20, "episodes": 100, "final_episodes": 200, "seed": 999, "threshold": 0.8}
-    ev.update(spec.get("eval") or {})
-    spec["eval"] = ev
-    spec["name"] = spec.get("name", Path(path).stem)
-    spec["path"] = str(path)
-    return spec
-
-
-def runs_of(spec: Dict) -> List[Dict]:
-    """One dict per (variant, seed): its folder and the train command's overrides."""
-    out = []
-    for variant, v in spec["variants"].items():
-        v = v or {}
-        # a variant may name a run of another study (same config) instead of training its own copy
-        out_dir, run_name = Path(v.get("out", spec["out"])), v.get("run_name", variant)
-        for seed in v.get("seeds", spec["seeds"]):
-            overrides = {**spec["set"], **(v.get("set") or {})}
-            out.append(
-                {
-                    "variant": variant,
-                    "seed": int(seed),
-                    "dir": out_dir / f"{run_name}_s{seed}",
-                    "set": overrides,
-                    "label": v.get("label", variant),
-                }
-            )
-    return out
-
-
-def train_command(spec: Dict, run: Dict) -> List[str]:
-    cmd = [
-        sys.executable,
-        "-u",
-        "-m",
-        "efgcl_train.cli",
-        "--task",
-        spec["task"],
-        "--seed",
-        str(run["seed"]),
-        "--iterations",
-        str(spec["iterations"]),
-        "--budget",
-        str(spec["budget_s"]),
-        "--log-dir",
-        str(run["dir"]),
-        "--set",
-        "threads=1",
-    ]
-    for key, value in run["set"].items():
-        cmd += ["--set", f"{key}={json.dumps(value)}"]  # JSON is YAML: cli parses it back
-    return cmd
-
-
-def _alive(pid: int) -> bool:
-    """Whether a run's job still lives. Jobs lead their own process group (train, then evaluate),
-    so the group outlives a killed wrapper and a restarted queue never trains the same folder twice."""
-    for probe in (os.killpg, os.kill):
-        try:
-            probe(pid, 0)
-            return True
-        except OSError:
-            continue
-    return False
-
-
-# ------------------------------------------------------------------ the queue
-def run_queue(specs: List[Dict], jobs: int = 2, only: Optional[List[str]] = None) -> None:
-    """Train (then evaluate) every run not yet done, in the specs' order, `jobs` processes at a time.
-
-    A run being trained by a process outside this queue (a live running.pid) is skipped and
-    counts against `jobs`, so two queues, or a queue and a hand-started run, share the cores."""
-    pending, watched = [], []
-    for spec in specs:
-        for run in runs_of(spec):
-            rank = _rank(spec, run, only)
-            if rank is None:
-                continue
-            d = run["dir"]
-            if (d / "done.json").exists() or any(r["dir"] == d for _, r, _ in pending):
-                continue
-            watched.append(d)
-            pending.append((spec, run, rank))
-    pending.sort(key=lambda item: item[2])  # --only's order is the queue's order
-    active: List = []
-    env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
-
-    def external() -> int:
-        ours = {p.pid for p, *_ in active}
-        n = 0
-        for d in watched:
-            f = d / "running.pid"
-            if f.exists() and int(f.read_text()) not in ours and _alive(int(f.read_text())):
-                n += 1
-        return n
-
-    while pending or active:
-        i = 0
-        while i < len(pending) and len(active) + external() < jobs:
-            spec, run, _ = pending[i]
-            pid_file = run["dir"] / "running.pid"
-            if pid_file.exists() and _alive(int(pid_file.read_text())):
-                i += 1  # someone else trains it: look again later
-                continue
-            pending.pop(i)
-            run["dir"].mkdir(parents=True, exist_ok=True)
-            log = open(run["dir"] / "train.log", "a")
-            cmd = " ".join(_quote(c) for c in train_command(spec, run))
-            evaluate = " ".join(
-                _quote(c)
-                for c in [sys.executable, "-u", "-m", "efgcl_train.study", spec["path"], "--eval-run", str(run["dir"])]
-            )
-            # the job itself marks the run done, so a restarted queue never re-runs a finished one
-            done = _quote(str(run["dir"] / "done.json"))
-            job = f"{cmd} && {evaluate} && echo '{{\"returncode\": 0}}' > {done}"
-            proc = subprocess.Popen(
-                ["bash", "-c", job], stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True
-            )
-            pid_file.write_text(str(proc.pid))
-            print(f"[study] started {run['dir']} (pid {proc.pid})", flush=True)
-            active.append((proc, run, log, time.time()))
-        if not active and pending and all((r["dir"] / "running.pid").exists() for _, r, _ in pending):
-            time.sleep(30)  # only runs owned by others are left
-        time.sleep(5)
-        for item in list(active):
-            proc, run, log, t0 = item
-            if proc.poll() is None:
-                continue
-            log.close()
-            active.remove(item)
-            (run["dir"] / "running.pid").unlink(missing_ok=True)
-            if proc.returncode == 0:
-                print(f"[study] finished {run['dir']} in {time.time() - t0:.0f} s", flush=True)
-            else:
-                print(
-                    f"[study] FAILED {run['dir']} (exit {proc.returncode}); see {run['dir'] / 'train.log'}", flush=True
-                )
-
-
-def _rank(spec: Dict, run: Dict, only: Optional[List[str]]) -> Optional[int]:
-    """Position of the run in --only (entries VARIANT, VARIANT_sSEED, or STUDY:either), None if left out."""
-    if not only:
-        return 0
-    name = f"{run['variant']}_s{run['seed']}"
-    for i, entry in enumerate(only):
-        study, _, target = entry.rpartition(":")
-        if study and study != spec["name"]:
-            continue
-        if target in (name, run["variant"]):
-            return i
-    return None
-
-
-def _quote(text: str) -> str:
-    import shlex
-
-    return shlex.quote(text)
+from .study_queue import run_queue, run_ray, train_command  # noqa: F401  (re-exported for tests)
+from .study_spec import _rank, load_study, runs_of  # noqa: F401
 
 
 # ---------------------------------------------------------------- evaluation
@@ -500,7 +333,10 @@ def _smooth(y: np.ndarray, n: int = 10) -> np.ndarray:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="study", description="Run a study's training queue and/or report it.")
     parser.add_argument("spec", nargs="+", help="study YAML(s) (config/studies/*.yaml); several share one queue")
-    parser.add_argument("--jobs", type=int, default=2, help="training processes at a time (one thread each)")
+    parser.add_argument("--jobs", type=int, default=2, help="runs at a time (one CPU each)")
+    parser.add_argument("--runner", choices=["ray", "processes"], default="ray", help="who runs the jobs")
+    parser.add_argument("--address", help="--runner ray: an existing Ray cluster (default: a local instance)")
+    parser.add_argument("--gpus-per-run", type=float, default=0.0, help="--runner ray: GPUs a run asks for")
     parser.add_argument(
         "--only", nargs="+", help="what to train, in this order: VARIANT, VARIANT_sSEED or STUDY:either"
     )
@@ -517,7 +353,10 @@ def main(argv=None) -> int:
         print(json.dumps(curve[-1] if curve else {}, indent=1))
         return 0
     if not args.report_only:
-        run_queue(specs, args.jobs, args.only)
+        if args.runner == "ray":
+            run_ray(specs, args.jobs, args.only, address=args.address, gpus_per_run=args.gpus_per_run)
+        else:
+            run_queue(specs, args.jobs, args.only)
     if not args.no_report:
         for spec in specs:
             summary = report(spec)

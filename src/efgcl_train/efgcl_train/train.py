@@ -74,6 +74,8 @@ def make_env(
         action_scale=cfg["env"]["action_scale"],
         action_clip=cfg["env"]["action_clip"],
         assist_enabled=(cfg["method"] == "efgcl") if assist is None else assist,
+        backend=cfg["env"].get("backend", "cpu"),
+        backend_device=cfg["env"].get("backend_device", ""),
         **overrides,
     )
     return KleiynEnv(env_cfg, task=task_for(cfg))

@@ -1,0 +1,157 @@
+"""Soak run (printed and written to results/, never asserted): the sim bridge at 1 kHz physics / 500 Hz
+sensors on the wall clock, the policy node cycling PASSIVE -> STAND_UP -> READY -> RUNNING -> HOLD (a
+/policy/reset after each motion) with the Jump student, and the recorder, for --minutes (default 10).
+
+    python benchmarks/soak.py [--minutes 10] [--out results/soak]
+
+Reports per topic messages recorded against published (the bridge's sensors are counted from their
+stamps, which advance by exactly one sensor period; /joint_commands from the count the policy node
+prints at exit), RSS of each process every 10 s (growth after a 60 s warm-up), and the policy's
+period p99 over the RUNNING phases. Ends with `RESULT` lines.
+"""
+
+import argparse
+import json
+import os
+import re
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+ROOT = Path(os.environ.get("EFGCL_ROOT", Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(ROOT / "tests"))
+from ros_harness import Proc, RosTestNode, next_domain  # noqa: E402
+
+WARM_UP_S = 60.0
+
+
+def rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--minutes", type=float, default=10.0)
+    parser.add_argument("--out", default=str(ROOT / "results" / "soak"))
+    args = parser.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    bag = Path("/tmp") / f"soak_{os.getpid()}.mcap"
+    domain = next_domain()
+    procs = {
+        "mcap_recorder": Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}),
+        "sim_bridge": Proc("efgcl_sim_bridge", "sim_bridge", domain),
+        "policy_node": Proc(
+            "efgcl_policy_node",
+            "policy_node",
+            domain,
+            {"policy": str(ROOT / "policies" / "jump_student.pt"), "auto_start": True, "command": 0.25},
+        ),
+    }
+    tn = RosTestNode(domain, "efgcl_soak")
+    state, diag, periods_p99, cycles = [None], {}, [], [0]
+    tn.node.create_subscription(String, "/policy/state", lambda m: state.__setitem__(0, m.data), 10)
+
+    def on_diag(msg):
+        for s in msg.status:
+            if s.name == "efgcl_policy_node":
+                diag.clear()
+                diag.update({kv.key: kv.value for kv in s.values})
+
+    tn.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+    reset = tn.node.create_client(Trigger, "/policy/reset")
+    tn.spin_until(lambda: reset.service_is_ready(), 60, "the policy node's reset service")
+    rss = {name: [] for name in procs}
+    t0 = time.monotonic()
+    end = t0 + args.minutes * 60.0
+    next_sample = t0
+    print(f"[soak] {args.minutes:.1f} min, recording to {bag}", flush=True)
+    while time.monotonic() < end:
+        tn.spin_for(0.05)
+        now = time.monotonic()
+        if now >= next_sample:
+            for name, proc in procs.items():
+                rss[name].append((now - t0, rss_mb(proc.popen.pid)))
+            next_sample += 10.0
+            print(
+                f"[soak] {now - t0:5.0f} s  cycles {cycles[0]:3d}  "
+                + "  ".join(f"{n} {v[-1][1]:.0f} MB" for n, v in rss.items()),
+                flush=True,
+            )
+        if state[0] == "HOLD":
+            if "period_ms_p99" in diag:
+                periods_p99.append(float(diag["period_ms_p99"]))
+            future = reset.call_async(Trigger.Request())
+            tn.spin_until(future.done, 10, "the policy reset")
+            state[0] = "PASSIVE"
+            cycles[0] += 1
+        elif state[0] == "FAULT":
+            print(f"[soak] FAULT: {diag.get('reason')}", flush=True)
+            future = reset.call_async(Trigger.Request())
+            tn.spin_until(future.done, 10, "the policy reset")
+            state[0] = "PASSIVE"
+    for name in ("policy_node", "sim_bridge", "mcap_recorder"):
+        procs[name].stop(timeout=60)
+    tn.close()
+    # the policy node says at exit how many commands it published
+    said = re.findall(r"policy_node: (\d+) commands published", procs["policy_node"].output())
+    commands_published = int(said[-1]) if said else -1
+
+    counts, stamps = {}, {}
+    with open(bag, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, message in reader.iter_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+        f.seek(0)
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, _, msg in reader.iter_decoded_messages(topics=["/joint_states", "/imu/data"]):
+            st = msg.header.stamp
+            stamps.setdefault(channel.topic, []).append(st.sec * 10**9 + st.nanosec)
+    result = {"minutes": args.minutes, "cycles": cycles[0], "topics": {}, "rss_mb": rss}
+    for topic, values in stamps.items():  # best effort: published = stamps spanned at 2 ms
+        v = np.asarray(values)
+        expected = int(round((v.max() - v.min()) / 2_000_000)) + 1
+        result["topics"][topic] = {"recorded": len(v), "published": expected, "lost": expected - len(v)}
+    result["topics"]["/joint_commands"] = {
+        "recorded": counts.get("/joint_commands", 0),
+        "published": commands_published,
+        "lost": commands_published - counts.get("/joint_commands", 0),
+    }
+    growth = {}
+    for name, samples in rss.items():
+        after = [m for t, m in samples if t >= WARM_UP_S]
+        growth[name] = (after[-1] / after[0] - 1.0) if len(after) >= 2 else float("nan")
+    result["rss_growth_after_warm_up"] = growth
+    result["policy_period_p99_ms"] = {
+        "median": float(np.median(periods_p99)) if periods_p99 else None,
+        "max": float(np.max(periods_p99)) if periods_p99 else None,
+    }
+    (out / "soak.json").write_text(json.dumps(result, indent=2))
+    print(f"[soak] {cycles[0]} motion cycles in {args.minutes:.1f} min")
+    for topic, c in result["topics"].items():
+        print(f"  {topic:16s} recorded {c['recorded']:7d} of {c['published']:7d} published, lost {c['lost']}")
+    for name, g in growth.items():
+        print(f"  {name:14s} RSS {rss[name][0][1]:.0f} -> {rss[name][-1][1]:.0f} MB, after warm-up {100 * g:+.2f} %")
+    p = result["policy_period_p99_ms"]
+    print(f"  policy period p99 per motion: median {p['median']} ms, worst {p['max']} ms")
+    for topic, c in result["topics"].items():
+        print(f"RESULT soak_lost{topic.replace('/', '_')}={c['lost']}")
+    for name, g in growth.items():
+        print(f"RESULT soak_rss_growth_pct_{name}={100 * g:.2f}")
+    print(f"RESULT soak_policy_period_p99_ms_worst={p['max']}")
+    print(f"RESULT soak_cycles={cycles[0]}")
+    bag.unlink(missing_ok=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
