@@ -21,7 +21,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Clock
 
 ROOT = Path(os.environ.get("EFGCL_ROOT", Path(__file__).resolve().parents[1]))
@@ -57,15 +56,7 @@ def policy_run(executor: str, policy: Path, lockstep: bool) -> dict:
         params.update(tick_on_sensors=True, sensor_reliable=True, sensor_watchdog_timeout=5.0)
     node = Proc("efgcl_policy_node", "policy_node", domain, params)
     listener = RosTestNode(domain, "efgcl_bench")
-    diag = {}
-
-    def on_diag(msg):
-        for status in msg.status:
-            if status.name == "efgcl_policy_node":
-                diag.clear()
-                diag.update({kv.key: kv.value for kv in status.values})
-
-    listener.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+    diag = listener.policy_diagnostics()
     listener.spin_until(
         lambda: diag.get("state") == "HOLD" and "period_ms_p50" in diag, 120, "the policy node to finish its motion"
     )

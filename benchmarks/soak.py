@@ -19,7 +19,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from std_msgs.msg import String
@@ -59,16 +58,9 @@ def main():
         ),
     }
     tn = RosTestNode(domain, "efgcl_soak")
-    state, diag, periods_p99, cycles = [None], {}, [], [0]
+    state, periods_p99, cycles = [None], [], [0]
     tn.node.create_subscription(String, "/policy/state", lambda m: state.__setitem__(0, m.data), 10)
-
-    def on_diag(msg):
-        for s in msg.status:
-            if s.name == "efgcl_policy_node":
-                diag.clear()
-                diag.update({kv.key: kv.value for kv in s.values})
-
-    tn.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+    diag = tn.policy_diagnostics()
     reset = tn.node.create_client(Trigger, "/policy/reset")
     tn.spin_until(lambda: reset.service_is_ready(), 60, "the policy node's reset service")
     rss = {name: [] for name in procs}

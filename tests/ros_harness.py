@@ -105,6 +105,21 @@ class RosTestNode:
         while time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.005)
 
+    def policy_diagnostics(self, topic: str = "/diagnostics") -> Dict[str, str]:
+        """A dict kept equal to the key/values of the policy node's latest /diagnostics status."""
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        latest: Dict[str, str] = {}
+
+        def on_diag(msg):
+            for status in msg.status:
+                if status.name == "efgcl_policy_node":
+                    latest.clear()
+                    latest.update({kv.key: kv.value for kv in status.values})
+
+        self.node.create_subscription(DiagnosticArray, topic, on_diag, 10)
+        return latest
+
     def close(self) -> None:
         self.executor.shutdown()
         self.node.destroy_node()

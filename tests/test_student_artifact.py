@@ -53,17 +53,24 @@ def test_fresh_process_with_torch_and_numpy_reproduces_training_actions():
     assert len(np.load(STUDENT.with_suffix(".pairs.npz"))["actions"]) >= 100
 
 
-def test_committed_student_carries_its_interface_and_summary():
+def test_committed_student_carries_its_interface_and_succeeds_in_the_env():
+    """The interface is the env's, and the student, run in today's training env (assist off) through its
+    own observation history, still succeeds: a change to the env, the observation or the action map fails here."""
+    from efgcl_train.distill import evaluate_student
+    from efgcl_train.env import EnvConfig, KleiynEnv
+    from efgcl_train.export import student_from_torchscript
+
     art = load_artifact(str(STUDENT), robot.description())
     iface = art.interface
-    assert iface.task == "jump" and iface.history_length == 5 and iface.obs_dim == 170
-    assert iface.joint_names == list(robot.JOINT_NAMES) and iface.control_dt == 0.02
-    assert iface.command_range == (0.1, 0.4) and iface.tau_lambda == 1.0
+    env_iface = KleiynEnv(EnvConfig(task="jump", num_envs=1, truncate_first_episode=False)).interface
+    for key in ("joint_names", "default_pose", "kp", "kd", "control_dt", "tau_lambda", "command_range", "obs_layout"):
+        assert json.loads(json.dumps(getattr(iface, key))) == json.loads(json.dumps(getattr(env_iface, key))), key
+    assert iface.history_length == 5 and iface.obs_dim == 170
+    student = student_from_torchscript(art.module, iface)
+    result = evaluate_student(str(ROOT / "policies" / "jump_teacher.pt"), student, 5, episodes=64, seed=4242)
+    assert result["episodes"] >= 64 and result["success_rate"] >= 0.85, result
     summary = json.loads(STUDENT.with_suffix(".json").read_text())
-    assert summary["episodes"] >= 100
-    assert summary["student_success_rate"] >= 0.85
-    assert abs(summary["student_success_rate"] - summary["teacher_success_rate"]) <= 0.05
-    assert art.training["student_success_rate"] == summary["student_success_rate"]
+    assert art.training["student_success_rate"] == summary["student_success_rate"]  # the file and its summary agree
 
 
 @pytest.mark.parametrize("task,axis", [("backflip", "pitch"), ("lateral_flip", "roll")])

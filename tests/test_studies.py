@@ -7,13 +7,14 @@ import numpy as np
 import pytest
 import torch
 
-from efgcl_train import cli
 from efgcl_train.assist import AssistPattern, apply_overrides
 from efgcl_train.calibration import assist_alone, calibrate_scale, resolve_auto_magnitude
+from efgcl_train.config import load_config, repo_root, set_override
 from efgcl_train.curriculum import AdaptiveCurriculum
 from efgcl_train.evaluate import load_teacher, run_episodes
+from efgcl_train.factory import make_env, task_for
 from efgcl_train.study import _rank, load_study, report, runs_of, train_command
-from efgcl_train.train import early_stop_rule, load_config, make_env, repo_root, task_for
+from efgcl_train.train import early_stop_rule
 from kleiyn_description import robot
 
 
@@ -158,7 +159,7 @@ def test_study_runs_commands_and_queue_order(tmp_path):
     cfg = load_config("backflip")
     for i, item in enumerate(cmd):
         if item == "--set":
-            cli._set(cfg, cmd[i + 1])
+            set_override(cfg, cmd[i + 1])
     assert cfg["assist"] == {"links": ["FL_thigh", "FR_thigh"], "force_z": 310}
     assert cfg["early_stop"] == {"success_rate": 0.8, "iterations": 5} and cfg["threads"] == 1
     # --only is the queue's order; a STUDY: prefix restricts to that study

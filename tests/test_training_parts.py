@@ -134,9 +134,19 @@ def test_assist_force_only_inside_its_window_and_scaled_by_alpha():
 
 
 def test_baseline_env_never_applies_assist():
-    env = KleiynEnv(EnvConfig(num_envs=2, assist_enabled=False, truncate_first_episode=False))
-    env.set_alpha(1.0)
-    assert env.alpha == 0.0
+    """Through the whole assist window, even when asked for alpha 1: no applied force, no alpha recorded;
+    the EFGCL env, stepped alike, pushes."""
+    forces = {}
+    for assisted in (False, True):
+        env = KleiynEnv(EnvConfig(num_envs=2, seed=1, assist_enabled=assisted, truncate_first_episode=False))
+        env.set_alpha(1.0)
+        peak = 0.0
+        for _ in range(int(env.task.episode_length_s / env.control_dt) - 1):
+            env.step(torch.zeros(2, 13))
+            peak = max(peak, float(np.abs(env.xfrc).max()))
+        forces[assisted] = (peak, float(env.episode_alpha.max()))
+    assert forces[False] == (0.0, 0.0)
+    assert forces[True][0] > 10.0 and forces[True][1] == 1.0, forces
 
 
 def test_episode_clocks_stay_aligned_with_the_assist_window():
@@ -222,3 +232,53 @@ def test_flip_assist_turns_the_robot_about_its_task_axis(task, links, axis):
     assert np.all(np.abs(rot[other]) < 0.5), rot
     stats = run_episodes(env, lambda o: torch.zeros(8, 13))
     assert stats["success"].mean() == 0.0  # the push alone does not complete a landed flip
+
+
+def test_config_keys_are_strict_and_defaults_come_from_the_sections():
+    """A misspelt key, in the YAML or in --set, fails with the valid keys; each default is written once."""
+    from efgcl_train.config import CurriculumSection, check_config, load_config, set_override
+    from efgcl_train.env import EnvConfig
+
+    cfg = load_config("jump")
+    assert cfg["curriculum"]["min_episodes"] == CurriculumSection().min_episodes
+    assert cfg["env"]["backend"] == EnvConfig().backend == "cpu"
+    set_override(cfg, "env.num_envs=64")
+    set_override(cfg, "runner.algorithm.learning_rate=0.0005")
+    assert cfg["env"]["num_envs"] == 64 and cfg["runner"]["algorithm"]["learning_rate"] == 0.0005
+    set_override(cfg, "env.reward.termination=-50.0")
+    from efgcl_train.factory import make_env
+
+    assert make_env(cfg, num_envs=1).cfg.reward.termination == -50.0  # the YAML reaches the env's dataclass
+    for bad, valid in (
+        ("env.num_env=64", "num_envs"),
+        ("curriculum.zetta=0.5", "zeta"),
+        ("runner.algorithm.learnig_rate=0.1", "learning_rate"),
+        ("env.randomization.frictoin=[0.5,1.5]", "friction"),
+        ("assist.force=300", "force_z"),
+        ("max_iteration=5", "max_iterations"),
+        ("env.reward.termnation=-10", "termination"),
+    ):
+        with pytest.raises(ValueError, match=valid):
+            set_override(load_config("jump"), bad)
+    with pytest.raises(ValueError, match="not KEY=VALUE"):
+        set_override(cfg, "env.num_envs")
+    with pytest.raises(ValueError, match="early_stop.iteration"):
+        check_config({**load_config("jump"), "early_stop": {"success_rate": 0.9, "iteration": 3}})
+
+
+def test_train_cli_refuses_a_misspelt_override(capsys):
+    from efgcl_train.cli import train_main
+
+    with pytest.raises(SystemExit) as exc:
+        train_main(["--task", "jump", "--set", "env.num_env=8", "--iterations", "1"])
+    assert exc.value.code == 2 and "num_envs" in capsys.readouterr().err
+
+
+def test_distill_config_from_yaml_is_strict():
+    from efgcl_train.distill import DistillConfig, distill_config_from
+
+    cfg = distill_config_from({"iterations": 7, "hidden_dims": [32, 16], "randomization": {"friction": [0.5, 1.5]}})
+    assert cfg.iterations == 7 and cfg.hidden_dims == (32, 16) and cfg.randomization.friction == (0.5, 1.5)
+    assert cfg.final_episodes == DistillConfig().final_episodes and cfg.eval_episodes == DistillConfig().eval_episodes
+    with pytest.raises(ValueError, match="iterations"):
+        distill_config_from({"iteration": 7})

@@ -1,47 +1,5 @@
 # Lateral-flip teacher: PPO (rsl_rl) + EFGCL. `method: baseline` is the same run without assist.
+base: base.yaml        # the shared settings; the keys below override them
 task: lateral_flip
-method: efgcl          # efgcl | baseline
-seed: 0
 max_iterations: 700
 wall_budget_s: 1500    # stop earlier when this much wall time has passed
-threads: 1             # torch and MuJoCo threads (1 leaves a core free on 2-core machines)
-env:
-  num_envs: 512
-  action_scale: 0.5
-  action_clip: 3.0
-curriculum:            # the paper's Algorithm 1
-  zeta: 0.6
-  eps: 0.01
-  min_episodes: 64     # an iteration judges the success rate only over at least this many episodes
-runner:
-  num_steps_per_env: 24
-  save_interval: 10     # checkpoints are also what the assist-off learning curves evaluate
-  obs_groups:
-    actor: [policy, privileged]
-    critic: [policy, privileged]
-  actor:
-    class_name: MLPModel
-    hidden_dims: [256, 128, 64]
-    activation: elu
-    obs_normalization: true
-    distribution_cfg:
-      class_name: GaussianDistribution
-      init_std: 0.5
-  critic:
-    class_name: MLPModel
-    hidden_dims: [256, 128, 64]
-    activation: elu
-    obs_normalization: true
-  algorithm:
-    class_name: PPO
-    learning_rate: 0.001
-    num_learning_epochs: 5
-    num_mini_batches: 4
-    clip_param: 0.2
-    gamma: 0.99
-    lam: 0.95
-    value_loss_coef: 1.0
-    entropy_coef: 0.005
-    max_grad_norm: 1.0
-    schedule: adaptive
-    desired_kl: 0.01

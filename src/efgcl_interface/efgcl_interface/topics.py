@@ -22,7 +22,7 @@ SIM_RESET = "sim/reset"  # std_srvs/Trigger
 POLICY_START = "policy/start"  # std_srvs/Trigger
 POLICY_RESET = "policy/reset"  # std_srvs/Trigger
 
-# what a recording of a run holds by default
+# the topics of a run (the recorder takes all topics; base_name maps a namespaced name back to one of these)
 RECORDED = (JOINT_STATES, IMU, JOINT_COMMANDS, POLICY_STATE, DIAGNOSTICS, GROUND_TRUTH, COM, CLOCK)
 # what a run is judged from: a run's recorder must read all of these before the run starts
 JUDGED = (JOINT_STATES, IMU, GROUND_TRUTH, COM, JOINT_COMMANDS, POLICY_STATE, DIAGNOSTICS)

@@ -73,6 +73,10 @@ class AssistPattern:
         return f"{force} on each of {', '.join(self.links)}, t = {self.window[0]:.2f}-{self.window[1]:.2f} s"
 
 
+# the keys of a training config's ``assist:`` section
+ASSIST_KEYS = ("links", "force_z", "window", "scale", "auto_magnitude", "calibration")
+
+
 def apply_overrides(pattern: AssistPattern, overrides: Optional[Dict]) -> AssistPattern:
     """The pattern with a training config's ``assist:`` section applied (ablations, calibration).
 
@@ -81,9 +85,9 @@ def apply_overrides(pattern: AssistPattern, overrides: Optional[Dict]) -> Assist
     """
     if not overrides:
         return pattern
-    unknown = set(overrides) - {"links", "force_z", "window", "scale", "auto_magnitude", "calibration"}
+    unknown = set(overrides) - set(ASSIST_KEYS)
     if unknown:
-        raise ValueError(f"unknown assist override(s) {sorted(unknown)}")
+        raise ValueError(f"unknown assist override(s) {sorted(unknown)}; valid: {list(ASSIST_KEYS)}")
     if overrides.get("auto_magnitude") and "scale" not in overrides:
         raise ValueError("assist.auto_magnitude is set but not resolved: call calibration.resolve_auto_magnitude(cfg)")
     changes: Dict = {}

@@ -12,7 +12,8 @@ import time
 
 import torch
 
-from .train import load_config, make_runner, set_threads
+from .config import load_config
+from .factory import make_runner, set_threads
 
 
 def run(num_envs: int = 512, threads: int = 2, steps: int = 200, iterations: int = 5, backend: str = "cpu") -> None:

@@ -24,7 +24,7 @@ import numpy as np
 import torch
 
 from .evaluate import run_episodes
-from .train import make_env
+from .factory import make_env
 
 
 def assist_alone(cfg: Dict, scales: np.ndarray, reps: int = 8, seed: int = 0) -> Dict[str, np.ndarray]:
@@ -91,7 +91,7 @@ def resolve_auto_magnitude(cfg: Dict, verbose: bool = True) -> Dict:
     assist["calibration"] = {k: v for k, v in result.items() if k != "sweeps"} | {"last_sweep": result["sweeps"][-1]}
     cfg["assist"] = assist
     if verbose:
-        from .train import task_for
+        from .factory import task_for
 
         print(f"auto assist magnitude: x{assist['scale']:.3f}: {task_for(cfg).assist.describe()}", flush=True)
     return cfg
@@ -101,7 +101,8 @@ def main(argv=None) -> int:
     import argparse
     import json
 
-    from .train import load_config, task_for
+    from .config import load_config
+    from .factory import task_for
 
     parser = argparse.ArgumentParser(
         prog="calibrate", description="What the assist alone does, and the automatic magnitude."
@@ -118,12 +119,12 @@ def main(argv=None) -> int:
     parser.add_argument("--reps", type=int, default=16, help="randomised episodes per multiplier")
     parser.add_argument("--auto", action="store_true", help="also run the automatic choice (as training does)")
     args = parser.parse_args(argv)
-    from .cli import _set
+    from .config import set_override
 
     torch.set_num_threads(1)
     cfg = dict(load_config(args.task), threads=1)
     for item in args.set:
-        _set(cfg, item)
+        set_override(cfg, item)
     print(f"assist: {task_for(cfg).assist.describe()}")
     if args.scales:
         r = assist_alone(cfg, args.scales, reps=args.reps)

@@ -7,18 +7,6 @@ import json
 import sys
 
 
-def _set(cfg, dotted: str) -> None:
-    """Apply an override KEY.SUB=VALUE (VALUE parsed as YAML)."""
-    import yaml
-
-    key, _, value = dotted.partition("=")
-    node = cfg
-    parts = key.split(".")
-    for part in parts[:-1]:
-        node = node.setdefault(part, {})
-    node[parts[-1]] = yaml.safe_load(value)
-
-
 def train_main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="train", description="Train an EFGCL (or baseline) PPO teacher.")
     parser.add_argument("--task", default="jump", help="task name or path to a YAML config (config/train/TASK.yaml)")
@@ -32,11 +20,15 @@ def train_main(argv=None) -> int:
         "--set", action="append", default=[], metavar="KEY=VALUE", help="config override, e.g. env.num_envs=256"
     )
     args = parser.parse_args(argv)
-    from .train import load_config, train
+    from .config import load_config, set_override
+    from .train import train
 
     cfg = load_config(args.task)
     for item in args.set:
-        _set(cfg, item)
+        try:
+            set_override(cfg, item)
+        except ValueError as exc:
+            parser.error(str(exc))
     if args.method:
         cfg["method"] = args.method
     if args.seed is not None:
@@ -66,20 +58,31 @@ def evaluate_main(argv=None) -> int:
 
 
 def compare_main(argv=None) -> int:
+    """EFGCL vs the baseline over seeds: the study config/studies/jump.yaml with the task, seeds and budget
+    of the command line (its spec is written to OUT/study.yaml), run on Ray and reported."""
     parser = argparse.ArgumentParser(prog="compare_methods", description="Train seeds of EFGCL and the baseline, plot.")
     parser.add_argument("--task", default="jump")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--budget", type=float, default=600.0, help="wall seconds per run")
-    parser.add_argument("--iterations", type=int, default=10000)
+    parser.add_argument("--budget", type=float, default=900.0, help="wall seconds per run")
+    parser.add_argument("--iterations", type=int, default=300)
     parser.add_argument("--out", default=None, help="folder for runs and plots (default runs/compare_TASK)")
-    parser.add_argument("--plot-only", action="store_true")
+    parser.add_argument("--jobs", type=int, default=2, help="runs at a time (one CPU each)")
+    parser.add_argument("--plot-only", action="store_true", help="evaluate and report what exists; train nothing")
     args = parser.parse_args(argv)
-    from .experiments import compare
+    from pathlib import Path
 
-    compare(
-        args.task, args.seeds, args.budget, args.iterations, args.out or f"runs/compare_{args.task}", args.plot_only
-    )
-    return 0
+    import yaml
+
+    from .config import repo_root
+    from .study import main as study_main
+
+    spec = yaml.safe_load((repo_root() / "config" / "studies" / "jump.yaml").read_text())
+    out = Path(args.out or f"runs/compare_{args.task}")
+    spec.update(task=args.task, out=str(out), seeds=args.seeds, iterations=args.iterations, budget_s=args.budget)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "study.yaml"
+    path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    return study_main([str(path), "--jobs", str(args.jobs)] + (["--report-only"] if args.plot_only else []))
 
 
 def distill_main(argv=None) -> int:
@@ -88,18 +91,40 @@ def distill_main(argv=None) -> int:
     )
     parser.add_argument("teacher", help="teacher checkpoint (model_*.pt)")
     parser.add_argument("--out", default="policies/jump_student.pt", help="TorchScript artifact to write")
-    parser.add_argument("--iterations", type=int, default=150)
-    parser.add_argument("--history", type=int, default=5)
-    parser.add_argument("--envs", type=int, default=512)
+    parser.add_argument("--config", help="a YAML of DistillConfig fields (distill.py; unknown keys are an error)")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="a DistillConfig field, e.g. iterations=150"
+    )
+    # shortcuts for the common fields; their defaults are DistillConfig's
+    for flag, field in (
+        ("--iterations", "iterations"),
+        ("--history", "history"),
+        ("--envs", "num_envs"),
+        ("--seed", "seed"),
+        ("--eval-episodes", "final_episodes"),
+    ):
+        parser.add_argument(flag, dest=field, type=int, default=None, help=f"DistillConfig.{field}")
     parser.add_argument("--threads", type=int, default=2)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--eval-episodes", type=int, default=200)
     parser.add_argument("--work-dir", default=None, help="logs and intermediate student (default runs/distill_TASK)")
     args = parser.parse_args(argv)
-    from .distill import DistillConfig, distill_and_export
+    import yaml
 
-    cfg = DistillConfig(history=args.history, num_envs=args.envs, iterations=args.iterations, seed=args.seed)
-    distill_and_export(args.teacher, args.out, cfg, args.work_dir, args.threads, args.eval_episodes)
+    from .distill import distill_and_export, distill_config_from
+
+    values = yaml.safe_load(open(args.config)) if args.config else {}
+    for field in ("iterations", "history", "num_envs", "seed", "final_episodes"):
+        if getattr(args, field) is not None:
+            values[field] = getattr(args, field)
+    for item in args.set:
+        key, sep, value = item.partition("=")
+        if not sep:
+            parser.error(f"--set {item!r} is not KEY=VALUE")
+        values[key] = yaml.safe_load(value)
+    try:
+        cfg = distill_config_from(values or {})
+    except ValueError as exc:
+        parser.error(str(exc))
+    distill_and_export(args.teacher, args.out, cfg, args.work_dir, args.threads)
     return 0
 
 

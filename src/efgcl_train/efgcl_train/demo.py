@@ -19,8 +19,8 @@ import torch
 
 from efgcl_interface.success import tilt as tilt_of
 
+from .config import repo_root
 from .env import EnvConfig, KleiynEnv
-from .train import repo_root
 
 TARGETS = (0.15, 0.25, 0.35)
 

@@ -11,6 +11,7 @@ The env randomises what differs between the training sim and the robot.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import asdict, dataclass, field
@@ -44,6 +45,22 @@ def transfer_randomization() -> Randomization:
     )
 
 
+def distill_config_from(values: Dict) -> "DistillConfig":
+    """A DistillConfig from a YAML mapping: its fields only (a misspelt key lists the valid ones)."""
+    known = [f.name for f in dataclasses.fields(DistillConfig)]
+    bad = sorted(set(values) - set(known))
+    if bad:
+        raise ValueError(f"unknown distill key{'s' if len(bad) > 1 else ''} {bad}; valid: {known}")
+    values = dict(values)
+    if "randomization" in values:
+        from .factory import randomization_from
+
+        values["randomization"] = randomization_from(values["randomization"])
+    if "hidden_dims" in values:
+        values["hidden_dims"] = tuple(values["hidden_dims"])
+    return DistillConfig(**values)
+
+
 @dataclass
 class DistillConfig:
     history: int = 5
@@ -58,7 +75,8 @@ class DistillConfig:
     hidden_dims: tuple = (256, 128, 64)
     seed: int = 0
     eval_every: int = 25
-    eval_episodes: int = 128
+    eval_episodes: int = 128  # the periodic check during distillation
+    final_episodes: int = 200  # the final evaluation of teacher and student (the artifact's summary)
     randomization: Randomization = field(default_factory=transfer_randomization)
 
 
@@ -235,16 +253,16 @@ def distill_and_export(
     cfg: DistillConfig,
     work_dir: Optional[str] = None,
     threads: int = 2,
-    eval_episodes: int = 200,
 ) -> Dict:
     """Distil, evaluate teacher and student the same way (assist off), export, and write a summary."""
     from .evaluate import evaluate_checkpoint
     from .export import export_student
-    from .train import set_threads
+    from .factory import set_threads
 
     set_threads(threads)
     result = distill(teacher_ckpt, work_dir or str(Path(artifact_path).with_suffix("")) + "_work", cfg)
     student, iface = result["student"], result["interface"]
+    eval_episodes = cfg.final_episodes
     nominal = evaluate_student(teacher_ckpt, student, cfg.history, eval_episodes, seed=4242)
     gap = evaluate_student(
         teacher_ckpt, student, cfg.history, eval_episodes, seed=4243, randomization=cfg.randomization

@@ -12,7 +12,7 @@ from typing import Dict
 import numpy as np
 import torch
 
-from .train import make_env, make_runner
+from .factory import make_env, make_runner
 
 
 def load_teacher(checkpoint: str, num_envs: int, seed: int, assist: bool = False, **env_overrides):

@@ -75,11 +75,15 @@ def evaluate_run(folder: Path, ev: Dict, cap: int) -> List[Dict]:
     return [cache[i] for i in its if i in cache]
 
 
-def summarize_run(run: Dict, curve: List[Dict], cap: int, threshold: float) -> Dict:
+def thresholds(ev: Dict) -> List[float]:
+    """The evaluation's success thresholds: ``threshold`` (plots, tables) first, then ``extra_thresholds``."""
+    return [ev["threshold"], *ev.get("extra_thresholds", [])]
+
+
+def summarize_run(run: Dict, curve: List[Dict], cap: int, threshold: float, extra=()) -> Dict:
     m = read_metrics(run["dir"])
     keep = m["iteration"] <= cap
     wall = dict(zip(m["iteration"][keep].astype(int), m["wall_s"][keep]))
-    first = next((c for c in curve if c["success_rate"] >= threshold), None)
     cfg = json.loads((run["dir"] / "config.json").read_text())
     last = curve[-1] if curve else None
     best = max(curve, key=lambda c: c["success_rate"]) if curve else None  # the first of equal rates
@@ -92,8 +96,14 @@ def summarize_run(run: Dict, curve: List[Dict], cap: int, threshold: float) -> D
         "assist": cfg.get("assist"),
         "method": cfg["method"],
         "schedule": cfg["curriculum"].get("schedule", "paper"),
-        f"iters_to_{int(threshold * 100)}": first["iteration"] if first else None,
-        f"wall_s_to_{int(threshold * 100)}": float(wall[first["iteration"]]) if first else None,
+        **{
+            f"{kind}_to_{int(t * 100)}": (
+                None if first is None else first["iteration"] if kind == "iters" else float(wall[first["iteration"]])
+            )
+            for t in (threshold, *extra)
+            for first in [next((c for c in curve if c["success_rate"] >= t), None)]
+            for kind in ("iters", "wall_s")
+        },
         "final_success": last["success_rate"] if last else None,
         "final_episodes": last["episodes"] if last else None,
         "final_mean_x": last["mean_x"] if last else None,
@@ -117,7 +127,7 @@ def report(spec: Dict) -> Dict:
             continue
         curve = evaluate_run(run["dir"], ev, cap)
         curves[(run["variant"], run["seed"])] = curve
-        rows.append(summarize_run(run, curve, cap, thr))
+        rows.append(summarize_run(run, curve, cap, thr, thresholds(ev)[1:]))
     variants = {}
     for variant in spec["variants"]:
         vr = [r for r in rows if r["variant"] == variant]
@@ -130,6 +140,18 @@ def report(spec: Dict) -> Dict:
             "runs": len(vr),
             "seeds": [r["seed"] for r in vr],
             "reached": len(reach),
+            **{
+                f"reached_{int(t * 100)}": sum(r[f"iters_to_{int(t * 100)}"] is not None for r in vr)
+                for t in thresholds(ev)[1:]
+            },
+            **{
+                f"mean_iters_to_{int(t * 100)}": (
+                    float(np.mean(its))
+                    if (its := [r[f"iters_to_{int(t * 100)}"] for r in vr if r[f"iters_to_{int(t * 100)}"] is not None])
+                    else None
+                )
+                for t in thresholds(ev)[1:]
+            },
             f"mean_{key_it}": float(np.mean(reach)) if reach else None,
             f"std_{key_it}": float(np.std(reach)) if reach else None,
             f"mean_{key_wall}": float(np.mean(walls)) if walls else None,
@@ -204,7 +226,7 @@ def _dash(value) -> str:
 def _assist_text(r: Dict) -> str:
     if r["method"] == "baseline":
         return "none (plain PPO)"
-    from .train import task_for
+    from .factory import task_for
 
     text = task_for({"task": r["task"], "assist": r["assist"]}).assist.describe()
     return text + ("; margin schedule" if r["schedule"] == "margin" else "")

@@ -27,7 +27,7 @@ from tensordict import TensorDict
 
 from .evaluate import load_teacher
 from .experiments import checkpoint_iterations
-from .train import make_env, make_runner
+from .factory import make_env, make_runner
 
 
 def record_reference(checkpoint: str, command: Optional[float] = None, seed: int = 4242, tries: int = 16) -> Dict:

@@ -1,0 +1,159 @@
+"""Training configuration: a task's YAML (config/train/TASK.yaml: ``base: base.yaml`` and what the task
+changes), merged over the shared base and checked against typed sections.
+
+Every key a config may hold is declared here or in the dataclass it configures, with its default
+(written once): the top level (``TopLevel``), ``env`` (the ``EnvConfig`` fields a run may set,
+``env.randomization``: ``Randomization``, ``env.reward``: ``rewards.RewardWeights``), ``curriculum`` (``CurriculumSection``), ``early_stop``
+(``EarlyStopSection``), ``assist`` (``assist.ASSIST_KEYS``; the values are checked against the task's
+assist when it is built) and
+``runner`` (rsl_rl's runner, actor, critic and algorithm settings: the keys of the task's YAML). A
+misspelt key, in the YAML or in a ``--set`` override, is an error that lists the valid keys.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Dict
+
+import yaml
+
+from .assist import ASSIST_KEYS
+from .env import EnvConfig, Randomization
+from .rewards import RewardWeights
+
+
+@dataclass
+class TopLevel:
+    task: str = "jump"
+    method: str = "efgcl"  # efgcl | baseline
+    seed: int = 0
+    max_iterations: int = 300
+    wall_budget_s: float = 900.0  # stop earlier when this much wall time has passed
+    threads: int = 1  # torch and MuJoCo threads (1 leaves a core free on 2-core machines)
+
+
+@dataclass
+class CurriculumSection:
+    """The paper's Algorithm 1 (``schedule: paper``) or the margin schedule."""
+
+    zeta: float = 0.6
+    eps: float = 0.01
+    min_episodes: int = 64  # an iteration judges the success rate only over at least this many episodes
+    schedule: str = "paper"  # paper | margin
+    margin_gain: float = 4.0
+
+
+@dataclass
+class EarlyStopSection:
+    """Stop once alpha is 0 and the training success rate was >= success_rate for `iterations` in a row."""
+
+    success_rate: float = 0.8
+    iterations: int = 10
+
+
+# the EnvConfig fields a training config sets (task, seed, threads and the assist switch come from the top level)
+ENV_KEYS = ("num_envs", "action_scale", "action_clip", "backend", "backend_device", "randomization", "reward")
+SECTIONS = ("env", "curriculum", "runner", "assist", "early_stop")
+# keys rsl_rl writes into the runner section itself (so a saved run's config carries them)
+RSL_RL_RUNNER_KEYS = ("multi_gpu",)
+
+
+def repo_root() -> Path:
+    """The workspace root: $EFGCL_ROOT (env.sh sets it), else the source tree."""
+    if os.environ.get("EFGCL_ROOT"):
+        return Path(os.environ["EFGCL_ROOT"])
+    return Path(__file__).resolve().parents[3]
+
+
+def config_path(path_or_task: str) -> Path:
+    path = Path(path_or_task)
+    if not path.exists():
+        path = repo_root() / "config" / "train" / f"{path_or_task}.yaml"
+    if not path.exists():
+        raise FileNotFoundError(f"no training config {path_or_task!r} (looked for {path})")
+    return path
+
+
+def _merge(base: Dict, over: Dict) -> Dict:
+    out = dict(base)
+    for key, value in over.items():
+        out[key] = _merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+def read_yaml(path: Path) -> Dict:
+    """A config file with its ``base:`` (a file beside it, itself possibly based on another) merged under it."""
+    data = yaml.safe_load(Path(path).read_text()) or {}
+    base = data.pop("base", None)
+    return _merge(read_yaml(Path(path).parent / base), data) if base else data
+
+
+def _unknown(where: str, keys, valid) -> None:
+    bad = sorted(set(keys) - set(valid))
+    if bad:
+        raise ValueError(
+            f"unknown config key{'s' if len(bad) > 1 else ''} {', '.join(where + k for k in bad)}; "
+            f"valid {where or 'top-level '}keys: {sorted(valid)}"
+        )
+
+
+def _check_tree(where: str, value: Any, schema: Any) -> None:
+    """`value` may hold only the keys `schema` (a dict from the base YAML) holds, recursively."""
+    if isinstance(schema, dict) and isinstance(value, dict):
+        _unknown(where, value, schema)
+        for key, sub in value.items():
+            _check_tree(f"{where}{key}.", sub, schema[key])
+
+
+def check_config(cfg: Dict) -> Dict:
+    """Refuse unknown keys (listing the valid ones) and fill each section's defaults; returns cfg."""
+    top = {f.name for f in dataclasses.fields(TopLevel)}
+    _unknown("", cfg, top | set(SECTIONS))
+    for f in dataclasses.fields(TopLevel):
+        cfg.setdefault(f.name, f.default)
+    env = cfg.setdefault("env", {})
+    _unknown("env.", env, ENV_KEYS)
+    defaults = {f.name: f.default for f in dataclasses.fields(EnvConfig) if f.name in ENV_KEYS}
+    for key, value in defaults.items():
+        if key not in ("randomization", "reward"):  # these two stay partial: their dataclasses hold the defaults
+            env.setdefault(key, value)
+    if env.get("randomization"):
+        _unknown("env.randomization.", env["randomization"], [f.name for f in dataclasses.fields(Randomization)])
+    if env.get("reward"):
+        _unknown("env.reward.", env["reward"], [f.name for f in dataclasses.fields(RewardWeights)])
+    cur = cfg.setdefault("curriculum", {})
+    _unknown("curriculum.", cur, [f.name for f in dataclasses.fields(CurriculumSection)])
+    for key, value in dataclasses.asdict(CurriculumSection()).items():
+        cur.setdefault(key, value)
+    if cfg.get("early_stop"):
+        _unknown("early_stop.", cfg["early_stop"], [f.name for f in dataclasses.fields(EarlyStopSection)])
+        cfg["early_stop"] = {**dataclasses.asdict(EarlyStopSection()), **cfg["early_stop"]}
+    if cfg.get("assist"):  # the values are checked against the task's assist when it is built (task_for)
+        _unknown("assist.", cfg["assist"], ASSIST_KEYS)
+    base = read_yaml(config_path(cfg["task"])).get("runner", {})
+    base.update({key: None for key in RSL_RL_RUNNER_KEYS if key not in base})
+    _check_tree("runner.", cfg.get("runner", {}), base)
+    return cfg
+
+
+def load_config(path_or_task: str) -> Dict:
+    """A task's config (or a YAML file), checked, with the defaults filled in."""
+    return check_config(read_yaml(config_path(path_or_task)))
+
+
+def set_override(cfg: Dict, dotted: str) -> Dict:
+    """Apply KEY.SUB=VALUE (VALUE parsed as YAML) and check the result: a misspelt path is an error."""
+    key, sep, value = dotted.partition("=")
+    if not sep or not key:
+        raise ValueError(f"override {dotted!r} is not KEY=VALUE")
+    node = cfg
+    parts = key.split(".")
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+        if not isinstance(node, dict):
+            raise ValueError(f"override {dotted!r}: {part} is not a section")
+    node[parts[-1]] = yaml.safe_load(value)
+    return check_config(cfg)

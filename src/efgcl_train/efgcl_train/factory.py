@@ -1,0 +1,86 @@
+"""Building a run's parts from a checked config (config.py): the env, the task with its assist, the runner."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import random
+from typing import Dict, Optional
+
+import numpy as np
+import torch
+
+from .assist import apply_overrides
+from .config import check_config
+from .curriculum import AdaptiveCurriculum
+from .env import EnvConfig, KleiynEnv, Randomization
+from .rewards import RewardWeights
+from .runner import EfgclRunner
+from .tasks import make_task
+from .tasks.base import TaskConfig
+
+
+def set_threads(n: int) -> None:
+    torch.set_num_threads(n)
+    try:
+        torch.set_num_interop_threads(1)
+    except RuntimeError:
+        pass  # already set in this process
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def randomization_from(values: Dict) -> Randomization:
+    """``env.randomization`` of a config as a Randomization (check_config has refused unknown keys)."""
+    return Randomization(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+
+
+def make_env(
+    cfg: Dict, num_envs: Optional[int] = None, seed: Optional[int] = None, assist: Optional[bool] = None, **overrides
+) -> KleiynEnv:
+    cfg = check_config(copy.deepcopy(cfg))
+    if "randomization" in cfg["env"] and "randomization" not in overrides:
+        overrides["randomization"] = randomization_from(cfg["env"]["randomization"])
+    if cfg["env"].get("reward") and "reward" not in overrides:  # the weights the config changes; the rest default
+        overrides["reward"] = RewardWeights(**cfg["env"]["reward"])
+    env_cfg = EnvConfig(
+        task=cfg["task"],
+        num_envs=num_envs or cfg["env"]["num_envs"],
+        seed=cfg["seed"] if seed is None else seed,
+        nthread=cfg["threads"],
+        action_scale=cfg["env"]["action_scale"],
+        action_clip=cfg["env"]["action_clip"],
+        assist_enabled=(cfg["method"] == "efgcl") if assist is None else assist,
+        backend=cfg["env"]["backend"],
+        backend_device=cfg["env"]["backend_device"],
+        **overrides,
+    )
+    return KleiynEnv(env_cfg, task=task_for(cfg))
+
+
+def task_for(cfg: Dict) -> TaskConfig:
+    """The config's task with its ``assist:`` overrides (ablations, calibrated magnitude) applied."""
+    task = make_task(cfg["task"])
+    return dataclasses.replace(task, assist=apply_overrides(task.assist, cfg.get("assist")))
+
+
+def make_runner(
+    cfg: Dict, log_dir: Optional[str], env: Optional[KleiynEnv] = None, verbose: bool = True
+) -> EfgclRunner:
+    cfg = check_config(copy.deepcopy(cfg))
+    seed_everything(cfg["seed"])
+    set_threads(cfg["threads"])
+    env = env or make_env(cfg)
+    cur = cfg["curriculum"]
+    curriculum = AdaptiveCurriculum(
+        zeta=cur["zeta"],
+        eps=cur["eps"],
+        enabled=cfg["method"] == "efgcl",
+        schedule=cur["schedule"],
+        margin_gain=cur["margin_gain"],
+    )
+    return EfgclRunner(env, cfg, log_dir, curriculum, min_episodes=cur["min_episodes"], verbose=verbose)
