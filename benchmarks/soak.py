@@ -5,8 +5,9 @@ sensors on the wall clock, the policy node cycling PASSIVE -> STAND_UP -> READY 
     python benchmarks/soak.py [--minutes 10] [--out results/soak]
 
 Reports per topic messages recorded against published (the bridge's sensors are counted from their
-stamps, which advance by exactly one sensor period; /joint_commands from the count the policy node
-prints at exit), RSS of each process every 10 s (growth after a 60 s warm-up), and the policy's
+stamps, which advance by exactly one sensor period; /joint_commands from the 20 ms ticks its recorded
+stamps span, and, apart, the commands published before the recorder's subscription matched: the count the
+policy node prints at exit minus those), RSS of each process every 10 s (growth after a 60 s warm-up), and the policy's
 period p99 over the RUNNING phases. Ends with `RESULT` lines.
 """
 
@@ -42,6 +43,9 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--minutes", type=float, default=10.0)
     parser.add_argument("--out", default=str(ROOT / "results" / "soak"))
+    parser.add_argument(
+        "--policy-nice", type=int, default=0, help="run the policy node under `nice -n N` (< 0: before the others)"
+    )
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -55,6 +59,7 @@ def main():
             "policy_node",
             domain,
             {"policy": str(ROOT / "policies" / "jump_student.pt"), "auto_start": True, "command": 0.25},
+            prefix=["nice", "-n", str(args.policy_nice)] if args.policy_nice else None,
         ),
     }
     tn = RosTestNode(domain, "efgcl_soak")
@@ -106,18 +111,33 @@ def main():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
         f.seek(0)
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        for _, channel, _, msg in reader.iter_decoded_messages(topics=["/joint_states", "/imu/data"]):
+        for _, channel, _, msg in reader.iter_decoded_messages(
+            topics=["/joint_states", "/imu/data", "/joint_commands"]
+        ):
             st = msg.header.stamp
             stamps.setdefault(channel.topic, []).append(st.sec * 10**9 + st.nanosec)
-    result = {"minutes": args.minutes, "cycles": cycles[0], "topics": {}, "rss_mb": rss}
-    for topic, values in stamps.items():  # best effort: published = stamps spanned at 2 ms
-        v = np.asarray(values)
+    result = {
+        "minutes": args.minutes,
+        "policy_nice": args.policy_nice,
+        "cycles": cycles[0],
+        "topics": {},
+        "rss_mb": rss,
+    }
+    for topic in ("/joint_states", "/imu/data"):  # best effort: published = stamps spanned at 2 ms
+        v = np.asarray(stamps[topic])
         expected = int(round((v.max() - v.min()) / 2_000_000)) + 1
         result["topics"][topic] = {"recorded": len(v), "published": expected, "lost": expected - len(v)}
+    # commands (reliable, one per 20 ms tick from the first verified-gains tick on): those published while
+    # the recorder was subscribed are the ticks its first and last recorded stamps span; the ones before
+    # its subscription matched (DDS volatile durability: a late reader gets none) are counted apart
+    v = np.asarray(stamps["/joint_commands"])
+    spanned = int(round((v.max() - v.min()) / 20_000_000)) + 1
     result["topics"]["/joint_commands"] = {
-        "recorded": counts.get("/joint_commands", 0),
-        "published": commands_published,
-        "lost": commands_published - counts.get("/joint_commands", 0),
+        "recorded": len(v),
+        "published": spanned,
+        "lost": spanned - len(v),
+        "published_in_all": commands_published,
+        "before_the_recorder_matched": commands_published - spanned,
     }
     growth = {}
     for name, samples in rss.items():
@@ -132,12 +152,20 @@ def main():
     print(f"[soak] {cycles[0]} motion cycles in {args.minutes:.1f} min")
     for topic, c in result["topics"].items():
         print(f"  {topic:16s} recorded {c['recorded']:7d} of {c['published']:7d} published, lost {c['lost']}")
+    c = result["topics"]["/joint_commands"]
+    print(
+        f"  /joint_commands: {c['published_in_all']} published in all, {c['before_the_recorder_matched']} before the "
+        "recorder's subscription matched"
+    )
     for name, g in growth.items():
         print(f"  {name:14s} RSS {rss[name][0][1]:.0f} -> {rss[name][-1][1]:.0f} MB, after warm-up {100 * g:+.2f} %")
     p = result["policy_period_p99_ms"]
     print(f"  policy period p99 per motion: median {p['median']} ms, worst {p['max']} ms")
     for topic, c in result["topics"].items():
         print(f"RESULT soak_lost{topic.replace('/', '_')}={c['lost']}")
+    print(
+        f"RESULT soak_commands_before_recorder_matched={result['topics']['/joint_commands']['before_the_recorder_matched']}"
+    )
     for name, g in growth.items():
         print(f"RESULT soak_rss_growth_pct_{name}={100 * g:.2f}")
     print(f"RESULT soak_policy_period_p99_ms_worst={p['max']}")

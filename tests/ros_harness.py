@@ -43,8 +43,10 @@ class Proc:
         params: Optional[Dict] = None,
         log_dir: Path = None,
         args: Optional[List[str]] = None,
+        prefix: Optional[List[str]] = None,
     ):
-        cmd = [executable(package, name)] + list(args or [])
+        """`prefix`: a launch prefix, e.g. ["nice", "-n", "-10"] (it must exec the node, keeping the pid)."""
+        cmd = list(prefix or []) + [executable(package, name)] + list(args or [])
         if params:
             cmd.append("--ros-args")
             for key, value in params.items():

@@ -9,7 +9,7 @@ in one domain get one bag each.
 through a queue and writes them on its own thread in zstd chunks, so a burst
 of messages is taken off the DDS queues at once and compression does not
 hold up the take loop. It writes the header at once, the open chunk every
-``flush_period`` (SIGKILL loses at most that), splits into numbered files
+``flush_period`` (SIGKILL loses that and what is still queued), splits into numbered files
 by size or duration, and ends each file with rosbag2's metadata record
 (name ``rosbag2``, key ``serialized_metadata``: the bag's metadata YAML) which
 rosbag2's reader uses; a split bag also gets the ``metadata.yaml`` of a

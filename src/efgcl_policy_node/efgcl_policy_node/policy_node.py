@@ -5,7 +5,13 @@
 Subscribes /joint_states, /imu/data; publishes /joint_commands, /policy/state
 and /diagnostics; serves /policy/start (std_srvs/Trigger). Before it leaves
 PASSIVE it reads the driver's `kp`/`kd` parameters and refuses to run if they
-differ from the gains the policy was trained with.
+differ from the gains the policy was trained with. The policy may be a
+TorchScript (.pt) or an ONNX (.onnx) student.
+
+By default a 50 Hz timer ticks; each tick takes the sensor messages queued
+since the last one (their subscriptions are on a helper node,
+`policy_node_sensor_intake`, that the executor does not spin, so 1000 sensor
+messages a second cost no callbacks) and judges them at their arrival time.
 
 `tick_on_sensors:=true` runs each control step on the sensors instead of a
 timer: at the first joint state + IMU pair stamped at or after each multiple
@@ -19,8 +25,10 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from typing import Optional
 
 import numpy as np
+import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
@@ -37,6 +45,11 @@ from kleiyn_description import robot
 
 from .controller import Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
 from .node_main import EXECUTORS, run_node
+
+
+def _unused(_msg) -> None:
+    """The timer mode's sensor subscriptions are never spun: the tick takes their messages."""
+
 
 CLOCK_OUTLIERS_ADOPTED = 50  # consecutive sensor pairs on a jumped driver clock before it is taken as the clock
 
@@ -125,11 +138,26 @@ class PolicyNode(Node):
         reliable = p("sensor_reliable", False, "subscribe the sensors reliably (a lockstep driver publishes so)")
         spec = topics.DEFAULT_QOS if reliable else topics.SENSOR_QOS
         sensor_qos = topics.qos_profile(spec, depth=1000 if self.tick_on_sensors else 50)
-        self.sub_js = self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state, sensor_qos)
-        self.sub_imu = self.create_subscription(Imu, topics.IMU, self.on_imu, sensor_qos)
-        # the driver reads keep-last-1; the writer keeps 10 so that a recorder a few messages behind loses none
+        if self.tick_on_sensors:  # the sensors drive the ticks: a callback each
+            self.sub_js = self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state, sensor_qos)
+            self.sub_imu = self.create_subscription(Imu, topics.IMU, self.on_imu, sensor_qos)
+        else:
+            # timer mode: the tick takes the queued sensor messages itself, as a real-time loop polls the newest
+            # state. Their subscriptions sit on a node the executor does not spin: a callback per message (1000/s
+            # at 500 Hz) kept the executor busy and delayed the 50 Hz timer (period p99 24.5 ms in the soak).
+            self._intake = rclpy.create_node(
+                self.get_name() + "_sensor_intake",
+                namespace=self.get_namespace(),
+                context=self.context,
+                enable_rosout=False,
+                start_parameter_services=False,
+            )
+            self.sub_js = self._intake.create_subscription(JointState, topics.JOINT_STATES, _unused, sensor_qos)
+            self.sub_imu = self._intake.create_subscription(Imu, topics.IMU, _unused, sensor_qos)
+        # the driver reads keep-last-1; the writer keeps 100 (2 s) so that a recorder that stalls loses none (with 10,
+        # one command in 29,884 was lost in a 10-minute soak)
         self.pub_cmd = self.create_publisher(
-            JointState, topics.JOINT_COMMANDS, topics.qos_profile(topics.COMMAND_QOS, depth=10)
+            JointState, topics.JOINT_COMMANDS, topics.qos_profile(topics.COMMAND_QOS, depth=100)
         )
         self.pub_state = self.create_publisher(String, topics.POLICY_STATE, topics.qos_profile(topics.STATE_QOS))
         self.pub_diag = self.create_publisher(
@@ -149,6 +177,7 @@ class PolicyNode(Node):
         self._pending = {"js": {}, "imu": {}}  # sensor messages by stamp (ns) awaiting their pair
         self._next_tick_index = None
         self._pair_wall = 0.0
+        self._timer_fired = 0.0  # timer mode: node time at which the tick's timer fired
         self.commands_published = 0  # in /diagnostics: a soak run compares it with what was recorded
         self._latest_js_stamp_ns = self._run_start_driver_ns = None
         if self.tick_on_sensors:
@@ -173,6 +202,11 @@ class PolicyNode(Node):
             f"policy {path}: task {iface.task}, {iface.command_name} {cfg.command} (trained {lo}-{hi}), "
             f"{1 / iface.control_dt:.0f} Hz, history {iface.history_length}, auto_start {cfg.auto_start}"
         )
+
+    def destroy_node(self):
+        if getattr(self, "_intake", None) is not None:
+            self._intake.destroy_node()
+        return super().destroy_node()
 
     def now_ns(self) -> int:
         if self.tick_on_sensors:  # the driver's time: the sensor stamp being (or last) processed
@@ -290,15 +324,22 @@ class PolicyNode(Node):
             self.on_tick()
 
     def _drain_sensors(self) -> None:
-        """Timer mode: take every sensor message already queued before judging staleness, so a stall of
-        this node is not mistaken for a silent driver."""
+        """Timer mode: take every sensor message queued since the last tick and use the newest one that is
+        valid, judged at its arrival time (so staleness and obs_to_command keep their meaning; the older
+        ones are superseded). A stall of this node is then not mistaken for a silent driver either."""
+        sim_time = self.get_parameter("use_sim_time").value  # arrival stamps are wall time; sim time is not
         for sub, callback in ((self.sub_js, self.on_joint_state), (self.sub_imu, self.on_imu)):
+            queued = []
             for _ in range(1000):
                 with sub.handle:
                     taken = sub.handle.take_message(sub.msg_type, sub.raw)
                 if taken is None:
                     break
-                callback(taken[0])
+                queued.append(taken)
+            for msg, info in reversed(queued):  # newest first: stop at the first one taken
+                arrived = info.get("received_timestamp") if not sim_time else None
+                if callback(msg, arrived * 1e-9 if arrived else None) is None:
+                    break
 
     def _warn(self, key: str, text: str) -> None:
         t = time.monotonic()  # throttled on the wall clock: a driver clock that jumps must not silence it
@@ -362,22 +403,26 @@ class PolicyNode(Node):
                 self._tick_on(*self._latest_pair)
 
     # -------------------------------------------------------- callbacks
-    def on_joint_state(self, msg: JointState) -> None:
+    def on_joint_state(self, msg: JointState, arrived: Optional[float] = None) -> Optional[str]:
+        """Returns why the message was rejected (None: taken)."""
         self._latest_js_stamp_ns = stamp_ns(msg.header.stamp)
         if self.tick_on_sensors:
             self._sensor_arrived("js", msg, self._latest_js_stamp_ns)
-            return
-        reason = self.controller.on_joint_state(*joint_state_arrays(msg), self.now())
+            return None
+        reason = self.controller.on_joint_state(*joint_state_arrays(msg), self.now() if arrived is None else arrived)
         if reason:
             self._warn("js", f"ignored /joint_states: {reason}")
+        return reason
 
-    def on_imu(self, msg: Imu) -> None:
+    def on_imu(self, msg: Imu, arrived: Optional[float] = None) -> Optional[str]:
+        """Returns why the message was rejected (None: taken)."""
         if self.tick_on_sensors:
             self._sensor_arrived("imu", msg, stamp_ns(msg.header.stamp))
-            return
-        reason = self.controller.on_imu(*imu_arrays(msg), self.now())
+            return None
+        reason = self.controller.on_imu(*imu_arrays(msg), self.now() if arrived is None else arrived)
         if reason:
             self._warn("imu", f"ignored /imu/data: {reason}")
+        return reason
 
     def on_set_parameters(self, params):
         """Runtime changes: `command` outside RUNNING, within the trained range; the rest is read-only."""
@@ -429,6 +474,8 @@ class PolicyNode(Node):
         return response
 
     def timer_tick(self) -> None:
+        # the loop's period is the timer's: measured as it fires, before the sensors are taken
+        self._timer_fired = self.now()
         self._drain_sensors()
         self.on_tick()
 
@@ -465,9 +512,10 @@ class PolicyNode(Node):
                 self.latency.append(done - self._pair_wall)
             else:  # newest joint state's arrival -> command out: its age at the timer tick plus compute
                 self.latency.append(self.now() - self.controller.t_js)
+            fired = t_tick if self.tick_on_sensors else self._timer_fired
             if self._last_tick is not None:
-                self.period.append(t_tick - self._last_tick)
-            self._last_tick = t_tick
+                self.period.append(fired - self._last_tick)
+            self._last_tick = fired
         if cmd.state != self._last_state:
             if cmd.state == State.RUNNING:
                 self._run_start_driver_ns = self._latest_js_stamp_ns

@@ -15,8 +15,9 @@ and rosbag2's ``serialized_metadata`` record, so ``ros2 bag info/play`` and
 Foxglove open the file. `max_bag_size` (bytes) / `max_bag_duration` (s) split
 the bag into a rosbag2 bag folder. SIGINT/SIGTERM finish the file (summary and
 index). The header is on disk as soon as recording starts and the open chunk
-is written out every `flush_period` s (default 1 s), so a SIGKILL loses at
-most that last second; `mcap_repair FILE` turns what is left into a complete
+is written out every `flush_period` s (default 1 s), so a SIGKILL loses that
+last second and what the writer thread still had queued; `mcap_repair FILE`
+turns what is left into a complete
 file. A write error (full disk) ends the recorder with one line and exit
 code 2, the file written so far left repairable.
 """
