@@ -22,6 +22,7 @@ torch.set_num_threads(1)
 torch.set_num_interop_threads(1)
 
 from efgcl_interface.artifact import load_artifact  # noqa: E402
+from efgcl_train.export import parity as onnx_parity  # noqa: E402
 
 
 def timing(artifact, x, calls: int, idle: float) -> np.ndarray:
@@ -43,7 +44,7 @@ def main():
     for task in ("jump", "backflip", "lateral_flip"):
         pairs = np.load(ROOT / "policies" / f"{task}_student.pairs.npz")
         arts = {fmt: load_artifact(str(ROOT / "policies" / f"{task}_student.{fmt}")) for fmt in ("pt", "onnx")}
-        parity = float(np.abs(arts["pt"].act(pairs["obs_history"]) - arts["onnx"].act(pairs["obs_history"])).max())
+        parity = onnx_parity(arts["pt"], arts["onnx"], pairs["obs_history"])
         worst_parity = max(worst_parity, parity)
         print(f"{task}: parity over {len(pairs['obs_history'])} recorded observations, max abs {parity:.2e}")
         x = pairs["obs_history"][:1].astype(np.float32)

@@ -104,12 +104,8 @@ def main():
     said = re.findall(r"policy_node: (\d+) commands published", procs["policy_node"].output())
     commands_published = int(said[-1]) if said else -1
 
-    counts, stamps = {}, {}
+    stamps = {}
     with open(bag, "rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        for _, channel, message in reader.iter_messages():
-            counts[channel.topic] = counts.get(channel.topic, 0) + 1
-        f.seek(0)
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         for _, channel, _, msg in reader.iter_decoded_messages(
             topics=["/joint_states", "/imu/data", "/joint_commands"]

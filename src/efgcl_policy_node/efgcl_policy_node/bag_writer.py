@@ -23,7 +23,7 @@ import queue
 import re
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
@@ -74,7 +74,6 @@ class FileInfo:
     start_ns: Optional[int] = None
     end_ns: Optional[int] = None
     messages: int = 0
-    per_topic: Dict[str, int] = field(default_factory=dict)
 
 
 def _bag_metadata(channels: Dict[str, Channel], files: List[FileInfo], per_topic: Dict[str, int]) -> Dict:
@@ -143,7 +142,6 @@ class BagWriter:
         self.library = library
         self.channels: Dict[str, Channel] = {}
         self.files: List[FileInfo] = []
-        self.per_topic: Dict[str, int] = {}
         self.error: Optional[OSError] = None
         self._queue: "queue.SimpleQueue" = queue.SimpleQueue()
         self._ids: Dict[str, int] = {}  # topic -> channel id in the open file
@@ -171,6 +169,11 @@ class BagWriter:
             self._closed = True
             self._queue.put(None)
             self._thread.join(timeout)
+
+    @property
+    def per_topic(self) -> Dict[str, int]:
+        """Messages written per topic, in the whole bag."""
+        return {topic: channel.count for topic, channel in self.channels.items()}
 
     @property
     def backlog(self) -> int:
@@ -208,8 +211,7 @@ class BagWriter:
 
     def _finish_file(self) -> None:
         info = self.files[-1]
-        info.per_topic = {t: c.file_count for t, c in self.channels.items()}
-        metadata = _bag_metadata(self.channels, [info], info.per_topic)
+        metadata = _bag_metadata(self.channels, [info], {t: c.file_count for t, c in self.channels.items()})
         self._writer.add_metadata(
             "rosbag2", {"serialized_metadata": yaml.safe_dump(metadata, sort_keys=False), "ROS_DISTRO": ROS_DISTRO}
         )
@@ -244,7 +246,6 @@ class BagWriter:
                 info.start_ns = receive_ns
             info.end_ns = receive_ns
             info.messages += 1
-        self.per_topic[topic] += len(messages)
 
     def _run(self) -> None:
         last_flush = time.monotonic_ns()
@@ -258,7 +259,6 @@ class BagWriter:
                     break
                 if isinstance(item, Channel):
                     self.channels[item.topic] = item
-                    self.per_topic.setdefault(item.topic, 0)
                     self._register(item)
                 elif item:
                     self._write(*item)

@@ -178,6 +178,8 @@ class PolicyNode(Node):
         self._next_tick_index = None
         self._pair_wall = 0.0
         self._timer_fired = 0.0  # timer mode: node time at which the tick's timer fired
+        # DDS arrival stamps are wall time: the node's time only without use_sim_time (read-only here)
+        self._arrival_is_node_time = not self.get_parameter("use_sim_time").value
         self.commands_published = 0  # in /diagnostics: a soak run compares it with what was recorded
         self._latest_js_stamp_ns = self._run_start_driver_ns = None
         if self.tick_on_sensors:
@@ -327,7 +329,6 @@ class PolicyNode(Node):
         """Timer mode: take every sensor message queued since the last tick and use the newest one that is
         valid, judged at its arrival time (so staleness and obs_to_command keep their meaning; the older
         ones are superseded). A stall of this node is then not mistaken for a silent driver either."""
-        sim_time = self.get_parameter("use_sim_time").value  # arrival stamps are wall time; sim time is not
         for sub, callback in ((self.sub_js, self.on_joint_state), (self.sub_imu, self.on_imu)):
             queued = []
             for _ in range(1000):
@@ -337,7 +338,7 @@ class PolicyNode(Node):
                     break
                 queued.append(taken)
             for msg, info in reversed(queued):  # newest first: stop at the first one taken
-                arrived = info.get("received_timestamp") if not sim_time else None
+                arrived = info.get("received_timestamp") if self._arrival_is_node_time else None
                 if callback(msg, arrived * 1e-9 if arrived else None) is None:
                     break
 

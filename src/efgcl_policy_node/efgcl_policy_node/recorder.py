@@ -28,7 +28,6 @@ import importlib
 import sys
 import time
 from pathlib import Path
-from typing import Dict
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -73,7 +72,6 @@ class McapRecorder(Node):
         self.path = self.bag.path
         self.exit_code = 0
         self.subs = {}
-        self.counts: Dict[str, int] = {}
         self.finished = False
         self._last_discover_ns = 0
         self.discover()
@@ -119,7 +117,6 @@ class McapRecorder(Node):
                 durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
             )
             self.bag.add_channel(topic, type_name, schema, qos_metadata(profiles))
-            self.counts[topic] = 0
             holder = []  # the callback takes the rest of the queue from its own subscription
             sub = self.create_subscription(
                 msg_type, topic, lambda data, t=topic, h=holder: self.on_message(t, data, h[0]), qos, raw=True
@@ -143,8 +140,6 @@ class McapRecorder(Node):
                     break
                 batch.append((clock(), taken[0]))
         self.bag.put_batch(topic, batch)
-        n = len(batch)
-        self.counts[topic] += n
         # discovery is also driven from here: under a steady stream of messages the executor was seen
         # never to run the timers again (the policy's topics went unrecorded)
         if time.monotonic_ns() - self._last_discover_ns > DISCOVER_PERIOD_NS:

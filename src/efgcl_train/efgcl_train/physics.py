@@ -88,16 +88,11 @@ class WarpPhysics:
             }
         self.host = self.device.is_cpu  # numpy views share warp's memory only on the CPU
         self._views = {}
-        for field in STATE_FIELDS:
-            self._views[field] = self._view(getattr(self.d, field), field)
+        for field in STATE_FIELDS:  # (nworld, ...) numpy arrays; vec3 / spatial_vector as a last axis of 3 / 6
+            self._views[field] = getattr(self.d, field).numpy()
             setattr(self, field, self._views[field])
-        self.fields = {f: self._view(getattr(self.m, f), f) for f in RANDOMIZED_FIELDS}
+        self.fields = {f: getattr(self.m, f).numpy() for f in RANDOMIZED_FIELDS}
         self._sensordata = {}
-
-    @staticmethod
-    def _view(array, name: str) -> np.ndarray:
-        """(nworld, ...) numpy view of a warp array (vec3 / spatial_vector as a last axis of 3 / 6)."""
-        return array.numpy()
 
     def _to_device(self) -> None:
         if not self.host:  # on a GPU: copy the host views the env wrote back
@@ -117,8 +112,6 @@ class WarpPhysics:
             self._views[field][ids] = self._settled[field]
         for field in ("time", "act", "qacc_warmstart", "qfrc_applied"):
             array = getattr(self.d, field)
-            if array.shape[-1] == 0 if array.ndim > 1 else False:
-                continue
             values = array.numpy()
             values[ids] = self._settled[field]
             if not self.host:
