@@ -1,9 +1,13 @@
 """Replaying a recorded run's sensor topics into a fresh policy node reproduces its commands.
 
-Run A: sim bridge + policy node (tick_on_sensors) + recorder. Run B, on another
-domain: mcap_replay of A's /joint_states and /imu/data + a fresh policy node
-(same artifact, start_at = A's recorded policy start) + recorder. Every command
-B computes at a sensor stamp where A also computed one must be equal.
+Run A: lockstep sim bridge + policy node (tick_on_sensors, reliable sensors) + recorder (the bridge starts
+once the recorder reads every topic). Run B, on another domain: mcap_replay of A's /joint_states and
+/imu/data + a fresh policy node (same artifact, start_at = A's recorded policy start) + recorder.
+
+Nothing here depends on the machine's timing: lockstep gives A a command for every tick, everything is
+reliable, so A records exactly the 100 RUNNING commands of the 2 s motion and B must compute each of them,
+equal to A's. (With the paced bridge A's best-effort sensors could be dropped on a loaded machine: one CI run
+recorded 80 of 100.)
 """
 
 import signal
@@ -40,9 +44,17 @@ def _commands(bag):
 
 
 def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
-    # this test is about reproducibility, not the watchdog (tested elsewhere): a loaded CI machine
-    # may stall a process for more than two control periods
-    policy = {"policy": str(STUDENT), "command": 0.25, "tick_on_sensors": True, "sensor_timeout_periods": 25.0}
+    # this test is about reproducibility, not the watchdog (tested elsewhere): a loaded CI machine may stall a
+    # process for more than two control periods, and the replay repeats A's wall-time waits (A's bridge waited
+    # at its first tick for the policy node to start)
+    policy = {
+        "policy": str(STUDENT),
+        "command": 0.25,
+        "tick_on_sensors": True,
+        "sensor_reliable": True,
+        "sensor_timeout_periods": 25.0,
+        "sensor_watchdog_timeout": 10.0,
+    }
     # --- run A: the real loop
     dom_a = next_domain()
     bag_a = tmp_path / "a.mcap"
@@ -53,10 +65,12 @@ def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
         "efgcl_policy_node",
         "mcap_recorder",
         dom_a,
-        {"output": str(bag_a), "topics": ["/joint_states", "/imu/data", "/joint_commands", "/diagnostics"]},
+        {"output": str(bag_a)},
         tmp_path,
     )
-    bridge = Proc("efgcl_sim_bridge", "sim_bridge", dom_a, {}, tmp_path)
+    bridge = Proc(
+        "efgcl_sim_bridge", "sim_bridge", dom_a, {"lockstep": True, "wait_for_node": "mcap_recorder"}, tmp_path
+    )
     node_a = Proc(
         "efgcl_policy_node",
         "policy_node",
@@ -75,7 +89,7 @@ def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
     cmds_a, start = _commands(bag_a)
     assert start is not None, "run A never reported its run_start on /diagnostics"
     running_a = {t: q for t, q in cmds_a.items() if start <= t < start + 2_000_000_000}
-    assert len(running_a) >= 90, f"{len(running_a)} RUNNING commands recorded in A"
+    assert len(running_a) == 100, f"{len(running_a)} RUNNING commands recorded in A (2 s at 50 Hz)"
 
     # --- run B: replay A's sensors into a fresh node
     dom_b = next_domain()
@@ -114,10 +128,10 @@ def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
         tn_b.close()
     cmds_b, _ = _commands(bag_b)
     both = [t for t in running_a if t in cmds_b]
-    assert len(both) >= 0.9 * len(running_a), f"B computed {len(both)} of A's {len(running_a)} RUNNING commands"
+    assert len(both) == len(running_a), f"B computed {len(both)} of A's {len(running_a)} RUNNING commands"
     equal = [t for t in both if np.allclose(cmds_a[t], cmds_b[t], rtol=0, atol=1e-5)]
     print(f"replay reproduced {len(equal)} of {len(running_a)} RUNNING commands exactly ({len(both)} computed)")
-    assert len(equal) >= 0.9 * len(running_a), (
+    assert len(equal) == len(running_a), (
         f"{len(equal)} of {len(running_a)} commands equal; first difference at "
         f"{next((t for t in both if t not in equal), None)}"
     )

@@ -1,15 +1,19 @@
-"""MuJoCo Warp behind the same env: trajectories match the CPU backend, and PPO trains on it.
+"""MuJoCo Warp behind the same env: trajectories match the CPU backend, the env's state stays on warp's
+device (torch views of warp's memory, no host copies in a step), and PPO trains on it.
 
-Warp runs on the CPU here (no GPU on the CI machine): slowly, but the same kernels. Its arithmetic is
-not bit-identical to the CPU backend (other solver kernels and summation order), hence the stated tolerances.
+Warp runs on the CPU here (no GPU on the CI machine): slowly, but the same kernels, and the same torch code
+as on a GPU. Its arithmetic is not bit-identical to the CPU backend (float32, other solver kernels and
+summation order), hence the stated tolerances.
 """
 
+import contextlib
 import json
 
 import numpy as np
 import pytest
 import torch
 
+from efgcl_interface.arrays import to_host
 from efgcl_train.env import EnvConfig, KleiynEnv
 from efgcl_train.train import load_config, train
 
@@ -25,6 +29,8 @@ def both():
         b: KleiynEnv(EnvConfig(task="jump", num_envs=4, seed=3, backend=b, truncate_first_episode=False))
         for b in ("cpu", "warp")
     }
+    # the warp env draws on its device (another stream than numpy's): start it from the CPU env's states
+    envs["warp"].restore(envs["cpu"].snapshot())
     torch.manual_seed(0)
     actions = [0.3 * torch.randn(4, 13) for _ in range(STEPS)]
     log = {b: {"qpos": [], "obs": [], "reward": []} for b in envs}
@@ -32,9 +38,9 @@ def both():
         for b, env in envs.items():
             obs, rew, done, _ = env.step(a)
             assert not done.any(), "an episode ended inside the compared window"
-            log[b]["qpos"].append(env.qpos.copy())
-            log[b]["obs"].append(obs["policy"].numpy().copy())
-            log[b]["reward"].append(rew.numpy().copy())
+            log[b]["qpos"].append(to_host(env.qpos).copy())
+            log[b]["obs"].append(to_host(obs["policy"]).copy())
+            log[b]["reward"].append(to_host(rew).copy())
     return envs, {b: {k: np.asarray(v) for k, v in d.items()} for b, d in log.items()}
 
 
@@ -42,8 +48,8 @@ def test_warp_backend_trajectories_match_cpu_from_the_same_states(both):
     envs, log = both
     assert envs["warp"].physics.name == "warp" and envs["cpu"].physics.name == "cpu"
     # the same settled start, randomisation and commands
-    np.testing.assert_allclose(envs["warp"].command, envs["cpu"].command)
-    np.testing.assert_allclose(envs["warp"]._mass, envs["cpu"]._mass, rtol=1e-6)
+    np.testing.assert_allclose(to_host(envs["warp"].command), envs["cpu"].command)
+    np.testing.assert_allclose(to_host(envs["warp"]._mass), envs["cpu"]._mass, rtol=1e-6)
     err = np.abs(log["warp"]["qpos"] - log["cpu"]["qpos"]).max(axis=(1, 2))
     assert err.max() < QPOS_TOL, f"qpos differs by up to {err.max():.2e} (step {err.argmax()})"
     # the robot moved: this compares motion, not two robots standing still
@@ -58,6 +64,49 @@ def test_warp_backend_applies_the_assist_force(both):
     envs, log = both
     rise = {b: log[b]["qpos"][:, :, 2].max() - log[b]["qpos"][0, :, 2].min() for b in log}
     assert rise["cpu"] > 0.02 and abs(rise["warp"] - rise["cpu"]) < QPOS_TOL, rise
+
+
+@contextlib.contextmanager
+def host_copies_refused():
+    """Any tensor -> host conversion (what would copy from a GPU) raises inside this block."""
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a tensor was copied to the host inside env.step")
+
+    names = ("numpy", "cpu", "tolist", "item", "__array__")
+    saved = {name: getattr(torch.Tensor, name) for name in names}
+    try:
+        for name in names:
+            setattr(torch.Tensor, name, refuse)
+        yield
+    finally:
+        for name, method in saved.items():
+            setattr(torch.Tensor, name, method)
+
+
+def test_warp_env_state_stays_on_the_device_without_copies():
+    env = KleiynEnv(EnvConfig(task="backflip", num_envs=3, seed=1, backend="warp", truncate_first_episode=False))
+    physics = env.physics
+    # the physics views are warp's own memory, not copies
+    for field in ("qpos", "qvel", "ctrl", "xfrc_applied", "xpos", "xipos"):
+        view = getattr(physics, field)
+        assert isinstance(view, torch.Tensor) and view.data_ptr() == getattr(physics.d, field).ptr, field
+    for field, view in physics.fields.items():
+        assert view.data_ptr() == getattr(physics.m, field).ptr, field
+    # every per-env state array is a tensor on the env's device
+    for name in env.STATE:
+        value = getattr(env, name)
+        assert isinstance(value, torch.Tensor) and str(value.device) == env.device, name
+    with torch.inference_mode(), host_copies_refused():
+        for _ in range(env.max_episode_length + 5):  # past the episode end: assist window, resets, episode stats
+            obs, rew, done, extras = env.step(torch.zeros(3, 13, device=env.device))
+    for tensor in (obs["policy"], obs["privileged"], rew, done, extras["time_outs"]):
+        assert str(tensor.device) == env.device
+    stats = env.pop_completed()
+    assert isinstance(stats["success"], np.ndarray) and set(stats["env_id"].tolist()) == {0, 1, 2}, stats
+    # a write through the torch view reaches warp's arrays (a copy would not)
+    physics.ctrl[0, 0] = 0.123
+    assert abs(float(physics.d.ctrl.numpy()[0, 0]) - 0.123) < 1e-6
 
 
 def test_one_ppo_iteration_on_the_warp_backend(tmp_path):

@@ -4,7 +4,8 @@ This module is the one place where the observation a policy sees and the way
 its action becomes joint targets are defined. The training env calls these
 functions on batched arrays (N, ...) and the policy node calls them on a single
 state (1, ...), so "train what you deploy" holds by construction. Only numpy is
-needed here: no rclpy, no MuJoCo, no torch.
+needed here: no rclpy, no MuJoCo, no torch. The maps are written against the array API (arrays.py), so
+the MuJoCo Warp env calls the same functions on torch tensors on its device.
 
 Observation (34 values, in this order; the paper's o^prop):
   joint_pos   13  q - default_pose            (rad, policy joint order)
@@ -26,6 +27,8 @@ from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 
+from .arrays import device, namespace
+
 SCHEMA_VERSION = 2  # 2: the success test and the observation/deployment conventions
 
 # (name, size, scale): the layout is data so the artifact can carry it.
@@ -40,22 +43,35 @@ OBS_LAYOUT: Tuple[Tuple[str, int, float], ...] = (
 OBS_DIM = sum(size for _, size, _ in OBS_LAYOUT)
 
 
+def _float64(xp, value, like=None):
+    """``value`` as a float64 array of namespace ``xp`` (on the device of ``like`` when given)."""
+    return xp.asarray(value, dtype=xp.float64, device=None if like is None else device(like))
+
+
+def _rows(xp, value, like=None):
+    """``value`` as a float64 (N, k) array: a single state (k,) becomes (1, k)."""
+    x = _float64(xp, value, like)
+    return xp.reshape(x, (1, -1)) if x.ndim < 2 else x
+
+
 def time_encoding(t, lam: float):
     """The paper's tau(t, lambda) = t~^3 / (1 + t~^3), t~ = t / lambda; 0 for t <= 0."""
-    tt = np.maximum(np.asarray(t, dtype=np.float64), 0.0) / lam
+    xp = namespace(t)
+    tt = xp.clip(_float64(xp, t), 0.0, None) / lam
     c = tt**3
     return c / (1.0 + c)
 
 
-def gravity_in_base(quat_wxyz: np.ndarray) -> np.ndarray:
+def gravity_in_base(quat_wxyz):
     """Unit gravity (world -z) expressed in the base frame, for (N, 4) w-x-y-z quaternions."""
-    q = np.asarray(quat_wxyz, dtype=np.float64)
+    xp = namespace(quat_wxyz)
+    q = _float64(xp, quat_wxyz)
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     # Third row of R(q) negated: R^T @ (0, 0, -1)
     gx = -2.0 * (x * z - w * y)
     gy = -2.0 * (y * z + w * x)
     gz = -(1.0 - 2.0 * (x * x + y * y))
-    return np.stack([gx, gy, gz], axis=-1)
+    return xp.stack([gx, gy, gz], axis=-1)
 
 
 @dataclass
@@ -224,30 +240,35 @@ class PolicyInterface:
         return out
 
     # --- the observation and action maps -----------------------------------
-    def _arrays(self) -> Dict:
-        """The numbers of the maps as arrays, made once (the interface is not changed after first use): the
-        policy node calls the maps every 20 ms, and rebuilding them each time was most of a tick."""
-        cache = self.__dict__.get("_array_cache")
+    def _arrays(self, xp, where) -> Dict:
+        """The numbers of the maps as arrays of namespace ``xp`` on device ``where``, made once per namespace and
+        device (the interface is not changed after first use): the policy node calls the maps every 20 ms, and
+        rebuilding them each time was most of a tick."""
+        caches = self.__dict__.setdefault("_array_cache", {})
+        key = (xp.__name__, str(where))
+        cache = caches.get(key)
         if cache is None:
             start, slices = 0, {}
             for name, size, scale in self.obs_layout:
                 slices[name] = (start, start + int(size), float(scale))
                 start += int(size)
-            cache = self.__dict__["_array_cache"] = {
-                "default_pose": np.asarray(self.default_pose, dtype=np.float64),
-                "lower": np.asarray(self.joint_lower, dtype=np.float64),
-                "upper": np.asarray(self.joint_upper, dtype=np.float64),
+            cache = caches[key] = {
+                "default_pose": xp.asarray(self.default_pose, dtype=xp.float64, device=where),
+                "lower": xp.asarray(self.joint_lower, dtype=xp.float64, device=where),
+                "upper": xp.asarray(self.joint_upper, dtype=xp.float64, device=where),
                 "slices": slices,
                 "frame_dim": start,
             }
         return cache
 
-    def observation(self, q, dq, quat_wxyz, ang_vel, command, t) -> np.ndarray:
-        """(N, obs_dim) float32 observation from (N, ...) states; see the module doc."""
-        a = self._arrays()
-        q = np.atleast_2d(np.asarray(q, dtype=np.float64))
+    def observation(self, q, dq, quat_wxyz, ang_vel, command, t):
+        """(N, obs_dim) float32 observation from (N, ...) states; see the module doc. numpy arrays in, numpy out;
+        torch tensors in, torch out on their device."""
+        xp = namespace(q)
+        q = _rows(xp, q)
+        a = self._arrays(xp, device(q))
         n = q.shape[0]
-        out = np.empty((n, a["frame_dim"]), dtype=np.float32)
+        out = xp.empty((n, a["frame_dim"]), dtype=xp.float32, device=device(q))
         s = a["slices"]
 
         def put(name, value):
@@ -255,18 +276,20 @@ class PolicyInterface:
             out[:, lo:hi] = value * scale
 
         put("joint_pos", q - a["default_pose"])
-        put("joint_vel", np.atleast_2d(np.asarray(dq, dtype=np.float64)))
-        put("gravity", gravity_in_base(np.atleast_2d(quat_wxyz)))
-        put("ang_vel", np.atleast_2d(np.asarray(ang_vel, dtype=np.float64)))
-        put("command", np.asarray(command, dtype=np.float64).reshape(-1, 1) * self.command_scale)
-        put("tau", time_encoding(np.asarray(t).reshape(-1, 1), self.tau_lambda))
+        put("joint_vel", _rows(xp, dq, q))
+        put("gravity", gravity_in_base(_rows(xp, quat_wxyz, q)))
+        put("ang_vel", _rows(xp, ang_vel, q))
+        put("command", xp.reshape(_float64(xp, command, q), (-1, 1)) * self.command_scale)
+        put("tau", time_encoding(xp.reshape(_float64(xp, t, q), (-1, 1)), self.tau_lambda))
         return out
 
-    def action_to_target(self, action) -> np.ndarray:
-        """Joint position targets (N, 13) from raw policy actions (N, 13)."""
-        a = self._arrays()
-        clipped = np.clip(np.asarray(action, dtype=np.float64), -self.action_clip, self.action_clip)
-        return np.clip(a["default_pose"] + self.action_scale * clipped, a["lower"], a["upper"])
+    def action_to_target(self, action):
+        """Joint position targets (N, 13) from raw policy actions (N, 13) (numpy or torch, as the action)."""
+        xp = namespace(action)
+        action = _float64(xp, action)
+        a = self._arrays(xp, device(action))
+        clipped = xp.clip(action, -self.action_clip, self.action_clip)
+        return xp.clip(a["default_pose"] + self.action_scale * clipped, a["lower"], a["upper"])
 
 
 def conventions(command_meaning: str, pd_rate_hz: float, nominal_randomization: Dict) -> Dict:

@@ -26,14 +26,17 @@ from typing import Dict
 
 import numpy as np
 
+from .arrays import namespace
+
 AXES = {"roll": 0, "pitch": 1}  # rotation axis -> component of the base angular rate
 ROTATION_SIGN = -1.0  # backflip = nose up = -y rate, lateral flip = right side up = -x rate
 
 
 def tilt(quat_wxyz) -> np.ndarray:
     """Angle (rad) between the base z axis and world z, for (..., 4) w-x-y-z quaternions."""
-    q = np.asarray(quat_wxyz, dtype=np.float64)
-    return np.arccos(np.clip(1.0 - 2.0 * (q[..., 1] ** 2 + q[..., 2] ** 2), -1.0, 1.0))
+    xp = namespace(quat_wxyz)
+    q = xp.asarray(quat_wxyz, dtype=xp.float64)
+    return xp.acos(xp.clip(1.0 - 2.0 * (q[..., 1] ** 2 + q[..., 2] ** 2), -1.0, 1.0))
 
 
 @dataclass
@@ -63,17 +66,19 @@ class SuccessTest:
         return AXES[self.rotation_axis]
 
     def judge(self, target, x, h_end, tilt_end, flight_time=None):
-        """Success (bool, or bool array for arrays) of motions with task variable x (apex rise or rotation)."""
+        """Success (bool, or bool array for arrays: numpy, or torch on their device) of motions with task
+        variable x (apex rise or rotation)."""
+        xp = namespace(x, h_end, tilt_end, target)
         ok = (
-            (np.abs(np.asarray(x) - target) < self.target_tol)
-            & (np.abs(np.asarray(h_end)) < self.landing_tol)
-            & (np.asarray(tilt_end) < self.upright_tilt)
+            (xp.abs(xp.asarray(x) - target) < self.target_tol)
+            & (xp.abs(xp.asarray(h_end)) < self.landing_tol)
+            & (xp.asarray(tilt_end) < self.upright_tilt)
         )
         if self.min_flight_time > 0:
             if flight_time is None:
                 raise ValueError("this success test needs the flight time")
-            ok = ok & (np.asarray(flight_time) >= self.min_flight_time)
-        return bool(ok) if np.ndim(ok) == 0 else ok
+            ok = ok & (xp.asarray(flight_time) >= self.min_flight_time)
+        return bool(ok) if ok.ndim == 0 else ok
 
     def describe(self) -> str:
         what = (

@@ -14,6 +14,7 @@ from __future__ import annotations
 import time
 from typing import Dict, List, Tuple
 
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -145,8 +146,19 @@ class McapReplay(Node):
             if self.loop:
                 self._restart()
             elif not self.done:
-                self.get_logger().info(f"replay finished: {self.published} messages")
+                unacked = self._wait_for_acks(2.0)
+                self.get_logger().info(
+                    f"replay finished: {self.published} messages"
+                    + (f" ({', '.join(unacked)} not acknowledged by every reader within 2 s)" if unacked else "")
+                )
                 self.done = True
+
+    def _wait_for_acks(self, timeout_s: float):
+        """Before the process exits: the reliable publishers' last samples acknowledged by their readers (an
+        exiting writer takes unacknowledged samples with it, e.g. the final /clock). Returns the topics not acked."""
+        pubs = [*self.pubs.values(), *([self.clock_pub] if self.clock_pub is not None else [])]
+        reliable = [pub for pub in pubs if pub.qos_profile.reliability == ReliabilityPolicy.RELIABLE]
+        return [pub.topic_name for pub in reliable if not pub.wait_for_all_acked(Duration(seconds=timeout_s))]
 
 
 def main(argv=None) -> int:

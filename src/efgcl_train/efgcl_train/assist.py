@@ -14,6 +14,8 @@ from typing import Dict, Optional, Tuple
 
 import numpy as np
 
+from efgcl_interface.arrays import device, namespace
+
 GRAVITY = 9.81
 
 
@@ -27,8 +29,9 @@ def f_jump(height: float | np.ndarray, mass: float, duration: float, g: float = 
     (The appendix's intermediate equation drops the factor 2 and the 1/m of
     the distance; its final formula, used here, is the correct root.)
     """
-    h = np.asarray(height, dtype=np.float64)
-    return 0.5 * mass * g * (1.0 + np.sqrt(1.0 + 8.0 * h / (g * duration**2)))
+    xp = namespace(height)
+    h = xp.asarray(height, dtype=xp.float64)
+    return 0.5 * mass * g * (1.0 + xp.sqrt(1.0 + 8.0 * h / (g * duration**2)))
 
 
 @dataclass
@@ -49,14 +52,14 @@ class AssistPattern:
         return (t >= self.window[0] - 1e-9) & (t < self.window[1] - 1e-9)
 
     def forces(self, command: np.ndarray, mass: float) -> np.ndarray:
-        """(N, 3) force on each link for each env, before alpha."""
-        n = len(command)
-        out = np.zeros((n, 3))
+        """(N, 3) force on each link for each env, before alpha (an array like ``command``, on its device)."""
+        xp = namespace(command)
+        out = xp.zeros((command.shape[0], 3), dtype=xp.float64, device=device(command))
         if self.jump_height_force:
             duration = self.window[1] - self.window[0]
             out[:, 2] = f_jump(command, mass, duration) / len(self.links)
         else:
-            out[:] = np.asarray(self.force, dtype=np.float64)
+            out[:, :] = xp.asarray(self.force, dtype=xp.float64, device=device(command))
         return out * self.scale
 
     @property

@@ -32,7 +32,7 @@ def run(num_envs: int = 512, threads: int = 2, steps: int = 200, iterations: int
         env.physics_seconds = 0.0
         t = time.perf_counter()
         for _ in range(steps):
-            obs, *_ = env.step(torch.zeros(num_envs, env.num_actions) + 0.3 * torch.randn(num_envs, env.num_actions))
+            obs, *_ = env.step(0.3 * torch.randn(num_envs, env.num_actions, device=env.device))
         env_s = time.perf_counter() - t
     physics_s = env.physics_seconds
     n = steps * num_envs

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 
@@ -35,7 +36,8 @@ def train_main(argv=None) -> int:
         cfg["seed"] = args.seed
     log_dir = args.log_dir or f"runs/{cfg['task']}/{cfg['method']}_s{cfg['seed']}"
     train(cfg, log_dir, resume=not args.no_resume, max_iterations=args.iterations, wall_budget_s=args.budget)
-    print(f"checkpoints and logs in {log_dir}")
+    if os.environ.get("RANK", "0") == "0":  # under torchrun: rank 0 wrote them
+        print(f"checkpoints and logs in {log_dir}")
     return 0
 
 

@@ -2,10 +2,13 @@
 
 All simulations step natively in ``mujoco.batch.Batch`` (one ``rollout`` call
 per control step records every physics substep's sensors), so there is no
-per-env Python loop in the hot path; rewards and observations are numpy
+per-env Python loop in the hot path; rewards and observations are array
 operations over the whole batch. ``EnvConfig.backend: warp`` steps them in
 MuJoCo Warp instead (physics.py), with the same tasks, rewards, assist,
-observations and exported student.
+observations and exported student. The env's code is written once against
+the array API: numpy arrays with the CPU backend, torch tensors on the warp
+device (views of warp's own memory) with the warp backend, so on a GPU the
+state, the rewards, the assist forces and the observations never leave it.
 
 Timing: physics at the model's timestep (5 ms), the policy at 50 Hz (4
 substeps). The PD loop is MuJoCo's position actuators (kp, kd, torque limit),
@@ -26,12 +29,14 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
+from efgcl_interface.arrays import to_host
 from efgcl_interface.policy import PolicyInterface, conventions, interface_for
 from efgcl_interface.success import AXES, ROTATION_SIGN, tilt
 from kleiyn_description import robot
 
 from . import rewards
 from .physics import make_physics, settle
+from .rng import make_random
 from .tasks import make_task
 from .tasks.base import TaskConfig
 
@@ -69,15 +74,16 @@ class EnvConfig:
 
 
 class KleiynEnv:
-    """rsl_rl VecEnv over ``mujoco.batch.Batch``; observation groups:
-    ``policy`` (34, proprioception), ``privileged`` (teacher only)."""
+    """rsl_rl VecEnv over a physics backend; observation groups:
+    ``policy`` (34, proprioception), ``privileged`` (teacher only).
 
-    def __init__(self, cfg: EnvConfig, task: Optional[TaskConfig] = None, device: str = "cpu"):
+    ``device`` is where the backend keeps the state and where the returned tensors are (``cpu`` for the CPU
+    backend; warp's device, e.g. ``cuda:0``, for the warp backend): the runner builds PPO there."""
+
+    def __init__(self, cfg: EnvConfig, task: Optional[TaskConfig] = None):
         self.cfg = cfg
         self.task = task or make_task(cfg.task)
-        self.device = device
         self.num_envs = n = cfg.num_envs
-        self.rng = np.random.default_rng(cfg.seed)
         self.model = mujoco.MjModel.from_xml_path(str(robot.mjcf_path()))
         m = self.model
         self.physics_dt = m.opt.timestep
@@ -101,11 +107,14 @@ class KleiynEnv:
             conventions=conventions(self.task.command_meaning(), 1.0 / self.physics_dt, asdict(cfg.randomization)),
         )
         self.success_test = self.task.success_test()
-        self._index_model()
         self._settle()
         self.physics = make_physics(cfg.backend, m, n, self.settled_data, cfg.nthread, cfg.backend_device)
         self.batch = getattr(self.physics, "batch", None)  # the CPU backend's mujoco.batch.Batch (render, demo)
         p = self.physics
+        self.xp, self.device = xp, dev = p.xp, p.device
+        self.host_arrays = isinstance(p.qpos, np.ndarray)  # numpy state (cpu backend) or torch on `device`
+        self.rng = make_random(xp.__name__, cfg.seed, dev)
+        self._index_model()
         self.qpos, self.qvel, self.ctrl, self.xfrc, self.xpos, self.xipos = (
             p.qpos,
             p.qvel,
@@ -122,29 +131,35 @@ class KleiynEnv:
         self._bias = p.fields["actuator_biasprm"]
         self._forcerange = p.fields["actuator_forcerange"]
         self.alpha = 1.0 if cfg.assist_enabled else 0.0
+
+        def zeros(*shape, dtype=xp.float64):
+            return xp.zeros(shape, dtype=dtype, device=dev)
+
         # per-env multiplier of the assist (1 in training; calibration.py sweeps magnitudes with it)
-        self.assist_gain = np.ones(n)
-        # per-env episode state
-        self.t = np.zeros(n)
-        self.episode_length_buf = torch.zeros(n, dtype=torch.long)
-        self.command = np.zeros(n)
-        self.h_max_air = np.zeros(n)
-        self.flight_time = np.zeros(n)
-        self.rot_pitch = np.zeros(n)
-        self.rot_roll = np.zeros(n)
-        self.dq_prev = np.zeros((n, self.num_actions))
+        self.assist_gain = zeros(n) + 1.0
+        # per-env episode state (updated in place only: with torch they may be views rsl_rl or a caller holds,
+        # and a tensor made inside torch.inference_mode could not be written outside it)
+        self.t = zeros(n)
+        self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
+        self.command = zeros(n)
+        self.h_max_air = zeros(n)
+        self.flight_time = zeros(n)
+        self.rot_pitch = zeros(n)
+        self.rot_roll = zeros(n)
+        self.dq_prev = zeros(n, self.num_actions)
         # command latency: the targets of the last max-latency + 1 control periods
-        self.target_queue = np.zeros((cfg.randomization.latency_steps[1] + 1, n, self.num_actions))
-        self.latency = np.zeros(n, dtype=np.int64)
-        self.gyro_bias = np.zeros((n, 3))
-        self.episode_limit = np.full(n, self.max_episode_length)
-        self.counted = np.ones(n, dtype=bool)  # False for truncated first episodes
-        self.episode_return = np.zeros(n)
-        self.episode_alpha = np.zeros(n)
-        self.completed: List[Dict[str, np.ndarray]] = []  # finished-episode stats since last pop
-        self._com_z = np.full(n, self.standing_com_height)  # CoM height of the latest substep
+        self.target_queue = zeros(cfg.randomization.latency_steps[1] + 1, n, self.num_actions)
+        self.latency = zeros(n, dtype=xp.int64)
+        self.gyro_bias = zeros(n, 3)
+        self.episode_limit = zeros(n, dtype=xp.int64) + self.max_episode_length
+        self.counted = zeros(n, dtype=xp.bool) | True  # False for truncated first episodes
+        self.episode_return = zeros(n)
+        self.episode_alpha = zeros(n)
+        self.completed: List[Dict] = []  # finished-episode stats since last pop (arrays on the env's device)
+        self._com_z = zeros(n) + self.standing_com_height  # CoM height of the latest substep
+        self._env_ids = xp.arange(n, device=dev)
         self.physics_seconds = 0.0  # time spent inside the physics backend's rollout
-        self._reset_envs(np.arange(n))
+        self._reset_envs(self._env_ids)
         if cfg.truncate_first_episode:
             self.episode_limit[:] = self.rng.integers(1, self.max_episode_length + 1, n)
             self.counted[:] = False
@@ -154,8 +169,8 @@ class KleiynEnv:
     def _index_model(self) -> None:
         m = self.model
         jids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name) for name in robot.JOINT_NAMES]
-        self.qpos_idx = np.array([m.jnt_qposadr[j] for j in jids])
-        self.dof_idx = np.array([m.jnt_dofadr[j] for j in jids])
+        self.qpos_idx = [m.jnt_qposadr[j] for j in jids]
+        self.dof_idx = [m.jnt_dofadr[j] for j in jids]
         act_names = [m.actuator(i).name + "_joint" for i in range(m.nu)]
         if act_names != list(robot.JOINT_NAMES):
             raise RuntimeError(f"actuator order {act_names} is not the policy joint order")
@@ -164,14 +179,22 @@ class KleiynEnv:
             s = m.sensor(name)
             return np.arange(s.adr[0], s.adr[0] + s.dim[0])
 
-        self.s_com = sens("com_pos")
-        self.s_gyro = sens("imu_gyro")
-        self.s_trunk = np.concatenate([sens(f"{link}_touch") for link in robot.TRUNK_LINKS])
-        self.s_links = np.concatenate([sens(f"{link}_touch") for link in robot.COLLISION_LINKS])
-        self.s_feet = np.concatenate([sens(f"{foot}_touch") for foot in robot.FOOT_NAMES])
-        self.assist_bodies = np.array([m.body(name).id for name in self.task.assist.links])
-        self.q_stand = robot.DEFAULT_POSE.copy()
-        self.non_target_axes = np.asarray(self.task.non_target_axes, dtype=np.float64)
+        xp, dev = self.xp, self.device
+
+        def index(values) -> np.ndarray:  # an index array where the state is (numpy indices would copy per use)
+            return xp.asarray(np.asarray(values, dtype=np.int64), device=dev)
+
+        self.qpos_idx, self.dof_idx = index(self.qpos_idx), index(self.dof_idx)
+        self.s_com = sens("com_pos")  # only its z (an int) indexes the state
+        self.s_gyro = index(sens("imu_gyro"))
+        self.s_trunk = index(np.concatenate([sens(f"{link}_touch") for link in robot.TRUNK_LINKS]))
+        self.s_links = index(np.concatenate([sens(f"{link}_touch") for link in robot.COLLISION_LINKS]))
+        self.s_feet = index(np.concatenate([sens(f"{foot}_touch") for foot in robot.FOOT_NAMES]))
+        self.assist_body_ids = [m.body(name).id for name in self.task.assist.links]  # ints: no device reads
+        self.assist_bodies = index(self.assist_body_ids)
+        self.q_stand = xp.asarray(robot.DEFAULT_POSE, dtype=xp.float64, device=dev)
+        self.non_target_axes = xp.asarray(self.task.non_target_axes, dtype=xp.float64, device=dev)
+        self.nominal = {k: xp.asarray(v, dtype=xp.float64, device=dev) for k, v in self.nominal.items()}
 
     def _settle(self) -> None:
         """The initial state: the keyframe, settled under PD for 1.5 s."""
@@ -190,10 +213,12 @@ class KleiynEnv:
     def set_alpha(self, alpha: float) -> None:
         self.alpha = float(alpha) if self.cfg.assist_enabled else 0.0
 
-    def _reset_envs(self, ids: np.ndarray) -> None:
-        if len(ids) == 0:
+    def _reset_envs(self, ids) -> None:
+        """Reset the envs ``ids`` (an index array where the state is) with new randomisation and command."""
+        k = ids.shape[0]
+        if k == 0:
             return
-        k = len(ids)
+        xp = self.xp
         r = self.cfg.randomization
         rng = self.rng
         self.physics.reset_to_settled(ids)
@@ -201,29 +226,29 @@ class KleiynEnv:
         q[:, self.qpos_idx] += rng.uniform(
             -self.task.init_joint_noise, self.task.init_joint_noise, (k, self.num_actions)
         )
-        self.qpos[ids] = q
-        self.ctrl[ids] = robot.DEFAULT_POSE
+        self._put(self.qpos, ids, q)
+        self._put(self.ctrl, ids, self.q_stand)
         lo, hi = self.task.command_range
         self.command[ids] = rng.uniform(lo, hi, k)
         # physics
         nom = self.nominal
-        self._friction[ids] = nom["friction"] * rng.uniform(*r.friction, (k, 1, 1))
+        self._put(self._friction, ids, nom["friction"] * rng.uniform(*r.friction, (k, 1, 1)))
         mass_scale = rng.uniform(*r.mass, (k, 1))
-        self._mass[ids] = nom["mass"] * mass_scale
-        self._inertia[ids] = nom["inertia"] * mass_scale[:, :, None]
+        self._put(self._mass, ids, nom["mass"] * mass_scale)
+        self._put(self._inertia, ids, nom["inertia"] * mass_scale[:, :, None])
         kp = rng.uniform(*r.kp, (k, 1)) * nom["gain"][:, 0]
         kd = rng.uniform(*r.kd, (k, 1)) * -nom["bias"][:, 2]
-        gain = np.broadcast_to(nom["gain"], (k,) + nom["gain"].shape).copy()
-        bias = np.broadcast_to(nom["bias"], (k,) + nom["bias"].shape).copy()
+        gain = xp.asarray(xp.broadcast_to(nom["gain"], (k,) + tuple(nom["gain"].shape)), copy=True)
+        bias = xp.asarray(xp.broadcast_to(nom["bias"], (k,) + tuple(nom["bias"].shape)), copy=True)
         gain[:, :, 0] = kp
         bias[:, :, 1] = -kp
         bias[:, :, 2] = -kd
-        self._gain[ids] = gain
-        self._bias[ids] = bias
-        self._forcerange[ids] = nom["forcerange"] * rng.uniform(*r.motor_strength, (k, 1, 1))
+        self._put(self._gain, ids, gain)
+        self._put(self._bias, ids, bias)
+        self._put(self._forcerange, ids, nom["forcerange"] * rng.uniform(*r.motor_strength, (k, 1, 1)))
         self.latency[ids] = rng.integers(r.latency_steps[0], r.latency_steps[1] + 1, k)
-        self.gyro_bias[ids] = rng.normal(0.0, 1.0, (k, 3)) * r.gyro_bias
-        self.target_queue[:, ids] = robot.DEFAULT_POSE
+        self.gyro_bias[ids] = rng.normal(1.0, (k, 3)) * r.gyro_bias
+        self.target_queue[:, ids] = self.q_stand
         # episode bookkeeping
         self.t[ids] = 0.0
         self.episode_length_buf[torch.as_tensor(ids)] = 0
@@ -237,15 +262,54 @@ class KleiynEnv:
         self.episode_limit[ids] = self.max_episode_length
         self.counted[ids] = True
 
+    # every env's state: physics, randomised model fields, episode bookkeeping (what snapshot/restore carry)
+    STATE = (
+        "qpos", "qvel", "ctrl", "_friction", "_mass", "_inertia", "_gain", "_bias", "_forcerange",
+        "t", "command", "h_max_air", "flight_time", "rot_pitch", "rot_roll", "dq_prev", "target_queue", "latency",
+        "gyro_bias", "episode_limit", "counted", "episode_return", "episode_alpha", "_com_z", "assist_gain",
+        "episode_length_buf",
+    )  # fmt: skip
+
+    def snapshot(self) -> Dict[str, np.ndarray]:
+        """Every env's state as numpy arrays, for ``restore`` in another env of the same size (on another
+        backend: the backends are compared from the same states, as their random draws differ)."""
+        return {name: to_host(getattr(self, name)).copy() for name in self.STATE}
+
+    def restore(self, snapshot: Dict[str, np.ndarray]) -> None:
+        for name in self.STATE:
+            array = getattr(self, name)
+            value = np.asarray(snapshot[name])
+            if tuple(value.shape) != tuple(array.shape):
+                raise ValueError(f"snapshot {name} has shape {value.shape}, this env {tuple(array.shape)}")
+            array[...] = value if isinstance(array, np.ndarray) else torch.as_tensor(value, device=self.device)
+        self._obs = self._observations()
+
     def set_commands(self, command) -> None:
-        """Fix every env's command (demos, evaluation at chosen targets)."""
-        self.command[:] = command
+        """Fix every env's command (demos, evaluation at chosen targets; a number or an array)."""
+        self.command[:] = self.as_state(command)
         self._obs = self._observations()
 
     def reset(self):
-        self._reset_envs(np.arange(self.num_envs))
+        self._reset_envs(self._env_ids)
         self._obs = self._observations()
         return self._obs
+
+    def reseed(self, seed: int) -> None:
+        """A fresh random stream for the resets and noise from here on (evaluation seeds)."""
+        self.rng = make_random(self.xp.__name__, seed, self.device)
+
+    def as_state(self, values):
+        """``values`` (numbers, numpy arrays) as a float64 array where the env's state is."""
+        return self.xp.asarray(np.asarray(values, dtype=np.float64), device=self.device)
+
+    def _put(self, array, ids, value) -> None:
+        """``array[ids] = value`` in a physics array (float32 in warp), cast to its dtype: torch's indexed writes
+        do not cast."""
+        array[ids] = value if self.host_arrays else self.xp.astype(value, array.dtype)
+
+    def _tensor(self, value) -> torch.Tensor:
+        """A torch tensor of a state array for rsl_rl (numpy: sharing its memory; torch: itself)."""
+        return torch.from_numpy(value) if self.host_arrays else value
 
     # ------------------------------------------------------------ observation
     def joint_state(self):
@@ -257,15 +321,12 @@ class KleiynEnv:
         gyro = self.qvel[:, 3:6] + self.gyro_bias  # free-joint angular velocity is in the base frame
         r = self.cfg.randomization
         if r.joint_pos_noise or r.joint_vel_noise or r.gyro_noise:
-            q = q + self.rng.normal(0.0, r.joint_pos_noise or 0.0, q.shape)
-            dq = dq + self.rng.normal(0.0, r.joint_vel_noise or 0.0, dq.shape)
-            gyro = gyro + self.rng.normal(0.0, r.gyro_noise or 0.0, gyro.shape)
+            q = q + self.rng.normal(r.joint_pos_noise or 0.0, tuple(q.shape))
+            dq = dq + self.rng.normal(r.joint_vel_noise or 0.0, tuple(dq.shape))
+            gyro = gyro + self.rng.normal(r.gyro_noise or 0.0, tuple(gyro.shape))
         obs = self.interface.observation(q, dq, quat, gyro, self.command, self.t)
-        priv = self._privileged()
-        return TensorDict(
-            {"policy": torch.from_numpy(obs), "privileged": torch.from_numpy(priv.astype(np.float32))},
-            batch_size=[self.num_envs],
-        )
+        priv = self.xp.astype(self._privileged(), self.xp.float32)
+        return TensorDict({"policy": self._tensor(obs), "privileged": self._tensor(priv)}, batch_size=[self.num_envs])
 
     def height(self) -> np.ndarray:
         """h: CoM height minus the settled standing CoM height (current state)."""
@@ -273,38 +334,47 @@ class KleiynEnv:
 
     def _privileged(self) -> np.ndarray:
         cols = {"height": self.height(), "max_height": self.h_max_air, "pitch": self.rot_pitch, "roll": self.rot_roll}
-        return np.stack([cols[name] for name in self.task.privileged], axis=1)
+        return self.xp.stack([cols[name] for name in self.task.privileged], axis=1)
 
     def get_observations(self) -> TensorDict:
         return self._obs
 
     # ------------------------------------------------------------------ step
-    def _apply_assist(self) -> np.ndarray:
+    def _apply_assist(self):
         """Write the assist force (scaled by alpha, inside its window) into xfrc_applied."""
+        xp = self.xp
         pattern = self.task.assist
         self.xfrc[:, self.assist_bodies, :] = 0.0
-        active = pattern.active(self.t) & (self.alpha > 0.0)
-        if active.any():
-            ids = np.nonzero(active)[0]
-            force = self.alpha * self.assist_gain[ids, None] * pattern.forces(self.command[ids], robot.TOTAL_MASS)
-            for j, body in enumerate(self.assist_bodies):
-                # xfrc_applied acts at the body's com; the torque moves it to the frame origin
-                arm = self.xpos[ids, body] - self.xipos[ids, body]
-                self.xfrc[ids, body, 0:3] = force
-                self.xfrc[ids, body, 3:6] = np.cross(arm, force)
-            self.episode_alpha[ids] = self.alpha
-        return active
+        if self.alpha <= 0.0:
+            return
+        # every env inside the window (the others get zero force): no data-dependent shapes, so on a GPU
+        # this needs no device -> host synchronisation
+        active = xp.astype(pattern.active(self.t), xp.float64)
+        force = (self.alpha * active * self.assist_gain)[:, None] * pattern.forces(self.command, robot.TOTAL_MASS)
+        for body in self.assist_body_ids:
+            # xfrc_applied acts at the body's com; the torque moves it to the frame origin
+            arm = self.xpos[:, body] - self.xipos[:, body]
+            self.xfrc[:, body, 0:3] = force
+            self.xfrc[:, body, 3:6] = xp.linalg.cross(xp.astype(arm, xp.float64), force)
+        self.episode_alpha[...] = xp.where(active > 0.0, self.alpha, self.episode_alpha)
+
+    def to_target(self, actions: torch.Tensor):
+        """Joint targets from the policy's actions, where the state is (refuses non-finite actions)."""
+        if self.host_arrays:
+            a = actions.detach().cpu().numpy().astype(np.float64)
+        else:
+            a = actions.detach().to(device=self.device, dtype=torch.float64)
+        if not bool(self.xp.all(self.xp.isfinite(a))):
+            raise FloatingPointError("non-finite action")
+        return self.interface.action_to_target(a)
 
     def step(self, actions: torch.Tensor):
-        n = self.num_envs
-        a = actions.detach().cpu().numpy().astype(np.float64)
-        if not np.all(np.isfinite(a)):
-            raise FloatingPointError("non-finite action")
-        target = self.interface.action_to_target(a)
+        xp = self.xp
+        target = self.to_target(actions)
         # command latency: the driver applies the target sent `latency` periods ago
-        self.target_queue = np.roll(self.target_queue, 1, axis=0)
+        self.target_queue[...] = xp.roll(self.target_queue, 1, axis=0)
         self.target_queue[0] = target
-        self.ctrl[:] = self.target_queue[self.latency, np.arange(n)]
+        self.ctrl[...] = self.target_queue[self.latency, self._env_ids]
         self._apply_assist()
         t_physics = time.perf_counter()
         sd = self.physics.rollout(self.substeps)
@@ -313,21 +383,22 @@ class KleiynEnv:
         self.episode_length_buf += 1
 
         # --- per-substep quantities (contacts are checked at every substep)
-        trunk_contact = (sd[:, :, self.s_trunk] > 0.0).any(axis=(1, 2))
-        link_force = sd[:, :, self.s_links].max(axis=1)
-        airborne = ~(sd[:, :, self.s_feet] > 0.0).any(axis=2)  # (n, substeps)
-        h_sub = sd[:, :, self.s_com[2]] - self.standing_com_height
-        self.h_max_air = np.maximum(self.h_max_air, np.where(airborne, h_sub, -np.inf).max(axis=1))
-        self.flight_time += airborne.sum(axis=1) * self.physics_dt
-        gyro_sub = sd[:, :, self.s_gyro]
+        com_z = int(self.s_com[2])
+        trunk_contact = xp.any(sd[:, :, self.s_trunk] > 0.0, axis=(1, 2))
+        link_force = xp.max(sd[:, :, self.s_links], axis=1)
+        airborne = ~xp.any(sd[:, :, self.s_feet] > 0.0, axis=2)  # (n, substeps)
+        h_sub = xp.astype(sd[:, :, com_z], xp.float64) - self.standing_com_height
+        self.h_max_air[...] = xp.maximum(self.h_max_air, xp.max(xp.where(airborne, h_sub, -np.inf), axis=1))
+        self.flight_time += xp.sum(xp.astype(airborne, xp.float64), axis=1) * self.physics_dt
+        gyro_sub = xp.astype(sd[:, :, self.s_gyro], xp.float64)
         # flips: rotation accumulated from the base rate, with the success test's axis and sign
-        self.rot_pitch += ROTATION_SIGN * gyro_sub[:, :, AXES["pitch"]].sum(axis=1) * self.physics_dt
-        self.rot_roll += ROTATION_SIGN * gyro_sub[:, :, AXES["roll"]].sum(axis=1) * self.physics_dt
-        self._com_z = sd[:, -1, self.s_com[2]]
+        self.rot_pitch += ROTATION_SIGN * xp.sum(gyro_sub[:, :, AXES["pitch"]], axis=1) * self.physics_dt
+        self.rot_roll += ROTATION_SIGN * xp.sum(gyro_sub[:, :, AXES["roll"]], axis=1) * self.physics_dt
+        self._com_z[...] = sd[:, -1, com_z]
 
         q, dq = self.joint_state()
         ddq = (dq - self.dq_prev) / self.control_dt
-        self.dq_prev = dq.copy()
+        self.dq_prev[...] = dq
         h = self.height()
         x = self.task_variable()
         terms = rewards.compute(
@@ -349,37 +420,39 @@ class KleiynEnv:
         rew = terms["total"]
         self.episode_return += rew
 
-        bad = ~np.isfinite(self.qpos).all(axis=1) | ~np.isfinite(self.qvel).all(axis=1)
+        bad = ~xp.all(xp.isfinite(self.qpos), axis=1) | ~xp.all(xp.isfinite(self.qvel), axis=1)
         terminated = trunk_contact | bad
-        length = self.episode_length_buf.numpy()
+        length = self.episode_length_buf.numpy() if self.host_arrays else self.episode_length_buf
         time_out = (length >= self.episode_limit) & ~terminated
         done = terminated | time_out
-        extras = {"time_outs": torch.from_numpy(time_out.copy()), "log": {}}
-        done_ids = np.nonzero(done)[0]
-        if len(done_ids):
+        extras = {"time_outs": self._tensor(time_out), "log": {}}
+        # an episode's stats are kept where the state is; pop_completed copies them to the host once per call
+        done_ids = xp.nonzero(done)[0]  # the one device -> host synchronisation of a step (its length)
+        if done_ids.shape[0]:
             success = self.success(done_ids) & ~terminated[done_ids]
             keep = self.counted[done_ids]
-            if keep.any():
-                ids = done_ids[keep]
-                self.completed.append(
-                    {
-                        "env_id": ids.copy(),
-                        "success": success[keep],
-                        "terminated": terminated[ids],
-                        "command": self.command[ids].copy(),
-                        "x": x[ids].copy(),
-                        "h_final": h[ids].copy(),
-                        "flight_time": self.flight_time[ids].copy(),
-                        "alpha": self.episode_alpha[ids].copy(),
-                        "return": self.episode_return[ids].copy(),
-                    }
-                )
+            ids = done_ids[keep]
+            self.completed.append(
+                {
+                    "env_id": ids,
+                    "success": success[keep],
+                    "terminated": terminated[ids],
+                    "command": self.command[ids],
+                    "x": x[ids],
+                    "h_final": h[ids],
+                    "flight_time": self.flight_time[ids],
+                    "alpha": self.episode_alpha[ids],
+                    "return": self.episode_return[ids],
+                }
+            )
             self._reset_envs(done_ids)
             self._com_z[done_ids] = self.standing_com_height
         for key in ("task", "task_stand", "ang", "collision", "termination", "joint_vel", "joint_acc"):
-            extras["log"][f"/reward/{key}"] = float(terms[key].mean())
+            # a float for numpy; a 0-d tensor on the device for torch (rsl_rl and the runner read it later)
+            mean = xp.mean(terms[key])
+            extras["log"][f"/reward/{key}"] = float(mean) if self.host_arrays else mean
         self._obs = self._observations()
-        return self._obs, torch.from_numpy(rew.astype(np.float32)), torch.from_numpy(done.copy()), extras
+        return self._obs, self._tensor(xp.astype(rew, xp.float32)), self._tensor(done), extras
 
     # ------------------------------------------------------------- task logic
     def task_variable(self) -> np.ndarray:
@@ -397,21 +470,19 @@ class KleiynEnv:
 
     def success(self, ids: np.ndarray) -> np.ndarray:
         """The paper's success test at episode end (plus the flight phase)."""
-        return np.asarray(
-            self.success_test.judge(
-                self.task_target()[ids],
-                self.task_variable()[ids],
-                self.height()[ids],
-                tilt(self.qpos[ids, 3:7]),
-                self.flight_time[ids],
-            ),
-            dtype=bool,
-        ).reshape(-1)
+        ok = self.success_test.judge(
+            self.task_target()[ids],
+            self.task_variable()[ids],
+            self.height()[ids],
+            tilt(self.qpos[ids, 3:7]),
+            self.flight_time[ids],
+        )
+        return self.xp.reshape(self.xp.asarray(ok, dtype=self.xp.bool), (-1,))
 
     def pop_completed(self) -> Dict[str, np.ndarray]:
-        """Stats of the counted episodes finished since the last call, concatenated."""
+        """Stats of the counted episodes finished since the last call, concatenated, as numpy arrays."""
         if not self.completed:
             return {}
-        out = {k: np.concatenate([c[k] for c in self.completed]) for k in self.completed[0]}
+        out = {k: to_host(self.xp.concat([c[k] for c in self.completed])) for k in self.completed[0]}
         self.completed = []
-        return out
+        return out if len(out["env_id"]) else {}

@@ -12,12 +12,13 @@ from typing import Dict
 import numpy as np
 import torch
 
-from .factory import make_env, make_runner
+from .factory import make_env, make_runner, on_cpu_backend
 
 
 def load_teacher(checkpoint: str, num_envs: int, seed: int, assist: bool = False, **env_overrides):
+    """The checkpoint's env (on the CPU backend, whatever it trained on), its policy and its runner."""
     state = torch.load(checkpoint, weights_only=False, map_location="cpu")
-    cfg = state["config"]
+    cfg = on_cpu_backend(state["config"])
     env_overrides.setdefault("truncate_first_episode", False)
     env = make_env(cfg, num_envs=num_envs, seed=seed, assist=assist or None, **env_overrides)
     runner = make_runner(cfg, None, env=env, verbose=False)

@@ -13,6 +13,7 @@ import torch
 from .assist import apply_overrides
 from .config import check_config
 from .curriculum import AdaptiveCurriculum
+from .distributed import Ranks
 from .env import EnvConfig, KleiynEnv, Randomization
 from .rewards import RewardWeights
 from .runner import EfgclRunner
@@ -62,19 +63,45 @@ def make_env(
     return KleiynEnv(env_cfg, task=task_for(cfg))
 
 
+def on_cpu_backend(cfg: Dict) -> Dict:
+    """The config with the CPU physics backend. Evaluation, distillation, demos and analyses run there: a
+    teacher trained on warp is judged on the same native MuJoCo (float64) as every other run, and the
+    student's DAgger loop and the analyses are host numpy."""
+    return {**cfg, "env": {**cfg["env"], "backend": "cpu", "backend_device": ""}}
+
+
 def task_for(cfg: Dict) -> TaskConfig:
     """The config's task with its ``assist:`` overrides (ablations, calibrated magnitude) applied."""
     task = make_task(cfg["task"])
     return dataclasses.replace(task, assist=apply_overrides(task.assist, cfg.get("assist")))
 
 
+def rank_config(cfg: Dict, ranks: Optional[Ranks]) -> Dict:
+    """What one rank of a data-parallel run builds: its own episodes (seed + rank) on its own GPU (warp on a
+    CUDA machine with no device named: cuda:LOCAL_RANK). The config saved with the run keeps the run's seed."""
+    if ranks is None:
+        return cfg
+    env = dict(cfg["env"])
+    if env["backend"] == "warp" and not env["backend_device"]:
+        import torch
+
+        if torch.cuda.is_available():
+            env["backend_device"] = f"cuda:{ranks.local_rank}"
+    return {**cfg, "env": env, "seed": cfg["seed"] + ranks.rank}
+
+
 def make_runner(
-    cfg: Dict, log_dir: Optional[str], env: Optional[KleiynEnv] = None, verbose: bool = True
+    cfg: Dict,
+    log_dir: Optional[str],
+    env: Optional[KleiynEnv] = None,
+    verbose: bool = True,
+    ranks: Optional[Ranks] = None,
 ) -> EfgclRunner:
     cfg = check_config(copy.deepcopy(cfg))
-    seed_everything(cfg["seed"])
+    rank_cfg = rank_config(cfg, ranks)
+    seed_everything(rank_cfg["seed"])  # PPO's action noise per rank; its networks come from rank 0
     set_threads(cfg["threads"])
-    env = env or make_env(cfg)
+    env = env or make_env(rank_cfg)
     cur = cfg["curriculum"]
     curriculum = AdaptiveCurriculum(
         zeta=cur["zeta"],
@@ -83,4 +110,4 @@ def make_runner(
         schedule=cur["schedule"],
         margin_gain=cur["margin_gain"],
     )
-    return EfgclRunner(env, cfg, log_dir, curriculum, min_episodes=cur["min_episodes"], verbose=verbose)
+    return EfgclRunner(env, cfg, log_dir, curriculum, min_episodes=cur["min_episodes"], verbose=verbose, ranks=ranks)

@@ -1,27 +1,33 @@
 """Physics backends behind ``KleiynEnv``, chosen by ``EnvConfig.backend``:
 
-- ``cpu`` (default): ``mujoco.batch.Batch``, native MuJoCo in float64 on the CPU cores.
+- ``cpu`` (default): ``mujoco.batch.Batch``, native MuJoCo in float64 on the CPU cores; the env's arrays are
+  numpy views of the batch.
 - ``warp``: MuJoCo Warp (``mujoco_warp``), one world per env, on a GPU when warp sees one and on the
-  CPU otherwise (slowly: it is there to check correctness on a machine without a GPU).
+  CPU otherwise (slowly: it is there to check correctness on a machine without a GPU). The env's arrays are
+  torch tensors that share warp's memory on its device (``wp.to_torch``, no copies), so the env's code
+  (array API code, efgcl_interface.arrays) runs on that device and a step copies nothing to the host.
 
-Both give the env the same things: per-env views of qpos, qvel, ctrl, xfrc_applied, xpos, xipos; the
-per-env model fields the randomisation writes; a reset of chosen envs to the settled state; and a
-rollout of ``nstep`` physics substeps that returns every substep's sensordata, (n, nstep, nsensordata).
-The env's rewards and observations are numpy over these views. On a CPU device warp's arrays are the
-numpy views themselves; on a GPU the views are host copies synchronised around each rollout (the env's
-math is host numpy), which is the copy a device-resident env would remove.
+Both give the env the same things: ``xp`` (the array namespace) and ``device``; per-env views of qpos, qvel,
+ctrl, xfrc_applied, xpos, xipos; the per-env model fields the randomisation writes; a reset of chosen envs
+to the settled state; and a rollout of ``nstep`` physics substeps that returns every substep's sensordata,
+(n, nstep, nsensordata).
 """
 
 from __future__ import annotations
 
+import contextlib
 from typing import Dict
 
 import mujoco
 import mujoco.batch
 import numpy as np
 
+from efgcl_interface.arrays import NUMPY
+
 BACKENDS = ("cpu", "warp")
 STATE_FIELDS = ("qpos", "qvel", "ctrl", "xfrc_applied", "xpos", "xipos")
+# the integration state a reset restores (mjSTATE_INTEGRATION: what CpuPhysics's Batch.state holds)
+RESET_FIELDS = ("time", "qpos", "qvel", "act", "ctrl", "qacc_warmstart", "qfrc_applied", "xfrc_applied")
 # the model fields the randomisation sets per env
 RANDOMIZED_FIELDS = (
     "geom_friction",
@@ -45,6 +51,8 @@ def settle(model: mujoco.MjModel, seconds: float = 1.5) -> mujoco.MjData:
 
 class CpuPhysics:
     name = "cpu"
+    xp = NUMPY
+    device = "cpu"
 
     def __init__(self, model: mujoco.MjModel, num_envs: int, settled: mujoco.MjData, nthread: int = 1):
         self.model, self.num_envs = model, num_envs
@@ -71,62 +79,48 @@ class WarpPhysics:
     name = "warp"
 
     def __init__(self, model: mujoco.MjModel, num_envs: int, settled: mujoco.MjData, device: str = ""):
+        import array_api_compat.torch as xp_torch
         import mujoco_warp as mjw
+        import torch
         import warp as wp
 
         wp.config.quiet = True
-        self.wp, self.mjw = wp, mjw
+        self.wp, self.mjw, self.xp = wp, mjw, xp_torch
         self.model, self.num_envs = model, num_envs
-        self.device = wp.get_device(device or None)
-        with wp.ScopedDevice(self.device):
+        self.warp_device = wp.get_device(device or None)
+        self.device = str(wp.device_to_torch(self.warp_device))  # the torch name of the same device
+        with wp.ScopedDevice(self.warp_device):
             self.m = mjw.put_model(model, batch_sizes={f: num_envs for f in RANDOMIZED_FIELDS})
             self.d = mjw.put_data(model, settled, nworld=num_envs)
-            # the pristine settled worlds a reset copies from
-            self._settled = {
-                f: getattr(self.d, f).numpy()[0].copy()
-                for f in ("qpos", "qvel", "act", "ctrl", "qacc_warmstart", "qfrc_applied", "xfrc_applied", "time")
-            }
-        self.host = self.device.is_cpu  # numpy views share warp's memory only on the CPU
-        self._views = {}
-        for field in STATE_FIELDS:  # (nworld, ...) numpy arrays; vec3 / spatial_vector as a last axis of 3 / 6
-            self._views[field] = getattr(self.d, field).numpy()
-            setattr(self, field, self._views[field])
-        self.fields = {f: getattr(self.m, f).numpy() for f in RANDOMIZED_FIELDS}
-        self._sensordata = {}
+        # zero-copy torch views of warp's arrays (vec3 / spatial_vector fields get a last axis of 3 / 6)
+        for field in STATE_FIELDS:
+            setattr(self, field, wp.to_torch(getattr(self.d, field)))
+        self.fields = {f: wp.to_torch(getattr(self.m, f)) for f in RANDOMIZED_FIELDS}
+        # a reset copies the pristine settled world (all worlds start from it) into the chosen ones
+        self._reset_views = {f: wp.to_torch(getattr(self.d, f)) for f in RESET_FIELDS if getattr(self.d, f).size}
+        self._settled = {f: view[0].clone() for f, view in self._reset_views.items()}
+        self._sensordata = wp.to_torch(self.d.sensordata)
+        self._out = {}
+        # on a GPU warp launches on torch's current stream, so torch's reads of its results are ordered after them
+        self._stream = wp.stream_from_torch(self.device) if self.warp_device.is_cuda else None
+        self._torch = torch
 
-    def _to_device(self) -> None:
-        if not self.host:  # on a GPU: copy the host views the env wrote back
-            for field, view in {**self._views, **self.fields}.items():
-                src = self.m if field in self.fields else self.d
-                getattr(src, field).assign(view)
-
-    def _from_device(self) -> None:
-        if not self.host:
-            for field, view in self._views.items():
-                view[...] = getattr(self.d, field).numpy()
-
-    def reset_to_settled(self, ids: np.ndarray) -> None:
+    def reset_to_settled(self, ids) -> None:
         """The settled integration state (as CpuPhysics: time, qpos, qvel, act, ctrl, warm start, applied
         forces) in the worlds ``ids``."""
-        for field in ("qpos", "qvel", "ctrl", "xfrc_applied"):
-            self._views[field][ids] = self._settled[field]
-        for field in ("time", "act", "qacc_warmstart", "qfrc_applied"):
-            array = getattr(self.d, field)
-            values = array.numpy()
-            values[ids] = self._settled[field]
-            if not self.host:
-                array.assign(values)
+        for field, view in self._reset_views.items():
+            view[ids] = self._settled[field]
 
-    def rollout(self, nstep: int) -> np.ndarray:
-        out = self._sensordata.get(nstep)
+    def rollout(self, nstep: int):
+        out = self._out.get(nstep)
         if out is None:
-            out = self._sensordata[nstep] = np.empty((self.num_envs, nstep, self.model.nsensordata))
-        self._to_device()
-        with self.wp.ScopedDevice(self.device):
+            shape = (self.num_envs, nstep, self.model.nsensordata)
+            out = self._out[nstep] = self._torch.empty(shape, dtype=self._sensordata.dtype, device=self.device)
+        stream = self.wp.ScopedStream(self._stream) if self._stream is not None else contextlib.nullcontext()
+        with self.wp.ScopedDevice(self.warp_device), stream:
             for k in range(nstep):
                 self.mjw.step(self.m, self.d)
-                out[:, k] = self.d.sensordata.numpy()
-        self._from_device()
+                out[:, k] = self._sensordata
         return out
 
 

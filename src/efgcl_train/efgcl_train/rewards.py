@@ -4,6 +4,7 @@ r = rho_task + rho_task * rho_stand + lambda_w * r_ang + r_common, with the same
 weights for every task; only the target variable x_t and its scale s_x change.
 All terms are multiplied by the control period (dt scaling): the -100
 termination penalty becomes -2, which trained stably in prototypes here.
+Array API code: numpy arrays (CPU env) or torch tensors on the warp env's device.
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ from dataclasses import dataclass
 from typing import Dict
 
 import numpy as np
+
+from efgcl_interface.arrays import namespace
 
 
 @dataclass(frozen=True)
@@ -31,18 +34,21 @@ class RewardWeights:
 
 def task_progress(x: np.ndarray, target: np.ndarray, s_x: float) -> np.ndarray:
     """rho_task = exp(-|x - x_target|^2 / s_x), in [0, 1]."""
-    return np.exp(-np.square(x - target) / s_x)
+    xp = namespace(x)
+    return xp.exp(-xp.square(x - target) / s_x)
 
 
 def standing(h: np.ndarray, q: np.ndarray, q_stand: np.ndarray, w: RewardWeights) -> np.ndarray:
     """rho_stand = exp(-h^2/0.01) + exp(-|q - q_stand|^2/0.25); h is the height error from standing."""
-    pose_err = np.sum(np.square(q - q_stand), axis=-1)
-    return np.exp(-np.square(h) / w.stand_height_scale) + np.exp(-pose_err / w.stand_pose_scale)
+    xp = namespace(q)
+    pose_err = xp.sum(xp.square(q - q_stand), axis=-1)
+    return xp.exp(-xp.square(h) / w.stand_height_scale) + xp.exp(-pose_err / w.stand_pose_scale)
 
 
 def angular_regularization(ang_vel: np.ndarray, non_target_axes: np.ndarray) -> np.ndarray:
     """r_ang = -sum of squared base rates about the axes that are not the task's."""
-    return -np.sum(np.square(ang_vel) * non_target_axes, axis=-1)
+    xp = namespace(ang_vel)
+    return -xp.sum(xp.square(ang_vel) * non_target_axes, axis=-1)
 
 
 def compute(
@@ -62,16 +68,17 @@ def compute(
     ddq: np.ndarray,
 ) -> Dict[str, np.ndarray]:
     """Every term (already weighted and dt-scaled) and their sum under 'total'."""
+    xp = namespace(x)
     rho_task = task_progress(x, x_target, s_x)
     rho_stand = standing(h, q, q_stand, w)
     terms = {
         "task": rho_task,
         "task_stand": rho_task * rho_stand,
         "ang": w.lambda_w * angular_regularization(ang_vel, non_target_axes),
-        "collision": w.collision * np.sum(link_contact_force > w.contact_threshold, axis=-1),
-        "termination": w.termination * terminated.astype(np.float64),
-        "joint_vel": w.joint_vel * np.sum(np.square(dq), axis=-1),
-        "joint_acc": w.joint_acc * np.sum(np.square(ddq), axis=-1),
+        "collision": w.collision * xp.sum(xp.astype(link_contact_force > w.contact_threshold, xp.float64), axis=-1),
+        "termination": w.termination * xp.astype(terminated, xp.float64),
+        "joint_vel": w.joint_vel * xp.sum(xp.square(dq), axis=-1),
+        "joint_acc": w.joint_acc * xp.sum(xp.square(ddq), axis=-1),
     }
     scale = dt if w.scale_by_dt else 1.0
     terms = {k: v * scale for k, v in terms.items()}

@@ -3,7 +3,10 @@
 rsl_rl's OnPolicyRunner has no hook between iterations, where Algorithm 1
 updates alpha, so this runner keeps its loop (collect, compute returns,
 update) and adds: the curriculum step, checkpoints that carry the curriculum
-state, a wall-time budget, tensorboard + CSV logs and a progress line.
+state, a wall-time budget, tensorboard + CSV logs and a progress line. Under
+torchrun it is one rank of a data-parallel run (distributed.py): the episode
+counts behind the curriculum are summed over the ranks, stops are decided
+together, and rank 0 alone writes.
 """
 
 from __future__ import annotations
@@ -22,7 +25,9 @@ import torch
 from rsl_rl.algorithms import PPO
 from torch.utils.tensorboard import SummaryWriter
 
+from . import distributed
 from .curriculum import AdaptiveCurriculum
+from .distributed import Ranks
 from .env import KleiynEnv
 
 CSV_FIELDS = [
@@ -68,17 +73,23 @@ class EfgclRunner:
         curriculum: AdaptiveCurriculum,
         min_episodes: int = 64,
         verbose: bool = True,
+        ranks: Optional[Ranks] = None,
     ):
         self.env = env
         self.cfg = copy.deepcopy(cfg)
         self.runner_cfg = self.cfg["runner"]
-        self.runner_cfg.setdefault("multi_gpu", None)
+        self.ranks = ranks
+        self.runner_cfg["multi_gpu"] = ranks.multi_gpu_cfg() if ranks else None
         self.curriculum = curriculum
         self.min_episodes = min_episodes
-        self.verbose = verbose
-        self.log_dir = Path(log_dir) if log_dir else None
+        main = ranks is None or ranks.is_main
+        self.verbose = verbose and main
+        self.run_dir = Path(log_dir) if log_dir else None  # checkpoints: every rank takes part in saving
+        self.log_dir = self.run_dir if main else None  # what writes files: rank 0 only
         obs = env.get_observations()
-        self.alg: PPO = PPO.construct_algorithm(obs, env, self.runner_cfg, "cpu")
+        self.alg: PPO = PPO.construct_algorithm(obs, env, self.runner_cfg, env.device)  # where the env's tensors are
+        if ranks:
+            self.alg.broadcast_parameters()  # every rank starts from rank 0's networks
         self.iteration = 0
         self.wall_offset = 0.0  # wall time of earlier (resumed) segments
         self.env_steps = 0
@@ -91,7 +102,15 @@ class EfgclRunner:
             )
 
     # ------------------------------------------------------------ checkpoints
+    def _random_streams(self) -> Dict:
+        return {"torch_rng": torch.get_rng_state(), "env_rng": self.env.rng.state()}
+
     def save(self, path: Path) -> None:
+        """Write a checkpoint (with several ranks: call it on every rank; rank 0 writes every rank's streams)."""
+        streams = self._random_streams()
+        rank_streams = distributed.gather(streams) if self.ranks else None
+        if self.ranks and not self.ranks.is_main:
+            return
         state = self.alg.save()
         state.update(
             iter=self.iteration,
@@ -100,8 +119,8 @@ class EfgclRunner:
             env_steps=self.env_steps,
             config=self.cfg,
             interface=self.env.interface.to_json(),
-            torch_rng=torch.get_rng_state(),
-            np_rng=self.env.rng.bit_generator.state,
+            **streams,
+            rank_streams=rank_streams,
         )
         tmp = Path(str(path) + ".tmp")
         torch.save(state, tmp)
@@ -116,8 +135,16 @@ class EfgclRunner:
         self.wall_offset = float(state.get("wall_s", 0.0))
         self.env_steps = int(state.get("env_steps", 0))
         if restore_rng:
-            torch.set_rng_state(state["torch_rng"])
-            self.env.rng.bit_generator.state = state["np_rng"]
+            saved = state.get("rank_streams") or [state]  # one process: its streams are the state's own
+            world = self.ranks.world_size if self.ranks else 1
+            if len(saved) != world:
+                raise ValueError(
+                    f"{path} holds the random streams of {len(saved)} rank(s), not {world}: "
+                    "resume with the same number of ranks"
+                )
+            streams = saved[self.ranks.rank if self.ranks else 0]
+            torch.set_rng_state(streams["torch_rng"])
+            self.env.rng.set_state(streams["env_rng"] if "env_rng" in streams else streams["np_rng"])  # before warp
         self.env.set_alpha(self.curriculum.alpha)
 
     # ------------------------------------------------------------------ loop
@@ -140,7 +167,7 @@ class EfgclRunner:
         row: Dict = {}
         try:
             while self.iteration < max_iterations:
-                if self.wall_offset + (time.time() - start_wall) >= wall_budget_s:
+                if self._together(self.wall_offset + (time.time() - start_wall) >= wall_budget_s):
                     break
                 t0 = time.time()
                 with torch.inference_mode():
@@ -154,11 +181,15 @@ class EfgclRunner:
                 losses = alg.update()
                 learn_s = time.time() - t1
                 self.iteration += 1
-                steps = self.runner_cfg["num_steps_per_env"] * env.num_envs
+                steps = (
+                    self.runner_cfg["num_steps_per_env"] * env.num_envs * (self.ranks.world_size if self.ranks else 1)
+                )
                 self.env_steps += steps
-                stats = env.pop_completed()
-                n_ep = len(stats.get("success", []))
-                success = float(np.mean(stats["success"])) if n_ep >= self.min_episodes else None
+                episodes = episode_sums(
+                    env.pop_completed(), self.ranks
+                )  # over all ranks: every rank gets the same alpha
+                n_ep = int(episodes["episodes"])
+                success = episodes["success"] / n_ep if n_ep >= self.min_episodes else None
                 advanced = self.curriculum.update(success)
                 env.set_alpha(self.curriculum.alpha)
                 wall = self.wall_offset + (time.time() - start_wall)
@@ -173,9 +204,9 @@ class EfgclRunner:
                     "episodes": n_ep,
                     "alpha": round(self.curriculum.alpha, 4),
                     "stage": self.curriculum.stage,
-                    "mean_return": round(float(np.mean(stats["return"])), 4) if n_ep else "",
-                    "flight_time": round(float(np.mean(stats["flight_time"])), 4) if n_ep else "",
-                    "task_x": round(float(np.mean(stats["x"])), 4) if n_ep else "",
+                    "mean_return": round(episodes["return"] / n_ep, 4) if n_ep else "",
+                    "flight_time": round(episodes["flight_time"] / n_ep, 4) if n_ep else "",
+                    "task_x": round(episodes["x"] / n_ep, 4) if n_ep else "",
                     "value_loss": round(float(losses.get("value", losses.get("value_function", np.nan))), 5),
                     "surrogate_loss": round(float(losses.get("surrogate", np.nan)), 5),
                     "action_std": round(float(alg.get_policy().output_std.detach().mean()), 4),
@@ -200,13 +231,15 @@ class EfgclRunner:
                         f"{'*' if advanced else ' '} | return {row['mean_return'] if n_ep else '-'} | {wall:6.0f} s",
                         flush=True,
                     )
-                if self.log_dir and self.iteration % self.runner_cfg["save_interval"] == 0:
+                if self.run_dir and self.iteration % self.runner_cfg["save_interval"] == 0:
                     self._checkpoint(wall)
-                if stop_when is not None and stop_when(row):
+                if self._together(stop_when is not None and stop_when(row)):
                     break
+            if self.ranks:
+                distributed.check_in_sync([alg.actor, alg.critic])
         finally:
             wall = self.wall_offset + (time.time() - start_wall)
-            if self.log_dir:
+            if self.run_dir:
                 self._checkpoint(wall)
             if csv_file:
                 csv_file.close()
@@ -215,12 +248,26 @@ class EfgclRunner:
         self.wall_offset = wall
         return row
 
+    def _together(self, flag: bool) -> bool:
+        """A stop decision: with several ranks, true on all when true on one (none may wait alone in a collective)."""
+        return distributed.any_rank(flag) if self.ranks else flag
+
     def _checkpoint(self, wall: float) -> None:
         saved_offset = self.wall_offset
         self.wall_offset = wall
-        self.save(self.log_dir / f"model_{self.iteration}.pt")
-        self.save(self.log_dir / "model_latest.pt")
+        self.save(self.run_dir / f"model_{self.iteration}.pt")
+        self.save(self.run_dir / "model_latest.pt")
         self.wall_offset = saved_offset
+
+
+def episode_sums(stats: Dict[str, np.ndarray], ranks: Optional[Ranks] = None) -> Dict[str, float]:
+    """Counted episodes, successes and the sums of return, flight time and task variable, over all ranks."""
+    keys = ("return", "flight_time", "x")
+    values = [float(len(stats.get("success", []))), float(np.sum(stats.get("success", [])))]
+    values += [float(np.sum(stats.get(k, []))) for k in keys]
+    if ranks:
+        values = distributed.sum_over_ranks(values)
+    return dict(zip(("episodes", "success", *keys), values))
 
 
 def _drop_rows_after(csv_path: Path, iteration: int) -> None:

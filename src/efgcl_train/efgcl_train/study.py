@@ -61,7 +61,7 @@ def evaluate_run(folder: Path, ev: Dict, cap: int) -> List[Dict]:
             runner.alg.eval_mode()
             policy = runner.alg.get_policy()
         env.set_alpha(0.0)
-        env.rng = np.random.default_rng(ev["seed"])
+        env.reseed(ev["seed"])
         r = summarize(run_episodes(env, policy), env.task.name)
         cache[it] = {
             "iteration": it,

@@ -9,9 +9,10 @@ from typing import Dict, Optional
 
 import torch
 
+from . import distributed
 from .calibration import resolve_auto_magnitude
 from .config import check_config, load_config, repo_root  # noqa: F401  (where callers used to find them)
-from .factory import make_env, make_runner, randomization_from, set_threads, task_for  # noqa: F401
+from .factory import make_env, make_runner, randomization_from, rank_config, set_threads, task_for  # noqa: F401
 from .runner import EfgclRunner
 
 
@@ -46,6 +47,18 @@ def train(
     wall_budget_s: Optional[float] = None,
 ) -> EfgclRunner:
     cfg = check_config(copy.deepcopy(cfg))
+    ranks = distributed.from_environment()  # several ranks under torchrun (data-parallel PPO)
+    if ranks:
+        distributed.start(ranks, rank_config(cfg, ranks)["env"]["backend_device"] or "cpu")
+    try:
+        return _train(cfg, log_dir, resume, max_iterations, wall_budget_s, ranks)
+    finally:
+        if ranks:
+            distributed.stop()
+
+
+def _train(cfg, log_dir, resume, max_iterations, wall_budget_s, ranks) -> EfgclRunner:
+    main = ranks is None or ranks.is_main
     latest = Path(log_dir) / "model_latest.pt"
     if resume and latest.exists():
         # the run's own config (with its calibrated assist), not a fresh calibration
@@ -53,17 +66,22 @@ def train(
         if saved.get("assist"):
             cfg["assist"] = saved["assist"]
     set_threads(cfg["threads"])
-    resolve_auto_magnitude(cfg)
-    runner = make_runner(cfg, log_dir)
+    if main:
+        resolve_auto_magnitude(cfg)
+    if ranks:
+        cfg = distributed.from_main(cfg)  # rank 0's calibrated assist on every rank
+    runner = make_runner(cfg, log_dir, ranks=ranks)
     if resume and latest.exists():
         runner.load(latest)
-        print(f"resumed from {latest} at iteration {runner.iteration}, alpha {runner.curriculum.alpha:.2f}")
+        if main:
+            print(f"resumed from {latest} at iteration {runner.iteration}, alpha {runner.curriculum.alpha:.2f}")
     marker = Path(log_dir) / "early_stop.json"
     if resume and marker.exists():
-        print(f"{log_dir} stopped early ({marker.read_text().strip()}): not trained further")
+        if main:
+            print(f"{log_dir} stopped early ({marker.read_text().strip()}): not trained further")
         return runner
     stop = early_stop_rule(cfg)
     row = runner.learn(max_iterations or cfg["max_iterations"], wall_budget_s or cfg["wall_budget_s"], stop_when=stop)
-    if stop is not None and stop(row, peek=True):
+    if main and stop is not None and stop(row, peek=True):
         marker.write_text(json.dumps({"iteration": runner.iteration, "rule": cfg["early_stop"]}))
     return runner

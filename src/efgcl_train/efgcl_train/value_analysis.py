@@ -27,7 +27,7 @@ from tensordict import TensorDict
 
 from .evaluate import load_teacher
 from .experiments import checkpoint_iterations
-from .factory import make_env, make_runner
+from .factory import make_env, make_runner, on_cpu_backend
 
 
 def record_reference(checkpoint: str, command: Optional[float] = None, seed: int = 4242, tries: int = 16) -> Dict:
@@ -70,7 +70,9 @@ def record_reference(checkpoint: str, command: Optional[float] = None, seed: int
 
 def checkpoint_values(folder: Path, reference: Dict, iterations: List[int]) -> Dict[int, np.ndarray]:
     """V(s_t) along the reference for each checkpoint iteration of one run."""
-    cfg = torch.load(folder / f"model_{iterations[0]}.pt", weights_only=False, map_location="cpu")["config"]
+    cfg = on_cpu_backend(
+        torch.load(folder / f"model_{iterations[0]}.pt", weights_only=False, map_location="cpu")["config"]
+    )
     env = make_env(cfg, num_envs=1, seed=0, truncate_first_episode=False)
     runner = make_runner(cfg, None, env=env, verbose=False)
     obs = TensorDict(
