@@ -1,13 +1,16 @@
 """Soak run (printed and written to results/, never asserted): the sim bridge at 1 kHz physics / 500 Hz
 sensors on the wall clock, the policy node cycling PASSIVE -> STAND_UP -> READY -> RUNNING -> HOLD (a
-/policy/reset after each motion) with the Jump student, and the recorder, for --minutes (default 10).
+/policy/reset after each motion) with the Jump student, and the recorder, for --minutes (default 10). A FAULT
+(a stall past the stale-sensor limit, a fall) is counted with its reason from the policy node's log, and
+followed by /policy/reset and /sim/reset (as the campaign does between trials): a fallen robot is stood up again.
 
     python benchmarks/soak.py [--minutes 10] [--out results/soak]
 
 Reports per topic messages recorded against published (the bridge's sensors are counted from their
-stamps, which advance by exactly one sensor period; /joint_commands from the 20 ms ticks its recorded
-stamps span, and, apart, the commands published before the recorder's subscription matched: the count the
-policy node prints at exit minus those), RSS of each process every 10 s (growth after a 60 s warm-up), and the policy's
+stamps, which advance by exactly one sensor period; /joint_commands against the count the policy node prints
+at exit: the difference bounds what the recorder lost, as it also holds the commands published before the
+recorder's subscription matched; the 20 ms ticks the recorded stamps span, less the recorded commands, are
+ticks the timer skipped under load or commands lost), RSS of each process every 10 s (growth after a 60 s warm-up), and the policy's
 period p99 over the RUNNING phases. Ends with `RESULT` lines.
 """
 
@@ -67,7 +70,9 @@ def main():
     tn.node.create_subscription(String, "/policy/state", lambda m: state.__setitem__(0, m.data), 10)
     diag = tn.policy_diagnostics()
     reset = tn.node.create_client(Trigger, "/policy/reset")
-    tn.spin_until(lambda: reset.service_is_ready(), 60, "the policy node's reset service")
+    sim_reset = tn.node.create_client(Trigger, "/sim/reset")
+    tn.spin_until(lambda: reset.service_is_ready() and sim_reset.service_is_ready(), 60, "the reset services")
+    faults = []  # s since the start
     rss = {name: [] for name in procs}
     t0 = time.monotonic()
     end = t0 + args.minutes * 60.0
@@ -93,16 +98,20 @@ def main():
             state[0] = "PASSIVE"
             cycles[0] += 1
         elif state[0] == "FAULT":
-            print(f"[soak] FAULT: {diag.get('reason')}", flush=True)
-            future = reset.call_async(Trigger.Request())
-            tn.spin_until(future.done, 10, "the policy reset")
+            faults.append(round(now - t0, 1))
+            print(f"[soak] FAULT at {now - t0:.0f} s: resetting the policy node, then the sim", flush=True)
+            for client, what in ((reset, "the policy reset"), (sim_reset, "the sim reset")):
+                future = client.call_async(Trigger.Request())
+                tn.spin_until(future.done, 10, what)
             state[0] = "PASSIVE"
     for name in ("policy_node", "sim_bridge", "mcap_recorder"):
         procs[name].stop(timeout=60)
     tn.close()
     # the policy node says at exit how many commands it published
-    said = re.findall(r"policy_node: (\d+) commands published", procs["policy_node"].output())
+    policy_log = procs["policy_node"].output()
+    said = re.findall(r"policy_node: (\d+) commands published", policy_log)
     commands_published = int(said[-1]) if said else -1
+    fault_reasons = re.findall(r"state FAULT: (.*?) \(node time", policy_log)
 
     stamps = {}
     with open(bag, "rb") as f:
@@ -116,6 +125,7 @@ def main():
         "minutes": args.minutes,
         "policy_nice": args.policy_nice,
         "cycles": cycles[0],
+        "faults": {"at_s": faults, "reasons": fault_reasons},
         "topics": {},
         "rss_mb": rss,
     }
@@ -123,17 +133,16 @@ def main():
         v = np.asarray(stamps[topic])
         expected = int(round((v.max() - v.min()) / 2_000_000)) + 1
         result["topics"][topic] = {"recorded": len(v), "published": expected, "lost": expected - len(v)}
-    # commands (reliable, one per 20 ms tick from the first verified-gains tick on): those published while
-    # the recorder was subscribed are the ticks its first and last recorded stamps span; the ones before
-    # its subscription matched (DDS volatile durability: a late reader gets none) are counted apart
+    # commands (reliable): the node's own count is the truth. Not recorded = lost by the recorder, or published
+    # before its subscription matched (DDS volatile durability: a late reader gets none). A late timer skips
+    # ticks (rclpy schedules the next multiple of the period), so the ticks spanned are not a publish count.
     v = np.asarray(stamps["/joint_commands"])
     spanned = int(round((v.max() - v.min()) / 20_000_000)) + 1
     result["topics"]["/joint_commands"] = {
         "recorded": len(v),
-        "published": spanned,
-        "lost": spanned - len(v),
-        "published_in_all": commands_published,
-        "before_the_recorder_matched": commands_published - spanned,
+        "published": commands_published,
+        "lost": commands_published - len(v),  # at most; see above
+        "ticks_spanned_without_a_command": spanned - len(v),
     }
     growth = {}
     for name, samples in rss.items():
@@ -145,13 +154,15 @@ def main():
         "max": float(np.max(periods_p99)) if periods_p99 else None,
     }
     (out / "soak.json").write_text(json.dumps(result, indent=2))
-    print(f"[soak] {cycles[0]} motion cycles in {args.minutes:.1f} min")
+    print(f"[soak] {cycles[0]} motion cycles in {args.minutes:.1f} min, {len(faults)} faults")
+    for reason in fault_reasons:
+        print(f"  FAULT: {reason}")
     for topic, c in result["topics"].items():
         print(f"  {topic:16s} recorded {c['recorded']:7d} of {c['published']:7d} published, lost {c['lost']}")
     c = result["topics"]["/joint_commands"]
     print(
-        f"  /joint_commands: {c['published_in_all']} published in all, {c['before_the_recorder_matched']} before the "
-        "recorder's subscription matched"
+        f"  /joint_commands: 'lost' includes those published before the recorder matched; "
+        f"{c['ticks_spanned_without_a_command']} ticks of the recorded span had no command (timer skips or losses)"
     )
     for name, g in growth.items():
         print(f"  {name:14s} RSS {rss[name][0][1]:.0f} -> {rss[name][-1][1]:.0f} MB, after warm-up {100 * g:+.2f} %")
@@ -159,13 +170,12 @@ def main():
     print(f"  policy period p99 per motion: median {p['median']} ms, worst {p['max']} ms")
     for topic, c in result["topics"].items():
         print(f"RESULT soak_lost{topic.replace('/', '_')}={c['lost']}")
-    print(
-        f"RESULT soak_commands_before_recorder_matched={result['topics']['/joint_commands']['before_the_recorder_matched']}"
-    )
+    print(f"RESULT soak_ticks_without_command={result['topics']['/joint_commands']['ticks_spanned_without_a_command']}")
     for name, g in growth.items():
         print(f"RESULT soak_rss_growth_pct_{name}={100 * g:.2f}")
     print(f"RESULT soak_policy_period_p99_ms_worst={p['max']}")
     print(f"RESULT soak_cycles={cycles[0]}")
+    print(f"RESULT soak_faults={len(faults)}")
     bag.unlink(missing_ok=True)
 
 

@@ -11,7 +11,10 @@ import array_api_compat
 import numpy as np
 from array_api_compat import device, is_array_api_obj, is_torch_array
 
-NUMPY = array_api_compat.array_namespace(np.empty(0))
+# numpy 2's own namespace is the array API's (asarray/empty with device=, astype, concat, acos, linalg.cross):
+# numpy arrays get numpy itself, without array_api_compat's wrappers, which cost 3-6x per call on the policy
+# node's single-state arrays (observation 119 us against 39 us)
+NUMPY = np
 
 __all__ = ["NUMPY", "device", "namespace", "to_host", "is_torch_array"]
 
@@ -19,6 +22,8 @@ __all__ = ["NUMPY", "device", "namespace", "to_host", "is_torch_array"]
 def namespace(*values):
     """The array API namespace of the first array among ``values`` (numpy when there is none)."""
     for value in values:
+        if isinstance(value, np.ndarray):
+            return NUMPY
         if is_array_api_obj(value) and not isinstance(value, np.generic):
             return array_api_compat.array_namespace(value)
     return NUMPY

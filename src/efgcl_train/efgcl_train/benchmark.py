@@ -24,6 +24,9 @@ def run(num_envs: int = 512, threads: int = 2, steps: int = 200, iterations: int
     cfg["env"]["backend"] = backend
     runner = make_runner(cfg, None, verbose=False)
     env = runner.env
+    # on a GPU the steps run asynchronously: finish each rollout (for the physics share) and the last step
+    env.physics.synchronize = True
+    sync = torch.cuda.synchronize if env.device.startswith("cuda") else (lambda: None)
     policy = runner.alg.get_policy()
     obs = env.get_observations()
     with torch.inference_mode():
@@ -33,6 +36,7 @@ def run(num_envs: int = 512, threads: int = 2, steps: int = 200, iterations: int
         t = time.perf_counter()
         for _ in range(steps):
             obs, *_ = env.step(0.3 * torch.randn(num_envs, env.num_actions, device=env.device))
+        sync()
         env_s = time.perf_counter() - t
     physics_s = env.physics_seconds
     n = steps * num_envs

@@ -13,6 +13,7 @@ misspelt key, in the YAML or in a ``--set`` override, is an error that lists the
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -133,10 +134,21 @@ def check_config(cfg: Dict) -> Dict:
         cfg["early_stop"] = {**dataclasses.asdict(EarlyStopSection()), **cfg["early_stop"]}
     if cfg.get("assist"):  # the values are checked against the task's assist when it is built (task_for)
         _unknown("assist.", cfg["assist"], ASSIST_KEYS)
-    base = read_yaml(config_path(cfg["task"])).get("runner", {})
-    base.update({key: None for key in RSL_RL_RUNNER_KEYS if key not in base})
-    _check_tree("runner.", cfg.get("runner", {}), base)
+    _check_tree("runner.", cfg.get("runner", {}), _runner_schema(str(config_path(cfg["task"]))))
     return cfg
+
+
+def _runner_schema(path: str) -> Dict:
+    """The runner keys a task's YAML (with its base) allows, read once per version of the task file
+    (check_config runs for every env and runner a process builds)."""
+    return _runner_schema_of(path, Path(path).stat().st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=32)
+def _runner_schema_of(path: str, mtime_ns: int) -> Dict:
+    base = read_yaml(path).get("runner", {})
+    base.update({key: None for key in RSL_RL_RUNNER_KEYS if key not in base})
+    return base
 
 
 def load_config(path_or_task: str) -> Dict:

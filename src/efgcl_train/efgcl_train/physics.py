@@ -53,6 +53,7 @@ class CpuPhysics:
     name = "cpu"
     xp = NUMPY
     device = "cpu"
+    synchronize = False  # (a rollout on the CPU returns finished anyway)
 
     def __init__(self, model: mujoco.MjModel, num_envs: int, settled: mujoco.MjData, nthread: int = 1):
         self.model, self.num_envs = model, num_envs
@@ -104,6 +105,8 @@ class WarpPhysics:
         # on a GPU warp launches on torch's current stream, so torch's reads of its results are ordered after them
         self._stream = wp.stream_from_torch(self.device) if self.warp_device.is_cuda else None
         self._torch = torch
+        # GPU work is asynchronous: a benchmark that times the rollout sets this so the rollout returns finished
+        self.synchronize = False
 
     def reset_to_settled(self, ids) -> None:
         """The settled integration state (as CpuPhysics: time, qpos, qvel, act, ctrl, warm start, applied
@@ -121,6 +124,8 @@ class WarpPhysics:
             for k in range(nstep):
                 self.mjw.step(self.m, self.d)
                 out[:, k] = self._sensordata
+            if self.synchronize:
+                self.wp.synchronize_device(self.warp_device)
         return out
 
 

@@ -57,9 +57,21 @@ def train(
             distributed.stop()
 
 
-def _train(cfg, log_dir, resume, max_iterations, wall_budget_s, ranks) -> EfgclRunner:
+def _train(
+    cfg: Dict,
+    log_dir: str,
+    resume: bool,
+    max_iterations: Optional[int],
+    wall_budget_s: Optional[float],
+    ranks: Optional[distributed.Ranks],
+) -> EfgclRunner:
     main = ranks is None or ranks.is_main
     latest = Path(log_dir) / "model_latest.pt"
+    if ranks:  # every rank resumes from the same file, or none does
+        seen = distributed.gather(latest.exists())
+        if any(seen) and not all(seen):
+            blind = [rank for rank, ok in enumerate(seen) if not ok]
+            raise RuntimeError(f"ranks {blind} do not see {latest}: the run folder must be shared by every rank")
     if resume and latest.exists():
         # the run's own config (with its calibrated assist), not a fresh calibration
         saved = torch.load(latest, weights_only=False, map_location="cpu")["config"]
