@@ -2,7 +2,7 @@
 sensors on the wall clock, the policy node cycling PASSIVE -> STAND_UP -> READY -> RUNNING -> HOLD (a
 /policy/reset after each motion) with the Jump student, and the recorder, for --minutes (default 10). A FAULT
 (a stall past the stale-sensor limit, a fall) is counted with its reason from the policy node's log, and
-followed by /policy/reset and /sim/reset (as the campaign does between trials): a fallen robot is stood up again.
+followed by /sim/reset and /policy/reset: a fallen robot is stood up again.
 
     python benchmarks/soak.py [--minutes 10] [--out results/soak]
 
@@ -90,20 +90,23 @@ def main():
                 + "  ".join(f"{n} {v[-1][1]:.0f} MB" for n, v in rss.items()),
                 flush=True,
             )
+        # the state is cleared before a reset, not set after it: the node publishes its new states while the
+        # reset is answered (PASSIVE at once, perhaps a FAULT), and overwriting one of them lost a latched FAULT
         if state[0] == "HOLD":
             if "period_ms_p99" in diag:
                 periods_p99.append(float(diag["period_ms_p99"]))
+            state[0] = None
             future = reset.call_async(Trigger.Request())
             tn.spin_until(future.done, 10, "the policy reset")
-            state[0] = "PASSIVE"
             cycles[0] += 1
         elif state[0] == "FAULT":
             faults.append(round(now - t0, 1))
-            print(f"[soak] FAULT at {now - t0:.0f} s: resetting the policy node, then the sim", flush=True)
-            for client, what in ((reset, "the policy reset"), (sim_reset, "the sim reset")):
+            print(f"[soak] FAULT at {now - t0:.0f} s: resetting the sim, then the policy node", flush=True)
+            state[0] = None
+            # the sim first: a fallen robot is upright again before the policy node stands it up
+            for client, what in ((sim_reset, "the sim reset"), (reset, "the policy reset")):
                 future = client.call_async(Trigger.Request())
                 tn.spin_until(future.done, 10, what)
-            state[0] = "PASSIVE"
     for name in ("policy_node", "sim_bridge", "mcap_recorder"):
         procs[name].stop(timeout=60)
     tn.close()
@@ -131,7 +134,9 @@ def main():
     }
     for topic in ("/joint_states", "/imu/data"):  # best effort: published = stamps spanned at 2 ms
         v = np.asarray(stamps[topic])
-        expected = int(round((v.max() - v.min()) / 2_000_000)) + 1
+        # a /sim/reset (after a FAULT) restarts the sim clock: count the span of each run of rising stamps
+        segments = np.split(v, np.nonzero(np.diff(v) < 0)[0] + 1)
+        expected = sum(int(round((seg.max() - seg.min()) / 2_000_000)) + 1 for seg in segments)
         result["topics"][topic] = {"recorded": len(v), "published": expected, "lost": expected - len(v)}
     # commands (reliable): the node's own count is the truth. Not recorded = lost by the recorder, or published
     # before its subscription matched (DDS volatile durability: a late reader gets none). A late timer skips
