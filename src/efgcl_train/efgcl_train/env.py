@@ -113,7 +113,7 @@ class KleiynEnv:
         p = self.physics
         self.xp, self.device = xp, dev = p.xp, p.device
         self.host_arrays = isinstance(p.qpos, np.ndarray)  # numpy state (cpu backend) or torch on `device`
-        self.rng = make_random(xp.__name__, cfg.seed, dev)
+        self.rng = make_random(self.host_arrays, cfg.seed, dev)
         self._index_model()
         self.qpos, self.qvel, self.ctrl, self.xfrc, self.xpos, self.xipos = (
             p.qpos,
@@ -168,9 +168,14 @@ class KleiynEnv:
     # ------------------------------------------------------------------ setup
     def _index_model(self) -> None:
         m = self.model
+        xp, dev = self.xp, self.device
+
+        def index(values) -> np.ndarray:  # an index array where the state is (numpy indices would copy per use)
+            return xp.asarray(np.asarray(values, dtype=np.int64), device=dev)
+
         jids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name) for name in robot.JOINT_NAMES]
-        self.qpos_idx = [m.jnt_qposadr[j] for j in jids]
-        self.dof_idx = [m.jnt_dofadr[j] for j in jids]
+        self.qpos_idx = index([m.jnt_qposadr[j] for j in jids])
+        self.dof_idx = index([m.jnt_dofadr[j] for j in jids])
         act_names = [m.actuator(i).name + "_joint" for i in range(m.nu)]
         if act_names != list(robot.JOINT_NAMES):
             raise RuntimeError(f"actuator order {act_names} is not the policy joint order")
@@ -179,13 +184,7 @@ class KleiynEnv:
             s = m.sensor(name)
             return np.arange(s.adr[0], s.adr[0] + s.dim[0])
 
-        xp, dev = self.xp, self.device
-
-        def index(values) -> np.ndarray:  # an index array where the state is (numpy indices would copy per use)
-            return xp.asarray(np.asarray(values, dtype=np.int64), device=dev)
-
-        self.qpos_idx, self.dof_idx = index(self.qpos_idx), index(self.dof_idx)
-        self.s_com = sens("com_pos")  # only its z (an int) indexes the state
+        self.s_com_z = int(sens("com_pos")[2])  # the CoM height's column in sensordata
         self.s_gyro = index(sens("imu_gyro"))
         self.s_trunk = index(np.concatenate([sens(f"{link}_touch") for link in robot.TRUNK_LINKS]))
         self.s_links = index(np.concatenate([sens(f"{link}_touch") for link in robot.COLLISION_LINKS]))
@@ -296,7 +295,7 @@ class KleiynEnv:
 
     def reseed(self, seed: int) -> None:
         """A fresh random stream for the resets and noise from here on (evaluation seeds)."""
-        self.rng = make_random(self.xp.__name__, seed, self.device)
+        self.rng = make_random(self.host_arrays, seed, self.device)
 
     def as_state(self, values):
         """``values`` (numbers, numpy arrays) as a float64 array where the env's state is."""
@@ -355,7 +354,7 @@ class KleiynEnv:
             # xfrc_applied acts at the body's com; the torque moves it to the frame origin
             arm = self.xpos[:, body] - self.xipos[:, body]
             self.xfrc[:, body, 0:3] = force
-            self.xfrc[:, body, 3:6] = xp.linalg.cross(xp.astype(arm, xp.float64), force)
+            self.xfrc[:, body, 3:6] = xp.linalg.cross(xp.astype(arm, xp.float64, copy=False), force)
         self.episode_alpha[...] = xp.where(active > 0.0, self.alpha, self.episode_alpha)
 
     def to_target(self, actions: torch.Tensor):
@@ -383,14 +382,14 @@ class KleiynEnv:
         self.episode_length_buf += 1
 
         # --- per-substep quantities (contacts are checked at every substep)
-        com_z = int(self.s_com[2])
+        com_z = self.s_com_z
         trunk_contact = xp.any(sd[:, :, self.s_trunk] > 0.0, axis=(1, 2))
         link_force = xp.max(sd[:, :, self.s_links], axis=1)
         airborne = ~xp.any(sd[:, :, self.s_feet] > 0.0, axis=2)  # (n, substeps)
-        h_sub = xp.astype(sd[:, :, com_z], xp.float64) - self.standing_com_height
+        h_sub = xp.astype(sd[:, :, com_z], xp.float64, copy=False) - self.standing_com_height
         self.h_max_air[...] = xp.maximum(self.h_max_air, xp.max(xp.where(airborne, h_sub, -np.inf), axis=1))
         self.flight_time += xp.sum(xp.astype(airborne, xp.float64), axis=1) * self.physics_dt
-        gyro_sub = xp.astype(sd[:, :, self.s_gyro], xp.float64)
+        gyro_sub = xp.astype(sd[:, :, self.s_gyro], xp.float64, copy=False)
         # flips: rotation accumulated from the base rate, with the success test's axis and sign
         self.rot_pitch += ROTATION_SIGN * xp.sum(gyro_sub[:, :, AXES["pitch"]], axis=1) * self.physics_dt
         self.rot_roll += ROTATION_SIGN * xp.sum(gyro_sub[:, :, AXES["roll"]], axis=1) * self.physics_dt

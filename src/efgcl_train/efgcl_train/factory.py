@@ -82,11 +82,8 @@ def rank_config(cfg: Dict, ranks: Optional[Ranks]) -> Dict:
     if ranks is None:
         return cfg
     env = dict(cfg["env"])
-    if env["backend"] == "warp" and not env["backend_device"]:
-        import torch
-
-        if torch.cuda.is_available():
-            env["backend_device"] = f"cuda:{ranks.local_rank}"
+    if env["backend"] == "warp" and not env["backend_device"] and torch.cuda.is_available():
+        env["backend_device"] = f"cuda:{ranks.local_rank}"
     return {**cfg, "env": env, "seed": cfg["seed"] + ranks.rank}
 
 

@@ -67,6 +67,6 @@ class DeviceRandom:
         self.generator.set_state(state)
 
 
-def make_random(xp_name: str, seed: int, device: str):
-    """numpy's Generator for numpy arrays, a torch Generator on ``device`` for torch tensors."""
-    return HostRandom(seed) if "numpy" in xp_name else DeviceRandom(seed, device)
+def make_random(host_arrays: bool, seed: int, device: str):
+    """numpy's Generator for an env of numpy arrays, else a torch Generator on ``device``."""
+    return HostRandom(seed) if host_arrays else DeviceRandom(seed, device)

@@ -79,6 +79,7 @@ class EfgclRunner:
         self.cfg = copy.deepcopy(cfg)
         self.runner_cfg = self.cfg["runner"]
         self.ranks = ranks
+        self.world_size = ranks.world_size if ranks else 1
         self.runner_cfg["multi_gpu"] = ranks.multi_gpu_cfg() if ranks else None
         self.curriculum = curriculum
         self.min_episodes = min_episodes
@@ -102,12 +103,9 @@ class EfgclRunner:
             )
 
     # ------------------------------------------------------------ checkpoints
-    def _random_streams(self) -> Dict:
-        return {"torch_rng": torch.get_rng_state(), "env_rng": self.env.rng.state()}
-
     def save(self, path: Path) -> None:
         """Write a checkpoint (with several ranks: call it on every rank; rank 0 writes every rank's streams)."""
-        streams = self._random_streams()
+        streams = {"torch_rng": torch.get_rng_state(), "env_rng": self.env.rng.state()}
         rank_streams = distributed.gather(streams) if self.ranks else None
         if self.ranks and not self.ranks.is_main:
             return
@@ -136,10 +134,9 @@ class EfgclRunner:
         self.env_steps = int(state.get("env_steps", 0))
         if restore_rng:
             saved = state.get("rank_streams") or [state]  # one process: its streams are the state's own
-            world = self.ranks.world_size if self.ranks else 1
-            if len(saved) != world:
+            if len(saved) != self.world_size:
                 raise ValueError(
-                    f"{path} holds the random streams of {len(saved)} rank(s), not {world}: "
+                    f"{path} holds the random streams of {len(saved)} rank(s), not {self.world_size}: "
                     "resume with the same number of ranks"
                 )
             streams = saved[self.ranks.rank if self.ranks else 0]
@@ -181,13 +178,10 @@ class EfgclRunner:
                 losses = alg.update()
                 learn_s = time.time() - t1
                 self.iteration += 1
-                steps = (
-                    self.runner_cfg["num_steps_per_env"] * env.num_envs * (self.ranks.world_size if self.ranks else 1)
-                )
+                steps = self.runner_cfg["num_steps_per_env"] * env.num_envs * self.world_size
                 self.env_steps += steps
-                episodes = episode_sums(
-                    env.pop_completed(), self.ranks
-                )  # over all ranks: every rank gets the same alpha
+                # summed over all ranks: every rank gets the same alpha
+                episodes = episode_sums(env.pop_completed(), self.ranks)
                 n_ep = int(episodes["episodes"])
                 success = episodes["success"] / n_ep if n_ep >= self.min_episodes else None
                 advanced = self.curriculum.update(success)
