@@ -16,6 +16,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from ros_harness import executable, next_domain
+from rosbag2_rules import check_recording
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
 
@@ -78,6 +79,7 @@ def test_recording_reads_back_with_rosbags(jump_run):
     assert states[-1] == "HOLD" and "RUNNING" in states
     rise = np.max(com_z) - np.median(com_z[:100])
     assert rise > 0.1, "the recorded CoM never rose: no jump in the recording"
+    check_recording(bag)  # ros2 bag info / play read it (rosbag2 jazzy's rules)
 
 
 @pytest.mark.parametrize("task", ["jump", "backflip", "lateral_flip"])
@@ -107,6 +109,7 @@ def test_students_succeed_through_the_lockstep_bridge(tmp_path, task):
     assert len(stamps) == 5
     for topic, values in stamps.items():
         assert np.all(np.diff(values) > 0), f"{topic} stamps go back"
+    check_recording(bag)
 
 
 def test_campaign_runs_trials_through_the_nodes(tmp_path):
@@ -143,6 +146,7 @@ def test_campaign_runs_trials_through_the_nodes(tmp_path):
     assert gaps[0]["mass_scale"] != gaps[1]["mass_scale"] and 0.92 <= gaps[0]["mass_scale"] <= 1.08
     for r in summary["records"]:
         assert Path(r["bag"]).stat().st_size > 10000 and "apex_m" in r["metrics"], r
+        check_recording(Path(r["bag"]))  # every trial recording reads under rosbag2 jazzy's rules
     assert (out / "report.md").read_text().count("| yes |") + (out / "report.md").read_text().count("| no |") == 2
     assert (out / "success_vs_gap.png").stat().st_size > 1000 and (out / "apex_m_distribution.png").exists()
     assert proc.stdout.count("[campaign] trial") == 2

@@ -19,6 +19,7 @@ from test_ros_nodes import FakeDriver, _until_state, start_policy
 from efgcl_interface.timebase import NS_PER_S, fill_stamp
 from kleiyn_description import robot
 from ros_harness import Proc, RosTestNode, executable, next_domain
+from rosbag2_rules import check_recording
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
 
@@ -211,6 +212,10 @@ def test_fault_sigkilled_recording_is_repaired_and_reads_everywhere(tmp_path):
     assert first < published / 2, f"the recorder only received from message {first} of {published}"
     assert n_mcap == len(seq) >= 0.9 * (published - first), f"recovered {len(seq)} of {published - first}"
     assert np.allclose(seq, 0.001 * (first + np.arange(len(seq))))  # in order and intact
+    # and ros2 bag info reads it as a jazzy bag, counting what the repaired file holds
+    meta = check_recording(fixed)
+    counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+    assert counts["/joint_states"] == len(seq) and meta["message_count"] == sum(counts.values())
 
 
 def test_fault_a_full_disk_is_one_line_and_exit_2(tmp_path):

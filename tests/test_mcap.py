@@ -22,6 +22,7 @@ from efgcl_interface.timebase import stamp_ns
 from efgcl_policy_node.replay import ReplayError, ReplaySchedule
 from kleiyn_description import robot
 from ros_harness import Proc, RosTestNode, executable, next_domain
+from rosbag2_rules import check_recording
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
 
@@ -106,7 +107,8 @@ def test_recording_decodes_to_the_published_values(tmp_path):
         for dep in ("MSG: std_msgs/Header", "MSG: geometry_msgs/Quaternion", "MSG: builtin_interfaces/Time"):
             assert dep in text
         for ch in summary.channels.values():
-            assert ch.message_encoding == "cdr" and "reliability: 1" in ch.metadata["offered_qos_profiles"]
+            assert ch.message_encoding == "cdr" and "reliability: reliable" in ch.metadata["offered_qos_profiles"]
+            assert ch.metadata["topic_type_hash"].startswith("RIHS01_")
         assert any(c.compression == "zstd" for c in summary.chunk_indexes)
         decoded = [m for _, _, _, m in reader.iter_decoded_messages(topics=["/joint_states"])]
         np.testing.assert_array_equal(decoded[-1].position, _js(299).position)
@@ -296,3 +298,19 @@ def test_compare_judges_flips_with_the_students_success_test(tmp_path, task):
             and abs(m["landing_height_error_m"]) < 0.1
             and m["tilt_at_end_rad"] < 0.35
         ), m
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in (Path(__file__).resolve().parents[1] / "bags").glob("*.mcap")))
+def test_shipped_bags_decode_under_rosbag2_jazzy_rules(name):
+    """The committed recordings are what the current recorder writes: ros2 bag info / play open them."""
+    meta = check_recording(Path(__file__).resolve().parents[1] / "bags" / name)
+    topics = {t["topic_metadata"]["name"] for t in meta["topics_with_message_count"]}
+    assert {
+        "/joint_states",
+        "/imu/data",
+        "/joint_commands",
+        "/sim/ground_truth",
+        "/tf",
+        "/tf_static",
+        "/robot_description",
+    } <= topics

@@ -14,11 +14,12 @@ from std_msgs.msg import String
 
 from efgcl_interface.timebase import fill_stamp
 from efgcl_policy_node.bag_writer import BagWriter, TopicFilter
-from efgcl_policy_node.mcap_io import qos_metadata, ros2msg_schema
+from efgcl_policy_node.mcap_io import qos_dict, ros2msg_schema
 from kleiyn_description import robot
 from ros_harness import Proc, RosTestNode, next_domain
+from rosbag2_rules import Rosbag2Error, check_recording, decode_bag_metadata, read_mcap_metadata
 
-QOS = qos_metadata([{"history": 1, "depth": 10, "reliability": 1, "durability": 2, "liveliness": 1}])
+QOS = [qos_dict(depth=10)]
 
 
 def test_topic_filter_like_ros2_bag_record():
@@ -90,6 +91,99 @@ def test_one_file_bag_carries_the_rosbag2_record(tmp_path):
     topic = meta["topics_with_message_count"][0]
     assert topic["topic_metadata"]["name"] == "/joint_states" and topic["message_count"] == 10
     assert not (tmp_path / "metadata.yaml").exists()
+
+
+def _bag_of(tmp_path, name, **kw):
+    bag = BagWriter(tmp_path / name, chunk_size=16 * 1024, **kw)
+    bag.add_channel(
+        "/joint_states",
+        "sensor_msgs/msg/JointState",
+        ros2msg_schema("sensor_msgs/msg/JointState"),
+        [qos_dict(depth=5, reliability="best_effort")],
+        "RIHS01_" + "a1" * 32,
+    )
+    bag.add_channel(
+        "/policy/state",
+        "std_msgs/msg/String",
+        ros2msg_schema("std_msgs/msg/String"),
+        [qos_dict(depth=10, durability="transient_local"), qos_dict(depth=1)],
+    )
+    for i in range(2000):
+        bag.put("/joint_states", 10**12 + i * 1_000_000, _joint_state(i))
+        if i % 100 == 0:
+            bag.put("/policy/state", 10**12 + i * 1_000_000, serialize_message(String(data=f"s{i}")))
+    bag.close()
+    assert bag.error is None
+    return tmp_path / name
+
+
+def test_writer_output_decodes_under_rosbag2_jazzy_rules(tmp_path):
+    """One file and a split folder, read by rosbag2's own decoding rules (tests/rosbag2_rules.py), not rosbags."""
+    one = check_recording(_bag_of(tmp_path, "one.mcap"))
+    assert one["version"] == 9 and one["message_count"] == 2020
+    topics = {t["topic_metadata"]["name"]: t["topic_metadata"] for t in one["topics_with_message_count"]}
+    js = topics["/joint_states"]["offered_qos_profiles"]
+    assert (
+        js[0]["reliability"] == "best_effort"
+        and js[0]["depth"] == 5
+        and js[0]["deadline"] == {"sec": 9223372036, "nsec": 854775807}
+    )
+    assert topics["/joint_states"]["type_description_hash"] == "RIHS01_" + "a1" * 32
+    assert [p["durability"] for p in topics["/policy/state"]["offered_qos_profiles"]] == ["transient_local", "volatile"]
+    folder = check_recording(_bag_of(tmp_path, "split.mcap", max_bag_duration=0.5).with_suffix(""))
+    assert len(folder["relative_file_paths"]) == 4 and folder["message_count"] == 2020
+
+
+def test_rosbag2_rules_refuse_what_rosbag2_jazzy_refuses(tmp_path):
+    """The judge can fail: the form the recorder wrote before (version 9 with the QoS as a string of integer
+    enums) is what ros2 bag info threw on; so are a missing key and a null where a string is read."""
+    good = _rosbag2_record(_bag_of(tmp_path, "x.mcap"))
+    old_form = dict(good)
+    old_form["topics_with_message_count"] = [
+        {**t, "topic_metadata": {**t["topic_metadata"], "offered_qos_profiles": "- history: 1\n  depth: 10\n"}}
+        for t in good["topics_with_message_count"]
+    ]
+    for bad, match in (
+        (old_form, "must be a YAML sequence"),
+        ({k: v for k, v in good.items() if k != "ros_distro"}, "ros_distro: missing"),
+        ({**good, "compression_mode": None}, "compression_mode: expected a scalar"),
+        ({**good, "message_count": -1}, "not an unsigned integer"),
+    ):
+        with pytest.raises(Rosbag2Error, match=match):
+            decode_bag_metadata(yaml.compose(yaml.safe_dump(bad), Loader=yaml.SafeLoader))
+    # version 8 takes the string form, and integer policies inside it
+    v8 = {**old_form, "version": 8}
+    v8["topics_with_message_count"] = [
+        {
+            **t,
+            "topic_metadata": {
+                **t["topic_metadata"],
+                "offered_qos_profiles": yaml.safe_dump(
+                    [
+                        {
+                            "history": 1,
+                            "depth": 10,
+                            "reliability": 1,
+                            "durability": 2,
+                            "deadline": {"sec": 0, "nsec": 0},
+                            "lifespan": {"sec": 0, "nsec": 0},
+                            "liveliness": 1,
+                            "liveliness_lease_duration": {"sec": 0, "nsec": 0},
+                            "avoid_ros_namespace_conventions": False,
+                        }
+                    ]
+                ),
+            },
+        }
+        for t in good["topics_with_message_count"]
+    ]
+    decoded = decode_bag_metadata(yaml.compose(yaml.safe_dump(v8), Loader=yaml.SafeLoader))
+    assert decoded["topics_with_message_count"][0]["topic_metadata"]["offered_qos_profiles"][0]["form"] == 8
+    # an unknown policy name would play back as UNKNOWN, which no publisher accepts
+    broken = yaml.safe_dump(good).replace("reliability: best_effort", "reliability: sometimes")
+    with pytest.raises(Rosbag2Error, match="not an rmw reliability policy name"):
+        decode_bag_metadata(yaml.compose(broken, Loader=yaml.SafeLoader))
+    assert read_mcap_metadata(tmp_path / "x.mcap")["version"] == 9
 
 
 @pytest.mark.ros

@@ -68,9 +68,7 @@ def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
         {"output": str(bag_a)},
         tmp_path,
     )
-    bridge = Proc(
-        "efgcl_sim_bridge", "sim_bridge", dom_a, {"lockstep": True, "wait_for_node": "mcap_recorder"}, tmp_path
-    )
+    bridge = Proc("efgcl_sim_bridge", "sim_bridge", dom_a, {"lockstep": True, "wait_for_recorder": True}, tmp_path)
     node_a = Proc(
         "efgcl_policy_node",
         "policy_node",

@@ -23,7 +23,7 @@
       <param from="$(find-pkg-share efgcl_bringup)/config/nodes/sim_bridge.yaml"/>
       <param from="$(var gap_file)"/>
       <param name="lockstep" value="$(var lockstep)"/>
-      <param name="wait_for_node" value="mcap_recorder" if="$(var record)"/>
+      <param name="wait_for_recorder" value="$(var record)"/>
       <remap from="/clock" to="clock"/>
       <remap from="/diagnostics" to="diagnostics"/>
     </node>

@@ -30,6 +30,8 @@ from typing import Dict, List, Optional, Sequence
 import yaml
 from mcap.writer import CompressionType, Writer
 
+from .mcap_io import qos_metadata
+
 ROS_DISTRO = "jazzy"
 ROSBAG2_METADATA_VERSION = 9  # rosbag2's metadata.yaml version in Jazzy
 
@@ -63,7 +65,8 @@ class Channel:
     topic: str
     type_name: str
     schema_text: str
-    qos_yaml: str
+    qos_profiles: List[Dict]  # the publishers' offered QoS, as mcap_io.qos_dict makes them
+    type_hash: str = ""  # RIHS01_... of the message type, as the publishers announce it
     count: int = 0  # in the whole bag (the sequence number)
     file_count: int = 0  # in the file being written
 
@@ -76,7 +79,7 @@ class FileInfo:
     messages: int = 0
 
 
-def _bag_metadata(channels: Dict[str, Channel], files: List[FileInfo], per_topic: Dict[str, int]) -> Dict:
+def rosbag2_metadata(channels: Dict[str, Channel], files: List[FileInfo], per_topic: Dict[str, int]) -> Dict:
     """rosbag2's BagMetadata (the `rosbag2_bagfile_information` of metadata.yaml)."""
     starts = [f.start_ns for f in files if f.start_ns is not None]
     ends = [f.end_ns for f in files if f.end_ns is not None]
@@ -93,8 +96,8 @@ def _bag_metadata(channels: Dict[str, Channel], files: List[FileInfo], per_topic
                     "name": c.topic,
                     "type": c.type_name,
                     "serialization_format": "cdr",
-                    "offered_qos_profiles": c.qos_yaml,
-                    "type_description_hash": "",
+                    "offered_qos_profiles": c.qos_profiles,
+                    "type_description_hash": c.type_hash,
                 },
                 "message_count": per_topic.get(c.topic, 0),
             }
@@ -115,6 +118,11 @@ def _bag_metadata(channels: Dict[str, Channel], files: List[FileInfo], per_topic
         "custom_data": {},
         "ros_distro": ROS_DISTRO,
     }
+
+
+def rosbag2_record(metadata: Dict) -> Dict[str, str]:
+    """The ``rosbag2`` MCAP metadata record of one file: rosbag2_storage_mcap reads ``serialized_metadata``."""
+    return {"serialized_metadata": yaml.safe_dump(metadata, sort_keys=False), "ROS_DISTRO": ROS_DISTRO}
 
 
 class BagWriter:
@@ -153,8 +161,10 @@ class BagWriter:
         self._thread.start()
 
     # ------------------------------------------------------ subscription side
-    def add_channel(self, topic: str, type_name: str, schema_text: str, qos_yaml: str) -> None:
-        self._queue.put(Channel(topic, type_name, schema_text, qos_yaml))
+    def add_channel(
+        self, topic: str, type_name: str, schema_text: str, qos_profiles: List[Dict], type_hash: str = ""
+    ) -> None:
+        self._queue.put(Channel(topic, type_name, schema_text, list(qos_profiles), type_hash))
 
     def put(self, topic: str, receive_ns: int, data: bytes) -> None:
         self._queue.put((topic, [(receive_ns, data)]))
@@ -206,15 +216,14 @@ class BagWriter:
             topic=channel.topic,
             message_encoding="cdr",
             schema_id=self._schemas[channel.type_name],
-            metadata={"offered_qos_profiles": channel.qos_yaml},
+            # the keys rosbag2_storage_mcap writes and reads back (mcap_storage.cpp)
+            metadata={"offered_qos_profiles": qos_metadata(channel.qos_profiles), "topic_type_hash": channel.type_hash},
         )
 
     def _finish_file(self) -> None:
         info = self.files[-1]
-        metadata = _bag_metadata(self.channels, [info], {t: c.file_count for t, c in self.channels.items()})
-        self._writer.add_metadata(
-            "rosbag2", {"serialized_metadata": yaml.safe_dump(metadata, sort_keys=False), "ROS_DISTRO": ROS_DISTRO}
-        )
+        metadata = rosbag2_metadata(self.channels, [info], {t: c.file_count for t, c in self.channels.items()})
+        self._writer.add_metadata("rosbag2", rosbag2_record(metadata))
         self._writer.finish()
         self._stream.close()
         for channel in self.channels.values():
@@ -268,7 +277,7 @@ class BagWriter:
                     last_flush = now
             self._finish_file()
             if self.split:
-                bag = {"rosbag2_bagfile_information": _bag_metadata(self.channels, self.files, self.per_topic)}
+                bag = {"rosbag2_bagfile_information": rosbag2_metadata(self.channels, self.files, self.per_topic)}
                 (self.folder / "metadata.yaml").write_text(yaml.safe_dump(bag, sort_keys=False))
         except OSError as exc:
             self.error = exc

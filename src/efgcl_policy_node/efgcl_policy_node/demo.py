@@ -93,8 +93,8 @@ def start_graph(launch_file: Path, arguments: Dict[str, str], env, logs: Path) -
     procs, graph = {}, []
     for spec in read_launch(str(launch_file), arguments):
         args = spec.ros_args()
-        procs[spec.name] = ros2_run(
-            spec.package, spec.executable, args, env, open(logs / f"{spec.name}.log", "w"), spec.prefix
+        procs[spec.label] = ros2_run(
+            spec.package, spec.executable, args, env, open(logs / f"{spec.label}.log", "w"), spec.prefix
         )
         graph.append(
             {

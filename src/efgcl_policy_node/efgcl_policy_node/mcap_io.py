@@ -12,6 +12,7 @@ import re
 from pathlib import Path
 from typing import Dict, List
 
+import yaml
 from ament_index_python.packages import get_package_share_directory
 
 PRIMITIVES = {
@@ -76,19 +77,91 @@ def ros2msg_schema(type_name: str) -> str:
     return "\n".join(out) + "\n"
 
 
+# rosbag2 (jazzy) writes a QoS duration as {sec, nsec}; an unset one is RMW_DURATION_INFINITE
+INFINITE_NS = 9223372036854775807
+QOS_KEYS = (  # rosbag2_storage/src/rosbag2_storage/qos.cpp, convert<rclcpp::QoS>::encode, in its order
+    "history",
+    "depth",
+    "reliability",
+    "durability",
+    "deadline",
+    "lifespan",
+    "liveliness",
+    "liveliness_lease_duration",
+    "avoid_ros_namespace_conventions",
+)
+
+
+def duration(ns: int) -> Dict:
+    return {"sec": int(ns) // 1_000_000_000, "nsec": int(ns) % 1_000_000_000}
+
+
+def qos_dict(
+    history: str = "keep_last",
+    depth: int = 10,
+    reliability: str = "reliable",
+    durability: str = "volatile",
+    liveliness: str = "automatic",
+    deadline_ns: int = INFINITE_NS,
+    lifespan_ns: int = INFINITE_NS,
+    lease_ns: int = INFINITE_NS,
+    avoid_ros_namespace_conventions: bool = False,
+) -> Dict:
+    """One offered QoS profile as rosbag2 (metadata version 9) writes it: policies by name."""
+    return {
+        "history": history,
+        "depth": int(depth),
+        "reliability": reliability,
+        "durability": durability,
+        "deadline": duration(deadline_ns),
+        "lifespan": duration(lifespan_ns),
+        "liveliness": liveliness,
+        "liveliness_lease_duration": duration(lease_ns),
+        "avoid_ros_namespace_conventions": bool(avoid_ros_namespace_conventions),
+    }
+
+
+def qos_of_endpoint(qos) -> Dict:
+    """The rosbag2 form of an rclpy QoSProfile (e.g. a publisher's, from get_publishers_info_by_topic)."""
+    return qos_dict(
+        qos.history.short_key,
+        qos.depth,
+        qos.reliability.short_key,
+        qos.durability.short_key,
+        qos.liveliness.short_key,
+        min(qos.deadline.nanoseconds, INFINITE_NS),
+        min(qos.lifespan.nanoseconds, INFINITE_NS),
+        min(qos.liveliness_lease_duration.nanoseconds, INFINITE_NS),
+        qos.avoid_ros_namespace_conventions,
+    )
+
+
 def qos_metadata(profiles: List[Dict]) -> str:
-    """rosbag2's offered_qos_profiles YAML for a channel."""
-    lines = []
+    """A channel's ``offered_qos_profiles``: the YAML sequence of the profiles, as rosbag2 jazzy writes it."""
+    if not profiles:
+        return ""
+    return yaml.safe_dump([{k: p[k] for k in QOS_KEYS} for p in profiles], sort_keys=False)
+
+
+# metadata version <= 8 wrote the policies as rmw's integer enums
+_LEGACY = {
+    "history": ("system_default", "keep_last", "keep_all", "unknown"),
+    "reliability": ("system_default", "reliable", "best_effort", "unknown", "best_available"),
+    "durability": ("system_default", "transient_local", "volatile", "unknown", "best_available"),
+    "liveliness": ("system_default", "automatic", "manual_by_node", "manual_by_topic", "unknown", "best_available"),
+}
+
+
+def parse_qos_metadata(text: str) -> List[Dict]:
+    """The profiles of an ``offered_qos_profiles`` string, in either form rosbag2 reads (names or integers)."""
+    profiles = yaml.safe_load(text) if text else []
+    if not isinstance(profiles, list):
+        raise ValueError(f"offered_qos_profiles is not a YAML sequence: {text[:80]!r}")
+    out = []
     for p in profiles:
-        lines += [
-            f"- history: {p['history']}",
-            f"  depth: {p['depth']}",
-            f"  reliability: {p['reliability']}",
-            f"  durability: {p['durability']}",
-            "  deadline:\n    sec: 2147483647\n    nsec: 4294967295",
-            "  lifespan:\n    sec: 2147483647\n    nsec: 4294967295",
-            f"  liveliness: {p.get('liveliness', 1)}",
-            "  liveliness_lease_duration:\n    sec: 2147483647\n    nsec: 4294967295",
-            "  avoid_ros_namespace_conventions: false",
-        ]
-    return "\n".join(lines) + ("\n" if lines else "")
+        p = dict(p)
+        for key, names in _LEGACY.items():
+            if isinstance(p.get(key), int) and not isinstance(p.get(key), bool):
+                p[key] = names[p[key]]
+        out.append(p)
+    return out

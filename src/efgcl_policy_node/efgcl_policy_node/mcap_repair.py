@@ -18,11 +18,31 @@ from pathlib import Path
 from typing import Dict, Tuple
 
 
+def _metadata_of(dst, schemas, channels, counts, messages) -> dict:
+    """rosbag2's metadata for what the repaired file holds (so ros2 bag info reads it as a jazzy bag)."""
+    from .bag_writer import Channel as BagChannel
+    from .bag_writer import FileInfo, rosbag2_metadata
+    from .mcap_io import parse_qos_metadata
+
+    bag_channels = {}
+    for c in channels.values():  # every channel the file registers, with or without messages
+        schema = schemas.get(c.schema_id)
+        qos = parse_qos_metadata(c.metadata.get("offered_qos_profiles", ""))
+        bag_channels[c.topic] = BagChannel(
+            c.topic, schema.name if schema else "", "", qos, c.metadata.get("topic_type_hash", "")
+        )
+    times = [m.log_time for m in messages if m.channel_id in channels and channels[m.channel_id].topic in counts]
+    info = FileInfo(Path(dst), min(times), max(times), sum(counts.values()))
+    return rosbag2_metadata(bag_channels, [info], counts)
+
+
 def repair(src: str, dst: str) -> Tuple[int, Dict[str, int], str]:
     """(messages written, messages per topic, why the read stopped)."""
     from mcap.records import Channel, Header, Message, Metadata, Schema
     from mcap.stream_reader import StreamReader
     from mcap.writer import CompressionType, Writer
+
+    from .bag_writer import rosbag2_record
 
     schemas: Dict[int, Schema] = {}
     channels: Dict[int, Channel] = {}
@@ -64,7 +84,9 @@ def repair(src: str, dst: str) -> Tuple[int, Dict[str, int], str]:
             topic = channels[m.channel_id].topic
             counts[topic] = counts.get(topic, 0) + 1
         for md in metadata:
-            writer.add_metadata(md.name, md.metadata)
+            if md.name != "rosbag2":  # the killed file's record (if any) counts messages this one lacks
+                writer.add_metadata(md.name, md.metadata)
+        writer.add_metadata("rosbag2", rosbag2_record(_metadata_of(dst, schemas, channels, counts, messages)))
         writer.finish()
     return sum(counts.values()), counts, stopped
 

@@ -35,7 +35,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from efgcl_interface.params import declare
 
 from .bag_writer import BagWriter, TopicFilter
-from .mcap_io import qos_metadata, ros2msg_schema
+from .mcap_io import qos_of_endpoint, ros2msg_schema
 from .node_main import run_node
 
 DISCOVER_PERIOD_NS = 500_000_000  # how often topics that appeared later are looked for
@@ -96,16 +96,7 @@ class McapRecorder(Node):
                 self.subs[topic] = None  # asked once
                 self.get_logger().warn(f"not recording {topic}: no message definition for {type_name} ({exc})")
                 continue
-            profiles = [
-                {
-                    "history": int(i.qos_profile.history),
-                    "depth": int(i.qos_profile.depth),
-                    "reliability": int(i.qos_profile.reliability),
-                    "durability": int(i.qos_profile.durability),
-                    "liveliness": int(i.qos_profile.liveliness),
-                }
-                for i in infos
-            ]
+            profiles = [qos_of_endpoint(i.qos_profile) for i in infos]
             # subscribe so that every publisher matches: best effort if any offers only that,
             # transient local only if all offer it; a deep queue so bursts are not dropped
             reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
@@ -116,7 +107,7 @@ class McapRecorder(Node):
                 reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                 durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
             )
-            self.bag.add_channel(topic, type_name, schema, qos_metadata(profiles))
+            self.bag.add_channel(topic, type_name, schema, profiles, str(infos[0].topic_type_hash))
             holder = []  # the callback takes the rest of the queue from its own subscription
             sub = self.create_subscription(
                 msg_type, topic, lambda data, t=topic, h=holder: self.on_message(t, data, h[0]), qos, raw=True

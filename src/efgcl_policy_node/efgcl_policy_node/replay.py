@@ -14,11 +14,13 @@ from __future__ import annotations
 import time
 from typing import Dict, List, Tuple
 
+import yaml
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
+from .mcap_io import parse_qos_metadata
 from .node_main import run_node
 from .recorder import message_class
 
@@ -78,15 +80,19 @@ def read_messages(path: str, topics: List[str]) -> Tuple[List, Dict[str, Tuple[s
 
 
 def qos_from_metadata(text: str) -> QoSProfile:
-    """A QoS that matches what the recorded publishers offered (rosbag2's offered_qos_profiles)."""
-    reliability, durability = ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE
-    for line in text.splitlines():
-        key, _, value = line.strip().lstrip("- ").partition(":")
-        if key == "reliability" and value.strip() == str(int(ReliabilityPolicy.BEST_EFFORT)):
-            reliability = ReliabilityPolicy.BEST_EFFORT
-        if key == "durability" and value.strip() == str(int(DurabilityPolicy.TRANSIENT_LOCAL)):
-            durability = DurabilityPolicy.TRANSIENT_LOCAL
-    return QoSProfile(depth=100, reliability=reliability, durability=durability)
+    """A QoS that matches what the recorded publishers offered (rosbag2's offered_qos_profiles, either form):
+    reliable / transient local only if every recorded publisher offered it, as rosbag2's player adapts."""
+    try:
+        profiles = parse_qos_metadata(text)
+    except (ValueError, yaml.YAMLError) as exc:
+        raise ReplayError(f"unreadable offered_qos_profiles: {exc}") from None
+    reliable = all(p.get("reliability") == "reliable" for p in profiles)
+    latched = bool(profiles) and all(p.get("durability") == "transient_local" for p in profiles)
+    return QoSProfile(
+        depth=100,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
 
 
 class McapReplay(Node):

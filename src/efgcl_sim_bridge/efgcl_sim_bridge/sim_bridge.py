@@ -165,11 +165,12 @@ class SimBridge(Node):
                 f"reality gap: {GAP_DESCRIPTIONS[name]} (changes apply at the next sim/reset)",
                 read_only=False,
             )
-        self.wait_for_node = p(
-            "wait_for_node",
-            "",
-            "lockstep: start only once this node (a recorder) reads every topic of the run ('': do not wait)",
+        # lockstep: start only once the run's recorder reads every topic (a boolean, not a node name that may
+        # be empty, so that a launch file switches the wait with the same argument that starts the recorder)
+        self.wait_for_recorder = bool(
+            p("wait_for_recorder", False, "lockstep: start only once the node recorder_node reads every topic of a run")
         )
+        self.recorder_node = p("recorder_node", "mcap_recorder", "the recorder that wait_for_recorder waits for")
         self.publish_clock = p("publish_clock", True, "publish simulated time on /clock")
         self.frame_imu = p("imu_frame", "imu_link", "frame_id of imu/data")
         self.seed = int(
@@ -356,15 +357,15 @@ class SimBridge(Node):
         return bool(commanders)
 
     def recorder_present(self) -> bool:
-        """The node named by `wait_for_node` (a recorder) reads every topic of a run, or no node is named."""
-        return not self.wait_for_node or topics.reads_all(self, self.wait_for_node)
+        """The recorder reads every topic of a run, or wait_for_recorder is off."""
+        return not self.wait_for_recorder or topics.reads_all(self, self.recorder_node)
 
     def wait_for_controller(self, executor) -> None:
         """Lockstep start: publish the first tick only once the policy can receive it (and the recorder, if
         one is named, records all of the run: at 5x real time a late subscription misses its start)."""
         self.get_logger().info(
             "lockstep: waiting for a node that publishes joint_commands and reads the sensors"
-            + (f", and for '{self.wait_for_node}' to subscribe" if self.wait_for_node else "")
+            + (f", and for '{self.recorder_node}' to subscribe" if self.wait_for_recorder else "")
         )
         while rclpy.ok() and not (self.controller_present() and self.recorder_present()):
             executor.spin_once(timeout_sec=0.05)
