@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rosbag2_rules import check_recording
 from rosbags.highlevel import AnyReader
 
 from ros_harness import executable, next_domain
-from rosbag2_rules import check_recording
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
 

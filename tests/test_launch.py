@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 import yaml
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
+from launch_rules import RULES, LaunchRuleError, check_launch_file
 
 from efgcl_policy_node.launch_xml import ACCEPTED, REQUIRED, LaunchFileError, read_launch
-from launch_rules import RULES, LaunchRuleError, check_launch_file
 from ros_harness import executable, next_domain
 
 SHARE = Path(get_package_share_directory("efgcl_bringup"))

@@ -13,6 +13,7 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rosbag2_rules import check_recording
 from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
@@ -22,7 +23,6 @@ from efgcl_interface.timebase import stamp_ns
 from efgcl_policy_node.replay import ReplayError, ReplaySchedule
 from kleiyn_description import robot
 from ros_harness import Proc, RosTestNode, executable, next_domain
-from rosbag2_rules import check_recording
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
 

@@ -8,6 +8,7 @@ import yaml
 from mcap.reader import make_reader
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
+from rosbag2_rules import Rosbag2Error, check_recording, decode_bag_metadata, read_mcap_metadata
 from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -17,7 +18,6 @@ from efgcl_policy_node.bag_writer import BagWriter, TopicFilter
 from efgcl_policy_node.mcap_io import qos_dict, ros2msg_schema
 from kleiyn_description import robot
 from ros_harness import Proc, RosTestNode, next_domain
-from rosbag2_rules import Rosbag2Error, check_recording, decode_bag_metadata, read_mcap_metadata
 
 QOS = [qos_dict(depth=10)]
 
