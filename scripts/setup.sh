@@ -21,15 +21,35 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   "$VENV/bin/pip" install -q -r requirements.txt
   echo "$want" > "$stamp"
 fi
+# the message wheels' CMake exports name their builder's Python: point them here (idempotent, says what changed)
+"$VENV/bin/python" scripts/fix_ros_wheel_cmake.py "$VENV"
+
+# tf2_msgs (for /tf) has no wheel: build its interface (interfaces/tf2_msgs) unless an installed ROS (a
+# sourced Jazzy, or the venv) already has it, which is then used as it is
+base_paths=(src)
+have_tf2=""
+IFS=: read -ra prefixes <<< "${AMENT_PREFIX_PATH:-}"
+for prefix in "${prefixes[@]}" "$VENV"; do
+  case "$prefix" in "$ROOT"/install/*) continue;; esac
+  [ -n "$prefix" ] && [ -f "$prefix/share/tf2_msgs/package.xml" ] && have_tf2="$prefix"
+done
+if [ -z "$have_tf2" ]; then
+  base_paths+=(interfaces/tf2_msgs)
+elif [ -d "$ROOT/install/tf2_msgs" ]; then
+  echo "[setup] tf2_msgs found in $have_tf2: removing the one built here"
+  rm -rf "$ROOT/install/tf2_msgs" "$ROOT/build/tf2_msgs"
+fi
 
 # colcon build only when a package source, or a file efgcl_bringup installs (config/, policies/), changed
 build_stamp="$ROOT/install/.build-stamp"
-if [ ! -f "$build_stamp" ] || [ -n "$(find src config policies -newer "$build_stamp" -type f -not -name '*.pyc' -print -quit)" ]; then
-  echo "[setup] colcon build"
+if [ ! -f "$build_stamp" ] || [ -n "$(find src config policies interfaces -newer "$build_stamp" -type f -not -name '*.pyc' -print -quit)" ] \
+  || { [ -z "$have_tf2" ] && [ ! -d "$ROOT/install/tf2_msgs" ]; }; then
+  echo "[setup] colcon build (${base_paths[*]})"
   (
     export PATH="$VENV/bin:$PATH"
-    export AMENT_PREFIX_PATH="$VENV"
-    "$VENV/bin/colcon" --log-base "$ROOT/log" build --base-paths src --build-base "$ROOT/build" \
+    export AMENT_PREFIX_PATH="${have_tf2:+$have_tf2:}$VENV"
+    export CMAKE_PREFIX_PATH="${have_tf2:+$have_tf2:}$VENV"
+    "$VENV/bin/colcon" --log-base "$ROOT/log" build --base-paths "${base_paths[@]}" --build-base "$ROOT/build" \
       --install-base "$ROOT/install" --event-handlers console_cohesion- status- summary+ >/dev/null
   )
   touch "$build_stamp"
@@ -48,7 +68,8 @@ export PATH="$ROOT/install/efgcl_train/lib/efgcl_train:$VENV/bin:\$PATH"
 for _p in "$ROOT"/install/*/; do case ":\${AMENT_PREFIX_PATH:-}:" in *":\${_p%/}:"*) ;; *) AMENT_PREFIX_PATH="\${_p%/}:\${AMENT_PREFIX_PATH:-}";; esac; done
 export AMENT_PREFIX_PATH="\${AMENT_PREFIX_PATH%:}:$VENV"
 # The ROS wheels re-exec Python with these set; setting them here saves that.
-export LD_LIBRARY_PATH="$VENV/lib:\$(ls -d "$SITE"/ros_*.libs 2>/dev/null | tr '\n' ':')\${LD_LIBRARY_PATH:-}"
+# (and the libraries of interface packages built here, such as tf2_msgs' typesupports)
+export LD_LIBRARY_PATH="\$(ls -d "$ROOT"/install/*/lib 2>/dev/null | tr '\n' ':')$VENV/lib:\$(ls -d "$SITE"/ros_*.libs 2>/dev/null | tr '\n' ':')\${LD_LIBRARY_PATH:-}"
 export _ROS_WHEELS_BOOTSTRAP_COMPLETE=1
 export PYTHONPATH="\$(ls -d "$ROOT"/install/*/lib/python3*/site-packages 2>/dev/null | tr '\n' ':')\${PYTHONPATH:-}"
 # DDS only on loopback on this machine; tests pick their own ROS_DOMAIN_ID

@@ -15,7 +15,9 @@ import numpy as np
 import pytest
 from rosbag2_rules import check_recording
 from rosbags.highlevel import AnyReader
+from test_tf import tf_chains
 
+from kleiyn_description import kinematics, robot
 from ros_harness import executable, next_domain
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
@@ -110,6 +112,24 @@ def test_students_succeed_through_the_lockstep_bridge(tmp_path, task):
     for topic, values in stamps.items():
         assert np.all(np.diff(values) > 0), f"{topic} stamps go back"
     check_recording(bag)
+    # a viewer shows the robot: TF for every URDF link at every ground-truth stamp, the base where the
+    # ground truth has it, and the shipped URDF as robot_description
+    chains, description = tf_chains(bag)
+    assert description == robot.urdf_path().read_text()
+    assert sorted(chains) == stamps["/sim/ground_truth"]
+    truth = {}
+    with AnyReader([bag]) as reader:
+        for conn, _, raw in reader.messages(
+            connections=[c for c in reader.connections if c.topic == "/sim/ground_truth"]
+        ):
+            m = reader.deserialize(raw, conn.msgtype)
+            truth[m.header.stamp.sec * 10**9 + m.header.stamp.nanosec] = m.pose.pose.position
+    for stamp, chain in chains.items():
+        for link in kinematics.urdf_links():
+            pos, _ = kinematics.compose(chain, link, "world")
+        base, _ = kinematics.compose(chain, robot.BASE_LINK, "world")
+        p = truth[stamp]
+        assert np.allclose(base, [p.x, p.y, p.z], atol=1e-9)
 
 
 def test_campaign_runs_trials_through_the_nodes(tmp_path):

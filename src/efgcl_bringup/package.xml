@@ -11,6 +11,9 @@
   <exec_depend>efgcl_policy_node</exec_depend>
   <exec_depend>launch_xml</exec_depend>
   <exec_depend>launch_ros</exec_depend>
+  <exec_depend>kleiyn_description</exec_depend>
+  <!-- robot.launch.xml use_ros_state_publisher:=true starts ROS's; the default is efgcl_policy_node's state_publisher -->
+  <exec_depend>robot_state_publisher</exec_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -11,6 +11,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <!-- array-api-compat (pip: array-api-compat; no rosdep key): one array code path for numpy and torch -->
   <exec_depend>python3-torch</exec_depend>
+  <!-- an .onnx student loads through onnxruntime -->
+  <exec_depend>python3-onnxruntime-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

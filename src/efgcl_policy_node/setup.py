@@ -12,6 +12,7 @@ setup(
     ],
     install_requires=["setuptools"],
     zip_safe=True,
+    extras_require={"test": ["pytest"]},
     maintainer="EFGCL developers",
     maintainer_email="dev@efgcl.local",
     description="50 Hz policy node, policy interface, MCAP recorder/replay and sim-vs-real comparison.",
@@ -26,6 +27,7 @@ setup(
             "campaign = efgcl_policy_node.campaign:main",
             "compare = efgcl_policy_node.compare:main",
             "demo = efgcl_policy_node.demo:main",
+            "state_publisher = efgcl_policy_node.state_publisher:main",
         ],
     },
 )

@@ -17,7 +17,10 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <!-- mujoco: no rosdep key; pip install mujoco==4.0.1 (requirements.txt) -->
+  <exec_depend>python3-mujoco-pip</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <!-- /tf and /tf_static; on a pip-only machine scripts/setup.sh builds its interface (interfaces/tf2_msgs) -->
+  <exec_depend>tf2_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

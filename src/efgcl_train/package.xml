@@ -12,7 +12,8 @@
   <exec_depend>python3-torch</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- mujoco, rsl-rl-lib, tensordict, tensorboard: no rosdep keys; pip install -r requirements.txt -->
+  <exec_depend>python3-mujoco-pip</exec_depend>
+  <!-- rsl-rl-lib, tensordict, tensorboard, onnx, onnxscript, mujoco-warp, ray: no rosdep keys; pip install -r requirements.txt -->
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

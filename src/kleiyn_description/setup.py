@@ -17,6 +17,7 @@ setup(
     ],
     install_requires=["setuptools"],
     zip_safe=True,
+    extras_require={"test": ["pytest"]},
     maintainer="EFGCL developers",
     maintainer_email="dev@efgcl.local",
     description="KLEIYN quadruped robot description: MJCF, URDF and a Python API.",

@@ -10,6 +10,8 @@
   <arg name="record" default="true"/>
   <arg name="bag" default="robot.mcap"/>
   <arg name="max_tilt_running" default="1.2"/>
+  <arg name="use_ros_state_publisher" default="false"
+       description="true: ROS's robot_state_publisher (a Jazzy install); false: efgcl_policy_node's state_publisher (pip-only)"/>
 
   <group>
     <push-ros-namespace namespace="$(var namespace)"/>
@@ -21,6 +23,13 @@
       <param name="max_tilt_running" value="$(var max_tilt_running)"/>
       <param name="auto_start" value="false"/>
     </node>
+    <!-- the robot's TF tree from joint_states and the URDF, so Foxglove / RViz and the recordings show it -->
+    <node pkg="robot_state_publisher" exec="robot_state_publisher" name="robot_state_publisher" output="screen"
+          if="$(var use_ros_state_publisher)">
+      <param name="robot_description" value="$(file-content $(find-pkg-share kleiyn_description)/urdf/kleiyn.urdf)" type="str"/>
+    </node>
+    <node pkg="efgcl_policy_node" exec="state_publisher" name="state_publisher" output="screen"
+          unless="$(var use_ros_state_publisher)"/>
     <node pkg="efgcl_policy_node" exec="mcap_recorder" name="mcap_recorder" output="screen" if="$(var record)">
       <param name="output" value="$(var bag)"/>
     </node>

@@ -26,6 +26,8 @@
       <param name="wait_for_recorder" value="$(var record)"/>
       <remap from="/clock" to="clock"/>
       <remap from="/diagnostics" to="diagnostics"/>
+      <remap from="/tf" to="tf"/>
+      <remap from="/tf_static" to="tf_static"/>
     </node>
     <node pkg="efgcl_policy_node" exec="policy_node" name="policy_node" output="screen" launch-prefix="$(var sim_prefix)">
       <param from="$(find-pkg-share efgcl_bringup)/config/nodes/policy_node.yaml"/>
@@ -44,6 +46,8 @@
       <param name="output" value="$(var bag)"/>
       <remap from="/clock" to="clock"/>
       <remap from="/diagnostics" to="diagnostics"/>
+      <remap from="/tf" to="tf"/>
+      <remap from="/tf_static" to="tf_static"/>
     </node>
   </group>
 </launch>

@@ -21,11 +21,40 @@ DIAGNOSTICS = "/diagnostics"  # diagnostic_msgs/DiagnosticArray
 SIM_RESET = "sim/reset"  # std_srvs/Trigger
 POLICY_START = "policy/start"  # std_srvs/Trigger
 POLICY_RESET = "policy/reset"  # std_srvs/Trigger
+# what ROS viewers (Foxglove's 3D panel, RViz) need to show the robot: tf2_ros's topics, global like
+# /clock; the URDF as robot_state_publisher offers it (relative: a robot per namespace)
+TF = "/tf"  # tf2_msgs/TFMessage: world -> base link (simulator), parent -> child link of every moving joint
+TF_STATIC = "/tf_static"  # tf2_msgs/TFMessage, latched: the fixed joints (feet, IMU)
+ROBOT_DESCRIPTION = "robot_description"  # std_msgs/String, latched: the URDF
 
 # the topics of a run (the recorder takes all topics; base_name maps a namespaced name back to one of these)
-RECORDED = (JOINT_STATES, IMU, JOINT_COMMANDS, POLICY_STATE, DIAGNOSTICS, GROUND_TRUTH, COM, CLOCK)
+RECORDED = (
+    JOINT_STATES,
+    IMU,
+    JOINT_COMMANDS,
+    POLICY_STATE,
+    DIAGNOSTICS,
+    GROUND_TRUTH,
+    COM,
+    CLOCK,
+    TF,
+    TF_STATIC,
+    ROBOT_DESCRIPTION,
+)
 # what a run is judged from: a run's recorder must read all of these before the run starts
-JUDGED = (JOINT_STATES, IMU, GROUND_TRUTH, COM, JOINT_COMMANDS, POLICY_STATE, DIAGNOSTICS)
+# (the TF topics too: a recording shows the robot from its first tick)
+JUDGED = (
+    JOINT_STATES,
+    IMU,
+    GROUND_TRUTH,
+    COM,
+    JOINT_COMMANDS,
+    POLICY_STATE,
+    DIAGNOSTICS,
+    TF,
+    TF_STATIC,
+    ROBOT_DESCRIPTION,
+)
 # sensor topics whose header stamps must strictly increase
 STAMPED_SENSORS = (JOINT_STATES, IMU, GROUND_TRUTH, COM)
 
@@ -38,6 +67,9 @@ STATE_QOS: Dict = {
     "depth": 10,
 }  # a late reader gets the recent transitions
 DEFAULT_QOS: Dict = {"reliability": "reliable", "durability": "volatile", "depth": 10}
+# tf2_ros's broadcaster QoS: dynamic transforms reliable, depth 100; static ones and the URDF latched
+TF_QOS: Dict = {"reliability": "reliable", "durability": "volatile", "depth": 100}
+LATCHED_QOS: Dict = {"reliability": "reliable", "durability": "transient_local", "depth": 1}
 # diagnostics carry the policy start on the driver clock: deep enough for a recorder that lags behind
 DIAGNOSTICS_QOS: Dict = {"reliability": "reliable", "durability": "volatile", "depth": 100}
 

@@ -4,8 +4,13 @@
     ros2 run efgcl_sim_bridge sim_bridge --ros-args -p lockstep:=true
 
 Publishes joint_states and imu/data (sensor-data QoS, publish_rate Hz), /clock,
-sim/ground_truth and sim/com; subscribes joint_commands; serves sim/reset. All
-names are relative to the node's namespace except /clock. A real-robot driver
+sim/ground_truth and sim/com; subscribes joint_commands; serves sim/reset. For
+viewers (Foxglove, RViz) it publishes robot_description (the URDF, latched),
+/tf_static (the fixed feet and IMU frames, latched) and /tf (world -> trunk_front
+and every moving joint's parent -> child link, from the simulated link poses,
+stamped and sent with each ground-truth sample). All names are relative to the
+node's namespace except /clock, /tf and /tf_static (global, as tf2_ros has them;
+sim.launch.xml remaps them into a robot's namespace). A real-robot driver
 that honours the same contract replaces it unchanged.
 
 Two ways to run the clock:
@@ -46,12 +51,15 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
+from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
 from efgcl_interface.params import declare
+from efgcl_interface.tf import stamp_all, tf_message
 from efgcl_interface.timebase import fill_stamp, ns_to_seconds, period_ns, stamp_ns
-from kleiyn_description import robot
+from kleiyn_description import kinematics, robot
 
 from .command_gate import CommandGate
 from .simulator import RealityGap, Simulator
@@ -110,6 +118,11 @@ def fill_joint_state(js: JointState, sim: Simulator, order, stamp) -> JointState
     js.velocity = dq[order].tolist()
     js.effort = tau[order].tolist()
     return js
+
+
+def static_transforms() -> TFMessage:
+    """/tf_static: the URDF's fixed joints (feet, IMU), as robot_state_publisher sends them."""
+    return tf_message(kinematics.fixed_transforms())
 
 
 def imu_message(sim: Simulator, stamp, frame: str, imu: Imu = None) -> Imu:
@@ -211,6 +224,17 @@ class SimBridge(Node):
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, other_qos)
         self.pub_gt = self.create_publisher(Odometry, topics.GROUND_TRUTH, other_qos)
         self.pub_com = self.create_publisher(PointStamped, topics.COM, other_qos)
+        # what a viewer needs to show the robot: the URDF and static frames (latched), and the link poses
+        latched = topics.qos_profile(topics.LATCHED_QOS)
+        self.pub_tf = self.create_publisher(
+            TFMessage, topics.TF, other_qos if self.lockstep else topics.qos_profile(topics.TF_QOS)
+        )
+        self.pub_tf_static = self.create_publisher(TFMessage, topics.TF_STATIC, latched)
+        self.pub_description = self.create_publisher(String, topics.ROBOT_DESCRIPTION, latched)
+        self.pub_description.publish(String(data=robot.urdf_path().read_text()))
+        self.tf_static = static_transforms()
+        stamp_all(self.tf_static, self.sim.time_ns)
+        self.pub_tf_static.publish(self.tf_static)
         self.create_subscription(
             JointState, topics.JOINT_COMMANDS, self.on_command, topics.qos_profile(topics.COMMAND_QOS)
         )
@@ -223,10 +247,12 @@ class SimBridge(Node):
         truths_per_tick = self.publishes_per_tick // self.publishes_per_truth
         self.gt_buf = [Odometry() for _ in range(truths_per_tick)]
         self.com_buf = [PointStamped() for _ in range(truths_per_tick)]
+        frames = self.sim.link_transforms()
+        self.tf_buf = [tf_message(frames, frames_only=True) for _ in range(truths_per_tick)]
         for gt, com in zip(self.gt_buf, self.com_buf):
             gt.header.frame_id = com.header.frame_id = "world"
             gt.child_frame_id = robot.BASE_LINK
-        self.gt, self.com = self.gt_buf[0], self.com_buf[0]
+        self.gt, self.com, self.tf = self.gt_buf[0], self.com_buf[0], self.tf_buf[0]
         self.clock = Clock()
         # lockstep bookkeeping
         self.tick_satisfied = False
@@ -334,13 +360,14 @@ class SimBridge(Node):
             self.sim.step(self.steps_per_publish)
             self.check_command_timeout()
             if (k + 1) % self.publishes_per_truth == 0:
-                self.sample_truth(self.gt_buf[sampled], self.com_buf[sampled])
+                self.sample_truth(self.gt_buf[sampled], self.com_buf[sampled], self.tf_buf[sampled])
                 sampled += 1
         self.sample_sensors()
         self.publish_sensors()
-        for gt, com in zip(self.gt_buf[:sampled], self.com_buf[:sampled]):
+        for gt, com, tf in zip(self.gt_buf[:sampled], self.com_buf[:sampled], self.tf_buf[:sampled]):
             self.pub_gt.publish(gt)
             self.pub_com.publish(com)
+            self.pub_tf.publish(tf)
 
     def controller_present(self) -> bool:
         """A node that publishes joint_commands and subscribes to both sensor topics (the policy, not a recorder)."""
@@ -373,10 +400,11 @@ class SimBridge(Node):
     def publish_state(self) -> None:
         """Sample sensors and ground truth into the pre-built messages, then publish them."""
         self.sample_sensors()
-        self.sample_truth(self.gt, self.com)
+        self.sample_truth(self.gt, self.com, self.tf)
         self.publish_sensors()
         self.pub_gt.publish(self.gt)
         self.pub_com.publish(self.com)
+        self.pub_tf.publish(self.tf)
 
     def sample_sensors(self) -> None:
         stamp = fill_stamp(self.js.header.stamp, self.sim.time_ns)
@@ -390,7 +418,10 @@ class SimBridge(Node):
         if self.publish_clock:
             self.pub_clock.publish(self.clock)
 
-    def sample_truth(self, gt: Odometry, com_msg: PointStamped) -> None:
+    def sample_truth(self, gt: Odometry, com_msg: PointStamped, tf: TFMessage) -> None:
+        """Ground truth, centre of mass and the TF tree of the true state, all with the same stamp."""
+        tf_message(self.sim.link_transforms(), msg=tf)
+        stamp_all(tf, self.sim.time_ns)
         pos, rot, lin, ang, com = self.sim.ground_truth()
         fill_stamp(gt.header.stamp, self.sim.time_ns)
         gt.pose.pose.position.x, gt.pose.pose.position.y, gt.pose.pose.position.z = (float(v) for v in pos)

@@ -16,13 +16,13 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import mujoco
 import numpy as np
 
 from efgcl_interface.timebase import ns_to_seconds, seconds_to_ns
-from kleiyn_description import robot
+from kleiyn_description import kinematics, robot
 
 
 @dataclass
@@ -110,6 +110,14 @@ class Simulator:
         self.s_acc = m.sensor("imu_acc").adr[0]
         self.s_gyro = m.sensor("imu_gyro").adr[0]
         self.base = m.body(robot.BASE_LINK).id
+        # TF edges: every moving joint of the URDF, as (parent body id, child body id, parent, child); the
+        # URDF's links are the MJCF's bodies (the fixed feet and IMU frames are static transforms)
+        self.tf_edges = [
+            (m.body(j.parent).id, m.body(j.child).id, j.parent, j.child)
+            for j in kinematics.urdf_joints()
+            if j.type != "fixed"
+        ]
+        self.foot_geoms = [m.geom(foot).id for foot in robot.FOOT_NAMES]  # the foot collision spheres
         self._pending: deque = deque()  # (apply_time, MotorCommand) for the latency
         self.active = MotorCommand(None, np.zeros(robot.NUM_JOINTS), np.zeros(robot.NUM_JOINTS))
         self.last_torque = np.zeros(robot.NUM_JOINTS)
@@ -220,3 +228,18 @@ class Simulator:
             d.qvel[3:6].copy(),
             d.subtree_com[self.base].copy(),
         )
+
+    def link_transforms(self) -> List[kinematics.Transform]:
+        """world -> base link and every moving joint's parent -> child link, from the current state (the
+        true poses, as ground truth is): what a TF tree of the simulated robot holds now."""
+        mujoco.mj_kinematics(self.model, self.data)  # link poses of the current qpos (mj_step leaves them a step old)
+        x, q = self.data.xpos, self.data.xquat
+        out = [("world", robot.BASE_LINK, x[self.base].copy(), q[self.base].copy())]
+        for p, c, parent, child in self.tf_edges:
+            out.append((parent, child, *kinematics.relative_transform(x[p], q[p], x[c], q[c])))
+        return out
+
+    def foot_positions(self) -> np.ndarray:
+        """(4, 3) world positions of the foot-sphere centres, leg order, of the current state."""
+        mujoco.mj_kinematics(self.model, self.data)
+        return self.data.geom_xpos[self.foot_geoms].copy()

@@ -1,0 +1,53 @@
+"""Packaging that Jazzy's tools read: `colcon test` runs the packages' own tests, package.xml declares them."""
+
+import subprocess
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = sorted(p.parent for p in (ROOT / "src").glob("*/package.xml"))
+
+
+@pytest.mark.slow
+def test_colcon_test_runs_the_package_tests(tmp_path):
+    build = tmp_path / "build"
+    run = subprocess.run(
+        [
+            "colcon",
+            "--log-base",
+            str(tmp_path / "log"),
+            "test",
+            "--base-paths",
+            str(ROOT / "src"),
+            "--build-base",
+            str(build),
+            "--install-base",
+            str(ROOT / "install"),
+            "--packages-select",
+            "kleiyn_description",
+            "efgcl_policy_node",
+            "efgcl_sim_bridge",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=ROOT,
+    )
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    result = subprocess.run(
+        ["colcon", "test-result", "--test-result-base", str(build), "--all"], capture_output=True, text=True, timeout=60
+    )
+    assert result.returncode == 0, result.stdout  # colcon test exits 0 on failures; test-result does not
+    summary = result.stdout.strip().splitlines()[-1]
+    tests = int(summary.split()[1])
+    assert tests >= 6 and "0 errors, 0 failures" in summary, summary
+
+
+@pytest.mark.parametrize("pkg", PACKAGES, ids=lambda p: p.name)
+def test_packages_with_tests_declare_pytest(pkg):
+    xml = ET.parse(pkg / "package.xml").getroot()
+    if (pkg / "test").is_dir():
+        assert "python3-pytest" in [d.text for d in xml.findall("test_depend")]
+        assert '"test": ["pytest"]' in (pkg / "setup.py").read_text()  # what colcon looks for to run pytest
