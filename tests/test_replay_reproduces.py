@@ -112,7 +112,9 @@ def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
         )
         # and B's recorder must read the commands before the replay starts: it subscribes once it has
         # discovered the node's publisher, which on a loaded machine took longer than the 1.5 s to the start
-        tn_b.spin_until(lambda: tn_b.node.count_subscribers("/joint_commands") >= 1, 60, "B's recorder on /joint_commands")
+        tn_b.spin_until(
+            lambda: tn_b.node.count_subscribers("/joint_commands") >= 1, 60, "B's recorder on /joint_commands"
+        )
         replay = Proc(
             "efgcl_policy_node",
             "mcap_replay",
