@@ -21,7 +21,7 @@ def main() -> int:
     for task in ("jump", "backflip", "lateral_flip"):
         bag = ROOT / "out" / "bench" / f"lockstep_{task}.mcap"
         bag.parent.mkdir(parents=True, exist_ok=True)
-        proc = run_demo(bag, task)
+        proc = run_demo(bag, task, "--force")  # the benchmark's own output, replaced each run
         log = (ROOT / "out" / "demo_logs" / bag.stem / "sim_bridge.log").read_text()
         m = re.search(r"lockstep ended at ([0-9.]+) s simulated, (\d+) missed ticks, ([0-9.]+)x real time", log)
         verdict = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-300:]

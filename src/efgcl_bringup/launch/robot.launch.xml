@@ -9,6 +9,7 @@
   <arg name="namespace" default=""/>
   <arg name="record" default="true"/>
   <arg name="bag" default="robot.mcap"/>
+  <arg name="overwrite" default="false" description="true: the recorder replaces an existing bag"/>
   <arg name="max_tilt_running" default="1.2"/>
   <arg name="use_ros_state_publisher" default="false"
        description="true: ROS's robot_state_publisher (a Jazzy install); false: efgcl_policy_node's state_publisher (pip-only)"/>
@@ -32,6 +33,7 @@
           unless="$(var use_ros_state_publisher)"/>
     <node pkg="efgcl_policy_node" exec="mcap_recorder" name="mcap_recorder" output="screen" if="$(var record)">
       <param name="output" value="$(var bag)"/>
+      <param name="overwrite" value="$(var overwrite)"/>
     </node>
   </group>
 </launch>

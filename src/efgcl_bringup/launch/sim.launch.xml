@@ -11,6 +11,7 @@
   <arg name="namespace" default="" description="the robot's namespace (several robots in one domain)"/>
   <arg name="record" default="true"/>
   <arg name="bag" default="demo.mcap"/>
+  <arg name="overwrite" default="false" description="true: the recorder replaces an existing bag"/>
   <arg name="auto_start" default="true"/>
   <arg name="max_tilt_running" default="1.2" description="0.0 for flips, which turn the base over"/>
   <arg name="sensor_timeout_periods" default="2.0"/>
@@ -44,6 +45,7 @@
     </node>
     <node pkg="efgcl_policy_node" exec="mcap_recorder" name="mcap_recorder" output="screen" if="$(var record)">
       <param name="output" value="$(var bag)"/>
+      <param name="overwrite" value="$(var overwrite)"/>
       <remap from="/clock" to="clock"/>
       <remap from="/diagnostics" to="diagnostics"/>
       <remap from="/tf" to="tf"/>

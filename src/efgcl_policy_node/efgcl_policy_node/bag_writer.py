@@ -19,6 +19,8 @@ reported once through ``error``.
 
 from __future__ import annotations
 
+import fcntl
+import os
 import queue
 import re
 import threading
@@ -29,6 +31,8 @@ from typing import Dict, List, Optional, Sequence
 
 import yaml
 from mcap.writer import CompressionType, Writer
+
+from efgcl_interface.outputs import OutputRefused, check_output
 
 from .mcap_io import qos_metadata
 
@@ -120,6 +124,21 @@ def rosbag2_metadata(channels: Dict[str, Channel], files: List[FileInfo], per_to
     }
 
 
+def open_exclusive(path: Path, overwrite: bool):
+    """The file opened for writing under an exclusive lock, emptied only once the lock is held: an existing
+    file is refused unless ``overwrite``, and a file another recorder is writing is refused always (two
+    recorders on one path made a file no reader could open)."""
+    check_output(path, force=overwrite, flag="overwrite:=true")
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise OutputRefused(f"{path} is being written by another process (it holds the file's lock)") from None
+    os.ftruncate(fd, 0)
+    return os.fdopen(fd, "wb")
+
+
 def rosbag2_record(metadata: Dict) -> Dict[str, str]:
     """The ``rosbag2`` MCAP metadata record of one file: rosbag2_storage_mcap reads ``serialized_metadata``."""
     return {"serialized_metadata": yaml.safe_dump(metadata, sort_keys=False), "ROS_DISTRO": ROS_DISTRO}
@@ -139,6 +158,7 @@ class BagWriter:
         max_bag_size: int = 0,
         max_bag_duration: float = 0.0,
         library: str = "efgcl_policy_node mcap_recorder",
+        overwrite: bool = False,
     ):
         self.path = Path(path)
         self.chunk_size = int(chunk_size)
@@ -155,6 +175,11 @@ class BagWriter:
         self._ids: Dict[str, int] = {}  # topic -> channel id in the open file
         self._writer = self._stream = None
         self._closed = False
+        self.overwrite = bool(overwrite)
+        if self.split and self.folder.exists() and any(self.folder.iterdir()) and not self.overwrite:
+            raise OutputRefused(
+                f"bag folder {self.folder} exists and is not empty: refusing to replace it (overwrite:=true replaces it)"
+            )
         self.folder.mkdir(parents=True, exist_ok=True)
         self._open_file()  # the header reaches the disk now: a recorder killed at once leaves a valid start
         self._thread = threading.Thread(target=self._run, name="mcap_writer", daemon=True)
@@ -197,7 +222,7 @@ class BagWriter:
 
     def _open_file(self) -> None:
         info = FileInfo(self._file_path())
-        self._stream = open(info.path, "wb")
+        self._stream = open_exclusive(info.path, self.overwrite)
         self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(profile="ros2", library=self.library)
         self._writer.flush()

@@ -163,7 +163,8 @@ def run(args) -> int:
                 rec = ros2_run(
                     "efgcl_policy_node",
                     "mcap_recorder",
-                    ["--ros-args", "-r", f"__node:={recorder}", "-p", f"output:={bag}"],
+                    # the campaign's own file: a retried trial replaces its failed attempt
+                    ["--ros-args", "-r", f"__node:={recorder}", "-p", f"output:={bag}", "-p", "overwrite:=true"],
                     env,
                     open(logs / f"recorder_{i:03d}.log", "w"),
                 )

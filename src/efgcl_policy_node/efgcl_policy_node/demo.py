@@ -65,6 +65,7 @@ def launch_arguments(
     record: bool = True,
     bag: Optional[Path] = None,
     sensor_timeout_periods: float = 2.0,
+    overwrite: bool = False,
 ) -> Dict[str, str]:
     """sim.launch.xml's arguments for a run (what `ros2 launch efgcl_bringup sim.launch.xml ...` would get)."""
     out = {
@@ -77,6 +78,7 @@ def launch_arguments(
         # a flip turns the base over: no tilt limit while the motion runs
         "max_tilt_running": "0.0" if rotation_task else "1.2",
         "sensor_timeout_periods": repr(float(sensor_timeout_periods)),
+        "overwrite": str(overwrite).lower(),
     }
     if gap_file is not None:
         out["gap_file"] = str(gap_file)
@@ -201,7 +203,8 @@ def main(argv=None) -> int:
     parser.add_argument("--task", default="jump", choices=TASKS)
     parser.add_argument("--command", type=float, default=None, help="target height (m) / angle (rad)")
     parser.add_argument("--policy", default=None, help="student artifact (default policies/<task>_student.pt)")
-    parser.add_argument("--bag", default=None, help="recording (default bags/demo_<task>.mcap)")
+    parser.add_argument("--bag", default=None, help="recording (default bags/demo_<task>.mcap, replaced each run)")
+    parser.add_argument("--force", action="store_true", help="replace an existing --bag")
     parser.add_argument("--gap", action="store_true", help="the shipped reality gap (config/nodes/sim_bridge_gap.yaml)")
     parser.add_argument("--gap-file", default=None, help="a bridge parameter file with gap values (instead of --gap)")
     mode = parser.add_mutually_exclusive_group()
@@ -230,6 +233,7 @@ def main(argv=None) -> int:
         print(f"no student for {args.task} at {policy}: distil one first (efgcl_train distill)")
         return 2
     from efgcl_interface.artifact import ArtifactError, load_artifact
+    from efgcl_interface.outputs import OutputRefused, check_output
 
     try:
         iface = load_artifact(str(policy)).interface
@@ -239,6 +243,13 @@ def main(argv=None) -> int:
     test = iface.success_test()
     command = args.command if args.command is not None else sum(iface.command_range) / 2
     bag = Path(args.bag) if args.bag else root / "bags" / f"demo_{args.task}.mcap"
+    overwrite = args.force or not args.bag  # the default bag is the demo's own scratch file, replaced each run
+    try:  # before anything starts: the recorder would refuse it inside the graph, and the bridge wait for it
+        check_output(bag, [policy], overwrite)
+        check_output(bag.with_suffix(".json"), [policy], overwrite)
+    except OutputRefused as exc:
+        print(f"demo: {exc}", file=sys.stderr)
+        return 2
     bag.parent.mkdir(parents=True, exist_ok=True)
     logs = root / "out" / "demo_logs" / bag.stem
     logs.mkdir(parents=True, exist_ok=True)
@@ -260,6 +271,7 @@ def main(argv=None) -> int:
         True,
         bag.resolve(),
         args.sensor_timeout_periods,
+        overwrite,
     )
     procs: Dict[str, subprocess.Popen] = {}
     watcher = GraphWatcher(args.domain, args.namespace)

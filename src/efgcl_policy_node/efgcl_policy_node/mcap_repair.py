@@ -5,9 +5,12 @@ MCAP CLI's `recover` or `ros2 bag reindex`.
 
 Reads the file front to back without seeking (a killed recorder leaves no
 footer, summary or index), keeps every intact record (schemas, channels,
-metadata, and the messages of every complete chunk) and writes a complete
-file with summary and indexes that any reader opens. Exit 0 when messages
-were recovered, 2 when the input holds none or cannot be read at all.
+metadata, and the messages of every complete chunk whose CRC and compression
+check out) and writes a complete file with summary, indexes and rosbag2's
+metadata record that any reader opens. A corrupt chunk is dropped and the
+chunks after it are kept. Exit 0 when messages were recovered and only the
+torn end of the file (what a SIGKILL leaves) was lost, 1 when a corrupt chunk
+was dropped (each is named), 2 when the input holds none or cannot be read.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Dict, Tuple
+from typing import Dict, List, Tuple
 
 
 def _metadata_of(dst, schemas, channels, counts, messages) -> dict:
@@ -36,10 +39,10 @@ def _metadata_of(dst, schemas, channels, counts, messages) -> dict:
     return rosbag2_metadata(bag_channels, [info], counts)
 
 
-def repair(src: str, dst: str) -> Tuple[int, Dict[str, int], str]:
-    """(messages written, messages per topic, why the read stopped)."""
-    from mcap.records import Channel, Header, Message, Metadata, Schema
-    from mcap.stream_reader import StreamReader
+def repair(src: str, dst: str) -> Tuple[int, Dict[str, int], str, List[str]]:
+    """(messages written, messages per topic, why the read stopped, the chunks dropped as corrupt)."""
+    from mcap.records import Channel, Chunk, Header, Message, Metadata, Schema
+    from mcap.stream_reader import StreamReader, breakup_chunk
     from mcap.writer import CompressionType, Writer
 
     from .bag_writer import rosbag2_record
@@ -48,25 +51,43 @@ def repair(src: str, dst: str) -> Tuple[int, Dict[str, int], str]:
     channels: Dict[int, Channel] = {}
     messages = []
     metadata = []
+    dropped: List[str] = []
     profile, library = "", "efgcl_policy_node mcap_repair"
     stopped = "end of file"
+
+    def take(record) -> None:
+        nonlocal profile
+        if isinstance(record, Header):
+            profile = record.profile
+        elif isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+        elif isinstance(record, Message):
+            messages.append(record)
+        elif isinstance(record, Metadata):
+            metadata.append(record)
+
     with open(src, "rb") as f:
         try:
-            for record in StreamReader(f, emit_chunks=False).records:
-                if isinstance(record, Header):
-                    profile = record.profile
-                elif isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                elif isinstance(record, Message):
-                    messages.append(record)
-                elif isinstance(record, Metadata):
-                    metadata.append(record)
+            # chunks whole: each is checked (CRC, decompression, its records) on its own, so a corrupt one is
+            # dropped and the intact ones after it are kept
+            for record in StreamReader(f, emit_chunks=True).records:
+                if not isinstance(record, Chunk):
+                    take(record)
+                    continue
+                try:
+                    inner = breakup_chunk(record, validate_crc=True)
+                except Exception as exc:  # a CRC mismatch, a corrupt zstd frame, a torn record inside
+                    span = f"{record.message_start_time * 1e-9:.3f}-{record.message_end_time * 1e-9:.3f} s"
+                    dropped.append(f"chunk of {span} ({type(exc).__name__})")
+                    continue
+                for r in inner:
+                    take(r)
         except Exception as exc:  # the torn end of the file: everything before it is kept
             stopped = f"{type(exc).__name__} at byte {f.tell()} (a torn chunk or record)"
     if not messages:
-        raise ValueError(f"{src}: no intact messages ({stopped})")
+        raise ValueError(f"{src}: no intact messages ({stopped}; {len(dropped)} corrupt chunks dropped)")
     with open(dst, "wb") as out:
         writer = Writer(out, compression=CompressionType.ZSTD)
         writer.start(profile=profile, library=library)
@@ -88,24 +109,29 @@ def repair(src: str, dst: str) -> Tuple[int, Dict[str, int], str]:
                 writer.add_metadata(md.name, md.metadata)
         writer.add_metadata("rosbag2", rosbag2_record(_metadata_of(dst, schemas, channels, counts, messages)))
         writer.finish()
-    return sum(counts.values()), counts, stopped
+    return sum(counts.values()), counts, stopped, dropped
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="mcap_repair", description=__doc__.splitlines()[0])
     parser.add_argument("input")
     parser.add_argument("output", nargs="?", help="default: INPUT with .repaired.mcap")
+    parser.add_argument("--force", action="store_true", help="replace an existing output")
     args = parser.parse_args(argv)
     src = Path(args.input)
     dst = Path(args.output) if args.output else src.with_suffix(".repaired.mcap")
     if not src.is_file():
         print(f"mcap_repair: {src} does not exist", file=sys.stderr)
         return 2
-    if dst.resolve() == src.resolve():
-        print("mcap_repair: the output must be another file than the input", file=sys.stderr)
+    from efgcl_interface.outputs import OutputRefused, check_output
+
+    try:
+        check_output(dst, [src], args.force)
+    except OutputRefused as exc:
+        print(f"mcap_repair: {exc}", file=sys.stderr)
         return 2
     try:
-        n, counts, stopped = repair(str(src), str(dst))
+        n, counts, stopped, dropped = repair(str(src), str(dst))
     except (ValueError, OSError) as exc:
         print(f"mcap_repair: {exc}", file=sys.stderr)
         return 2
@@ -113,6 +139,9 @@ def main(argv=None) -> int:
         f"mcap_repair: wrote {dst}: {n} messages ({', '.join(f'{t}: {c}' for t, c in sorted(counts.items()))}); "
         f"read stopped at {stopped}"
     )
+    if dropped:
+        print(f"mcap_repair: dropped {len(dropped)} corrupt chunk(s): {'; '.join(dropped[:10])}", file=sys.stderr)
+        return 1
     return 0
 
 

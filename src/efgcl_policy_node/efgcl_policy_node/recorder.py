@@ -68,6 +68,7 @@ class McapRecorder(Node):
             flush_period=float(p("flush_period", 1.0, "s between writes of the open chunk", value_range=(0.05, 60.0))),
             max_bag_size=int(p("max_bag_size", 0, "bytes per file before the next (0: one file)")),
             max_bag_duration=float(p("max_bag_duration", 0.0, "s per file before the next (0: one file)")),
+            overwrite=bool(p("overwrite", False, "replace an existing output (else the recorder refuses to start)")),
         )
         self.path = self.bag.path
         self.exit_code = 0

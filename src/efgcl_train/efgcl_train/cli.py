@@ -6,6 +6,18 @@ import argparse
 import json
 import os
 import sys
+from pathlib import Path
+
+
+def positive_int(text: str) -> int:
+    """An argparse type: an integer >= 1 (argparse says which flag and exits 2 otherwise)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is not >= 1")
+    return value
 
 
 def train_main(argv=None) -> int:
@@ -44,14 +56,20 @@ def train_main(argv=None) -> int:
 def evaluate_main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="evaluate", description="Evaluate a checkpoint with the assist off.")
     parser.add_argument("checkpoint")
-    parser.add_argument("--episodes", type=int, default=200)
+    parser.add_argument("--episodes", type=positive_int, default=200)
     parser.add_argument("--seed", type=int, default=12345)
     parser.add_argument("--assist", action="store_true", help="keep the checkpoint's current assist on")
     parser.add_argument("--json", help="write the result here")
     args = parser.parse_args(argv)
     from .evaluate import evaluate_checkpoint
 
-    result = evaluate_checkpoint(args.checkpoint, episodes=args.episodes, seed=args.seed, assist=args.assist)
+    from .evaluate import CheckpointError
+
+    try:
+        result = evaluate_checkpoint(args.checkpoint, episodes=args.episodes, seed=args.seed, assist=args.assist)
+    except CheckpointError as exc:
+        print(f"evaluate: {exc}", file=sys.stderr)
+        return 2
     print(json.dumps(result, indent=2))
     if args.json:
         with open(args.json, "w") as f:
@@ -92,7 +110,12 @@ def distill_main(argv=None) -> int:
         prog="distill", description="Distil a teacher into a proprioceptive student and export it."
     )
     parser.add_argument("teacher", help="teacher checkpoint (model_*.pt)")
-    parser.add_argument("--out", default="policies/jump_student.pt", help="TorchScript artifact to write")
+    parser.add_argument(
+        "--out", help="TorchScript artifact to write (default policies/TASK_student.pt, the teacher's task)"
+    )
+    parser.add_argument(
+        "--force", action="store_true", help="replace an existing student (and its .onnx, .json, .pairs.npz)"
+    )
     parser.add_argument("--config", help="a YAML of DistillConfig fields (distill.py; unknown keys are an error)")
     parser.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="a DistillConfig field, e.g. iterations=150"
@@ -126,7 +149,22 @@ def distill_main(argv=None) -> int:
         cfg = distill_config_from(values or {})
     except ValueError as exc:
         parser.error(str(exc))
-    distill_and_export(args.teacher, args.out, cfg, args.work_dir, args.threads)
+    from efgcl_interface.outputs import OutputRefused, check_output
+
+    from .evaluate import CheckpointError, read_checkpoint
+
+    try:
+        task = read_checkpoint(args.teacher)["config"]["task"]
+        out = Path(args.out or f"policies/{task}_student.pt")
+        if out.suffix != ".pt":
+            raise OutputRefused(f"--out {out}: a TorchScript student's file name ends in .pt")
+        # the student and the files written beside it
+        for path in (out, out.with_suffix(".onnx"), out.with_suffix(".json"), out.with_suffix(".pairs.npz")):
+            check_output(path, [args.teacher], args.force)
+    except (CheckpointError, OutputRefused) as exc:
+        print(f"distill: {exc}", file=sys.stderr)
+        return 2
+    distill_and_export(args.teacher, str(out), cfg, args.work_dir, args.threads)
     return 0
 
 

@@ -12,6 +12,7 @@ The env randomises what differs between the training sim and the robot.
 from __future__ import annotations
 
 import dataclasses
+import math
 import json
 import time
 from dataclasses import asdict, dataclass, field
@@ -78,6 +79,36 @@ class DistillConfig:
     eval_episodes: int = 128  # the periodic check during distillation
     final_episodes: int = 200  # the final evaluation of teacher and student (the artifact's summary)
     randomization: Randomization = field(default_factory=transfer_randomization)
+
+    def __post_init__(self):
+        # counts of at least one (0 iterations exported an untrained student), a positive finite rate
+        for name in (
+            "history",
+            "num_envs",
+            "iterations",
+            "steps_per_iteration",
+            "epochs",
+            "minibatches",
+            "beta_iterations",
+            "eval_every",
+            "eval_episodes",
+            "final_episodes",
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"distill {name} must be an integer >= 1, not {value!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
+            raise ValueError(f"distill seed must be an integer, not {self.seed!r}")
+        for name in ("learning_rate", "recon_weight"):
+            value = getattr(self, name)
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not math.isfinite(value)
+                or value < 0
+                or (name == "learning_rate" and value == 0)
+            ):
+                raise ValueError(f"distill {name} must be a finite number > 0 (recon_weight >= 0), not {value!r}")
 
 
 class StudentAgent:

@@ -7,6 +7,8 @@ that training never used, and the policy acts deterministically (its mean).
 
 from __future__ import annotations
 
+import warnings
+from pathlib import Path
 from typing import Dict
 
 import numpy as np
@@ -15,9 +17,34 @@ import torch
 from .factory import make_env, make_runner, on_cpu_backend
 
 
+class CheckpointError(ValueError):
+    """The file is not a teacher checkpoint of ``train``; the message says why."""
+
+
+def read_checkpoint(checkpoint: str) -> Dict:
+    """A teacher checkpoint's contents (a dict with its training ``config``), or one line saying why not."""
+    p = Path(checkpoint)
+    if not p.is_file():
+        raise CheckpointError(f"teacher checkpoint {p} does not exist")
+    try:
+        with warnings.catch_warnings():  # torch warns before it loads a TorchScript archive: the line below says it
+            warnings.simplefilter("ignore")
+            state = torch.load(p, weights_only=False, map_location="cpu")
+    except Exception as exc:  # torch raises several kinds on a truncated, empty or foreign file
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise CheckpointError(
+            f"{p} is not a readable checkpoint (corrupt, truncated or not torch's): {first[:200]}"
+        ) from None
+    if not isinstance(state, dict) or not isinstance(state.get("config"), dict) or "task" not in state["config"]:
+        raise CheckpointError(
+            f"{p} is not a teacher checkpoint of train (no training config; a student is evaluated through the bridge)"
+        )
+    return state
+
+
 def load_teacher(checkpoint: str, num_envs: int, seed: int, assist: bool = False, **env_overrides):
     """The checkpoint's env (on the CPU backend, whatever it trained on), its policy and its runner."""
-    state = torch.load(checkpoint, weights_only=False, map_location="cpu")
+    state = read_checkpoint(checkpoint)
     cfg = on_cpu_backend(state["config"])
     env_overrides.setdefault("truncate_first_episode", False)
     env = make_env(cfg, num_envs=num_envs, seed=seed, assist=assist or None, **env_overrides)

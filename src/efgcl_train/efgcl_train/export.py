@@ -69,6 +69,7 @@ def export_onnx(pt_path: str, out: Optional[str] = None) -> str:
 
 def export_onnx_main(argv=None) -> int:
     import argparse
+    import sys
     from pathlib import Path
 
     import numpy as np
@@ -78,9 +79,24 @@ def export_onnx_main(argv=None) -> int:
     parser.add_argument("--out", help="the .onnx file (default: beside the .pt)")
     parser.add_argument("--observations", help="an .npz with obs_history (N, obs_dim) for the parity check")
     parser.add_argument("--tolerance", type=float, default=1e-5, help="largest allowed action difference")
+    parser.add_argument("--force", action="store_true", help="replace an existing --out")
     args = parser.parse_args(argv)
-    out = export_onnx(args.policy, args.out)
-    ts, ox = load_artifact(args.policy), load_artifact(out)
+    from efgcl_interface.artifact import ArtifactError
+    from efgcl_interface.outputs import OutputRefused, check_output
+
+    try:
+        if not str(args.policy).endswith(".pt"):
+            raise ArtifactError(f"{args.policy}: not a TorchScript student (.pt)")
+        out = args.out or str(args.policy)[:-3] + ".onnx"
+        if not out.endswith(".onnx"):
+            raise OutputRefused(f"--out {out}: an ONNX student's file name ends in .onnx")
+        check_output(out, [args.policy], args.force)
+        ts = load_artifact(args.policy)
+        out = export_onnx(args.policy, out)
+    except (ArtifactError, OutputRefused, OSError) as exc:
+        print(f"export_onnx: {exc}", file=sys.stderr)
+        return 2
+    ox = load_artifact(out)
     if args.observations:
         obs = np.load(args.observations)["obs_history"].astype(np.float32)
     else:
