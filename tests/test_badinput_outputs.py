@@ -113,7 +113,9 @@ def _bag(path: Path, chunks: int = 6) -> int:
     )
     n = 0
     for i in range(chunks * 100):
-        msg = JointState(name=[f"j{k}" for k in range(13)], position=[float(i)] * 13, velocity=[0.0] * 13, effort=[0.0] * 13)
+        msg = JointState(
+            name=[f"j{k}" for k in range(13)], position=[float(i)] * 13, velocity=[0.0] * 13, effort=[0.0] * 13
+        )
         fill_stamp(msg.header.stamp, i * 1_000_000)
         bag.put("/joint_states", 10**12 + i * 1_000_000, serialize_message(msg))
         n += 1

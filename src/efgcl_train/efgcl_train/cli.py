@@ -61,9 +61,7 @@ def evaluate_main(argv=None) -> int:
     parser.add_argument("--assist", action="store_true", help="keep the checkpoint's current assist on")
     parser.add_argument("--json", help="write the result here")
     args = parser.parse_args(argv)
-    from .evaluate import evaluate_checkpoint
-
-    from .evaluate import CheckpointError
+    from .evaluate import CheckpointError, evaluate_checkpoint
 
     try:
         result = evaluate_checkpoint(args.checkpoint, episodes=args.episodes, seed=args.seed, assist=args.assist)

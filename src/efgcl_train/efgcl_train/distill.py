@@ -12,8 +12,8 @@ The env randomises what differs between the training sim and the robot.
 from __future__ import annotations
 
 import dataclasses
-import math
 import json
+import math
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
