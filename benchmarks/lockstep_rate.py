@@ -17,6 +17,9 @@ from ros_harness import next_domain, run_demo  # noqa: E402
 
 
 def main() -> int:
+    from efgcl_policy_node import processes
+
+    processes.exit_on_sigterm()  # a timeout's SIGTERM stops the nodes this benchmark started
     results = {}
     for task in ("jump", "backflip", "lateral_flip"):
         bag = ROOT / "out" / "bench" / f"lockstep_{task}.mcap"

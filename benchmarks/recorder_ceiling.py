@@ -63,6 +63,9 @@ def trial(total_rate: float, seconds: float) -> tuple:
 
 
 def main():
+    from efgcl_policy_node import processes
+
+    processes.exit_on_sigterm()  # a timeout's SIGTERM stops the nodes this benchmark started
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rates", type=float, nargs="+", default=[12500, 25000, 50000, 75000], help="msg/s, total")
     parser.add_argument("--seconds", type=float, default=10.0)

@@ -67,6 +67,9 @@ def policy_run(executor: str, policy: Path, lockstep: bool) -> dict:
 
 
 def main():
+    from efgcl_policy_node import processes
+
+    processes.exit_on_sigterm()  # a timeout's SIGTERM stops the nodes this benchmark started
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--motions", type=int, default=3, help="motions (100 RUNNING ticks each) per variant")
     args = parser.parse_args()

@@ -43,6 +43,9 @@ def rss_mb(pid: int) -> float:
 
 
 def main():
+    from efgcl_policy_node import processes
+
+    processes.exit_on_sigterm()  # a timeout's SIGTERM stops the nodes this benchmark started
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--minutes", type=float, default=10.0)
     parser.add_argument("--out", default=str(ROOT / "results" / "soak"))

@@ -20,6 +20,8 @@ import rclpy
 from ament_index_python.packages import get_package_prefix
 from rclpy.executors import SingleThreadedExecutor
 
+from efgcl_policy_node import processes
+
 _domains = itertools.count(int(os.environ.get("EFGCL_TEST_DOMAIN_BASE", "60")) + (os.getpid() % 40) * 3)
 
 
@@ -64,7 +66,8 @@ class Proc:
         )
         self.log_path = (log_dir or Path("/tmp")) / f"{name}_{domain}.log"
         self.log = open(self.log_path, "w")
-        self.popen = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        # the tools' own helper: a process a test or benchmark forgot (or a timeout cut short) ends at exit
+        self.popen = processes.start(cmd, stdout=self.log, stderr=subprocess.STDOUT, env=env)
 
     def output(self) -> str:
         if not self.log.closed:

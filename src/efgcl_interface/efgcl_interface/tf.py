@@ -25,8 +25,8 @@ def tf_message(transforms: Sequence, msg=None, frames_only: bool = False):
     if not frames_only:
         for t, (_, _, xyz, q) in zip(msg.transforms, transforms):
             tr, r = t.transform.translation, t.transform.rotation
-            tr.x, tr.y, tr.z = (float(v) for v in xyz)
-            r.w, r.x, r.y, r.z = (float(v) for v in q)
+            tr.x, tr.y, tr.z = xyz.tolist() if hasattr(xyz, "tolist") else map(float, xyz)
+            r.w, r.x, r.y, r.z = q.tolist() if hasattr(q, "tolist") else map(float, q)
     return msg
 
 

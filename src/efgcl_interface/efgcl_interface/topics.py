@@ -109,3 +109,24 @@ def base_name(topic: str) -> str:
         if topic == n or topic.endswith("/" + n):
             return name
     return topic
+
+
+NAMESPACE_MAX_LENGTH = 200  # rmw refuses a fully qualified node name over 255 characters
+
+
+def check_namespace(namespace: str) -> str:
+    """A robot namespace as the launch files and the nodes take it ('', 'robot1', 'fleet/robot1', or with a
+    leading '/'), by rmw's rules: tokens of letters, digits and '_' not starting with a digit, one '/' apart."""
+    import re
+
+    ns = namespace.strip()
+    if ns in ("", "/"):
+        return ""
+    body = ns[1:] if ns.startswith("/") else ns
+    if len(ns) > NAMESPACE_MAX_LENGTH or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*", body):
+        shown = ns if len(ns) <= 60 else ns[:57] + "..."
+        raise ValueError(
+            f"namespace {shown!r} is not a ROS namespace: tokens of letters, digits and '_' (not starting with a "
+            f"digit), one '/' apart, at most {NAMESPACE_MAX_LENGTH} characters"
+        )
+    return body

@@ -35,6 +35,7 @@ import numpy as np
 
 from efgcl_interface import topics
 
+from . import processes
 from .demo import GraphWatcher, launch_arguments, ros2_run, ros_env, share_dir, start_graph, stop, student_path
 
 RECORDING_RETRIES = 2  # a trial whose recording is incomplete runs again, at most this many times
@@ -51,45 +52,70 @@ def wilson_interval(successes: int, n: int, z: float = 1.96):
 
 
 def load_gaps(path: str) -> Dict:
+    """A gap file's ``sim_bridge:`` ranges, every entry checked against the contract's vocabulary
+    (efgcl_interface.gaps, the bridge's own check) before any process starts."""
     import yaml
 
-    from efgcl_sim_bridge.sim_bridge import GAP_PARAMETERS
+    from efgcl_interface.gaps import GapError, check_gap_spec
 
-    data = yaml.safe_load(Path(path).read_text()) or {}
-    ranges = data.get("sim_bridge")
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except OSError as exc:
+        raise GapError(f"gap file {path}: {exc.strerror or exc}") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise GapError(
+            f"gap file {path}: not valid YAML{where} ({getattr(exc, 'problem', None) or type(exc).__name__})"
+        ) from None
+    ranges = data.get("sim_bridge") if isinstance(data, dict) else None
     if not isinstance(ranges, dict):
-        raise ValueError(f"{path}: needs a 'sim_bridge:' mapping of bridge parameter -> value or [low, high]")
-    unknown = sorted(set(ranges) - set(GAP_PARAMETERS))
-    if unknown:
-        raise ValueError(f"{path}: unknown gap parameters {unknown}; valid: {sorted(GAP_PARAMETERS)}")
+        raise GapError(f"gap file {path}: needs a 'sim_bridge:' mapping of bridge parameter -> value or [low, high]")
+    for name, spec in ranges.items():
+        try:
+            check_gap_spec(name, spec)
+        except GapError as exc:
+            raise GapError(f"gap file {path}: {exc}") from None
     return ranges
 
 
 def _draw_one(spec, rng):
-    if isinstance(spec, (int, float)):
-        return float(spec)
-    if isinstance(spec, list) and len(spec) == 2 and all(isinstance(v, (int, float)) for v in spec):
-        lo, hi = float(spec[0]), float(spec[1])
-        if lo > hi:
-            raise ValueError(f"range {spec} has low > high")
-        return float(rng.uniform(lo, hi))
-    raise ValueError(f"gap value {spec!r} is neither a number nor [low, high]")
+    if isinstance(spec, list):  # [low, high], checked by load_gaps
+        return float(rng.uniform(float(spec[0]), float(spec[1])))
+    return float(spec)
 
 
 def draw_gap(ranges: Dict, rng) -> Dict:
     """One trial's bridge parameters from the ranges (vectors: one spec per component)."""
-    from efgcl_sim_bridge.sim_bridge import GAP_VECTOR_SIZES as vector
+    from efgcl_interface.gaps import GAPS
 
-    out = {}
-    for name in sorted(ranges):
-        spec = ranges[name]
-        if name in vector:
-            if not isinstance(spec, list) or len(spec) != vector[name]:
-                raise ValueError(f"{name} needs {vector[name]} components, got {spec!r}")
-            out[name] = [_draw_one(s, rng) for s in spec]
-        else:
-            out[name] = _draw_one(spec, rng)
-    return out
+    return {
+        name: [_draw_one(s, rng) for s in ranges[name]] if GAPS[name].size else _draw_one(ranges[name], rng)
+        for name in sorted(ranges)
+    }
+
+
+def check_arguments(args, iface) -> float:
+    """Every flag against what it must be, with the student's own facts; the trial command. One line each."""
+    from efgcl_interface.gaps import check_seed
+
+    if args.trials < 1:
+        raise ValueError(f"--trials {args.trials}: needs at least 1 trial")
+    if iface.task != args.task:
+        raise ValueError(f"--policy {args.policy}: a {iface.task} student, not a {args.task} one (--task {args.task})")
+    command = args.command if args.command is not None else sum(iface.command_range) / 2
+    lo, hi = iface.command_range
+    if not (math.isfinite(command) and lo <= command <= hi):
+        raise ValueError(f"--command {command:g}: outside the student's trained range [{lo:g}, {hi:g}]")
+    check_seed(args.seed, "--seed")
+    check_seed(args.seed * 1000 + args.trials - 1, f"--seed {args.seed}: the trials' seeds (seed x 1000 + trial)")
+    if not (math.isfinite(args.min_success) and 0.0 <= args.min_success <= 1.0):
+        raise ValueError(f"--min-success {args.min_success}: a success rate in [0, 1]")
+    if not (math.isfinite(args.trial_timeout) and args.trial_timeout > 0):
+        raise ValueError(f"--trial-timeout {args.trial_timeout}: a positive number of seconds")
+    if not 0 <= args.domain <= 232:
+        raise ValueError(f"--domain {args.domain}: a ROS domain id in [0, 232]")
+    return command
 
 
 class Campaign:
@@ -136,7 +162,7 @@ def run(args) -> int:
     policy = Path(args.policy) if args.policy else student_path(share, args.task)
     iface = load_artifact(str(policy)).interface
     test = iface.success_test()
-    command = args.command if args.command is not None else sum(iface.command_range) / 2
+    command = check_arguments(args, iface)
     ranges = load_gaps(args.gaps)
     rng = np.random.default_rng(args.seed)
     gaps = [draw_gap(ranges, rng) for _ in range(args.trials)]
@@ -148,11 +174,13 @@ def run(args) -> int:
     lockstep = not args.paced
     # the graph of sim.launch.xml without its recorder (each trial has its own)
     arguments = launch_arguments(args.task, policy, command, lockstep, test.kind == "rotation", record=False)
-    procs = start_graph(share / "launch" / "sim.launch.xml", arguments, env, logs)
-    camp = Campaign(args.domain)
+    procs: Dict = {}
     records: List[Dict] = []
     t_start = time.monotonic()
+    camp = None
     try:
+        procs = start_graph(share / "launch" / "sim.launch.xml", arguments, env, logs)
+        camp = Campaign(args.domain)
         for i, gap in enumerate(gaps):
             gap = dict(gap, seed=args.seed * 1000 + i)  # the sensor noise of each trial differs, reproducibly
             camp.set_gap(gap)
@@ -235,8 +263,10 @@ def run(args) -> int:
             if any(p.poll() is not None for p in procs.values()):
                 raise RuntimeError(f"a node exited; see {logs}")
     finally:
-        camp.watcher.close()
+        if camp is not None:
+            camp.watcher.close()
         stop(procs)
+        processes.stop_all()  # a trial's recorder too, whatever ended the loop
     n, k = len(records), sum(r["success"] for r in records)
     summary = {
         "task": args.task,
@@ -343,7 +373,7 @@ def report(summary: Dict, out: Path) -> None:
 
 def main(argv=None) -> int:
     # SIGTERM (a timeout, a kill) ends like SIGINT: the graph's processes are stopped, none is orphaned on the domain
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    processes.exit_on_sigterm()
     parser = argparse.ArgumentParser(prog="campaign", description=__doc__.splitlines()[0])
     parser.add_argument("--task", required=True, choices=("jump", "backflip", "lateral_flip"))
     parser.add_argument("--trials", type=int, default=50)

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -26,6 +26,8 @@ from pathlib import Path
 from typing import Dict, List, Optional
 
 from ament_index_python.packages import get_package_prefix
+
+from . import processes
 
 TASKS = ("jump", "backflip", "lateral_flip")
 
@@ -38,9 +40,7 @@ def student_path(share: Path, task: str) -> Path:
 def ros2_run(package: str, executable: str, args, env, log, prefix=()):
     """Start <prefix>/lib/<package>/<executable>, as `ros2 run` resolves it (after a launch-prefix, if any)."""
     path = Path(get_package_prefix(package)) / "lib" / package / executable
-    return subprocess.Popen(
-        list(prefix) + [str(path)] + list(args), env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
-    )
+    return processes.start(list(prefix) + [str(path)] + list(args), env=env, stdout=log, stderr=subprocess.STDOUT)
 
 
 def ros_env(domain: int) -> Dict[str, str]:
@@ -186,19 +186,13 @@ class GraphWatcher:
 
 
 def stop(procs: Dict[str, subprocess.Popen], order=("policy_node", "sim_bridge", "mcap_recorder")) -> None:
-    for name in order:
-        p = procs.get(name)
-        if p and p.poll() is None:
-            p.send_signal(signal.SIGINT)
-            try:
-                p.wait(15)
-            except subprocess.TimeoutExpired:
-                p.kill()
+    """The graph's processes, the policy first (it stops commanding), the recorder last (it finishes the file)."""
+    processes.stop([procs[name] for name in order if name in procs] + [p for n, p in procs.items() if n not in order])
 
 
 def main(argv=None) -> int:
     # SIGTERM (a timeout, a kill) ends like SIGINT: the graph's processes are stopped, none is orphaned on the domain
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    processes.exit_on_sigterm()
     parser = argparse.ArgumentParser(prog="demo", description=__doc__.splitlines()[0])
     parser.add_argument("--task", default="jump", choices=TASKS)
     parser.add_argument("--command", type=float, default=None, help="target height (m) / angle (rad)")
@@ -226,6 +220,17 @@ def main(argv=None) -> int:
         help="the policy node's stale-sensor limit in control periods",
     )
     args = parser.parse_args(argv)
+    from efgcl_interface.topics import check_namespace
+
+    try:  # before anything starts
+        args.namespace = check_namespace(args.namespace)
+        if not 0 <= args.domain <= 232:
+            raise ValueError(f"--domain {args.domain}: a ROS domain id in [0, 232]")
+        if not (math.isfinite(args.timeout) and args.timeout > 0):
+            raise ValueError(f"--timeout {args.timeout}: a positive number of seconds")
+    except ValueError as exc:
+        print(f"demo: {exc}", file=sys.stderr)
+        return 2
     root = Path(os.environ.get("EFGCL_ROOT", Path.cwd()))
     share = share_dir()
     policy = Path(args.policy) if args.policy else student_path(share, args.task)
@@ -242,6 +247,10 @@ def main(argv=None) -> int:
         return 2
     test = iface.success_test()
     command = args.command if args.command is not None else sum(iface.command_range) / 2
+    lo, hi = iface.command_range
+    if not (math.isfinite(command) and lo <= command <= hi):
+        print(f"demo: --command {command:g}: outside the student's trained range [{lo:g}, {hi:g}]", file=sys.stderr)
+        return 2
     bag = Path(args.bag) if args.bag else root / "bags" / f"demo_{args.task}.mcap"
     overwrite = args.force or not args.bag  # the default bag is the demo's own scratch file, replaced each run
     try:  # before anything starts: the recorder would refuse it inside the graph, and the bridge wait for it
@@ -291,6 +300,7 @@ def main(argv=None) -> int:
     finally:
         watcher.close()
         stop(procs)
+        processes.stop_all()
     if not seen or seen[-1] != "HOLD":
         print(f"[demo] the motion did not complete (last state {seen[-1] if seen else None}); see {logs}")
         return 1

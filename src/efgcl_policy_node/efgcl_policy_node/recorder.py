@@ -47,6 +47,14 @@ def message_class(type_name: str):
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
+def _resolves(node, topic: str) -> bool:
+    try:
+        node.resolve_topic_name(topic)
+        return True
+    except Exception:
+        return False
+
+
 class McapRecorder(Node):
     def __init__(self):
         super().__init__("mcap_recorder")
@@ -55,8 +63,13 @@ class McapRecorder(Node):
             return declare(self, name, default, description, **kw)
 
         listed = p("topics", [""], "topics to record; empty: all (in a namespace: all of that namespace)")
+        try:
+            names = [self.resolve_topic_name(t) for t in listed if t]
+        except Exception as exc:  # rclpy's name validation: InvalidTopicNameException and its kin
+            bad = next(t for t in listed if t and not _resolves(self, t))
+            raise ValueError(f"topics: {bad!r} is not a valid topic name ({type(exc).__name__})") from None
         self.filter = TopicFilter(
-            [self.resolve_topic_name(t) for t in listed if t],
+            names,
             self.get_namespace(),
             p("include", "", "record only topics whose name matches this regular expression"),
             p("exclude", "", "do not record topics whose name matches this regular expression"),
@@ -66,8 +79,12 @@ class McapRecorder(Node):
             Path(out),
             chunk_size=int(p("chunk_size", 1 << 20, "bytes of an MCAP chunk before zstd", value_range=(1024, 1 << 28))),
             flush_period=float(p("flush_period", 1.0, "s between writes of the open chunk", value_range=(0.05, 60.0))),
-            max_bag_size=int(p("max_bag_size", 0, "bytes per file before the next (0: one file)")),
-            max_bag_duration=float(p("max_bag_duration", 0.0, "s per file before the next (0: one file)")),
+            max_bag_size=int(
+                p("max_bag_size", 0, "bytes per file before the next (0: one file)", value_range=(0, 2**62))
+            ),
+            max_bag_duration=float(
+                p("max_bag_duration", 0.0, "s per file before the next (0: one file)", value_range=(0.0, 1e7))
+            ),
             overwrite=bool(p("overwrite", False, "replace an existing output (else the recorder refuses to start)")),
         )
         self.path = self.bag.path

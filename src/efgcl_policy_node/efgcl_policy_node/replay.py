@@ -12,6 +12,7 @@ factor), `start_offset` (s into the recording), `topics` (empty: all),
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from typing import Dict, List, Tuple
 
 import yaml
@@ -19,6 +20,8 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+
+from efgcl_interface.params import declare
 
 from .mcap_io import parse_qos_metadata
 from .node_main import run_node
@@ -54,26 +57,50 @@ class ReplaySchedule:
         return self.index >= len(self.log_times)
 
 
+def bag_files(path: str) -> List[Path]:
+    """The MCAP files of a recording: the file itself, or a rosbag2 bag folder's files in its metadata's order."""
+    p = Path(path)
+    if not p.is_dir():
+        return [p]
+    meta = p / "metadata.yaml"
+    if not meta.is_file():
+        raise ReplayError(f"{p} is a folder without a rosbag2 metadata.yaml: not a bag folder")
+    try:
+        info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+        return [p / rel for rel in info["relative_file_paths"]]
+    except (yaml.YAMLError, KeyError, TypeError) as exc:
+        raise ReplayError(f"{meta}: unreadable rosbag2 metadata ({type(exc).__name__})") from None
+
+
 def read_messages(path: str, topics: List[str]) -> Tuple[List, Dict[str, Tuple[str, str]]]:
-    """All (log_time_ns, topic, data) in order, and per topic (type, qos yaml)."""
-    from mcap.exceptions import McapError
+    """All (log_time_ns, topic, data) in order, and per topic (type, qos yaml); a bag folder's files in turn."""
     from mcap.reader import make_reader
 
     out, channels = [], {}
     try:
-        with open(path, "rb") as f:
-            reader = make_reader(f)
-            for schema, channel, message in reader.iter_messages(topics=topics or None, log_time_order=True):
-                if channel.message_encoding != "cdr" or schema is None or schema.encoding != "ros2msg":
-                    raise ReplayError(f"{path}: channel {channel.topic} is not a ROS 2 (cdr/ros2msg) channel")
-                channels[channel.topic] = (schema.name, channel.metadata.get("offered_qos_profiles", ""))
-                out.append((message.log_time, channel.topic, message.data))
+        for file in bag_files(path):
+            with open(file, "rb") as f:
+                reader = make_reader(f)
+                for schema, channel, message in reader.iter_messages(topics=topics or None, log_time_order=True):
+                    if channel.message_encoding != "cdr" or schema is None or schema.encoding != "ros2msg":
+                        raise ReplayError(f"{file}: channel {channel.topic} is not a ROS 2 (cdr/ros2msg) channel")
+                    try:
+                        message_class(schema.name)
+                    except (ImportError, AttributeError, ValueError):
+                        raise ReplayError(
+                            f"{file}: no message type {schema.name} here (channel {channel.topic})"
+                        ) from None
+                    channels[channel.topic] = (schema.name, channel.metadata.get("offered_qos_profiles", ""))
+                    out.append((message.log_time, channel.topic, message.data))
+        out.sort(key=lambda m: m[0])
     except FileNotFoundError:
         raise ReplayError(f"recording {path} does not exist") from None
     except ReplayError:
         raise
-    except (McapError, EOFError, ValueError, OSError, AssertionError, KeyError) as exc:
-        raise ReplayError(f"recording {path} is corrupt or truncated: {type(exc).__name__}: {exc}") from None
+    except Exception as exc:  # the mcap reader raises many kinds on a corrupt chunk (zstd, struct, CRC, ...)
+        first = (str(exc).strip().splitlines() or [""])[0][:160]
+        hint = "; mcap_repair recovers the intact chunks" if Path(path).is_file() else ""
+        raise ReplayError(f"recording {path} is corrupt or truncated ({type(exc).__name__}: {first}){hint}") from None
     if not out:
         raise ReplayError(f"recording {path} holds no messages" + (f" on {topics}" if topics else ""))
     return out, channels
@@ -98,15 +125,20 @@ def qos_from_metadata(text: str) -> QoSProfile:
 class McapReplay(Node):
     def __init__(self):
         super().__init__("mcap_replay")
-        p = self.declare_parameter
-        self.path = p("bag", "").value
-        self.rate = float(p("rate", 1.0).value)
-        self.start_offset = float(p("start_offset", 0.0).value)
-        topics = [t for t in p("topics", [""]).value if t]
-        self.loop = p("loop", False).value
-        self.publish_clock = p("publish_clock", False).value
+
+        def p(name, default, description, **kw):
+            return declare(self, name, default, description, **kw)
+
+        self.path = p("bag", "", "the recording: an MCAP file or a rosbag2 bag folder")
+        self.rate = float(p("rate", 1.0, "playback speed (x real time)", value_range=(0.001, 1000.0)))
+        self.start_offset = float(p("start_offset", 0.0, "s into the recording to start at", value_range=(0.0, 1e9)))
+        topics = [t for t in p("topics", [""], "topics to replay (empty: all)") if t]
+        self.loop = p("loop", False, "start over at the end")
+        self.publish_clock = p("publish_clock", False, "publish the recording's time on /clock")
         # like rosbag2's delay: do not start before this many subscribers matched each topic (10 s at most)
-        self.wait_for_subscribers = int(p("wait_for_subscribers", 0).value)
+        self.wait_for_subscribers = int(
+            p("wait_for_subscribers", 0, "subscribers each topic must have before the start", value_range=(0, 1000))
+        )
         self.messages, channels = read_messages(self.path, topics)
         t0 = self.messages[0][0] + int(self.start_offset * 1e9)
         self.messages = [m for m in self.messages if m[0] >= t0]
@@ -169,7 +201,9 @@ class McapReplay(Node):
 
 def main(argv=None) -> int:
     usage = "usage: ros2 run efgcl_policy_node mcap_replay --ros-args -p bag:=FILE [-p rate:=1.0 ...]\n\n" + __doc__
-    return run_node("mcap_replay", usage, McapReplay, argv, build_errors=(ReplayError,), until=lambda node: node.done)
+    return run_node(
+        "mcap_replay", usage, McapReplay, argv, build_errors=(ReplayError, ValueError), until=lambda node: node.done
+    )
 
 
 if __name__ == "__main__":

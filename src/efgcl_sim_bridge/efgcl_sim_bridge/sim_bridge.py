@@ -56,6 +56,7 @@ from std_srvs.srv import Trigger
 from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
+from efgcl_interface.gaps import GAPS, GapError, check_gap_value, check_seed
 from efgcl_interface.params import declare
 from efgcl_interface.tf import stamp_all, tf_message
 from efgcl_interface.timebase import fill_stamp, ns_to_seconds, period_ns, stamp_ns
@@ -83,30 +84,7 @@ GAP_PARAMETERS = {
     "initial_joint_offset": "initial_joint_offset",
 }
 assert sorted(GAP_PARAMETERS.values()) == sorted(f.name for f in fields(RealityGap))
-# gap parameters that are vectors, with their length (from RealityGap's defaults)
-GAP_VECTOR_SIZES = {
-    name: len(getattr(RealityGap(), attr))
-    for name, attr in GAP_PARAMETERS.items()
-    if isinstance(getattr(RealityGap(), attr), tuple)
-}
-GAP_DESCRIPTIONS = {
-    "mass_scale": "scale of every link's mass and inertia",
-    "friction_scale": "scale of the sliding friction",
-    "motor_strength": "scale of the torque limits",
-    "command_latency": "s from a command's arrival to the motors",
-    "joint_pos_noise": "rad std of joint position noise",
-    "joint_vel_noise": "rad/s std of joint velocity noise",
-    "gyro_noise": "rad/s std of gyro noise",
-    "gyro_bias": "rad/s gyro bias (x, y, z)",
-    "accel_noise": "m/s^2 std of accelerometer noise",
-    "link_mass_spread": "each link's mass x uniform(1 -+ s)",
-    "payload_mass": "kg fixed to the front trunk",
-    "payload_offset": "m, the payload's position in the base frame",
-    "imu_tilt": "rad (roll, pitch) IMU mounting error",
-    "joint_friction_scale": "scale of the joints' Coulomb friction",
-    "initial_joint_offset": "rad: each reset starts the joints uniform(-+) off the keyframe",
-}
-assert sorted(GAP_DESCRIPTIONS) == sorted(GAP_PARAMETERS)
+assert sorted(GAP_PARAMETERS) == sorted(GAPS)  # the contract's vocabulary (efgcl_interface.gaps), all of it
 LOCKSTEP_DEPTH = 4000  # reliable publisher history in lockstep: 1.4 s of ground truth for a lagging recorder (Fast DDS caps a writer at 5000 samples)
 
 
@@ -172,12 +150,15 @@ class SimBridge(Node):
         defaults = RealityGap()
         for name, attr in GAP_PARAMETERS.items():
             value = getattr(defaults, attr)
-            p(
+            term = GAPS[name]
+            given = p(
                 name,
                 list(map(float, value)) if isinstance(value, tuple) else float(value),
-                f"reality gap: {GAP_DESCRIPTIONS[name]} (changes apply at the next sim/reset)",
+                f"reality gap: {term.description}{' (' + term.unit + ')' if term.unit else ''}, in "
+                f"[{term.low:g}, {term.high:g}] (changes apply at the next sim/reset)",
                 read_only=False,
             )
+            check_gap_value(name, given)  # one line and exit 2 before anything starts
         # lockstep: start only once the run's recorder reads every topic (a boolean, not a node name that may
         # be empty, so that a launch file switches the wait with the same argument that starts the recorder)
         self.wait_for_recorder = bool(
@@ -186,7 +167,7 @@ class SimBridge(Node):
         self.recorder_node = p("recorder_node", "mcap_recorder", "the recorder that wait_for_recorder waits for")
         self.publish_clock = p("publish_clock", True, "publish simulated time on /clock")
         self.frame_imu = p("imu_frame", "imu_link", "frame_id of imu/data")
-        self.seed = int(
+        self.seed = check_seed(
             p("seed", 0, "seed of the sensor noise and the drawn gap terms (at the next sim/reset)", read_only=False)
         )
         n = robot.NUM_JOINTS
@@ -288,22 +269,22 @@ class SimBridge(Node):
         self.sim = Simulator(ns_to_seconds(self.physics_ns), self._gap(), self.kp, self.kd, self.damping_kd, self.seed)
 
     def on_set_parameters(self, params):
+        """Only the gap terms and the seed change while running, and only to values the contract accepts
+        (checked here, so a bad value is refused with its reason instead of crashing the next reset)."""
         for prm in params:
-            if prm.name == "seed" and isinstance(prm.value, int):
-                continue  # the noise seed of the next reset
-            if prm.name not in GAP_PARAMETERS:
-                return SetParametersResult(
-                    successful=False,
-                    reason=f"{prm.name} is read-only while running; "
-                    "only the reality-gap parameters can change (at the next sim/reset)",
-                )
-            size = GAP_VECTOR_SIZES.get(prm.name)
-            v = prm.value
-            is_seq = hasattr(v, "__len__") and not isinstance(v, str)
-            if size is not None and (not is_seq or len(v) != size):
-                return SetParametersResult(successful=False, reason=f"{prm.name} needs {size} values")
-            if size is None and not isinstance(v, (int, float)):
-                return SetParametersResult(successful=False, reason=f"{prm.name} must be a number")
+            try:
+                if prm.name == "seed":
+                    check_seed(prm.value)
+                elif prm.name in GAP_PARAMETERS:
+                    check_gap_value(prm.name, prm.value)
+                else:
+                    return SetParametersResult(
+                        successful=False,
+                        reason=f"{prm.name} is read-only while running; "
+                        "only the reality-gap parameters and the seed can change (at the next sim/reset)",
+                    )
+            except GapError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
     # ---------------------------------------------------------------- loop

@@ -25,6 +25,24 @@ from efgcl_interface.timebase import ns_to_seconds, seconds_to_ns
 from kleiyn_description import kinematics, robot
 
 
+_CONJUGATE = np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise Hamilton products of (n, 4) w-x-y-z quaternions."""
+    w1, x1, y1, z1 = a.T
+    w2, x2, y2, z2 = b.T
+    return np.stack(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ],
+        axis=1,
+    )
+
+
 @dataclass
 class RealityGap:
     """What makes the simulated robot differ from the nominal model (defaults: none)."""
@@ -112,11 +130,10 @@ class Simulator:
         self.base = m.body(robot.BASE_LINK).id
         # TF edges: every moving joint of the URDF, as (parent body id, child body id, parent, child); the
         # URDF's links are the MJCF's bodies (the fixed feet and IMU frames are static transforms)
-        self.tf_edges = [
-            (m.body(j.parent).id, m.body(j.child).id, j.parent, j.child)
-            for j in kinematics.urdf_joints()
-            if j.type != "fixed"
-        ]
+        moving = [j for j in kinematics.urdf_joints() if j.type != "fixed"]
+        self._tf_parent = np.array([m.body(j.parent).id for j in moving])
+        self._tf_child = np.array([m.body(j.child).id for j in moving])
+        self._tf_names = [(j.parent, j.child) for j in moving]
         self.foot_geoms = [m.geom(foot).id for foot in robot.FOOT_NAMES]  # the foot collision spheres
         self._pending: deque = deque()  # (apply_time, MotorCommand) for the latency
         self.active = MotorCommand(None, np.zeros(robot.NUM_JOINTS), np.zeros(robot.NUM_JOINTS))
@@ -233,10 +250,13 @@ class Simulator:
         """world -> base link and every moving joint's parent -> child link, from the current state (the
         true poses, as ground truth is): what a TF tree of the simulated robot holds now."""
         mujoco.mj_kinematics(self.model, self.data)  # link poses of the current qpos (mj_step leaves them a step old)
-        x, q = self.data.xpos, self.data.xquat
+        x, q, mat = self.data.xpos, self.data.xquat, self.data.xmat
+        p, c = self._tf_parent, self._tf_child
+        # all edges at once (this runs with every ground-truth sample, 500 Hz when paced)
+        rel_pos = np.einsum("nji,nj->ni", mat[p].reshape(-1, 3, 3), x[c] - x[p])  # R_parent^T (x_child - x_parent)
+        rel_quat = _quat_mul(q[p] * _CONJUGATE, q[c])
         out = [("world", robot.BASE_LINK, x[self.base].copy(), q[self.base].copy())]
-        for p, c, parent, child in self.tf_edges:
-            out.append((parent, child, *kinematics.relative_transform(x[p], q[p], x[c], q[c])))
+        out += [(parent, child, rel_pos[k], rel_quat[k]) for k, (parent, child) in enumerate(self._tf_names)]
         return out
 
     def foot_positions(self) -> np.ndarray:

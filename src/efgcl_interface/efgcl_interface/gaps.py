@@ -1,0 +1,109 @@
+"""The reality-gap vocabulary: every term a simulator driver can be told to differ by, with its size, unit
+and physical range, and the one check of a value against it.
+
+The names are the sim bridge's parameters and a campaign gap file's keys. A value outside its physical
+range (a negative mass scale, a negative noise, a NaN) is refused here, in the same words wherever it
+comes from (a bridge parameter at start, a parameter set while running, a campaign gap file), before it
+reaches the physics; before this, such values crashed the next reset or gave NaN physics in silence.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Dict, Tuple, Union
+
+Value = Union[float, Tuple[float, ...]]
+
+
+@dataclass(frozen=True)
+class GapTerm:
+    name: str
+    size: int  # 0: a number; n: a vector of n numbers
+    unit: str
+    low: float  # physical range of a value (of each component), inclusive
+    high: float
+    description: str
+
+
+GAP_TERMS: Tuple[GapTerm, ...] = (
+    GapTerm("mass_scale", 0, "", 0.05, 10.0, "scale of every link's mass and inertia"),
+    GapTerm("friction_scale", 0, "", 0.0, 10.0, "scale of the sliding friction"),
+    GapTerm("motor_strength", 0, "", 0.0, 10.0, "scale of the torque limits"),
+    GapTerm("command_latency", 0, "s", 0.0, 1.0, "from a command's arrival to the motors"),
+    GapTerm("joint_pos_noise", 0, "rad", 0.0, 1.0, "std of joint position noise"),
+    GapTerm("joint_vel_noise", 0, "rad/s", 0.0, 10.0, "std of joint velocity noise"),
+    GapTerm("gyro_noise", 0, "rad/s", 0.0, 10.0, "std of gyro noise"),
+    GapTerm("gyro_bias", 3, "rad/s", -10.0, 10.0, "gyro bias (x, y, z)"),
+    GapTerm("accel_noise", 0, "m/s^2", 0.0, 50.0, "std of accelerometer noise"),
+    GapTerm("link_mass_spread", 0, "", 0.0, 0.95, "each link's mass x uniform(1 -+ s)"),
+    GapTerm("payload_mass", 0, "kg", 0.0, 50.0, "fixed to the front trunk"),
+    GapTerm("payload_offset", 3, "m", -1.0, 1.0, "the payload's position in the base frame"),
+    GapTerm("imu_tilt", 2, "rad", -1.5, 1.5, "(roll, pitch) IMU mounting error"),
+    GapTerm("joint_friction_scale", 0, "", 0.0, 100.0, "scale of the joints' Coulomb friction"),
+    GapTerm("initial_joint_offset", 0, "rad", 0.0, 1.0, "each reset starts the joints uniform(-+) off the keyframe"),
+)
+GAPS: Dict[str, GapTerm] = {t.name: t for t in GAP_TERMS}
+SEED_RANGE = (0, 2**32 - 1)  # numpy's SeedSequence takes any non-negative integer; a uint32 fits every consumer
+
+
+class GapError(ValueError):
+    """A gap value or gap file outside the vocabulary; the message is one line."""
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise GapError(f"gap {name}: {_short(value)} is not a number")
+    v = float(value)
+    if not math.isfinite(v):
+        raise GapError(f"gap {name}: {_short(value)} is not finite")
+    return v
+
+
+def check_gap_value(name: str, value: Any) -> Value:
+    """``value`` for the term ``name`` if it is one (a number, or ``size`` numbers), finite and in range."""
+    term = GAPS.get(name)
+    if term is None:
+        raise GapError(f"unknown gap term {name!r}; valid: {sorted(GAPS)}")
+    if term.size:
+        if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != term.size:
+            raise GapError(f"gap {name}: needs {term.size} numbers, got {_short(value)}")
+        out = tuple(_number(name, v) for v in value)
+    else:
+        out = (_number(name, value),)
+    for v in out:
+        if not term.low <= v <= term.high:
+            unit = f" {term.unit}" if term.unit else ""
+            raise GapError(f"gap {name}: {v:g}{unit} is outside its physical range [{term.low:g}, {term.high:g}]{unit}")
+    return out if term.size else out[0]
+
+
+def check_seed(value: Any, what: str = "seed") -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not SEED_RANGE[0] <= value <= SEED_RANGE[1]:
+        raise GapError(f"{what} {_short(value)} is not an integer in [{SEED_RANGE[0]}, {SEED_RANGE[1]}]")
+    return value
+
+
+def check_gap_spec(name: str, spec: Any) -> None:
+    """A campaign gap file's entry: a value, or [low, high] (per component for a vector), each end in range."""
+    term = GAPS.get(name)
+    if term is None:
+        raise GapError(f"unknown gap parameter {name!r}; valid: {sorted(GAPS)}")
+    parts = spec if term.size else [spec]
+    if term.size and (not isinstance(spec, list) or len(spec) != term.size):
+        raise GapError(f"gap {name}: needs {term.size} components (each a value or [low, high]), got {_short(spec)}")
+    for part in parts:
+        if isinstance(part, list):
+            if len(part) != 2:
+                raise GapError(f"gap {name}: {_short(part)} is neither a value nor [low, high]")
+            lo, hi = (check_gap_value(name, [v] * term.size if term.size else v) for v in part)
+            lo, hi = (lo[0], hi[0]) if term.size else (lo, hi)
+            if lo > hi:
+                raise GapError(f"gap {name}: range {_short(part)} has low > high")
+        else:
+            check_gap_value(name, [part] * term.size if term.size else part)

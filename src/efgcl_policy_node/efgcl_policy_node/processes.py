@@ -1,0 +1,66 @@
+"""Every process a tool, test or benchmark starts is stopped on every path out.
+
+``start`` runs a command in a session of its own (so a terminal's Ctrl-C reaches the tool, which stops
+its children in order) and remembers it; ``stop`` ends processes with SIGINT, then SIGKILL to the whole
+session after a grace period; ``stop_all`` ends whatever is still running, and runs at interpreter
+exit, including the ``sys.exit`` that ``exit_on_sigterm`` turns SIGTERM into. What is left to the OS is a
+SIGKILL of the tool itself. Before this, an error mid-trial, a SIGTERM or a timeout left campaign
+recorders, bridges and policy nodes running with parent PID 1.
+"""
+
+from __future__ import annotations
+
+import atexit
+import os
+import signal
+import subprocess
+import sys
+from typing import Iterable, List
+
+_started: List[subprocess.Popen] = []
+
+
+def start(cmd: List[str], **popen_kwargs) -> subprocess.Popen:
+    proc = subprocess.Popen(cmd, start_new_session=True, **popen_kwargs)
+    _started.append(proc)
+    return proc
+
+
+def _kill_session(proc: subprocess.Popen) -> None:
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)  # the process and anything it started in its session
+    except (ProcessLookupError, PermissionError):
+        pass
+    proc.wait()
+
+
+def stop(procs: Iterable[subprocess.Popen], sig: int = signal.SIGINT, timeout: float = 15.0) -> None:
+    """``sig`` to each, in the order given, then wait; SIGKILL (to its session) past ``timeout`` s."""
+    for proc in procs:
+        if proc.poll() is None:
+            try:
+                proc.send_signal(sig)
+                proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                _kill_session(proc)
+            except ProcessLookupError:
+                pass
+        if proc in _started:
+            _started.remove(proc)
+
+
+def stop_all(timeout: float = 10.0) -> None:
+    """Every process started here and still running, the last started first."""
+    stop(list(reversed(_started)), timeout=timeout)
+
+
+def running() -> List[subprocess.Popen]:
+    return [p for p in _started if p.poll() is None]
+
+
+def exit_on_sigterm() -> None:
+    """SIGTERM (a timeout, a kill) ends the tool like SIGINT: through its finally blocks and stop_all."""
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+
+
+atexit.register(stop_all)

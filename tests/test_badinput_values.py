@@ -1,0 +1,290 @@
+"""Bad input, round two (issue 23): values a node accepted and died on, flags that started a whole graph for
+nothing, and processes left behind. Each case through the real executable or parameter service: one line,
+exit 2, before anything starts; a bad value set while running is refused with its reason and the node
+lives on; a campaign stopped mid-trial leaves no process of its own.
+"""
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from std_srvs.srv import Trigger
+from test_badinput_outputs import one_line_refusal
+
+from efgcl_interface.gaps import GAPS, GapError, check_gap_spec, check_gap_value
+from ros_harness import Proc, RosTestNode, executable, next_domain
+
+ROOT = Path(__file__).resolve().parents[1]
+STUDENT = ROOT / "policies" / "jump_student.pt"
+GAPS_FILE = ROOT / "config" / "campaign" / "default.yaml"
+
+
+def node_start(package, name, *params, domain=None, timeout=60):
+    cmd = [executable(package, name), "--ros-args"]
+    for p in params:
+        cmd += ["-p", p]
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain or next_domain()), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+
+
+@pytest.mark.parametrize(
+    "param, words",
+    [
+        ("physics_rate:=abc", "is not a number"),
+        ("command_timeout:=nan", "command_timeout:=nan"),
+        ("lockstep_deadline:=0.0", "[0.01, 60.0]"),
+        ("seed:=-5", "seed -5 is not an integer"),
+        ("mass_scale:=-1.0", "outside its physical range"),
+        ("friction_scale:=.nan", "not finite"),
+        ("motor_strength:=.inf", "not finite"),
+        ("joint_pos_noise:=-0.1", "joint_pos_noise: -0.1 rad is outside"),
+        ("initial_joint_offset:=.nan", "not finite"),
+        ("gyro_bias:=[1.0]", "needs 3 numbers"),
+    ],
+)
+def test_badinput_bridge_start_values(param, words):
+    one_line_refusal(node_start("efgcl_sim_bridge", "sim_bridge", param), words)
+
+
+@pytest.mark.parametrize(
+    "param, words",
+    [
+        ("stand_up_duration:=0.0", "stand_up_duration:=0.0"),
+        ("command:=abc", "command:='abc' is not a number"),
+        ("max_tilt:=.nan", "max_tilt"),
+    ],
+)
+def test_badinput_policy_node_start_values(param, words):
+    one_line_refusal(node_start("efgcl_policy_node", "policy_node", f"policy:={STUDENT}", param), words)
+
+
+@pytest.mark.parametrize(
+    "param, words",
+    [
+        ("max_bag_duration:=.inf", "max_bag_duration"),
+        ("max_bag_size:=-5", "max_bag_size:=-5"),
+        ("topics:=[bad//name]", "'bad//name' is not a valid topic name"),
+    ],
+)
+def test_badinput_recorder_start_values(tmp_path, param, words):
+    one_line_refusal(node_start("efgcl_policy_node", "mcap_recorder", f"output:={tmp_path / 'x.mcap'}", param), words)
+    assert not (tmp_path / "x.mcap").exists()
+
+
+def test_badinput_replay_values_and_recordings(tmp_path):
+    from mcap.writer import Writer
+
+    bag = ROOT / "bags" / "jump_nominal.mcap"
+    for param, words in (
+        ("rate:=.nan", "rate"),
+        ("start_offset:=-1.0", "start_offset"),
+        (f"bag:={tmp_path}", "not a bag folder"),
+    ):
+        one_line_refusal(node_start("efgcl_policy_node", "mcap_replay", f"bag:={bag}", param), words)
+    unknown = tmp_path / "unknown.mcap"
+    with open(unknown, "wb") as f:
+        w = Writer(f)
+        w.start(profile="ros2")
+        sid = w.register_schema("nosuch_msgs/msg/Thing", "ros2msg", b"int32 x\n")
+        cid = w.register_channel("/thing", "cdr", sid)
+        w.add_message(cid, log_time=1, data=b"\x00\x01\x00\x00\x05\x00\x00\x00", publish_time=1)
+        w.finish()
+    one_line_refusal(
+        node_start("efgcl_policy_node", "mcap_replay", f"bag:={unknown}"), "no message type nosuch_msgs/msg/Thing"
+    )
+    corrupt = tmp_path / "corrupt.mcap"
+    data = bytearray(bag.read_bytes())
+    for k in range(2000, 60000, 97):  # bytes inside the first chunks
+        data[k] ^= 0xFF
+    corrupt.write_bytes(bytes(data))
+    one_line_refusal(
+        node_start("efgcl_policy_node", "mcap_replay", f"bag:={corrupt}"), "corrupt or truncated", "mcap_repair"
+    )
+
+
+@pytest.mark.ros
+def test_badinput_bridge_parameter_service_refuses_and_the_reset_still_answers(tmp_path):
+    """Values the bridge accepted through its parameter service and then died on at sim/reset."""
+    domain = next_domain()
+    bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {"real_time_factor": 1.0}, tmp_path)
+    tn = RosTestNode(domain)
+    try:
+        setp = tn.node.create_client(SetParameters, "/sim_bridge/set_parameters")
+        reset = tn.node.create_client(Trigger, "/sim/reset")
+        tn.spin_until(lambda: setp.service_is_ready() and reset.service_is_ready(), 30, "the bridge's services")
+
+        def call(client, request):
+            future = client.call_async(request)
+            tn.spin_until(future.done, 30, f"{client.srv_name} to answer")
+            return future.result()
+
+        def set_value(name, value):
+            if isinstance(value, int) and not isinstance(value, bool):
+                v = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+            elif isinstance(value, list):
+                v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=value)
+            else:
+                v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+            return call(setp, SetParameters.Request(parameters=[Parameter(name=name, value=v)])).results[0]
+
+        for name, value, reason in (
+            ("seed", -5, "not an integer"),
+            ("joint_pos_noise", -0.1, "outside its physical range"),
+            ("initial_joint_offset", float("nan"), "not finite"),
+            ("mass_scale", -1.0, "outside its physical range"),
+            ("friction_scale", float("nan"), "not finite"),
+            ("motor_strength", float("inf"), "not finite"),
+            ("gyro_bias", [1.0, 2.0], "needs 3 numbers"),
+        ):
+            result = set_value(name, value)
+            assert not result.successful and reason in result.reason, (name, result.reason)
+        assert set_value("mass_scale", 1.05).successful
+        answer = call(reset, Trigger.Request())
+        assert answer.success and "mass_scale=1.05" in answer.message
+        assert bridge.popen.poll() is None, bridge.output()
+    finally:
+        code = bridge.stop(signal.SIGINT)
+        tn.close()
+    assert code == 0 and "Traceback" not in bridge.output(), bridge.output()[-2000:]
+
+
+def test_gap_vocabulary_checks_values_and_file_entries():
+    assert check_gap_value("gyro_bias", [0.01, 0, -0.01]) == (0.01, 0.0, -0.01)
+    for name, value in (("mass_scale", 0.0), ("accel_noise", -1), ("imu_tilt", [0.1]), ("payload_mass", "1")):
+        with pytest.raises(GapError):
+            check_gap_value(name, value)
+    check_gap_spec("payload_offset", [[-0.05, 0.05], 0.0, [0.0, 0.05]])
+    for name, spec in (("mass_scale", [1.1, 0.9]), ("mass_scale", [0.9, 1.1, 1.2]), ("nosuch", 1.0)):
+        with pytest.raises(GapError):
+            check_gap_spec(name, spec)
+    # every shipped campaign gap file stays inside the vocabulary's physical ranges
+    for path in sorted((ROOT / "config" / "campaign").glob("*.yaml")):
+        for name, spec in yaml.safe_load(path.read_text())["sim_bridge"].items():
+            check_gap_spec(name, spec)
+    assert len(GAPS) == 15
+
+
+def campaign(*args, domain=None, timeout=120):
+    return subprocess.run(
+        [executable("efgcl_policy_node", "campaign"), *map(str, args)]
+        + (["--domain", str(domain)] if domain is not None else []),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def test_badinput_campaign_gap_files_and_flags_refused_before_any_process(tmp_path):
+    files = {
+        "list.yaml": "- 1\n- 2\n",
+        "string.yaml": "just a string\n",
+        "malformed.yaml": "sim_bridge: {mass_scale: [0.9,\n",
+        "inf.yaml": "sim_bridge:\n  mass_scale: .inf\n",
+        "negative_mass.yaml": "sim_bridge:\n  mass_scale: [-1.0, 1.0]\n",
+        "negative_noise.yaml": "sim_bridge:\n  joint_pos_noise: -0.1\n",
+        "huge.yaml": "sim_bridge:\n  gyro_bias: [" + ", ".join(["0.0"] * 20000) + "]\n",
+    }
+    out = tmp_path / "out"
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+        proc = campaign("--task", "jump", "--trials", 1, "--gaps", tmp_path / name, "--out", out, domain=next_domain())
+        one_line_refusal(proc, "gap file")
+        assert len(proc.stderr) < 400, proc.stderr[:500]
+    base = ("--gaps", GAPS_FILE, "--out", out)
+    for extra, words in (
+        (
+            ("--task", "jump", "--policy", ROOT / "policies" / "backflip_student.pt", "--trials", 1),
+            "a backflip student, not a jump one",
+        ),
+        (("--task", "jump", "--trials", 0), "--trials 0"),
+        (("--task", "jump", "--trials", -3), "--trials -3"),
+        (("--task", "jump", "--trials", 1, "--command", 5.0), "outside the student's trained range"),
+        (("--task", "jump", "--trials", 1, "--seed", 10**16), "--seed"),
+    ):
+        one_line_refusal(campaign(*extra, *base, domain=next_domain()), words)
+    for bad in (300, -1):
+        one_line_refusal(campaign("--task", "jump", "--trials", 1, *base, domain=bad), f"--domain {bad}")
+    assert not (out / "summary.json").exists()
+
+
+def test_badinput_demo_namespace_and_domain():
+    for ns in ("1bad", "a//b", "../x", "x" * 300):
+        proc = subprocess.run(
+            [executable("efgcl_policy_node", "demo"), "--namespace", ns, "--domain", str(next_domain())],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        one_line_refusal(proc, "is not a ROS namespace")
+    proc = subprocess.run(
+        [executable("efgcl_policy_node", "demo"), "--domain", "300"], capture_output=True, text=True, timeout=60
+    )
+    one_line_refusal(proc, "--domain 300")
+
+
+def _processes_on_domain(domain: int):
+    found = []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            env = Path(f"/proc/{pid}/environ").read_bytes().split(b"\0")
+            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if f"ROS_DOMAIN_ID={domain}".encode() in env and "efgcl" in cmd:
+            found.append((int(pid), cmd[:160]))
+    return found
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_fault_campaign_stopped_mid_trial_leaves_no_process(tmp_path):
+    """SIGTERM while a trial runs (its recorder, the bridge and the policy node up): the campaign stops
+    every process it started before it exits."""
+    domain = next_domain()
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(
+        [
+            executable("efgcl_policy_node", "campaign"),
+            "--task",
+            "jump",
+            "--trials",
+            "3",
+            "--gaps",
+            str(GAPS_FILE),
+            "--out",
+            str(out),
+            "--record",
+            "--domain",
+            str(domain),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        # a trial's recorder is up: the trial is running
+        while time.monotonic() < deadline and not any(
+            "mcap_recorder_trial" in c for _, c in _processes_on_domain(domain)
+        ):
+            assert proc.poll() is None, proc.stdout.read()
+            time.sleep(0.2)
+        assert any("mcap_recorder_trial" in c for _, c in _processes_on_domain(domain)), "no trial started"
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    left = _processes_on_domain(domain)
+    for pid, _ in left:
+        os.kill(pid, signal.SIGKILL)
+    assert not left, left
