@@ -24,7 +24,6 @@ import numpy as np
 from efgcl_interface.timebase import ns_to_seconds, seconds_to_ns
 from kleiyn_description import kinematics, robot
 
-
 _CONJUGATE = np.array([1.0, -1.0, -1.0, -1.0])
 
 
