@@ -15,6 +15,14 @@ import pytest  # noqa: E402
 
 
 @pytest.fixture
+def domain():
+    """A ROS domain of the test's own (ros_harness.next_domain)."""
+    from ros_harness import next_domain
+
+    return next_domain()
+
+
+@pytest.fixture
 def procs():
     """Processes a test starts (ros_harness.Proc); stopped when it ends, whatever happened."""
     started = []

@@ -221,7 +221,14 @@ def test_fault_sigkilled_recording_is_repaired_and_reads_everywhere(tmp_path):
 def test_fault_a_full_disk_is_one_line_and_exit_2(tmp_path):
     """Case 6: writing to a full device ends with one clear line and exit code 2."""
     proc = subprocess.run(
-        [executable("efgcl_policy_node", "mcap_recorder"), "--ros-args", "-p", "output:=/dev/full"],
+        [
+            executable("efgcl_policy_node", "mcap_recorder"),
+            "--ros-args",
+            "-p",
+            "output:=/dev/full",
+            "-p",
+            "overwrite:=true",
+        ],
         capture_output=True,
         text=True,
         timeout=60,

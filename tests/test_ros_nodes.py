@@ -8,16 +8,11 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
 from kleiyn_description import robot
-from ros_harness import Proc, RosTestNode, next_domain
+from ros_harness import Proc, RosTestNode
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
 
 STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-@pytest.fixture
-def domain():
-    return next_domain()
 
 
 def test_sim_bridge_passes_the_driver_conformance_check(domain, procs, tmp_path):

@@ -11,6 +11,10 @@
   <arg name="bag" default="robot.mcap"/>
   <arg name="overwrite" default="false" description="true: the recorder replaces an existing bag"/>
   <arg name="max_tilt_running" default="1.2"/>
+  <arg name="require_operator" default="true"
+       description="the deadman: no motion without an operator heartbeat (a gamepad with joy_mapping.yaml, or operator/heartbeat)"/>
+  <arg name="thread_priority" default="50" description="SCHED_FIFO priority of the policy's control thread (0: off)"/>
+  <arg name="lock_memory" default="true" description="mlockall in the policy node"/>
   <arg name="use_ros_state_publisher" default="false"
        description="true: ROS's robot_state_publisher (a Jazzy install); false: efgcl_policy_node's state_publisher (pip-only)"/>
 
@@ -18,6 +22,11 @@
     <push-ros-namespace namespace="$(var namespace)"/>
     <node pkg="efgcl_policy_node" exec="policy_node" name="policy_node" output="screen">
       <param from="$(find-pkg-share efgcl_bringup)/config/nodes/policy_node.yaml"/>
+      <param from="$(find-pkg-share efgcl_bringup)/config/nodes/joy_mapping.yaml"/>
+      <param name="require_operator" value="$(var require_operator)"/>
+      <param name="thread_priority" value="$(var thread_priority)"/>
+      <param name="lock_memory" value="$(var lock_memory)"/>
+      <param name="gc_policy" value="outside_motions"/>
       <param name="policy" value="$(var policy)"/>
       <param name="command" value="$(var command)"/>
       <param name="driver_node" value="$(var driver_node)"/>

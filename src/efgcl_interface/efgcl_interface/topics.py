@@ -21,6 +21,11 @@ DIAGNOSTICS = "/diagnostics"  # diagnostic_msgs/DiagnosticArray
 SIM_RESET = "sim/reset"  # std_srvs/Trigger
 POLICY_START = "policy/start"  # std_srvs/Trigger
 POLICY_RESET = "policy/reset"  # std_srvs/Trigger
+# operator safety: an emergency stop (latched damping until policy/reset) and the deadman's heartbeat
+POLICY_ESTOP = "policy/estop"  # std_srvs/Trigger
+ESTOP = "estop"  # std_msgs/Bool: true stops (a hardware e-stop button's driver, a GUI)
+OPERATOR_HEARTBEAT = "operator/heartbeat"  # std_msgs/Empty, from an operator console
+JOY = "joy"  # sensor_msgs/Joy, from a gamepad node (joy_node): buttons and axes as in joy_mapping.yaml
 # what ROS viewers (Foxglove's 3D panel, RViz) need to show the robot: tf2_ros's topics, global like
 # /clock; the URDF as robot_state_publisher offers it (relative: a robot per namespace)
 TF = "/tf"  # tf2_msgs/TFMessage: world -> base link (simulator), parent -> child link of every moving joint

@@ -23,6 +23,7 @@ import fcntl
 import os
 import queue
 import re
+import stat
 import threading
 import time
 from dataclasses import dataclass
@@ -135,7 +136,8 @@ def open_exclusive(path: Path, overwrite: bool):
     except BlockingIOError:
         os.close(fd)
         raise OutputRefused(f"{path} is being written by another process (it holds the file's lock)") from None
-    os.ftruncate(fd, 0)
+    if stat.S_ISREG(os.fstat(fd).st_mode):  # a device (/dev/full, a pipe) has nothing to empty
+        os.ftruncate(fd, 0)
     return os.fdopen(fd, "wb")
 
 

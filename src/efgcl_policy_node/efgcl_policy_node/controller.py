@@ -12,6 +12,9 @@ States (as in rl_sar / unitree deploy):
             Staleness is judged only when this node itself kept time: after a
             tick that came later than the limit (the node stalled), the check
             waits one tick for the sensors queued meanwhile.
+  ESTOP     damping, latched from any state by an operator's emergency stop, or
+            by a lost operator heartbeat when one is required (the deadman);
+            only a reset (a fresh controller) leaves it.
 Every tick returns the command to publish: position targets, or damping.
 """
 
@@ -46,6 +49,7 @@ class State(str, Enum):
     RUNNING = "RUNNING"
     HOLD = "HOLD"
     FAULT = "FAULT"
+    ESTOP = "ESTOP"
 
 
 @dataclass
@@ -61,6 +65,10 @@ class ControllerConfig:
     # rad in HOLD, after the motion: a stumble on landing may tilt the base past max_tilt for a moment;
     # holding the pose lets it recover, where damping would let it fall. Beyond this it is a fall.
     max_tilt_hold: float = 1.2
+    # the deadman: with require_operator, no stand-up and no motion without an operator heartbeat younger than
+    # operator_timeout wall seconds; one that stops latches ESTOP
+    require_operator: bool = False
+    operator_timeout: float = 0.5
 
 
 @dataclass
@@ -103,6 +111,7 @@ class Controller:
         self.node_stalls = 0  # ticks whose stale check was deferred because this node itself had stalled
         self.last_stall = 0.0
         self._grace_until = -math.inf
+        self.last_heartbeat: Optional[float] = None  # wall time of the operator's last heartbeat
 
     # ---------------------------------------------------------------- inputs
     def on_joint_state(self, names: Sequence[str], position, velocity, now: float) -> Optional[str]:
@@ -136,10 +145,35 @@ class Controller:
         self.quat, self.gyro, self.t_imu = quat / norm, np.asarray(gyro, dtype=np.float64), now
         return None
 
+    def estop(self, now: float, source: str) -> Command:
+        """The emergency stop: damping from any state, latched until a reset."""
+        if self.state != State.ESTOP:
+            self._enter(State.ESTOP, now, f"emergency stop: {source}")
+        return Command(State.ESTOP, None)
+
+    def operator_heartbeat(self, wall_now: float) -> None:
+        self.last_heartbeat = wall_now
+
+    def operator_present(self, wall_now: float) -> bool:
+        """Whether an operator heartbeat is young enough (always, when none is required)."""
+        if not self.cfg.require_operator:
+            return True
+        return self.last_heartbeat is not None and wall_now - self.last_heartbeat <= self.cfg.operator_timeout
+
+    def check_operator(self, now: float, wall_now: float) -> None:
+        """The deadman, judged before each tick: a lost heartbeat latches ESTOP once the robot was powered
+        (PASSIVE is already damping: it only waits for the operator)."""
+        if self.state in (State.PASSIVE, State.FAULT, State.ESTOP) or self.operator_present(wall_now):
+            return
+        age = "none received" if self.last_heartbeat is None else f"{wall_now - self.last_heartbeat:.2f} s old"
+        self.estop(now, f"operator heartbeat lost ({age}, limit {self.cfg.operator_timeout} s)")
+
     def start(self, now: float):
         """The start trigger: READY -> RUNNING."""
         if self.state != State.READY:
             return False, f"cannot start from {self.state.value}: start needs READY"
+        if self.cfg.require_operator and self.last_heartbeat is None:
+            return False, "cannot start: no operator heartbeat"
         self._enter(State.RUNNING, now, "start requested")
         return True, "running"
 
@@ -187,9 +221,13 @@ class Controller:
             self.q[None], self.dq[None], self.quat[None], self.gyro[None], np.array([self.cfg.command]), np.array([t])
         )
 
-    def tick(self, now: float) -> Command:
-        if self.state == State.FAULT:
-            return Command(State.FAULT, None)
+    def tick(self, now: float, wall_now: Optional[float] = None) -> Command:
+        """``wall_now``: the wall clock for the deadman (an operator's heartbeat is wall time, the control clock
+        may be a simulator's); None: the operator is not judged this tick."""
+        if wall_now is not None:
+            self.check_operator(now, wall_now)
+        if self.state in (State.FAULT, State.ESTOP):
+            return Command(self.state, None)
         stale = self._stale(now)
         if self._last_tick_time is not None and now - self._last_tick_time > self.stale_limit:
             # this node itself did not run for longer than the limit (a stalled process: its DDS threads did
@@ -202,10 +240,15 @@ class Controller:
         if stale is not None and now < self._grace_until:
             return Command(self.state, None if self.state == State.PASSIVE else self.last_target)
         if self.state == State.PASSIVE:
-            if stale is None and self.gains_verified:
+            operator = wall_now is None or self.operator_present(wall_now)
+            if stale is None and self.gains_verified and operator:
                 self._enter(State.STAND_UP, now, "sensors fresh, gains verified")
             else:
-                self.reason = stale or "PD gains of the driver not verified"
+                self.reason = stale or (
+                    "PD gains of the driver not verified"
+                    if not self.gains_verified
+                    else "waiting for an operator heartbeat"
+                )
                 return Command(State.PASSIVE, None)
         if stale is not None:
             return self.fault(now, stale)

@@ -57,6 +57,9 @@ def run_node(
         print(f"{name}: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    except KeyboardInterrupt:  # SIGINT while the node was still being built: a stop, not a crash
+        rclpy.try_shutdown()
+        return 130
     code = 0
     stop = []
     if clean_signals:

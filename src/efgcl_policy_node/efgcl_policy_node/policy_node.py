@@ -3,7 +3,16 @@
     ros2 run efgcl_policy_node policy_node --ros-args -p policy:=policies/jump_student.pt -p command:=0.25
 
 Subscribes /joint_states, /imu/data; publishes /joint_commands, /policy/state
-and /diagnostics; serves /policy/start (std_srvs/Trigger). Before it leaves
+and /diagnostics; serves /policy/start (std_srvs/Trigger).
+
+Operator safety: /policy/estop (std_srvs/Trigger), /estop (std_msgs/Bool, true)
+or the gamepad's damp button latch ESTOP (damping) from any state, at the next
+control tick; only /policy/reset (or the reset button) leaves it. With
+`require_operator:=true` the node does not stand up or run without an operator
+heartbeat younger than `operator_timeout` wall seconds (/operator/heartbeat,
+std_msgs/Empty, or /joy with the deadman button held), and a heartbeat that
+stops latches ESTOP. `config/nodes/joy_mapping.yaml` maps a gamepad (start,
+reset, damp, deadman, command axis). Before it leaves
 PASSIVE it reads the driver's `kp`/`kd` parameters and refuses to run if they
 differ from the gains the policy was trained with. The policy may be a
 TorchScript (.pt) or an ONNX (.onnx) student.
@@ -33,8 +42,8 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
-from sensor_msgs.msg import Imu, JointState
-from std_msgs.msg import String
+from sensor_msgs.msg import Imu, JointState, Joy
+from std_msgs.msg import Bool, Empty, String
 from std_srvs.srv import Trigger
 
 from efgcl_interface import topics
@@ -45,6 +54,8 @@ from kleiyn_description import robot
 
 from .controller import Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
 from .node_main import EXECUTORS, run_node
+from .realtime import GcPolicy, RealtimeSettings
+from .realtime import apply as apply_realtime
 
 
 def _unused(_msg) -> None:
@@ -110,8 +121,39 @@ class PolicyNode(Node):
                 "rad of tilt that faults in HOLD (a landing stumble below it is held)",
                 value_range=(0.0, 3.2),
             ),
+            require_operator=p(
+                "require_operator", False, "the deadman: no stand-up or motion without an operator heartbeat"
+            ),
+            operator_timeout=p(
+                "operator_timeout", 0.5, "wall s after the last heartbeat before ESTOP", value_range=(0.05, 10.0)
+            ),
         )
         self.controller = Controller(self.artifact, cfg)
+        # a gamepad (sensor_msgs/Joy): button and axis indices; -1 leaves a function unmapped
+        self.joy_map = {
+            name: int(p(f"joy_{name}", -1, f"Joy index of the {what} (-1: none)", value_range=(-1, 63)))
+            for name, what in (
+                ("start_button", "start (READY -> RUNNING)"),
+                ("reset_button", "reset (back to PASSIVE, leaves ESTOP)"),
+                ("damp_button", "emergency stop (latched damping)"),
+                ("deadman_button", "deadman: a Joy message is a heartbeat only while it is held (-1: any message)"),
+                ("command_axis", "axis setting the command over the trained range outside RUNNING"),
+            )
+        }
+        self._joy_last = None
+        # real-time settings of this process (ros2_control's controller_manager has the same three); the
+        # defaults change nothing, robot.launch.xml turns them on
+        rt = RealtimeSettings(
+            thread_priority=int(
+                p("thread_priority", 0, "SCHED_FIFO priority of the control thread (0: off)", value_range=(0, 99))
+            ),
+            cpu_affinity=[c for c in p("cpu_affinity", [-1], "CPUs this process may run on ([-1]: all)") if c >= 0],
+            lock_memory=p("lock_memory", False, "mlockall: no page faults in the control loop"),
+            gc_policy=p("gc_policy", "default", "default | outside_motions (frozen after warm-up, off while RUNNING)"),
+        )
+        for level, line in apply_realtime(rt):
+            (self.get_logger().info if level == "info" else self.get_logger().warn)(line)
+        self.gc = GcPolicy(rt.gc_policy)
         self.driver_node = p("driver_node", "sim_bridge", "the driver node whose kp/kd/joint_names are verified")
         self.allow_unverified = p("allow_unverified_gains", False, "skip the PD gain check (warns)")
         self.names = list(iface.joint_names)
@@ -165,6 +207,15 @@ class PolicyNode(Node):
         )
         self.create_service(Trigger, topics.POLICY_START, self.on_start)
         self.create_service(Trigger, topics.POLICY_RESET, self.on_reset)
+        self.create_service(Trigger, topics.POLICY_ESTOP, self.on_estop_service)
+        self.create_subscription(Bool, topics.ESTOP, self.on_estop_topic, topics.qos_profile(topics.DEFAULT_QOS))
+        self.create_subscription(
+            Empty,
+            topics.OPERATOR_HEARTBEAT,
+            lambda _m: self.controller.operator_heartbeat(time.monotonic()),
+            topics.qos_profile(topics.SENSOR_QOS),
+        )
+        self.create_subscription(Joy, topics.JOY, self.on_joy, topics.qos_profile(topics.SENSOR_QOS))
         self.period_ns = seconds_to_ns(iface.control_dt)
         # tick_on_sensors: a driver-clock step beyond this between two ticks is a driver fault
         self.max_clock_step_ns = seconds_to_ns(self.controller.stale_limit + iface.control_dt)
@@ -449,9 +500,9 @@ class PolicyNode(Node):
 
     def _reset_state(self) -> None:
         """A fresh episode: new controller (the verified gains stay verified), no pending sensors."""
-        verified = self.controller.gains_verified
+        verified, heartbeat = self.controller.gains_verified, self.controller.last_heartbeat
         self.controller = Controller(self.artifact, self.controller.cfg)
-        self.controller.gains_verified = verified
+        self.controller.gains_verified, self.controller.last_heartbeat = verified, heartbeat
         self._last_state = None
         self._last_tick = None
         self._run_start_driver_ns = None
@@ -468,6 +519,52 @@ class PolicyNode(Node):
         response.success, response.message = True, "reset to PASSIVE"
         self.get_logger().info("reset to PASSIVE")
         return response
+
+    def estop(self, source: str) -> None:
+        """Latch ESTOP now: the next control tick (within one period) publishes damping."""
+        was = self.controller.state
+        self.controller.estop(self.now(), source)
+        if was != State.ESTOP:
+            self.get_logger().error(f"emergency stop ({source}) in {was.value}: damping until /policy/reset")
+
+    def on_estop_service(self, request, response):
+        self.estop("policy/estop service")
+        response.success, response.message = True, "ESTOP: damping until /policy/reset"
+        return response
+
+    def on_estop_topic(self, msg: Bool) -> None:
+        if msg.data:
+            self.estop("estop topic")
+
+    def on_joy(self, msg: Joy) -> None:
+        """A gamepad: heartbeat (with the deadman held, if one is mapped), damp, reset, start, command axis.
+        Buttons act on their press (a change to 1), so a held button acts once."""
+        m, last = self.joy_map, self._joy_last
+
+        def pressed(name):
+            i = m[name]
+            now_down = 0 <= i < len(msg.buttons) and msg.buttons[i] == 1
+            was_down = last is not None and 0 <= i < len(last.buttons) and last.buttons[i] == 1
+            return now_down and not was_down
+
+        dead = m["deadman_button"]
+        if dead < 0 or (dead < len(msg.buttons) and msg.buttons[dead] == 1):
+            self.controller.operator_heartbeat(time.monotonic())
+        if pressed("damp_button"):
+            self.estop("gamepad damp button")
+        elif pressed("reset_button"):
+            self.on_reset(None, Trigger.Response())
+        elif pressed("start_button"):
+            ok, why = self.controller.start(self.now())
+            if not ok:
+                self.get_logger().warn(f"gamepad start: {why}")
+        axis = m["command_axis"]
+        if 0 <= axis < len(msg.axes) and self.controller.state != State.RUNNING:
+            value = max(-1.0, min(1.0, float(msg.axes[axis])))
+            if last is None or axis >= len(last.axes) or last.axes[axis] != msg.axes[axis]:
+                lo, hi = self.artifact.interface.command_range
+                self.controller.cfg.command = lo + 0.5 * (value + 1.0) * (hi - lo)
+        self._joy_last = msg
 
     def on_start(self, request, response):
         ok, message = self.controller.start(self.now())
@@ -494,7 +591,7 @@ class PolicyNode(Node):
     def on_tick(self) -> None:
         t_tick, wall0 = self.now(), time.perf_counter()
         stalls = self.controller.node_stalls
-        cmd = self.controller.tick(t_tick)
+        cmd = self.controller.tick(t_tick, time.monotonic())
         if self.controller.node_stalls != stalls:
             self.get_logger().warn(
                 f"this node did not run for {self.controller.last_stall:.3f} s: the stale-sensor "
@@ -518,12 +615,15 @@ class PolicyNode(Node):
                 self.period.append(fired - self._last_tick)
             self._last_tick = fired
         if cmd.state != self._last_state:
+            if cmd.state == State.READY:
+                self.gc.warmed_up()  # stood up: the node's objects are all made
+            self.gc.motion(cmd.state == State.RUNNING)
             if cmd.state == State.RUNNING:
                 self._run_start_driver_ns = self._latest_js_stamp_ns
             self._last_state = cmd.state
             self.pub_state.publish(String(data=cmd.state.value))
             text = f"state {cmd.state.value}: {self.controller.reason} (node time {t_tick:.3f} s)"
-            if cmd.state == State.FAULT:  # rclpy wants one severity per call site
+            if cmd.state in (State.FAULT, State.ESTOP):  # rclpy wants one severity per call site
                 self.get_logger().error(text)
             else:
                 self.get_logger().info(text)

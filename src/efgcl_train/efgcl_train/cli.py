@@ -36,12 +36,12 @@ def train_main(argv=None) -> int:
     from .config import load_config, set_override
     from .train import train
 
-    cfg = load_config(args.task)
-    for item in args.set:
-        try:
+    try:
+        cfg = load_config(args.task)
+        for item in args.set:
             set_override(cfg, item)
-        except ValueError as exc:
-            parser.error(str(exc))
+    except (ValueError, FileNotFoundError) as exc:
+        parser.error(str(exc))
     if args.method:
         cfg["method"] = args.method
     if args.seed is not None:

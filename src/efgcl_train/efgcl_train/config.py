@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -85,11 +86,70 @@ def _merge(base: Dict, over: Dict) -> Dict:
     return out
 
 
-def read_yaml(path: Path) -> Dict:
+def read_yaml(path: Path, _chain=()) -> Dict:
     """A config file with its ``base:`` (a file beside it, itself possibly based on another) merged under it."""
-    data = yaml.safe_load(Path(path).read_text()) or {}
+    path = Path(path)
+    if path.resolve() in _chain:
+        raise ValueError(
+            f"config {path}: its base: chain comes back to itself ({' -> '.join(p.name for p in _chain)} -> {path.name})"
+        )
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ValueError(f"config {path}: {exc.strerror or exc}") from None
+    except yaml.YAMLError as exc:
+        raise ValueError(
+            f"config {path}: not valid YAML ({getattr(exc, 'problem', None) or type(exc).__name__})"
+        ) from None
+    if data is None:
+        raise ValueError(f"config {path} is empty")
+    if not isinstance(data, dict):
+        raise ValueError(f"config {path}: a mapping of sections, not a {type(data).__name__}")
     base = data.pop("base", None)
-    return _merge(read_yaml(Path(path).parent / base), data) if base else data
+    return _merge(read_yaml(path.parent / str(base), _chain + (path.resolve(),)), data) if base else data
+
+
+# values, checked by type (a field's default's type) and by range or choice, once, here
+CHOICES = {"method": ("efgcl", "baseline"), "schedule": ("paper", "margin"), "backend": ("cpu", "warp")}
+RANGES = {
+    "seed": (0, 2**32 - 1),
+    "max_iterations": (1, 10**9),
+    "wall_budget_s": (1e-3, 1e9),
+    "threads": (1, 1024),
+    "num_envs": (1, 10**7),
+    "action_scale": (1e-6, 100.0),
+    "action_clip": (1e-6, 1e6),
+    "zeta": (1e-6, 1.0),
+    "eps": (1e-9, 1.0),
+    "min_episodes": (1, 10**9),
+    "margin_gain": (1e-9, 1e9),
+    "success_rate": (0.0, 1.0),
+    "iterations": (1, 10**9),
+}
+
+
+def _check_values(where: str, values: Dict, defaults: Dict) -> None:
+    for key, value in values.items():
+        if key not in defaults:
+            continue
+        default, name = defaults[key], f"{where}{key}"
+        if isinstance(default, bool):
+            ok = isinstance(value, bool)
+        elif isinstance(default, int):
+            ok = isinstance(value, int) and not isinstance(value, bool)
+        elif isinstance(default, float):
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        elif isinstance(default, str):
+            ok = isinstance(value, str)
+        else:
+            continue
+        if not ok:
+            kind = "finite number" if isinstance(default, float) else type(default).__name__
+            raise ValueError(f"config {name}={value!r}: must be a {kind} (like {default!r})")
+        if key in CHOICES and value not in CHOICES[key]:
+            raise ValueError(f"config {name}={value!r}: one of {list(CHOICES[key])}")
+        if key in RANGES and not RANGES[key][0] <= value <= RANGES[key][1]:
+            raise ValueError(f"config {name}={value!r}: outside [{RANGES[key][0]}, {RANGES[key][1]}]")
 
 
 def _unknown(where: str, keys, valid) -> None:
@@ -115,12 +175,17 @@ def check_config(cfg: Dict) -> Dict:
     _unknown("", cfg, top | set(SECTIONS))
     for f in dataclasses.fields(TopLevel):
         cfg.setdefault(f.name, f.default)
+    _check_values("", cfg, {f.name: f.default for f in dataclasses.fields(TopLevel)})
+    tasks = sorted(p.stem for p in (repo_root() / "config" / "train").glob("*.yaml") if p.stem != "base")
+    if cfg["task"] not in tasks and not Path(cfg["task"]).exists():
+        raise ValueError(f"config task={cfg['task']!r}: one of {tasks} (config/train/TASK.yaml)")
     env = cfg.setdefault("env", {})
     _unknown("env.", env, ENV_KEYS)
     defaults = {f.name: f.default for f in dataclasses.fields(EnvConfig) if f.name in ENV_KEYS}
     for key, value in defaults.items():
         if key not in ("randomization", "reward"):  # these two stay partial: their dataclasses hold the defaults
             env.setdefault(key, value)
+    _check_values("env.", env, defaults)
     if env.get("randomization"):
         _unknown("env.randomization.", env["randomization"], [f.name for f in dataclasses.fields(Randomization)])
     if env.get("reward"):
@@ -129,9 +194,11 @@ def check_config(cfg: Dict) -> Dict:
     _unknown("curriculum.", cur, [f.name for f in dataclasses.fields(CurriculumSection)])
     for key, value in dataclasses.asdict(CurriculumSection()).items():
         cur.setdefault(key, value)
+    _check_values("curriculum.", cur, dataclasses.asdict(CurriculumSection()))
     if cfg.get("early_stop"):
         _unknown("early_stop.", cfg["early_stop"], [f.name for f in dataclasses.fields(EarlyStopSection)])
         cfg["early_stop"] = {**dataclasses.asdict(EarlyStopSection()), **cfg["early_stop"]}
+        _check_values("early_stop.", cfg["early_stop"], dataclasses.asdict(EarlyStopSection()))
     if cfg.get("assist"):  # the values are checked against the task's assist when it is built (task_for)
         _unknown("assist.", cfg["assist"], ASSIST_KEYS)
     _check_tree("runner.", cfg.get("runner", {}), _runner_schema(str(config_path(cfg["task"]))))

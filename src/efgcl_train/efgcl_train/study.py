@@ -369,7 +369,11 @@ def main(argv=None) -> int:
     import torch
 
     torch.set_num_threads(1)
-    specs = [load_study(p) for p in args.spec]
+    try:
+        specs = [load_study(p) for p in args.spec]
+    except ValueError as exc:
+        print(f"study: {exc}", file=sys.stderr)
+        return 2
     if args.eval_run:
         curve = evaluate_run(Path(args.eval_run), specs[0]["eval"], specs[0]["iterations"])
         print(json.dumps(curve[-1] if curve else {}, indent=1))

@@ -10,12 +10,39 @@ from typing import Dict, List, Optional
 
 import yaml
 
+# the keys a study spec, its eval section and a variant may hold (a misspelt one was dropped in silence:
+# `seed:` trained seeds [0], `budget:` 3600 s, a variant's `sets:` nothing)
+STUDY_KEYS = ("task", "out", "iterations", "budget_s", "seeds", "set", "eval", "variants", "name")
+EVAL_KEYS = ("every", "episodes", "final_episodes", "seed", "threshold", "extra_thresholds")
+VARIANT_KEYS = ("set", "seeds", "out", "run_name", "label")
+
+
+def _known(where: str, keys, valid) -> None:
+    bad = sorted(set(keys) - set(valid))
+    if bad:
+        raise ValueError(f"{where}: unknown key{'s' if len(bad) > 1 else ''} {bad}; valid: {list(valid)}")
+
 
 def load_study(path: str) -> Dict:
-    spec = yaml.safe_load(Path(path).read_text())
+    try:
+        spec = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f"study {path}: {getattr(exc, 'strerror', None) or type(exc).__name__}") from None
+    if not isinstance(spec, dict):
+        raise ValueError(f"study {path}: a mapping of study keys {list(STUDY_KEYS)}, not {type(spec).__name__}")
+    _known(f"study {path}", spec, STUDY_KEYS)
     for key in ("task", "out", "iterations", "variants"):
         if key not in spec:
             raise ValueError(f"study {path}: missing {key!r}")
+    if not isinstance(spec["variants"], dict) or not spec["variants"]:
+        raise ValueError(f"study {path}: variants must map at least one name to its settings")
+    for name, v in spec["variants"].items():
+        if v is not None and not isinstance(v, dict):
+            raise ValueError(f"study {path}: variant {name!r} must be a mapping of {list(VARIANT_KEYS)}")
+        _known(f"study {path}: variant {name!r}", v or {}, VARIANT_KEYS)
+    _known(f"study {path}: eval", spec.get("eval") or {}, EVAL_KEYS)
+    if isinstance(spec["iterations"], bool) or not isinstance(spec["iterations"], int) or spec["iterations"] < 1:
+        raise ValueError(f"study {path}: iterations must be an integer >= 1, not {spec['iterations']!r}")
     spec.setdefault("seeds", [0])
     spec.setdefault("budget_s", 3600)
     spec.setdefault("set", {})

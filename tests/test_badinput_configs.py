@@ -1,0 +1,81 @@
+"""Bad input, round two (issue 23): training configs, study specs and the training CLIs. Each refused in one
+line with exit 2 before any training starts (configs checked by name, type and range, once, in config.py)."""
+
+import subprocess
+from pathlib import Path
+
+import pytest
+from test_badinput_outputs import one_line_refusal
+
+from efgcl_train.config import load_config, read_yaml, set_override
+from ros_harness import executable
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize(
+    "override, words",
+    [
+        ("method=nonsense", "method='nonsense': one of"),
+        ("method=EFGCL", "one of ['efgcl', 'baseline']"),
+        ("env.num_envs=abc", "env.num_envs='abc': must be a int"),
+        ("env.num_envs=2.5", "env.num_envs=2.5"),
+        ("env.num_envs=0", "outside [1,"),
+        ("env.num_envs=-1", "outside [1,"),
+        ("seed=abc", "seed='abc'"),
+        ("threads=0", "threads=0"),
+        ("task=nosuch", "task='nosuch': one of"),
+        ("curriculum.zeta=.nan", "curriculum.zeta=nan"),
+        ("env.action_scale=-1.0", "env.action_scale=-1.0"),
+    ],
+)
+def test_badinput_train_overrides(tmp_path, override, words):
+    proc = subprocess.run(
+        [executable("efgcl_train", "train"), "--task", "jump", "--set", override, "--log-dir", str(tmp_path / "run")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 2 and words in proc.stderr and "Traceback" not in proc.stderr, proc.stderr[-800:]
+    assert not (tmp_path / "run").exists()
+
+
+def test_badinput_config_files(tmp_path):
+    (tmp_path / "a.yaml").write_text("base: b.yaml\nseed: 1\n")
+    (tmp_path / "b.yaml").write_text("base: a.yaml\n")
+    with pytest.raises(ValueError, match="comes back to itself"):
+        read_yaml(tmp_path / "a.yaml")
+    (tmp_path / "c.yaml").write_text("base: missing.yaml\n")
+    with pytest.raises(ValueError, match="missing.yaml"):
+        read_yaml(tmp_path / "c.yaml")
+    (tmp_path / "list.yaml").write_text("- 1\n- 2\n")
+    with pytest.raises(ValueError, match="a mapping of sections, not a list"):
+        read_yaml(tmp_path / "list.yaml")
+    (tmp_path / "empty.yaml").write_text("")
+    with pytest.raises(ValueError, match="is empty"):
+        read_yaml(tmp_path / "empty.yaml")
+    cfg = load_config("jump")
+    assert set_override(cfg, "env.num_envs=64")["env"]["num_envs"] == 64  # a good value still goes through
+
+
+def test_badinput_study_specs(tmp_path):
+    cases = {
+        "seed.yaml": ("task: jump\nout: o\niterations: 2\nseed: [1]\nvariants: {a: {}}\n", "unknown key ['seed']"),
+        "budget.yaml": ("task: jump\nout: o\niterations: 2\nbudget: 10\nvariants: {a: {}}\n", "unknown key ['budget']"),
+        "sets.yaml": (
+            "task: jump\nout: o\niterations: 2\nvariants: {a: {sets: {seed: 1}}}\n",
+            "variant 'a': unknown key ['sets']",
+        ),
+        "empty.yaml": ("", "a mapping of study keys"),
+        "zero.yaml": ("task: jump\nout: o\niterations: 0\nvariants: {a: {}}\n", "iterations must be an integer >= 1"),
+    }
+    for name, (text, words) in cases.items():
+        (tmp_path / name).write_text(text)
+        proc = subprocess.run(
+            [executable("efgcl_train", "study"), str(tmp_path / name)], capture_output=True, text=True, timeout=60
+        )
+        one_line_refusal(proc, words)
+    for path in sorted((ROOT / "config" / "studies").glob("*.yaml")):  # the shipped ones still load
+        from efgcl_train.study_spec import load_study
+
+        load_study(str(path))
