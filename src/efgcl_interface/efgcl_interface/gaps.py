@@ -65,22 +65,32 @@ def _number(name: str, value: Any) -> float:
     return v
 
 
-def check_gap_value(name: str, value: Any) -> Value:
-    """``value`` for the term ``name`` if it is one (a number, or ``size`` numbers), finite and in range."""
+def _term(name: str) -> GapTerm:
     term = GAPS.get(name)
     if term is None:
         raise GapError(f"unknown gap term {name!r}; valid: {sorted(GAPS)}")
-    if term.size:
-        if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != term.size:
-            raise GapError(f"gap {name}: needs {term.size} numbers, got {_short(value)}")
-        out = tuple(_number(name, v) for v in value)
-    else:
-        out = (_number(name, value),)
-    for v in out:
-        if not term.low <= v <= term.high:
-            unit = f" {term.unit}" if term.unit else ""
-            raise GapError(f"gap {name}: {v:g}{unit} is outside its physical range [{term.low:g}, {term.high:g}]{unit}")
-    return out if term.size else out[0]
+    return term
+
+
+def _component(term: GapTerm, value: Any) -> float:
+    """One number of a term, finite and inside its physical range."""
+    v = _number(term.name, value)
+    if not term.low <= v <= term.high:
+        unit = f" {term.unit}" if term.unit else ""
+        raise GapError(
+            f"gap {term.name}: {v:g}{unit} is outside its physical range [{term.low:g}, {term.high:g}]{unit}"
+        )
+    return v
+
+
+def check_gap_value(name: str, value: Any) -> Value:
+    """``value`` for the term ``name`` if it is one (a number, or ``size`` numbers), finite and in range."""
+    term = _term(name)
+    if not term.size:
+        return _component(term, value)
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != term.size:
+        raise GapError(f"gap {name}: needs {term.size} numbers, got {_short(value)}")
+    return tuple(_component(term, v) for v in value)
 
 
 def check_seed(value: Any, what: str = "seed") -> int:
@@ -91,19 +101,15 @@ def check_seed(value: Any, what: str = "seed") -> int:
 
 def check_gap_spec(name: str, spec: Any) -> None:
     """A campaign gap file's entry: a value, or [low, high] (per component for a vector), each end in range."""
-    term = GAPS.get(name)
-    if term is None:
-        raise GapError(f"unknown gap parameter {name!r}; valid: {sorted(GAPS)}")
-    parts = spec if term.size else [spec]
+    term = _term(name)
     if term.size and (not isinstance(spec, list) or len(spec) != term.size):
         raise GapError(f"gap {name}: needs {term.size} components (each a value or [low, high]), got {_short(spec)}")
-    for part in parts:
-        if isinstance(part, list):
-            if len(part) != 2:
-                raise GapError(f"gap {name}: {_short(part)} is neither a value nor [low, high]")
-            lo, hi = (check_gap_value(name, [v] * term.size if term.size else v) for v in part)
-            lo, hi = (lo[0], hi[0]) if term.size else (lo, hi)
-            if lo > hi:
-                raise GapError(f"gap {name}: range {_short(part)} has low > high")
-        else:
-            check_gap_value(name, [part] * term.size if term.size else part)
+    for part in spec if term.size else [spec]:
+        if not isinstance(part, list):
+            _component(term, part)
+            continue
+        if len(part) != 2:
+            raise GapError(f"gap {name}: {_short(part)} is neither a value nor [low, high]")
+        lo, hi = (_component(term, v) for v in part)
+        if lo > hi:
+            raise GapError(f"gap {name}: range {_short(part)} has low > high")
