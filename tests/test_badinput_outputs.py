@@ -199,3 +199,36 @@ def test_badinput_demo_keeps_an_existing_bag(tmp_path):
     proc = run("efgcl_policy_node", "demo", "--task", "jump", "--bag", bag, "--domain", next_domain(), timeout=60)
     one_line_refusal(proc, "exists", "--force")
     assert bag.read_bytes() == b"precious"
+
+
+def test_badinput_compare_on_a_corrupt_chunk_an_unwritable_out_and_a_split_folder(tmp_path):
+    nominal, gap = ROOT / "bags" / "jump_nominal.mcap", ROOT / "bags" / "jump_gap.mcap"
+    corrupt = tmp_path / "corrupt.mcap"
+    data = bytearray(nominal.read_bytes())
+    for k in range(2000, 60000, 97):
+        data[k] ^= 0xFF
+    corrupt.write_bytes(bytes(data))
+    one_line_refusal(
+        run("efgcl_policy_node", "compare", corrupt, gap, "--out", tmp_path / "r1"),
+        "corrupt or truncated",
+        "mcap_repair",
+    )
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    one_line_refusal(
+        run("efgcl_policy_node", "compare", nominal, gap, "--out", blocker / "report"), "--out", "Not a directory"
+    )
+    # a rosbag2 bag folder (metadata.yaml and its files) reads like the single file it holds
+    folder = tmp_path / "split"
+    folder.mkdir()
+    shutil.copy(nominal, folder / "split_0.mcap")
+    import yaml
+
+    (folder / "metadata.yaml").write_text(
+        yaml.safe_dump({"rosbag2_bagfile_information": {"relative_file_paths": ["split_0.mcap"]}})
+    )
+    ok = run(
+        "efgcl_policy_node", "compare", folder, gap, "--out", tmp_path / "r2", "--policy", POLICIES / "jump_student.pt"
+    )
+    assert ok.returncode == 0, ok.stderr[-1500:]
+    assert (tmp_path / "r2" / "report.md").read_text().count("|") > 20

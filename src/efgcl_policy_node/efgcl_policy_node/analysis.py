@@ -53,53 +53,62 @@ def _after_last_restart(rows):
     return rows[last_restart([r[0] for r in rows]) :]
 
 
+def _decoded(files):
+    """(schema, channel, message, decoded) of every file in turn."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    for file in files:
+        with open(file, "rb") as f:
+            yield from make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()
+
+
 def load_run(path: str, after_restart: bool = False) -> Run:
     """Read a recording; refuses one whose sensor or /clock stamps do not strictly increase.
     ``after_restart``: a recording that spans a driver reset (a campaign trial) is read from the
     driver's last clock restart on, and must strictly increase from there."""
-    from mcap.exceptions import McapError
-    from mcap.reader import make_reader
-    from mcap_ros2.decoder import DecoderFactory
+    from .mcap_io import bag_files
 
     p = Path(path)
-    if not p.is_file():
+    if not p.exists():
         raise RecordingError(f"recording {p} does not exist")
+    try:
+        files = bag_files(str(p))  # a file, or a split bag's folder
+    except ValueError as exc:
+        raise RecordingError(str(exc)) from None
     run = Run(str(p))
     js, cmd, imu, com, gt, clock = [], [], [], [], [], []
     try:
-        with open(p, "rb") as f:
-            reader = make_reader(f, decoder_factories=[DecoderFactory()])
-            for _, channel, message, msg in reader.iter_decoded_messages():
-                topic = topics.base_name(channel.topic)
-                log_t = message.log_time * 1e-9
-                if topic == topics.JOINT_STATES:
-                    js.append(
-                        (stamp_ns(msg.header.stamp), list(msg.name), list(msg.position), list(msg.velocity), log_t)
-                    )
-                elif topic == topics.JOINT_COMMANDS and len(msg.position):
-                    cmd.append((log_t, list(msg.name), list(msg.position)))
-                elif topic == topics.IMU:
-                    o, w = msg.orientation, msg.angular_velocity
-                    imu.append((stamp_ns(msg.header.stamp), [o.w, o.x, o.y, o.z], [w.x, w.y, w.z]))
-                elif topic == topics.COM:
-                    com.append((stamp_ns(msg.header.stamp), [msg.point.x, msg.point.y, msg.point.z]))
-                elif topic == topics.GROUND_TRUTH:
-                    o, w = msg.pose.pose.orientation, msg.twist.twist.angular
-                    gt.append((stamp_ns(msg.header.stamp), [o.w, o.x, o.y, o.z], [w.x, w.y, w.z]))
-                elif topic == topics.CLOCK:
-                    clock.append(stamp_ns(msg.clock))
-                elif topic == topics.POLICY_STATE:
-                    run.states.append((log_t, msg.data))
-                elif topic == topics.DIAGNOSTICS:
-                    for status in msg.status:
-                        for kv in status.values:
-                            if kv.key == "run_start_driver_time":
-                                if run.run_start is None:
-                                    run.run_start = float(kv.value)
-                                run.run_start_last = float(kv.value)
-    except (McapError, EOFError, ValueError, OSError, AssertionError, KeyError) as exc:
+        for _, channel, message, msg in _decoded(files):
+            topic = topics.base_name(channel.topic)
+            log_t = message.log_time * 1e-9
+            if topic == topics.JOINT_STATES:
+                js.append((stamp_ns(msg.header.stamp), list(msg.name), list(msg.position), list(msg.velocity), log_t))
+            elif topic == topics.JOINT_COMMANDS and len(msg.position):
+                cmd.append((log_t, list(msg.name), list(msg.position)))
+            elif topic == topics.IMU:
+                o, w = msg.orientation, msg.angular_velocity
+                imu.append((stamp_ns(msg.header.stamp), [o.w, o.x, o.y, o.z], [w.x, w.y, w.z]))
+            elif topic == topics.COM:
+                com.append((stamp_ns(msg.header.stamp), [msg.point.x, msg.point.y, msg.point.z]))
+            elif topic == topics.GROUND_TRUTH:
+                o, w = msg.pose.pose.orientation, msg.twist.twist.angular
+                gt.append((stamp_ns(msg.header.stamp), [o.w, o.x, o.y, o.z], [w.x, w.y, w.z]))
+            elif topic == topics.CLOCK:
+                clock.append(stamp_ns(msg.clock))
+            elif topic == topics.POLICY_STATE:
+                run.states.append((log_t, msg.data))
+            elif topic == topics.DIAGNOSTICS:
+                for status in msg.status:
+                    for kv in status.values:
+                        if kv.key == "run_start_driver_time":
+                            if run.run_start is None:
+                                run.run_start = float(kv.value)
+                            run.run_start_last = float(kv.value)
+    except Exception as exc:  # the mcap reader raises many kinds on a corrupt chunk (zstd, struct, CRC, ...)
+        first = (str(exc).strip().splitlines() or [""])[0][:160]
         raise RecordingError(
-            f"recording {p} is corrupt or truncated: {type(exc).__name__}: {exc}"
+            f"recording {p} is corrupt or truncated: {type(exc).__name__}: {first}"
             f" (a recording whose recorder was killed can be repaired: mcap_repair {p})"
         ) from None
     if not js:

@@ -13,6 +13,7 @@ runs have it, and a one-line verdict.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 from typing import Dict
@@ -179,6 +180,14 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--target", type=float, default=None, help="the task command (default: the policy's mid range)")
     args = parser.parse_args(argv)
+    out = Path(args.out)
+    try:  # before the recordings are read: the report must have somewhere to go
+        out.mkdir(parents=True, exist_ok=True)
+        if not os.access(out, os.W_OK):
+            raise PermissionError(13, "not writable")
+    except OSError as exc:
+        print(f"compare: --out {out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     try:
         report = compare(args.sim, args.real, args.out, args.target, args.policy)
     except (RecordingError, ArtifactError) as exc:

@@ -165,3 +165,18 @@ def parse_qos_metadata(text: str) -> List[Dict]:
                 p[key] = names[p[key]]
         out.append(p)
     return out
+
+
+def bag_files(path: str) -> List[Path]:
+    """The MCAP files of a recording: the file itself, or a rosbag2 bag folder's files in its metadata's order."""
+    p = Path(path)
+    if not p.is_dir():
+        return [p]
+    meta = p / "metadata.yaml"
+    if not meta.is_file():
+        raise ValueError(f"{p} is a folder without a rosbag2 metadata.yaml: not a bag folder")
+    try:
+        info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+        return [p / rel for rel in info["relative_file_paths"]]
+    except (yaml.YAMLError, KeyError, TypeError) as exc:
+        raise ValueError(f"{meta}: unreadable rosbag2 metadata ({type(exc).__name__})") from None

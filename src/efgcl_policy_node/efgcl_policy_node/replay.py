@@ -23,7 +23,7 @@ from rosgraph_msgs.msg import Clock
 
 from efgcl_interface.params import declare
 
-from .mcap_io import parse_qos_metadata
+from .mcap_io import bag_files, parse_qos_metadata
 from .node_main import run_node
 from .recorder import message_class
 
@@ -57,28 +57,17 @@ class ReplaySchedule:
         return self.index >= len(self.log_times)
 
 
-def bag_files(path: str) -> List[Path]:
-    """The MCAP files of a recording: the file itself, or a rosbag2 bag folder's files in its metadata's order."""
-    p = Path(path)
-    if not p.is_dir():
-        return [p]
-    meta = p / "metadata.yaml"
-    if not meta.is_file():
-        raise ReplayError(f"{p} is a folder without a rosbag2 metadata.yaml: not a bag folder")
-    try:
-        info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
-        return [p / rel for rel in info["relative_file_paths"]]
-    except (yaml.YAMLError, KeyError, TypeError) as exc:
-        raise ReplayError(f"{meta}: unreadable rosbag2 metadata ({type(exc).__name__})") from None
-
-
 def read_messages(path: str, topics: List[str]) -> Tuple[List, Dict[str, Tuple[str, str]]]:
     """All (log_time_ns, topic, data) in order, and per topic (type, qos yaml); a bag folder's files in turn."""
     from mcap.reader import make_reader
 
     out, channels = [], {}
     try:
-        for file in bag_files(path):
+        files = bag_files(path)
+    except ValueError as exc:
+        raise ReplayError(str(exc)) from None
+    try:
+        for file in files:
             with open(file, "rb") as f:
                 reader = make_reader(f)
                 for schema, channel, message in reader.iter_messages(topics=topics or None, log_time_order=True):
