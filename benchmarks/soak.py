@@ -5,6 +5,13 @@ sensors on the wall clock, the policy node cycling PASSIVE -> STAND_UP -> READY 
 followed by /sim/reset and /policy/reset: a fallen robot is stood up again.
 
     python benchmarks/soak.py [--minutes 10] [--out results/soak]
+    python benchmarks/soak.py --minutes 30 --load 2     # under load: real-time settings on, then off
+
+With --load N, N CPU-bound processes (normal priority) run for the whole of each run, and the soak runs twice,
+side by side: with the real-time settings on (the policy node at SCHED_FIFO 50 with its memory locked and the
+collector outside motions; the bridge, standing in for the robot's driver, under `chrt -f 45`), then with
+them off. The RESULT lines with the `soak_` names of issue 24 are those of the run with the settings on;
+the run without them ends in the same names with `_off`.
 
 Reports per topic messages recorded against published (the bridge's sensors are counted from their
 stamps, which advance by exactly one sensor period; /joint_commands against the count the policy node prints
@@ -42,6 +49,10 @@ def rss_mb(pid: int) -> float:
     return float("nan")
 
 
+REALTIME = {"thread_priority": 50, "lock_memory": True, "gc_policy": "outside_motions"}
+BRIDGE_REALTIME_PREFIX = ["chrt", "-f", "45"]  # the driver stand-in: a real driver runs real-time too
+
+
 def main():
     from efgcl_policy_node import processes
 
@@ -52,22 +63,51 @@ def main():
     parser.add_argument(
         "--policy-nice", type=int, default=0, help="run the policy node under `nice -n N` (< 0: before the others)"
     )
+    parser.add_argument("--load", type=int, default=0, help="CPU-bound processes beside the graph (then: on and off)")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    bag = Path("/tmp") / f"soak_{os.getpid()}.mcap"
+    if args.load <= 0:
+        result = run_soak(args.minutes, args.policy_nice, out / "soak.json")
+        print_results(result, "")
+        return 0
+    on = run_soak(args.minutes, args.policy_nice, out / "soak_load_rt_on.json", args.load, realtime=True)
+    off = run_soak(args.minutes, args.policy_nice, out / "soak_load_rt_off.json", args.load, realtime=False)
+    print_results(off, "_off")
+    print_results(on, "")
+    return 0
+
+
+def busy_loads(n: int):
+    """n CPU-bound processes at normal priority (the competing work of a busy robot computer)."""
+    from efgcl_policy_node import processes
+
+    return [processes.start([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
+
+
+def run_soak(minutes: float, policy_nice: int, json_path: Path, load: int = 0, realtime: bool = False) -> dict:
+    from efgcl_policy_node import processes
+
+    bag = Path("/tmp") / f"soak_{os.getpid()}_{'on' if realtime else 'off'}.mcap"
+    bag.unlink(missing_ok=True)
     domain = next_domain()
+    policy = {"policy": str(ROOT / "policies" / "jump_student.pt"), "auto_start": True, "command": 0.25}
+    if realtime:
+        policy.update(REALTIME)
     procs = {
         "mcap_recorder": Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}),
-        "sim_bridge": Proc("efgcl_sim_bridge", "sim_bridge", domain),
+        "sim_bridge": Proc(
+            "efgcl_sim_bridge", "sim_bridge", domain, prefix=BRIDGE_REALTIME_PREFIX if realtime else None
+        ),
         "policy_node": Proc(
             "efgcl_policy_node",
             "policy_node",
             domain,
-            {"policy": str(ROOT / "policies" / "jump_student.pt"), "auto_start": True, "command": 0.25},
-            prefix=["nice", "-n", str(args.policy_nice)] if args.policy_nice else None,
+            policy,
+            prefix=["nice", "-n", str(policy_nice)] if policy_nice else None,
         ),
     }
+    loads = busy_loads(load)
     tn = RosTestNode(domain, "efgcl_soak")
     state, periods_p99, cycles = [None], [], [0]
     tn.node.create_subscription(String, "/policy/state", lambda m: state.__setitem__(0, m.data), 10)
@@ -78,9 +118,12 @@ def main():
     faults = []  # s since the start
     rss = {name: [] for name in procs}
     t0 = time.monotonic()
-    end = t0 + args.minutes * 60.0
+    end = t0 + minutes * 60.0
     next_sample = t0
-    print(f"[soak] {args.minutes:.1f} min, recording to {bag}", flush=True)
+    print(
+        f"[soak] {minutes:.1f} min, load {load}, real-time settings {'on' if realtime else 'off'}, recording to {bag}",
+        flush=True,
+    )
     while time.monotonic() < end:
         tn.spin_for(0.05)
         now = time.monotonic()
@@ -110,6 +153,7 @@ def main():
             for client, what in ((sim_reset, "the sim reset"), (reset, "the policy reset")):
                 future = client.call_async(Trigger.Request())
                 tn.spin_until(future.done, 10, what)
+    processes.stop(loads, timeout=5)
     for name in ("policy_node", "sim_bridge", "mcap_recorder"):
         procs[name].stop(timeout=60)
     tn.close()
@@ -128,8 +172,11 @@ def main():
             st = msg.header.stamp
             stamps.setdefault(channel.topic, []).append(st.sec * 10**9 + st.nanosec)
     result = {
-        "minutes": args.minutes,
-        "policy_nice": args.policy_nice,
+        "minutes": minutes,
+        "load": load,
+        "realtime": REALTIME if realtime else None,
+        "realtime_lines": re.findall(r"real-time: .*", policy_log),
+        "policy_nice": policy_nice,
         "cycles": cycles[0],
         "faults": {"at_s": faults, "reasons": fault_reasons},
         "topics": {},
@@ -161,8 +208,24 @@ def main():
         "median": float(np.median(periods_p99)) if periods_p99 else None,
         "max": float(np.max(periods_p99)) if periods_p99 else None,
     }
-    (out / "soak.json").write_text(json.dumps(result, indent=2))
-    print(f"[soak] {cycles[0]} motion cycles in {args.minutes:.1f} min, {len(faults)} faults")
+    # recorder memory: mean RSS by thirds of the run (the issue's growth: second third to last third)
+    rec = [m for _, m in rss["mcap_recorder"]]
+    thirds = [float(np.mean(part)) for part in np.array_split(np.asarray(rec), 3)] if len(rec) >= 3 else []
+    result["recorder_rss_thirds_mb"] = thirds
+    result["recorder_rss_growth_pct"] = 100 * (thirds[2] / thirds[1] - 1.0) if thirds else float("nan")
+    result["stale_faults"] = sum("stale" in r for r in fault_reasons)
+    result["falls"] = sum("orientation" in r for r in fault_reasons)
+    json_path.write_text(json.dumps(result, indent=2))
+    bag.unlink(missing_ok=True)
+    return result
+
+
+def print_results(result: dict, suffix: str) -> None:
+    """The run's figures, then its RESULT lines (names ending in ``suffix``)."""
+    cycles, faults, fault_reasons = result["cycles"], result["faults"]["at_s"], result["faults"]["reasons"]
+    growth, rss = result["rss_growth_after_warm_up"], result["rss_mb"]
+    print(f"[soak{suffix}] load {result['load']}, real-time settings: {result['realtime_lines'] or 'off'}")
+    print(f"[soak{suffix}] {cycles} motion cycles in {result['minutes']:.1f} min, {len(faults)} faults")
     for reason in fault_reasons:
         print(f"  FAULT: {reason}")
     for topic, c in result["topics"].items():
@@ -176,15 +239,24 @@ def main():
         print(f"  {name:14s} RSS {rss[name][0][1]:.0f} -> {rss[name][-1][1]:.0f} MB, after warm-up {100 * g:+.2f} %")
     p = result["policy_period_p99_ms"]
     print(f"  policy period p99 per motion: median {p['median']} ms, worst {p['max']} ms")
+    print(f"  recorder RSS by thirds {['%.1f' % m for m in result['recorder_rss_thirds_mb']]} MB")
+    x = suffix
     for topic, c in result["topics"].items():
-        print(f"RESULT soak_lost{topic.replace('/', '_')}={c['lost']}")
-    print(f"RESULT soak_ticks_without_command={result['topics']['/joint_commands']['ticks_spanned_without_a_command']}")
+        print(f"RESULT soak_lost{topic.replace('/', '_')}{x}={c['lost']}")
+    print(
+        f"RESULT soak_ticks_without_command{x}={result['topics']['/joint_commands']['ticks_spanned_without_a_command']}"
+    )
     for name, g in growth.items():
-        print(f"RESULT soak_rss_growth_pct_{name}={100 * g:.2f}")
-    print(f"RESULT soak_policy_period_p99_ms_worst={p['max']}")
-    print(f"RESULT soak_cycles={cycles[0]}")
-    print(f"RESULT soak_faults={len(faults)}")
-    bag.unlink(missing_ok=True)
+        print(f"RESULT soak_rss_growth_pct_{name}{x}={100 * g:.2f}")
+    print(f"RESULT soak_policy_period_p99_ms_worst{x}={p['max']}")
+    print(f"RESULT soak_cycles{x}={cycles}")
+    print(f"RESULT soak_faults{x}={len(faults)}")
+    # issue 24's names
+    print(f"RESULT soak_period_p99_ms{x}={p['max']}")
+    print(f"RESULT soak_stale_faults{x}={result['stale_faults']}")
+    print(f"RESULT soak_falls{x}={result['falls']}")
+    print(f"RESULT soak_reliable_lost{x}={result['topics']['/joint_commands']['lost']}")
+    print(f"RESULT soak_recorder_rss_growth_pct{x}={result['recorder_rss_growth_pct']:.2f}")
 
 
 if __name__ == "__main__":
