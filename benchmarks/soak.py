@@ -25,6 +25,7 @@ import argparse
 import json
 import os
 import re
+import signal
 import sys
 import time
 from pathlib import Path
@@ -64,6 +65,7 @@ def main():
         "--policy-nice", type=int, default=0, help="run the policy node under `nice -n N` (< 0: before the others)"
     )
     parser.add_argument("--load", type=int, default=0, help="CPU-bound processes beside the graph (then: on and off)")
+    parser.add_argument("--only", choices=("on", "off"), help="with --load: one of the two runs")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -71,10 +73,12 @@ def main():
         result = run_soak(args.minutes, args.policy_nice, out / "soak.json")
         print_results(result, "")
         return 0
-    on = run_soak(args.minutes, args.policy_nice, out / "soak_load_rt_on.json", args.load, realtime=True)
-    off = run_soak(args.minutes, args.policy_nice, out / "soak_load_rt_off.json", args.load, realtime=False)
-    print_results(off, "_off")
-    print_results(on, "")
+    if args.only != "on":
+        off = run_soak(args.minutes, args.policy_nice, out / "soak_load_rt_off.json", args.load, realtime=False)
+        print_results(off, "_off")
+    if args.only != "off":
+        on = run_soak(args.minutes, args.policy_nice, out / "soak_load_rt_on.json", args.load, realtime=True)
+        print_results(on, "")
     return 0
 
 
@@ -153,7 +157,7 @@ def run_soak(minutes: float, policy_nice: int, json_path: Path, load: int = 0, r
             for client, what in ((sim_reset, "the sim reset"), (reset, "the policy reset")):
                 future = client.call_async(Trigger.Request())
                 tn.spin_until(future.done, 10, what)
-    processes.stop(loads, timeout=5)
+    processes.stop(loads, sig=signal.SIGKILL, timeout=5)
     for name in ("policy_node", "sim_bridge", "mcap_recorder"):
         procs[name].stop(timeout=60)
     tn.close()

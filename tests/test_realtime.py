@@ -63,7 +63,9 @@ def test_policy_node_reports_the_granted_real_time_settings(tmp_path):
             status = f.read()
         if os.geteuid() == 0:
             assert "Cpus_allowed_list:\t0\n" in status
-            assert os.sched_getscheduler(node.popen.pid) == os.SCHED_FIFO
+            # every thread: the middleware's receive threads deliver what the loop judges
+            tids = [int(t) for t in os.listdir(f"/proc/{node.popen.pid}/task")]
+            assert len(tids) > 3 and all(os.sched_getscheduler(t) == os.SCHED_FIFO for t in tids)
     finally:
         assert node.stop(signal.SIGINT) == 0, node.output()[-2000:]
         tn.close()

@@ -40,14 +40,23 @@ def apply(settings: RealtimeSettings) -> List[Tuple[str, str]]:
     """Apply the settings to this process; [(level, line)] with level 'info' (granted) or 'warn' (refused)."""
     out = []
     if settings.thread_priority:
+        # every thread of the process: the middleware's receive threads, started before this, deliver the
+        # sensors the loop judges (with the control thread alone at FIFO, a busy machine starved them into
+        # stale-sensor faults); threads started later inherit the policy
+        param = os.sched_param(int(settings.thread_priority))
         try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(int(settings.thread_priority)))
-            out.append(("info", f"real-time: SCHED_FIFO priority {settings.thread_priority} granted"))
+            threads = [int(t) for t in os.listdir("/proc/self/task")]
+            for tid in threads:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, param)
+            out.append(
+                ("info", f"real-time: SCHED_FIFO priority {settings.thread_priority} granted ({len(threads)} threads)")
+            )
         except OSError as exc:
             out.append(("warn", f"real-time: SCHED_FIFO priority {settings.thread_priority} refused ({exc.strerror})"))
     if settings.cpu_affinity:
         try:
-            os.sched_setaffinity(0, {int(c) for c in settings.cpu_affinity})
+            for tid in [int(t) for t in os.listdir("/proc/self/task")]:  # every thread, as for the priority
+                os.sched_setaffinity(tid, {int(c) for c in settings.cpu_affinity})
             out.append(("info", f"real-time: CPU affinity {sorted(os.sched_getaffinity(0))} granted"))
         except OSError as exc:
             out.append(("warn", f"real-time: CPU affinity {list(settings.cpu_affinity)} refused ({exc.strerror})"))
