@@ -11,11 +11,11 @@ setup:
 
 # ROS 2: sim bridge + policy node + MCAP recorder as separate processes
 demo: setup
-	@. ./env.sh && install/efgcl_policy_node/lib/efgcl_policy_node/demo --task $(TASK)
+	@. ./env.sh && install/efgcl_tools/lib/efgcl_tools/demo --task $(TASK)
 
 # MuJoCo only: stand, a jump under the assist force alone, the trained teacher; saves a picture
 demo-mujoco: setup
-	@. ./env.sh && install/efgcl_train/lib/efgcl_train/demo --task $(TASK)
+	@. ./env.sh && install/efgcl_train/lib/efgcl_train/mujoco_demo --task $(TASK)
 
 # ruff (lint + format check), then every test: unit, multi-process ROS 2 (marker ros) and slow ones
 test: setup lint

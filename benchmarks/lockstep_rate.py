@@ -8,16 +8,14 @@ the pair the lockstep speed is made of.
 
 import os
 import re
-import sys
 from pathlib import Path
 
 ROOT = Path(os.environ.get("EFGCL_ROOT", Path(__file__).resolve().parents[1]))
-sys.path.insert(0, str(ROOT / "tests"))
-from ros_harness import next_domain, run_demo  # noqa: E402
+from efgcl_tools.ros_harness import next_domain, run_demo  # noqa: E402
 
 
 def main() -> int:
-    from efgcl_policy_node import processes
+    from efgcl_tools import processes
 
     processes.exit_on_sigterm()  # a timeout's SIGTERM stops the nodes this benchmark started
     results = {}
@@ -40,8 +38,7 @@ def main() -> int:
 
 
 def bridge_and_policy_alone(task: str) -> float:
-    from efgcl_interface.artifact import load_artifact
-    from efgcl_policy_node.demo import (
+    from efgcl_tools.demo import (
         GraphWatcher,
         launch_arguments,
         ros_env,
@@ -51,15 +48,15 @@ def bridge_and_policy_alone(task: str) -> float:
         student_path,
     )
 
+    from efgcl_interface.artifact import load_artifact
+
     share = share_dir()
     policy = student_path(share, task)
     iface = load_artifact(str(policy)).interface
     domain = next_domain()
     logs = ROOT / "out" / "bench" / "alone"
     logs.mkdir(parents=True, exist_ok=True)
-    args = launch_arguments(
-        task, policy, sum(iface.command_range) / 2, True, iface.success_test().kind == "rotation", record=False
-    )
+    args = launch_arguments(task, policy, sum(iface.command_range) / 2, True, record=False)
     procs = start_graph(share / "launch" / "sim.launch.xml", args, ros_env(domain), logs)
     watcher = GraphWatcher(domain)
     try:

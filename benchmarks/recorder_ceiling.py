@@ -20,9 +20,14 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT / "src" / "kleiyn_description"), str(ROOT / "tests")]
+sys.path[:0] = [str(ROOT / "src" / "kleiyn_description")]
+from efgcl_tools.ros_harness import (  # noqa: E402  (the tests' process and listener helpers)
+    Proc,
+    RosTestNode,
+    next_domain,
+)
+
 from kleiyn_description import robot  # noqa: E402
-from ros_harness import Proc, RosTestNode, next_domain  # noqa: E402  (the tests' process and listener helpers)
 
 TOPICS = ("/bench/a", "/bench/b", "/bench/c")
 
@@ -63,7 +68,7 @@ def trial(total_rate: float, seconds: float) -> tuple:
 
 
 def main():
-    from efgcl_policy_node import processes
+    from efgcl_tools import processes
 
     processes.exit_on_sigterm()  # a timeout's SIGTERM stops the nodes this benchmark started
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -24,8 +24,11 @@ import numpy as np
 from rosgraph_msgs.msg import Clock
 
 ROOT = Path(os.environ.get("EFGCL_ROOT", Path(__file__).resolve().parents[1]))
-sys.path.insert(0, str(ROOT / "tests"))
-from ros_harness import Proc, RosTestNode, next_domain  # noqa: E402  (the tests' process and listener helpers)
+from efgcl_tools.ros_harness import (  # noqa: E402  (the tests' process and listener helpers)
+    Proc,
+    RosTestNode,
+    next_domain,
+)
 
 RESULTS = {}
 
@@ -67,7 +70,7 @@ def policy_run(executor: str, policy: Path, lockstep: bool) -> dict:
 
 
 def main():
-    from efgcl_policy_node import processes
+    from efgcl_tools import processes
 
     processes.exit_on_sigterm()  # a timeout's SIGTERM stops the nodes this benchmark started
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -37,8 +37,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 ROOT = Path(os.environ.get("EFGCL_ROOT", Path(__file__).resolve().parents[1]))
-sys.path.insert(0, str(ROOT / "tests"))
-from ros_harness import Proc, RosTestNode, next_domain  # noqa: E402
+from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain  # noqa: E402
 
 WARM_UP_S = 60.0
 
@@ -50,12 +49,13 @@ def rss_mb(pid: int) -> float:
     return float("nan")
 
 
-REALTIME = {"thread_priority": 50, "lock_memory": True, "gc_policy": "outside_motions"}
-BRIDGE_REALTIME_PREFIX = ["chrt", "-f", "45"]  # the driver stand-in: a real driver runs real-time too
+from efgcl_tools.demo import BRIDGE_REALTIME_PREFIX, REALTIME_PRIORITY  # noqa: E402
+
+REALTIME = {"thread_priority": REALTIME_PRIORITY, "lock_memory": True, "gc_policy": "outside_motions"}
 
 
 def main():
-    from efgcl_policy_node import processes
+    from efgcl_tools import processes
 
     processes.exit_on_sigterm()  # a timeout's SIGTERM stops the nodes this benchmark started
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -84,13 +84,13 @@ def main():
 
 def busy_loads(n: int):
     """n CPU-bound processes at normal priority (the competing work of a busy robot computer)."""
-    from efgcl_policy_node import processes
+    from efgcl_tools import processes
 
     return [processes.start([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
 
 
 def run_soak(minutes: float, policy_nice: int, json_path: Path, load: int = 0, realtime: bool = False) -> dict:
-    from efgcl_policy_node import processes
+    from efgcl_tools import processes
 
     bag = Path("/tmp") / f"soak_{os.getpid()}_{'on' if realtime else 'off'}.mcap"
     bag.unlink(missing_ok=True)
@@ -101,7 +101,7 @@ def run_soak(minutes: float, policy_nice: int, json_path: Path, load: int = 0, r
     procs = {
         "mcap_recorder": Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}),
         "sim_bridge": Proc(
-            "efgcl_sim_bridge", "sim_bridge", domain, prefix=BRIDGE_REALTIME_PREFIX if realtime else None
+            "efgcl_sim_bridge", "sim_bridge", domain, prefix=list(BRIDGE_REALTIME_PREFIX) if realtime else None
         ),
         "policy_node": Proc(
             "efgcl_policy_node",

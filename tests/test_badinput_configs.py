@@ -5,10 +5,10 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from efgcl_tools.ros_harness import executable
 from test_badinput_outputs import one_line_refusal
 
 from efgcl_train.config import load_config, read_yaml, set_override
-from ros_harness import executable
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -27,6 +27,13 @@ ROOT = Path(__file__).resolve().parents[1]
         ("task=nosuch", "task='nosuch': one of"),
         ("curriculum.zeta=.nan", "curriculum.zeta=nan"),
         ("env.action_scale=-1.0", "env.action_scale=-1.0"),
+        # randomisation by the contract's gap vocabulary: the ranges a campaign gap file is held to
+        ("env.randomization.mass=[-1.0,1.0]", "gap mass_scale: -1 is outside its physical range"),
+        ("env.randomization.friction=[1.3,0.7]", "gap friction_scale: range [1.3, 0.7] has low > high"),
+        ("env.randomization.joint_pos_noise=-0.1", "gap joint_pos_noise: spread -0.1 rad"),
+        ("env.randomization.gyro_bias=.nan", "gap gyro_bias: nan is not finite"),
+        ("env.randomization.latency_steps=[0,80]", "<= 50"),
+        ("env.randomization.kp=[0.0,1.0]", "a gain scale must be > 0"),
     ],
 )
 def test_badinput_train_overrides(tmp_path, override, words):

@@ -11,6 +11,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from rosbag2_rules import check_recording
@@ -20,7 +21,6 @@ from sensor_msgs.msg import JointState
 from efgcl_interface.timebase import fill_stamp
 from efgcl_policy_node.bag_writer import BagWriter
 from efgcl_policy_node.mcap_io import qos_dict, ros2msg_schema
-from ros_harness import Proc, RosTestNode, executable, next_domain
 
 ROOT = Path(__file__).resolve().parents[1]
 POLICIES = ROOT / "policies"
@@ -196,7 +196,7 @@ def test_badinput_recorder_keeps_an_existing_bag_and_two_recorders_cannot_share_
 def test_badinput_demo_keeps_an_existing_bag(tmp_path):
     bag = tmp_path / "mine.mcap"
     bag.write_bytes(b"precious")
-    proc = run("efgcl_policy_node", "demo", "--task", "jump", "--bag", bag, "--domain", next_domain(), timeout=60)
+    proc = run("efgcl_tools", "demo", "--task", "jump", "--bag", bag, "--domain", next_domain(), timeout=60)
     one_line_refusal(proc, "exists", "--force")
     assert bag.read_bytes() == b"precious"
 
@@ -209,14 +209,14 @@ def test_badinput_compare_on_a_corrupt_chunk_an_unwritable_out_and_a_split_folde
         data[k] ^= 0xFF
     corrupt.write_bytes(bytes(data))
     one_line_refusal(
-        run("efgcl_policy_node", "compare", corrupt, gap, "--out", tmp_path / "r1"),
+        run("efgcl_tools", "compare", corrupt, gap, "--out", tmp_path / "r1"),
         "corrupt or truncated",
         "mcap_repair",
     )
     blocker = tmp_path / "a_file"
     blocker.write_text("x")
     one_line_refusal(
-        run("efgcl_policy_node", "compare", nominal, gap, "--out", blocker / "report"), "--out", "Not a directory"
+        run("efgcl_tools", "compare", nominal, gap, "--out", blocker / "report"), "--out", "Not a directory"
     )
     # a rosbag2 bag folder (metadata.yaml and its files) reads like the single file it holds
     folder = tmp_path / "split"
@@ -227,8 +227,6 @@ def test_badinput_compare_on_a_corrupt_chunk_an_unwritable_out_and_a_split_folde
     (folder / "metadata.yaml").write_text(
         yaml.safe_dump({"rosbag2_bagfile_information": {"relative_file_paths": ["split_0.mcap"]}})
     )
-    ok = run(
-        "efgcl_policy_node", "compare", folder, gap, "--out", tmp_path / "r2", "--policy", POLICIES / "jump_student.pt"
-    )
+    ok = run("efgcl_tools", "compare", folder, gap, "--out", tmp_path / "r2", "--policy", POLICIES / "jump_student.pt")
     assert ok.returncode == 0, ok.stderr[-1500:]
     assert (tmp_path / "r2" / "report.md").read_text().count("|") > 20

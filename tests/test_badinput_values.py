@@ -12,13 +12,13 @@ from pathlib import Path
 
 import pytest
 import yaml
+from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from std_srvs.srv import Trigger
 from test_badinput_outputs import one_line_refusal
 
 from efgcl_interface.gaps import GAPS, GapError, check_gap_spec, check_gap_value
-from ros_harness import Proc, RosTestNode, executable, next_domain
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDENT = ROOT / "policies" / "jump_student.pt"
@@ -172,7 +172,7 @@ def test_gap_vocabulary_checks_values_and_file_entries():
 
 def campaign(*args, domain=None, timeout=120):
     return subprocess.run(
-        [executable("efgcl_policy_node", "campaign"), *map(str, args)]
+        [executable("efgcl_tools", "campaign"), *map(str, args)]
         + (["--domain", str(domain)] if domain is not None else []),
         capture_output=True,
         text=True,
@@ -211,19 +211,25 @@ def test_badinput_campaign_gap_files_and_flags_refused_before_any_process(tmp_pa
     for bad in (300, -1):
         one_line_refusal(campaign("--task", "jump", "--trials", 1, *base, domain=bad), f"--domain {bad}")
     assert not (out / "summary.json").exists()
+    # an earlier campaign's results are kept unless --force
+    used = tmp_path / "used"
+    used.mkdir()
+    (used / "summary.json").write_text("{}")
+    one_line_refusal(campaign("--task", "jump", "--trials", 1, "--gaps", GAPS_FILE, "--out", used), "--force")
+    assert (used / "summary.json").read_text() == "{}"
 
 
 def test_badinput_demo_namespace_and_domain():
     for ns in ("1bad", "a//b", "../x", "x" * 300):
         proc = subprocess.run(
-            [executable("efgcl_policy_node", "demo"), "--namespace", ns, "--domain", str(next_domain())],
+            [executable("efgcl_tools", "demo"), "--namespace", ns, "--domain", str(next_domain())],
             capture_output=True,
             text=True,
             timeout=60,
         )
         one_line_refusal(proc, "is not a ROS namespace")
     proc = subprocess.run(
-        [executable("efgcl_policy_node", "demo"), "--domain", "300"], capture_output=True, text=True, timeout=60
+        [executable("efgcl_tools", "demo"), "--domain", "300"], capture_output=True, text=True, timeout=60
     )
     one_line_refusal(proc, "--domain 300")
 
@@ -252,7 +258,7 @@ def test_fault_campaign_stopped_mid_trial_leaves_no_process(tmp_path):
     out = tmp_path / "killed"
     proc = subprocess.Popen(
         [
-            executable("efgcl_policy_node", "campaign"),
+            executable("efgcl_tools", "campaign"),
             "--task",
             "jump",
             "--trials",

@@ -13,12 +13,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from efgcl_tools.ros_harness import executable, next_domain
 from rosbag2_rules import check_recording
 from rosbags.highlevel import AnyReader
 from test_tf import tf_chains
 
 from kleiyn_description import kinematics, robot
-from ros_harness import executable, next_domain
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
 
@@ -32,7 +32,7 @@ def jump_run(tmp_path_factory):
     bag = tmp_path_factory.mktemp("e2e") / "jump.mcap"
     proc = subprocess.run(
         [
-            executable("efgcl_policy_node", "demo"),
+            executable("efgcl_tools", "demo"),
             "--task",
             "jump",
             "--policy",
@@ -43,11 +43,9 @@ def jump_run(tmp_path_factory):
             str(bag),
             "--domain",
             str(next_domain()),
+            # the wall clock: the demo runs the policy node at SCHED_FIFO and the bridge under chrt, as on a
+            # robot, so a busy machine does not stall the loop into a stale-sensor fault
             "--paced",
-            # a stall of the loaded 2-core CI machine must not fault the paced check:
-            # the stale-sensor fault itself is tested in test_ros_nodes
-            "--sensor-timeout-periods",
-            "10",
         ],
         capture_output=True,
         text=True,
@@ -89,7 +87,7 @@ def test_students_succeed_through_the_lockstep_bridge(tmp_path, task):
     """Each student by its own success test, with strictly increasing stamps on every sensor topic and /clock."""
     bag = tmp_path / f"{task}.mcap"
     proc = subprocess.run(
-        [executable("efgcl_policy_node", "demo"), "--task", task, "--bag", str(bag), "--domain", str(next_domain())],
+        [executable("efgcl_tools", "demo"), "--task", task, "--bag", str(bag), "--domain", str(next_domain())],
         capture_output=True,
         text=True,
         timeout=300,
@@ -137,7 +135,7 @@ def test_campaign_runs_trials_through_the_nodes(tmp_path):
     out = tmp_path / "campaign"
     proc = subprocess.run(
         [
-            executable("efgcl_policy_node", "campaign"),
+            executable("efgcl_tools", "campaign"),
             "--task",
             "jump",
             "--trials",

@@ -3,6 +3,7 @@
 import ast
 import os
 import subprocess
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
@@ -44,6 +45,37 @@ def test_training_does_not_depend_on_the_node_package():
     for path in (ROOT / "src" / "efgcl_train").rglob("*.py"):
         assert "efgcl_policy_node" not in path.read_text(), path
     assert "<exec_depend>efgcl_policy_node</exec_depend>" not in (ROOT / "src/efgcl_train/package.xml").read_text()
+
+
+ROBOT_SIDE_FORBIDDEN = ("mujoco", "matplotlib", "efgcl_sim_bridge", "efgcl_train", "efgcl_tools")
+
+
+def _imported(path: Path):
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            yield from (a.name.split(".")[0] for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            yield node.module.split(".")[0]
+
+
+def test_the_robot_side_needs_no_simulator_and_no_plotting():
+    """efgcl_policy_node is what runs on the robot: neither its package.xml nor any of its imports (lazy ones
+    included) names MuJoCo, matplotlib, the simulator bridge, training or the workstation tools; and a
+    process that loads every robot-side module ends with none of them imported."""
+    pkg = ROOT / "src" / "efgcl_policy_node"
+    deps = {d.text for d in ET.parse(pkg / "package.xml").getroot() if d.tag.endswith("depend")}
+    assert not [d for d in deps if any(f in d for f in ROBOT_SIDE_FORBIDDEN)], deps
+    modules = sorted((pkg / "efgcl_policy_node").glob("*.py"))
+    for path in modules:
+        bad = sorted(set(_imported(path)) & set(ROBOT_SIDE_FORBIDDEN))
+        assert not bad, f"{path.name} imports {bad}"
+    names = ", ".join(f"efgcl_policy_node.{m.stem}" for m in modules if m.stem != "__init__")
+    code = (
+        f"import sys, {names}; "
+        f"bad = sorted(m for m in {ROBOT_SIDE_FORBIDDEN!r} if m in sys.modules); print(bad); sys.exit(1 if bad else 0)"
+    )
+    proc = subprocess.run(["python", "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr[-2000:]
 
 
 def test_packages_are_in_the_ament_index():

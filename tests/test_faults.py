@@ -11,6 +11,7 @@ import time
 import numpy as np
 import pytest
 from artifact_edit import edit_metadata
+from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosbag2_rules import check_recording
 from rosbags.highlevel import AnyReader
@@ -19,7 +20,6 @@ from test_ros_nodes import FakeDriver, _until_state, start_policy
 
 from efgcl_interface.timebase import NS_PER_S, fill_stamp
 from kleiyn_description import robot
-from ros_harness import Proc, RosTestNode, executable, next_domain
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
 

@@ -9,10 +9,9 @@ from pathlib import Path
 import pytest
 import yaml
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
+from efgcl_tools.launch_xml import ACCEPTED, REQUIRED, LaunchFileError, read_launch
+from efgcl_tools.ros_harness import executable, next_domain
 from launch_rules import RULES, LaunchRuleError, check_launch_file
-
-from efgcl_policy_node.launch_xml import ACCEPTED, REQUIRED, LaunchFileError, read_launch
-from ros_harness import executable, next_domain
 
 SHARE = Path(get_package_share_directory("efgcl_bringup"))
 LAUNCH_FILES = sorted((SHARE / "launch").glob("*.launch.xml"))
@@ -89,7 +88,7 @@ def test_the_reader_refuses_what_it_does_not_understand(tmp_path):
 def test_the_installed_demo_runs_outside_the_repository_and_starts_the_launch_files_graph(tmp_path):
     env = dict(os.environ, EFGCL_ROOT=str(tmp_path))
     proc = subprocess.run(
-        [executable("efgcl_policy_node", "demo"), "--task", "jump", "--domain", str(next_domain())],
+        [executable("efgcl_tools", "demo"), "--task", "jump", "--domain", str(next_domain())],
         cwd=tmp_path,
         env=env,
         capture_output=True,

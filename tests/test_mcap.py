@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain
 from mcap.exceptions import EndOfFile, McapError, RecordLengthLimitExceeded
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
@@ -22,7 +23,6 @@ from std_msgs.msg import String
 from efgcl_interface.timebase import stamp_ns
 from efgcl_policy_node.replay import ReplayError, ReplaySchedule
 from kleiyn_description import robot
-from ros_harness import Proc, RosTestNode, executable, next_domain
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
 
@@ -234,7 +234,7 @@ def test_corrupt_recordings_give_a_clear_error(tmp_path, tool):
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(b"\x89MCAP0\r\n" + b"\x99" * 500)
     if tool == "compare":
-        cmd = [executable("efgcl_policy_node", "compare"), str(bad), str(bad), "--out", str(tmp_path / "r")]
+        cmd = [executable("efgcl_tools", "compare"), str(bad), str(bad), "--out", str(tmp_path / "r")]
     else:
         cmd = [executable("efgcl_policy_node", "mcap_replay"), "--ros-args", "-p", f"bag:={bad}"]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
@@ -250,7 +250,7 @@ def test_corrupt_recordings_give_a_clear_error(tmp_path, tool):
 
 
 def test_compare_report_on_the_shipped_recordings(tmp_path):
-    from efgcl_policy_node.compare import compare
+    from efgcl_tools.compare import compare
 
     root = Path(__file__).resolve().parents[1]
     student = str(root / "policies" / "jump_student.pt")
@@ -281,7 +281,7 @@ def test_compare_report_on_the_shipped_recordings(tmp_path):
 
 @pytest.mark.parametrize("task", ["backflip", "lateral_flip"])
 def test_compare_judges_flips_with_the_students_success_test(tmp_path, task):
-    from efgcl_policy_node.compare import compare
+    from efgcl_tools.compare import compare
 
     root = Path(__file__).resolve().parents[1]
     report = compare(

@@ -5,11 +5,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from efgcl_tools.ros_harness import run_demo
 
 from efgcl_interface.artifact import ArtifactError, load_artifact
 from efgcl_train.export import export_onnx, parity
 from kleiyn_description import robot
-from ros_harness import run_demo
 
 ROOT = Path(__file__).resolve().parents[1]
 

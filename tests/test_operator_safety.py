@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 import pytest
+from efgcl_tools.ros_harness import RosTestNode
 from sensor_msgs.msg import Joy
 from std_msgs.msg import Bool, Empty
 from std_srvs.srv import Trigger
@@ -14,7 +15,6 @@ from test_ros_nodes import FakeDriver, _until_state, start_policy
 from efgcl_interface.artifact import load_artifact
 from efgcl_policy_node.controller import Controller, ControllerConfig, State
 from kleiyn_description import robot
-from ros_harness import RosTestNode
 
 
 def _controller(artifact_path, **cfg):

@@ -209,7 +209,7 @@ class _NanPolicy(torch.nn.Module):
 def test_bad_sensor_messages_are_rejected_and_keep_the_last_state(artifact_path):
     art = load_artifact(str(artifact_path), robot.description())
     ctl = Controller(art, ControllerConfig(command=0.25))
-    assert "unknown joint" in ctl.on_joint_state(["x"] * 13, np.zeros(13), np.zeros(13), 0.0)
+    assert "unknown ['x']" in ctl.on_joint_state(["x"] * 13, np.zeros(13), np.zeros(13), 0.0)
     assert "positions" in ctl.on_joint_state(list(robot.JOINT_NAMES), np.zeros(12), np.zeros(13), 0.0)
     assert "unit quaternion" in ctl.on_imu([0, 0, 0, 0], [0, 0, 0], 0.0)
     assert ctl.q is None and ctl.quat is None

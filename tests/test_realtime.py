@@ -5,9 +5,9 @@ import os
 import signal
 
 import pytest
+from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain
 
 from efgcl_policy_node.realtime import GcPolicy, RealtimeSettings
-from ros_harness import Proc, RosTestNode, next_domain
 
 STUDENT = os.path.join(os.path.dirname(__file__), "..", "policies", "jump_student.pt")
 

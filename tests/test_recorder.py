@@ -5,6 +5,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain
 from mcap.reader import make_reader
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
@@ -17,7 +18,6 @@ from efgcl_interface.timebase import fill_stamp
 from efgcl_policy_node.bag_writer import BagWriter, TopicFilter
 from efgcl_policy_node.mcap_io import qos_dict, ros2msg_schema
 from kleiyn_description import robot
-from ros_harness import Proc, RosTestNode, next_domain
 
 QOS = [qos_dict(depth=10)]
 

@@ -15,12 +15,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
-
-from ros_harness import Proc, RosTestNode, next_domain
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
 

@@ -3,12 +3,12 @@
 import math
 
 import pytest
+from efgcl_tools.ros_harness import Proc, RosTestNode
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
 from kleiyn_description import robot
-from ros_harness import Proc, RosTestNode
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
 
@@ -17,7 +17,7 @@ STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durabili
 
 def test_sim_bridge_passes_the_driver_conformance_check(domain, procs, tmp_path):
     procs.append(Proc("efgcl_sim_bridge", "sim_bridge", domain, {"command_timeout": 0.1}, tmp_path))
-    check = Proc("efgcl_policy_node", "driver_conformance", domain, log_dir=tmp_path, args=["--timeout", "30"])
+    check = Proc("efgcl_tools", "driver_conformance", domain, log_dir=tmp_path, args=["--timeout", "30"])
     procs.append(check)
     rc = check.popen.wait(timeout=120)
     out = check.output()

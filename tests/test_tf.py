@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain
 from rclpy.serialization import serialize_message
 from rosbag2_rules import check_recording
 from rosbags.highlevel import AnyReader
@@ -24,7 +25,6 @@ from efgcl_policy_node.mcap_io import qos_dict, ros2msg_schema
 from efgcl_sim_bridge.sim_bridge import static_transforms
 from efgcl_sim_bridge.simulator import MotorCommand, Simulator
 from kleiyn_description import kinematics, robot
-from ros_harness import Proc, RosTestNode, next_domain
 
 
 def tf_chains(path: Path):

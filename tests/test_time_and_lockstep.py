@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
+from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain, run_demo
 from rosbags.highlevel import AnyReader
 
 from efgcl_interface.timebase import (
@@ -19,7 +20,6 @@ from efgcl_interface.timebase import (
     stamp_ns,
 )
 from efgcl_sim_bridge.simulator import Simulator
-from ros_harness import Proc, RosTestNode, executable, next_domain, run_demo
 
 ROOT = Path(__file__).resolve().parents[1]
 SENSOR_TOPICS = ("/joint_states", "/imu/data", "/sim/ground_truth", "/sim/com")
@@ -119,7 +119,7 @@ def test_analysis_refuses_a_recording_whose_stamps_go_back(tmp_path):
             w.write_message("/joint_states", sid, msg, log_time=i * 2_000_000, publish_time=i * 2_000_000)
         w.finish()
     proc = subprocess.run(
-        [executable("efgcl_policy_node", "compare"), str(bad), str(bad), "--out", str(tmp_path / "r")],
+        [executable("efgcl_tools", "compare"), str(bad), str(bad), "--out", str(tmp_path / "r")],
         capture_output=True,
         text=True,
         timeout=60,
@@ -175,7 +175,7 @@ def test_two_robots_in_two_namespaces_share_a_domain_without_crosstalk(tmp_path)
     for ns, task in (("r1", "jump"), ("r2", "lateral_flip")):
         procs[ns] = subprocess.Popen(
             [
-                executable("efgcl_policy_node", "demo"),
+                executable("efgcl_tools", "demo"),
                 "--task",
                 task,
                 "--namespace",

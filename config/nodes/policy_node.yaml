@@ -8,7 +8,7 @@
     ready_duration: 1.0
     sensor_timeout_periods: 2.0
     max_tilt: 0.8              # rad outside RUNNING
-    max_tilt_running: 1.2      # rad during RUNNING (<= 0 disables, for flips)
-    max_tilt_hold: 1.2         # rad in HOLD after the motion: a landing stumble recovers instead of falling
+    max_tilt_running: -1.0     # rad during RUNNING; < 0: the student's task's limit (1.2 jump, none for flips); 0 off
+    max_tilt_hold: -1.0        # rad in HOLD after the motion (< 0: the task's, 1.2): a landing stumble recovers
     driver_node: sim_bridge    # whose kp/kd parameters are verified
     allow_unverified_gains: false

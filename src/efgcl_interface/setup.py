@@ -12,6 +12,7 @@ setup(
     ],
     install_requires=["setuptools"],
     zip_safe=True,
+    extras_require={"test": ["pytest"]},
     maintainer="EFGCL developers",
     maintainer_email="dev@efgcl.local",
     description="The EFGCL policy contract: observation/action maps, artifact metadata, success tests, "

@@ -23,7 +23,7 @@ setup(
             "compare_methods = efgcl_train.cli:compare_main",
             "benchmark = efgcl_train.cli:benchmark_main",
             "distill = efgcl_train.cli:distill_main",
-            "demo = efgcl_train.demo:main",
+            "mujoco_demo = efgcl_train.demo:main",
             "study = efgcl_train.study:main",
             "value_analysis = efgcl_train.value_analysis:main",
             "render = efgcl_train.render:main",

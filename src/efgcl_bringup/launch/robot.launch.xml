@@ -1,5 +1,5 @@
 <!-- The real robot: policy node + MCAP recorder against a driver that honours docs/driver_contract.md.
-     Bring the driver up first and run `ros2 run efgcl_policy_node driver_conformance -driver-node NAME`.
+     Bring the driver up first and run `ros2 run efgcl_tools driver_conformance -driver-node NAME`.
      ros2 launch efgcl_bringup robot.launch.xml driver_node:=kleiyn_driver task:=jump command:=0.2 -->
 <launch>
   <arg name="task" default="jump"/>
@@ -10,7 +10,7 @@
   <arg name="record" default="true"/>
   <arg name="bag" default="robot.mcap"/>
   <arg name="overwrite" default="false" description="true: the recorder replaces an existing bag"/>
-  <arg name="max_tilt_running" default="1.2"/>
+  <arg name="max_tilt_running" default="-1.0" description="rad; below 0: the student's task's limit (none for a flip)"/>
   <arg name="require_operator" default="true"
        description="the deadman: no motion without an operator heartbeat (a gamepad with joy_mapping.yaml, or operator/heartbeat)"/>
   <arg name="thread_priority" default="50" description="SCHED_FIFO priority of the policy's control thread (0: off)"/>

@@ -1,6 +1,6 @@
 <!-- The simulated robot: MuJoCo bridge + policy node + MCAP recorder.
      ros2 launch efgcl_bringup sim.launch.xml task:=backflip
-     On a pip-only machine `ros2 run efgcl_policy_node demo` starts exactly these nodes, read from this file. -->
+     On a pip-only machine `ros2 run efgcl_tools demo` starts exactly these nodes, read from this file. -->
 <launch>
   <arg name="task" default="jump" description="jump | backflip | lateral_flip"/>
   <arg name="policy" default="$(find-pkg-share efgcl_bringup)/policies/$(var task)_student.pt"/>
@@ -13,14 +13,18 @@
   <arg name="bag" default="demo.mcap"/>
   <arg name="overwrite" default="false" description="true: the recorder replaces an existing bag"/>
   <arg name="auto_start" default="true"/>
-  <arg name="max_tilt_running" default="1.2" description="0.0 for flips, which turn the base over"/>
+  <arg name="max_tilt_running" default="-1.0" description="rad; below 0: the student's task's limit (none for a flip, which turns the base over)"/>
   <arg name="sensor_timeout_periods" default="2.0"/>
   <arg name="sim_prefix" default="nice -n 5"
        description="launch prefix of bridge and policy: in lockstep they run flat out, and the recorder must keep up"/>
+  <arg name="thread_priority" default="0"
+       description="SCHED_FIFO priority of the policy node's threads (0: off): a paced run shares the wall clock with whatever else runs, as a robot's computer does"/>
+  <arg name="bridge_prefix" default="$(var sim_prefix)"
+       description="launch prefix of the bridge (with thread_priority: chrt -f 45, the driver stand-in real-time too)"/>
 
   <group>
     <push-ros-namespace namespace="$(var namespace)"/>
-    <node pkg="efgcl_sim_bridge" exec="sim_bridge" name="sim_bridge" output="screen" launch-prefix="$(var sim_prefix)">
+    <node pkg="efgcl_sim_bridge" exec="sim_bridge" name="sim_bridge" output="screen" launch-prefix="$(var bridge_prefix)">
       <param from="$(find-pkg-share efgcl_bringup)/config/nodes/sim_bridge.yaml"/>
       <param from="$(var gap_file)"/>
       <param name="lockstep" value="$(var lockstep)"/>
@@ -37,6 +41,7 @@
       <param name="auto_start" value="$(var auto_start)"/>
       <param name="max_tilt_running" value="$(var max_tilt_running)"/>
       <param name="sensor_timeout_periods" value="$(var sensor_timeout_periods)"/>
+      <param name="thread_priority" value="$(var thread_priority)"/>
       <param name="tick_on_sensors" value="$(var lockstep)"/>
       <param name="sensor_reliable" value="$(var lockstep)"/>
       <param name="sensor_watchdog_timeout" value="5.0"/>

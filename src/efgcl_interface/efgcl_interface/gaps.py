@@ -93,6 +93,46 @@ def check_gap_value(name: str, value: Any) -> Value:
     return tuple(_component(term, v) for v in value)
 
 
+# The training environment's per-episode randomisation (efgcl_train.env.Randomization) in this vocabulary:
+# each field names the gap term it draws, as a [low, high] range of the term's value or as a spread (the
+# std of a zero-mean draw, in the term's unit). A training config and a campaign gap file are held to the
+# same physical ranges. (kp, kd and latency_steps have no bridge term: the gains come from the student and
+# the latency is a count of control periods, checked against command_latency in config.py.)
+TRAINING_RANGES: Dict[str, str] = {
+    "friction": "friction_scale",
+    "mass": "mass_scale",
+    "motor_strength": "motor_strength",
+}
+TRAINING_SPREADS: Dict[str, str] = {
+    "joint_pos_noise": "joint_pos_noise",
+    "joint_vel_noise": "joint_vel_noise",
+    "gyro_noise": "gyro_noise",
+    "gyro_bias": "gyro_bias",
+}
+
+
+def check_gap_range(name: str, value: Any) -> Tuple[float, float]:
+    """[low, high] of a scalar term (or of each component of a vector one), both ends in range, low <= high."""
+    term = _term(name)
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
+        raise GapError(f"gap {name}: needs [low, high], got {_short(value)}")
+    lo, hi = (_component(term, v) for v in value)
+    if lo > hi:
+        raise GapError(f"gap {name}: range {_short(list(value))} has low > high")
+    return lo, hi
+
+
+def check_gap_spread(name: str, value: Any) -> float:
+    """The std of a zero-mean draw of the term: a number >= 0, no larger than the term's range allows."""
+    term = _term(name)
+    v = _number(name, value)
+    limit = max(abs(term.low), abs(term.high))
+    if not 0.0 <= v <= limit:
+        unit = f" {term.unit}" if term.unit else ""
+        raise GapError(f"gap {name}: spread {v:g}{unit} is outside [0, {limit:g}]{unit}")
+    return v
+
+
 def check_seed(value: Any, what: str = "seed") -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not SEED_RANGE[0] <= value <= SEED_RANGE[1]:
         raise GapError(f"{what} {_short(value)} is not an integer in [{SEED_RANGE[0]}, {SEED_RANGE[1]}]")

@@ -28,3 +28,14 @@ def check_output(out: PathLike, inputs: Iterable[PathLike] = (), force: bool = F
     if out.exists() and out.is_dir():
         raise OutputRefused(f"{out} is a folder, not a file")
     return out
+
+
+def check_output_dir(out: PathLike, force: bool = False, flag: str = "--force") -> Path:
+    """A folder a tool fills with its results (a campaign's summary, report and bags): new or empty, or one
+    ``force`` lets it replace."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise OutputRefused(f"{out} is a file, not a folder")
+    if out.exists() and any(out.iterdir()) and not force:
+        raise OutputRefused(f"{out} holds earlier results: refusing to replace them ({flag} replaces them)")
+    return out

@@ -29,6 +29,11 @@ import numpy as np
 from .arrays import namespace
 
 AXES = {"roll": 0, "pitch": 1}  # rotation axis -> component of the base angular rate
+# The motion's deployment limits, owned by the task: the base tilt (rad) past which a policy node faults
+# while the motion runs (a jump stays within 1.2 rad of upright; a flip turns the base over, so none: 0)
+# and after it, in HOLD (a landing stumble below it is held, not damped into a fall).
+RUNNING_TILT_LIMIT = {"jump_height": 1.2, "rotation": 0.0}
+HOLD_TILT_LIMIT = 1.2
 ROTATION_SIGN = -1.0  # backflip = nose up = -y rate, lateral flip = right side up = -x rate
 
 
@@ -37,6 +42,24 @@ def tilt(quat_wxyz) -> np.ndarray:
     xp = namespace(quat_wxyz)
     q = xp.asarray(quat_wxyz, dtype=xp.float64)
     return xp.acos(xp.clip(1.0 - 2.0 * (q[..., 1] ** 2 + q[..., 2] ** 2), -1.0, 1.0))
+
+
+def airborne_apex(rise, airborne, axis: int = -1):
+    """Jump's task variable: the highest CoM rise among the samples with all four feet off the ground, and
+    0 before the first flight (standing tall is no jump). Training and the analysis of recordings both take it from here; they differ
+    only in how they know a sample is airborne (training: the feet's touch sensors; a recording: the CoM in
+    free fall, which is the same thing, as only contacts and gravity act on a robot left alone)."""
+    xp = namespace(rise, airborne)
+    if airborne.shape[axis] == 0:
+        return xp.zeros(airborne.shape[:axis] + airborne.shape[axis:][1:], dtype=xp.float64)
+    return xp.maximum(xp.max(xp.where(airborne, xp.asarray(rise, dtype=xp.float64), -np.inf), axis=axis), 0.0)
+
+
+def airborne_time(airborne, dt, axis: int = -1):
+    """Seconds with all four feet off the ground (the flight phase of the Jump test); ``dt``: each sample's
+    duration (a number, or an array like ``airborne``)."""
+    xp = namespace(airborne)
+    return xp.sum(xp.astype(airborne, xp.float64) * dt, axis=axis)
 
 
 @dataclass
@@ -59,6 +82,15 @@ class SuccessTest:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
                 raise ValueError(f"success test {name} must be a number > 0, got {v!r}")
+
+    @property
+    def running_tilt_limit(self) -> float:
+        """rad of tilt that ends this motion in a FAULT while it runs (0: none)."""
+        return RUNNING_TILT_LIMIT[self.kind]
+
+    @property
+    def hold_tilt_limit(self) -> float:
+        return HOLD_TILT_LIMIT
 
     @property
     def axis_index(self) -> int:

@@ -28,6 +28,7 @@ from typing import List, Optional, Sequence
 import numpy as np
 
 from efgcl_interface.artifact import PolicyArtifact
+from efgcl_interface.joints import JointOrder
 from efgcl_interface.policy import ObservationHistory
 
 
@@ -61,10 +62,13 @@ class ControllerConfig:
     start_at: float = -1.0  # >= 0: begin RUNNING at the first tick at or after this time (replays)
     sensor_timeout_periods: float = 2.0  # stale after this many control periods
     max_tilt: float = 0.8  # rad between base z and world z outside RUNNING
-    max_tilt_running: float = 1.2  # rad during RUNNING; None/<=0 disables (flips turn over)
+    # rad during RUNNING; None or < 0: the student's task's limit (SuccessTest.running_tilt_limit: 1.2 for a
+    # jump, none for a flip, which turns over); 0 disables
+    max_tilt_running: Optional[float] = None
     # rad in HOLD, after the motion: a stumble on landing may tilt the base past max_tilt for a moment;
     # holding the pose lets it recover, where damping would let it fall. Beyond this it is a fall.
-    max_tilt_hold: float = 1.2
+    # None or < 0: the task's (SuccessTest.hold_tilt_limit)
+    max_tilt_hold: Optional[float] = None
     # the deadman: with require_operator, no stand-up and no motion without an operator heartbeat younger than
     # operator_timeout wall seconds; one that stops latches ESTOP
     require_operator: bool = False
@@ -87,8 +91,13 @@ class Controller:
         if not (lo - 1e-3 <= cfg.command <= hi + 1e-3):  # 1e-3: a rounded 2 pi is still 2 pi
             raise ValueError(f"command {cfg.command} is outside the policy's trained range [{lo}, {hi}]")
         cfg.command = float(min(max(cfg.command, lo), hi))
+        test = self.iface.success_test()
+        if cfg.max_tilt_running is None or cfg.max_tilt_running < 0:
+            cfg.max_tilt_running = test.running_tilt_limit
+        if cfg.max_tilt_hold is None or cfg.max_tilt_hold < 0:
+            cfg.max_tilt_hold = test.hold_tilt_limit
         self.names: List[str] = list(self.iface.joint_names)
-        self.index = {n: i for i, n in enumerate(self.names)}
+        self.order = JointOrder(self.names)
         self.default = np.asarray(self.iface.default_pose, dtype=np.float64)
         self.period = self.iface.control_dt
         self.state = State.PASSIVE
@@ -116,12 +125,10 @@ class Controller:
     # ---------------------------------------------------------------- inputs
     def on_joint_state(self, names: Sequence[str], position, velocity, now: float) -> Optional[str]:
         """Store a joint-state message; returns a reason if it was rejected."""
-        try:
-            idx = np.array([self.index[n] for n in names])
-        except KeyError as exc:
-            return f"joint_states has unknown joint {exc.args[0]!r}"
-        if len(idx) != len(self.names) or len(set(idx.tolist())) != len(self.names):
-            return f"joint_states names {list(names)} do not cover the policy's {len(self.names)} joints exactly"
+        reason = self.order.mismatch(names, "the policy")
+        if reason:
+            return f"joint_states: {reason}"
+        idx = self.order.positions_of(names)
         position = np.asarray(position, dtype=np.float64)
         velocity = np.asarray(velocity, dtype=np.float64)
         if position.shape != (len(idx),) or velocity.shape != (len(idx),):

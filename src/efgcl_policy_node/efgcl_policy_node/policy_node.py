@@ -48,6 +48,7 @@ from std_srvs.srv import Trigger
 
 from efgcl_interface import topics
 from efgcl_interface.artifact import ArtifactError, load_artifact
+from efgcl_interface.gains import GAIN_PARAMETERS, gain_problem, gains_from_reply
 from efgcl_interface.params import declare
 from efgcl_interface.timebase import fill_stamp, ns_to_seconds, seconds_to_ns, stamp_ns
 from kleiyn_description import robot
@@ -111,15 +112,15 @@ class PolicyNode(Node):
             ),
             max_tilt_running=p(
                 "max_tilt_running",
-                1.2,
-                "rad of tilt that faults in RUNNING (<= 0: off, for flips)",
+                -1.0,
+                "rad of tilt that faults in RUNNING (< 0: the student's task's limit, none for a flip; 0: off)",
                 value_range=(-1.0, 3.2),
             ),
             max_tilt_hold=p(
                 "max_tilt_hold",
-                1.2,
-                "rad of tilt that faults in HOLD (a landing stumble below it is held)",
-                value_range=(0.0, 3.2),
+                -1.0,
+                "rad of tilt that faults in HOLD (a landing stumble below it is held; < 0: the task's)",
+                value_range=(-1.0, 3.2),
             ),
             require_operator=p(
                 "require_operator", False, "the deadman: no stand-up or motion without an operator heartbeat"
@@ -408,51 +409,31 @@ class PolicyNode(Node):
             if not self.param_client.services_are_ready():
                 self._warn("gains", f"waiting for the driver node '{self.driver_node}' to verify its PD gains")
                 return
-            self._gain_future = self.param_client.get_parameters(["joint_names", "kp", "kd"])
+            self._gain_future = self.param_client.get_parameters(list(GAIN_PARAMETERS))
             return
         if not self._gain_future.done():
             return
         result = self._gain_future.result()
         self._gain_future = None
-        problem = None
+        iface = self.artifact.interface
         try:
-            values = list(result.values)
-            if len(values) != 3:
-                raise ValueError(f"expected joint_names, kp and kd, got {len(values)} values")
-            names = list(values[0].string_array_value)
-            kp, kd = list(values[1].double_array_value), list(values[2].double_array_value)
-            if len(kp) != len(names) or len(kd) != len(names):
-                problem = f"the driver reports {len(names)} joint_names but {len(kp)} kp and {len(kd)} kd values"
-            elif sorted(set(names)) != sorted(self.names) or len(names) != len(self.names):
-                missing = sorted(set(self.names) - set(names))[:3]
-                problem = (
-                    f"the driver's joint_names do not match the policy's {len(self.names)} joints (missing {missing})"
-                )
-            else:
-                order = [names.index(n) for n in self.names]
-                kp, kd = np.asarray(kp)[order], np.asarray(kd)[order]
+            names, kp, kd = gains_from_reply(result.values)
+            problem = gain_problem(c.order, names, kp, kd, iface.kp, iface.kd)
+            if problem and not problem.startswith("PD gain mismatch"):
+                problem = f"PD gains of driver '{self.driver_node}' not verified: {problem}"
         except Exception as exc:  # a driver answering with anything else must not kill the node
-            problem = f"could not read the driver's gains: {type(exc).__name__}: {exc}"
+            problem = f"PD gains of driver '{self.driver_node}' not verified: could not read them: "
+            problem += f"{type(exc).__name__}: {exc}"
         if problem:
-            c.fault(self.now(), f"PD gains of driver '{self.driver_node}' not verified: {problem}")
+            c.fault(self.now(), problem)
             self.get_logger().error(c.reason)
             self.on_tick()
             return
-        iface = self.artifact.interface
-        bad = [
-            f"{n}: driver kp {a:g} kd {b:g} vs policy kp {x:g} kd {y:g}"
-            for n, a, b, x, y in zip(self.names, kp, kd, iface.kp, iface.kd)
-            if abs(a - x) > 1e-6 or abs(b - y) > 1e-6
-        ]
-        if bad:
-            c.fault(self.now(), "PD gain mismatch between driver and policy: " + "; ".join(bad))
-            self.get_logger().error(c.reason)
-        else:
-            c.gains_verified = True
-            self.get_logger().info(f"driver '{self.driver_node}' PD gains match the policy's")
-            if self.tick_on_sensors and self._latest_pair is not None and c.state == State.PASSIVE:
-                # a lockstep driver waits for this node's first command: tick again on the pair it sent
-                self._tick_on(*self._latest_pair)
+        c.gains_verified = True
+        self.get_logger().info(f"driver '{self.driver_node}' PD gains match the policy's")
+        if self.tick_on_sensors and self._latest_pair is not None and c.state == State.PASSIVE:
+            # a lockstep driver waits for this node's first command: tick again on the pair it sent
+            self._tick_on(*self._latest_pair)
 
     # -------------------------------------------------------- callbacks
     def on_joint_state(self, msg: JointState, arrived: Optional[float] = None) -> Optional[str]:

@@ -17,27 +17,19 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
+from efgcl_interface.joints import JointOrder
 from kleiyn_description import robot
 
 from .simulator import MotorCommand
 
 RANGE_MARGIN = 0.05  # rad beyond the joint range that is still accepted (then clipped)
-QUOTED_NAMES = 3  # names quoted in a rejection reason; the rest are counted
-
-
-def _few(names) -> str:
-    """At most QUOTED_NAMES names, then a count: a reason never grows with the input."""
-    names = [str(n)[:40] for n in names]
-    head = ", ".join(repr(n) for n in names[:QUOTED_NAMES])
-    more = len(names) - QUOTED_NAMES
-    return f"[{head}{f', ... {more} more' if more > 0 else ''}]"
 
 
 class CommandGate:
     def __init__(self, timeout_s: float = 0.1, joint_names: Sequence[str] = robot.JOINT_NAMES):
         self.timeout_s = timeout_s
         self.joint_names = list(joint_names)
-        self.index = {n: i for i, n in enumerate(self.joint_names)}
+        self.order = JointOrder(joint_names)
         self.last_valid_time: Optional[float] = None
         self.rejected = 0
         self.accepted = 0
@@ -49,20 +41,14 @@ class CommandGate:
         # sizes first: a message with 100,000 names costs no more than one with 14
         sizes = {"name": len(names), "position": len(position), "velocity": len(velocity), "effort": len(effort)}
         if sizes["name"] != n:
-            return None, f"{sizes['name']} joint names for the robot's {n} joints"
+            return None, self.order.mismatch(names)
         for field in ("position", "velocity", "effort"):
             if sizes[field] not in (0, n):
                 return None, f"{field} has {sizes[field]} values for {n} joints"
-        names = list(names)
-        if sorted(names) != sorted(self.joint_names):
-            unknown = sorted(set(names) - set(self.joint_names))
-            missing = sorted(set(self.joint_names) - set(names))
-            dup = len(names) != len(set(names))
-            return None, (
-                f"joint names do not match the robot: unknown {_few(unknown)}, missing {_few(missing)}"
-                + (", duplicates" if dup else "")
-            )
-        order = np.array([self.index[x] for x in names])
+        reason = self.order.mismatch(names)
+        if reason:
+            return None, reason
+        order = self.order.positions_of(names)
         arrays = {}
         for field, values, allow_empty in (
             ("position", position, True),

@@ -41,7 +41,6 @@ import sys
 import time
 from dataclasses import fields
 
-import numpy as np
 import rclpy
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Odometry
@@ -57,6 +56,7 @@ from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
 from efgcl_interface.gaps import GAPS, GapError, check_gap_value, check_seed
+from efgcl_interface.joints import JointOrder
 from efgcl_interface.params import declare
 from efgcl_interface.tf import stamp_all, tf_message
 from efgcl_interface.timebase import fill_stamp, ns_to_seconds, period_ns, stamp_ns
@@ -171,7 +171,8 @@ class SimBridge(Node):
             p("seed", 0, "seed of the sensor noise and the drawn gap terms (at the next sim/reset)", read_only=False)
         )
         n = robot.NUM_JOINTS
-        if sorted(self.joint_names) != sorted(robot.JOINT_NAMES) or len(kp) != n or len(kd) != n:
+        robot_order = JointOrder(robot.JOINT_NAMES)
+        if robot_order.mismatch(self.joint_names) or len(kp) != n or len(kd) != n:
             raise ValueError(f"joint_names must be the robot's {n} joints and kp/kd {n} values each")
         self.physics_ns = period_ns(self.physics_rate)
         self.publish_ns = period_ns(self.publish_rate)
@@ -192,8 +193,8 @@ class SimBridge(Node):
                 f"multiple of control_rate"
             )
         self.publishes_per_truth = truth_ns // self.publish_ns
-        order = [self.joint_names.index(x) for x in robot.JOINT_NAMES]  # parameters in joint_names order
-        self.kp, self.kd = np.asarray(kp)[order], np.asarray(kd)[order]
+        # the parameters are in joint_names order, the simulator in the robot's
+        self.kp, self.kd = robot_order.from_named(self.joint_names, kp), robot_order.from_named(self.joint_names, kd)
         self.gate = CommandGate(timeout)
         self._build_sim()
         if self.lockstep:
@@ -221,7 +222,7 @@ class SimBridge(Node):
         )
         self.create_service(Trigger, topics.SIM_RESET, self.on_reset)
         self.add_on_set_parameters_callback(self.on_set_parameters)
-        self.publish_order = np.array([robot.JOINT_NAMES.index(x) for x in self.joint_names])
+        self.publish_order = JointOrder(self.joint_names).taken_from(robot.JOINT_NAMES)
         # messages built once and refilled (no per-publish allocation of the message objects)
         self.js = JointState(name=self.joint_names)
         self.imu = Imu()

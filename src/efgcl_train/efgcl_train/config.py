@@ -152,6 +152,35 @@ def _check_values(where: str, values: Dict, defaults: Dict) -> None:
             raise ValueError(f"config {name}={value!r}: outside [{RANGES[key][0]}, {RANGES[key][1]}]")
 
 
+def _check_randomization(values: Dict) -> None:
+    """env.randomization by the contract's gap vocabulary (the physical ranges a campaign gap file is held to)."""
+    from efgcl_interface import gaps
+    from kleiyn_description import spec
+
+    for key, value in values.items():
+        name = f"config env.randomization.{key}={value!r}"
+        try:
+            if key in gaps.TRAINING_RANGES:
+                gaps.check_gap_range(gaps.TRAINING_RANGES[key], value)
+            elif key in gaps.TRAINING_SPREADS:
+                gaps.check_gap_spread(gaps.TRAINING_SPREADS[key], value)
+            elif key in ("kp", "kd"):
+                lo, hi = gaps.check_gap_range("motor_strength", value)  # a gain scale: the same range
+                if lo <= 0.0:
+                    raise gaps.GapError("a gain scale must be > 0")
+            elif key == "latency_steps":
+                most = int(gaps.GAPS["command_latency"].high / spec.CONTROL_DT)
+                if (
+                    not isinstance(value, (list, tuple))
+                    or len(value) != 2
+                    or not all(isinstance(v, int) and not isinstance(v, bool) for v in value)
+                    or not 0 <= value[0] <= value[1] <= most
+                ):
+                    raise gaps.GapError(f"needs [low, high] control periods, integers, 0 <= low <= high <= {most}")
+        except gaps.GapError as exc:
+            raise ValueError(f"{name}: {exc}") from None
+
+
 def _unknown(where: str, keys, valid) -> None:
     bad = sorted(set(keys) - set(valid))
     if bad:
@@ -188,6 +217,7 @@ def check_config(cfg: Dict) -> Dict:
     _check_values("env.", env, defaults)
     if env.get("randomization"):
         _unknown("env.randomization.", env["randomization"], [f.name for f in dataclasses.fields(Randomization)])
+        _check_randomization(env["randomization"])
     if env.get("reward"):
         _unknown("env.reward.", env["reward"], [f.name for f in dataclasses.fields(RewardWeights)])
     cur = cfg.setdefault("curriculum", {})

@@ -31,7 +31,7 @@ from tensordict import TensorDict
 
 from efgcl_interface.arrays import to_host
 from efgcl_interface.policy import PolicyInterface, conventions, interface_for
-from efgcl_interface.success import AXES, ROTATION_SIGN, tilt
+from efgcl_interface.success import AXES, ROTATION_SIGN, airborne_apex, airborne_time, tilt
 from kleiyn_description import robot
 
 from . import rewards
@@ -387,8 +387,8 @@ class KleiynEnv:
         link_force = xp.max(sd[:, :, self.s_links], axis=1)
         airborne = ~xp.any(sd[:, :, self.s_feet] > 0.0, axis=2)  # (n, substeps)
         h_sub = xp.astype(sd[:, :, com_z], xp.float64, copy=False) - self.standing_com_height
-        self.h_max_air[...] = xp.maximum(self.h_max_air, xp.max(xp.where(airborne, h_sub, -np.inf), axis=1))
-        self.flight_time += xp.sum(xp.astype(airborne, xp.float64), axis=1) * self.physics_dt
+        self.h_max_air[...] = xp.maximum(self.h_max_air, airborne_apex(h_sub, airborne, axis=1))
+        self.flight_time += airborne_time(airborne, self.physics_dt, axis=1)
         gyro_sub = xp.astype(sd[:, :, self.s_gyro], xp.float64, copy=False)
         # flips: rotation accumulated from the base rate, with the success test's axis and sign
         self.rot_pitch += ROTATION_SIGN * xp.sum(gyro_sub[:, :, AXES["pitch"]], axis=1) * self.physics_dt

@@ -1,8 +1,8 @@
 """The full ROS 2 demo: sim bridge + policy node + MCAP recorder, each its own
 process (started the way `ros2 run` starts them), running a committed student.
 
-    ros2 run efgcl_policy_node demo --task jump --command 0.25
-    ros2 run efgcl_policy_node demo --task backflip --paced --gap
+    ros2 run efgcl_tools demo --task jump --command 0.25
+    ros2 run efgcl_tools demo --task backflip --paced --gap
 
 Lockstep by default: the bridge steps one control period only once the
 policy's command for that tick has arrived, so a run depends on the student,
@@ -54,20 +54,26 @@ def share_dir() -> Path:
     return Path(get_package_share_directory("efgcl_bringup"))
 
 
+REALTIME_PRIORITY = 50  # the policy node's SCHED_FIFO priority in a real-time run
+BRIDGE_REALTIME_PREFIX = ("chrt", "-f", "45")  # the driver stand-in, below the policy node
+
+
 def launch_arguments(
     task: str,
     policy: Path,
     command: float,
     lockstep: bool,
-    rotation_task: bool,
     gap_file: Optional[Path] = None,
     namespace: str = "",
     record: bool = True,
     bag: Optional[Path] = None,
     sensor_timeout_periods: float = 2.0,
     overwrite: bool = False,
+    realtime: bool = False,
 ) -> Dict[str, str]:
-    """sim.launch.xml's arguments for a run (what `ros2 launch efgcl_bringup sim.launch.xml ...` would get)."""
+    """sim.launch.xml's arguments for a run (what `ros2 launch efgcl_bringup sim.launch.xml ...` would get).
+    ``realtime``: the policy node at SCHED_FIFO 50 and the bridge under ``chrt -f 45``, as on a robot (paced
+    runs: on a busy machine a loop at normal priority misses its deadlines, which no lockstep run can)."""
     out = {
         "task": task,
         "policy": str(policy),
@@ -75,11 +81,11 @@ def launch_arguments(
         "lockstep": str(lockstep).lower(),
         "namespace": namespace,
         "record": str(record).lower(),
-        # a flip turns the base over: no tilt limit while the motion runs
-        "max_tilt_running": "0.0" if rotation_task else "1.2",
         "sensor_timeout_periods": repr(float(sensor_timeout_periods)),
         "overwrite": str(overwrite).lower(),
     }
+    if realtime:
+        out.update(thread_priority=str(REALTIME_PRIORITY), bridge_prefix=" ".join(BRIDGE_REALTIME_PREFIX))
     if gap_file is not None:
         out["gap_file"] = str(gap_file)
     if bag is not None:
@@ -274,13 +280,13 @@ def main(argv=None) -> int:
         policy,
         command,
         args.lockstep,
-        test.kind == "rotation",
         gap,
         args.namespace,
         True,
         bag.resolve(),
         args.sensor_timeout_periods,
         overwrite,
+        realtime=not args.lockstep,
     )
     procs: Dict[str, subprocess.Popen] = {}
     watcher = GraphWatcher(args.domain, args.namespace)
@@ -303,6 +309,11 @@ def main(argv=None) -> int:
         processes.stop_all()
     if not seen or seen[-1] != "HOLD":
         print(f"[demo] the motion did not complete (last state {seen[-1] if seen else None}); see {logs}")
+        # the reason, here: the logs folder is the next run's too
+        log = logs / "policy_node.log"
+        faults = [x for x in log.read_text(errors="replace").splitlines() if "FAULT" in x] if log.exists() else []
+        if faults:
+            print(f"[demo] policy node: {faults[-1][-400:]}")
         return 1
     from .analysis import RecordingError, describe_metrics, load_run, motion_metrics
 

@@ -2,8 +2,7 @@
 what it does not read (tests/launch_rules.py holds its accepted set to launch_ros's parsers)."""
 
 import pytest
-
-from efgcl_policy_node.launch_xml import LaunchFileError, read_launch
+from efgcl_tools.launch_xml import LaunchFileError, read_launch
 
 
 def _launch(tmp_path, body, **arguments):

@@ -21,6 +21,7 @@ from typing import Dict
 import numpy as np
 
 from efgcl_interface.artifact import ArtifactError, load_artifact
+from efgcl_interface.joints import JointOrder
 from efgcl_interface.success import tilt
 
 from .analysis import RecordingError, Run, driver_time_at, load_run, motion_metrics, policy_start
@@ -55,7 +56,7 @@ def compare(sim_path: str, real_path: str, out_dir: str, target: float = None, p
     if sim.joint_names != real.joint_names and sorted(sim.joint_names) != sorted(real.joint_names):
         raise RecordingError(f"the recordings have different joints: {sim.joint_names} vs {real.joint_names}")
     a, b = aligned(sim, 0.5, episode + 0.5), aligned(real, 0.5, episode + 0.5)
-    order = [real.joint_names.index(n) for n in sim.joint_names]
+    order = JointOrder(sim.joint_names).taken_from(real.joint_names)
     b["q"] = b["q"][:, order]
     if "q_cmd" in b:
         b["q_cmd"] = b["q_cmd"][:, order]

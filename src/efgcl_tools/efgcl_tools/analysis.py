@@ -14,7 +14,8 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from efgcl_interface import topics
-from efgcl_interface.success import SuccessTest, tilt
+from efgcl_interface.joints import JointOrder
+from efgcl_interface.success import SuccessTest, airborne_apex, airborne_time, tilt
 from efgcl_interface.timebase import StampOrderError, check_increasing, last_restart, ns_to_seconds, stamp_ns
 
 
@@ -67,7 +68,7 @@ def load_run(path: str, after_restart: bool = False) -> Run:
     """Read a recording; refuses one whose sensor or /clock stamps do not strictly increase.
     ``after_restart``: a recording that spans a driver reset (a campaign trial) is read from the
     driver's last clock restart on, and must strictly increase from there."""
-    from .mcap_io import bag_files
+    from efgcl_policy_node.mcap_io import bag_files
 
     p = Path(path)
     if not p.exists():
@@ -134,7 +135,14 @@ def load_run(path: str, after_restart: bool = False) -> Run:
                 f"recording {p}: {exc}; the driver clock stepped back, so the run cannot be integrated or judged"
             ) from None
     run.joint_names = js[0][1]
-    order = lambda names: [names.index(n) for n in run.joint_names]  # noqa: E731
+    joint_order = JointOrder(run.joint_names)
+
+    def order(names):
+        reason = joint_order.mismatch(names, "the first joint state")
+        if reason:
+            raise RecordingError(f"recording {p}: {reason}")
+        return joint_order.taken_from(names)
+
     run.t_js = ns_to_seconds(np.array([x[0] for x in js], dtype=np.int64))
     run.js_log_t = np.array([x[4] for x in js])
     run.q = np.array([np.asarray(x[2])[order(x[1])] for x in js])
@@ -194,14 +202,20 @@ def motion_window(run: Run, episode_length: float) -> Motion:
     return Motion(t0, base, h_end, tilt_end)
 
 
-def ballistic_time(t: np.ndarray, z: np.ndarray) -> float:
-    """Seconds in which the CoM falls freely (vertical acceleration within BALLISTIC_TOL of -g)."""
+def free_fall(t: np.ndarray, z: np.ndarray):
+    """A recording's airborne detector: for samples 1..n-2, whether the CoM falls freely (its vertical
+    acceleration within BALLISTIC_TOL of -g: no contact force acts), and each one's duration."""
     if len(t) < 3:
-        return 0.0
+        return np.zeros(0, dtype=bool), np.zeros(0)
     dt = np.diff(t)
     acc = np.diff(np.diff(z) / dt) / dt[1:]
-    free = np.abs(acc + GRAVITY) < BALLISTIC_TOL
-    return float(np.sum(dt[1:][free]))
+    return np.abs(acc + GRAVITY) < BALLISTIC_TOL, dt[1:]
+
+
+def ballistic_time(t: np.ndarray, z: np.ndarray) -> float:
+    """Seconds in which the CoM falls freely: the flight time, as success.airborne_time counts it."""
+    free, dt = free_fall(t, z)
+    return float(airborne_time(free, dt)) if len(free) else 0.0
 
 
 def motion_metrics(run: Run, test: SuccessTest, target: float, episode_length: float) -> Dict:
@@ -222,7 +236,9 @@ def motion_metrics(run: Run, test: SuccessTest, target: float, episode_length: f
         "success_test": test.describe(),
     }
     if test.kind == "jump_height":
-        x = float(run.com[sel, 2].max() - m.base_com_z)
+        # the highest rise while airborne (success.airborne_apex, as training measures it)
+        free, _ = free_fall(run.t_com[sel], run.com[sel, 2])
+        x = float(airborne_apex(run.com[sel, 2][1:-1] - m.base_com_z, free))
         out.update({"apex_m": x, "apex_error_m": x - target})
     else:
         g = (run.t_gt >= m.t0) & (run.t_gt <= m.t0 + episode_length)

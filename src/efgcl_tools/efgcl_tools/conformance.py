@@ -26,6 +26,8 @@ from rclpy.qos import ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
 from efgcl_interface import topics
+from efgcl_interface.gains import GAIN_PARAMETERS, gain_problem, gains_from_reply
+from efgcl_interface.joints import JointOrder
 from efgcl_interface.timebase import first_backward_step, stamp_ns, stamp_seconds
 from kleiyn_description import robot
 
@@ -142,21 +144,16 @@ class Checker:
         detail = "no parameter service"
         good = False
         if ready:
-            fut = params.get_parameters(["joint_names", "kp", "kd"])
+            fut = params.get_parameters(list(GAIN_PARAMETERS))
             self.spin_until(fut.done, self.timeout)
             if fut.done():
-                vals = fut.result().values
-                names, kp, kd = (
-                    list(vals[0].string_array_value),
-                    list(vals[1].double_array_value),
-                    list(vals[2].double_array_value),
-                )
-                good = (
-                    sorted(names) == sorted(robot.JOINT_NAMES)
-                    and len(kp) == robot.NUM_JOINTS
-                    and len(kd) == robot.NUM_JOINTS
-                )
-                detail = f"kp {kp}, kd {kd}"
+                try:
+                    names, kp, kd = gains_from_reply(fut.result().values)
+                    detail = gain_problem(JointOrder(robot.JOINT_NAMES), names, kp, kd, robot.KP, robot.KD, "KLEIYN")
+                except ValueError as exc:
+                    detail = str(exc)
+                good = detail is None
+                detail = detail or "joint_names, kp and kd as the robot description's"
         self.check(f"driver parameters joint_names/kp/kd on '{self.driver_node}'", good, detail)
 
         # hold the default pose, then send malformed commands in between valid ones

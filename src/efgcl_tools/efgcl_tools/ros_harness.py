@@ -20,7 +20,7 @@ import rclpy
 from ament_index_python.packages import get_package_prefix
 from rclpy.executors import SingleThreadedExecutor
 
-from efgcl_policy_node import processes
+from . import processes
 
 _domains = itertools.count(int(os.environ.get("EFGCL_TEST_DOMAIN_BASE", "60")) + (os.getpid() % 40) * 3)
 
@@ -137,7 +137,7 @@ def run_demo(
     """`demo --task TASK --bag BAG` on a fresh domain (lockstep unless extra says --paced), output captured."""
     return subprocess.run(
         [
-            executable("efgcl_policy_node", "demo"),
+            executable("efgcl_tools", "demo"),
             "--task",
             task,
             "--bag",

@@ -34,6 +34,7 @@ from typing import Dict, List
 import numpy as np
 
 from efgcl_interface import topics
+from efgcl_interface.outputs import check_output_dir
 
 from . import processes
 from .demo import GraphWatcher, launch_arguments, ros2_run, ros_env, share_dir, start_graph, stop, student_path
@@ -166,14 +167,16 @@ def run(args) -> int:
     ranges = load_gaps(args.gaps)
     rng = np.random.default_rng(args.seed)
     gaps = [draw_gap(ranges, rng) for _ in range(args.trials)]
-    out = Path(args.out)
+    out = check_output_dir(args.out, args.force)
     (out / "bags").mkdir(parents=True, exist_ok=True)
+    for old in (out / "bags").glob("trial_*.mcap"):
+        old.unlink()  # --force: an earlier, longer campaign's trials must not pass for this one's
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
     env = ros_env(args.domain)
     lockstep = not args.paced
     # the graph of sim.launch.xml without its recorder (each trial has its own)
-    arguments = launch_arguments(args.task, policy, command, lockstep, test.kind == "rotation", record=False)
+    arguments = launch_arguments(args.task, policy, command, lockstep, record=False)
     procs: Dict = {}
     records: List[Dict] = []
     t_start = time.monotonic()
@@ -380,6 +383,7 @@ def main(argv=None) -> int:
     parser.add_argument("--gaps", required=True, help="YAML of bridge gap parameters: value or [low, high]")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True)
+    parser.add_argument("--force", action="store_true", help="replace the results of an earlier campaign in --out")
     parser.add_argument("--policy", default=None)
     parser.add_argument("--command", type=float, default=None)
     parser.add_argument("--record", action="store_true", help="keep each trial's recording (DIR/bags/)")
