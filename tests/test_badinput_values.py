@@ -167,6 +167,29 @@ def test_gap_vocabulary_checks_values_and_file_entries():
     for path in sorted((ROOT / "config" / "campaign").glob("*.yaml")):
         for name, spec in yaml.safe_load(path.read_text())["sim_bridge"].items():
             check_gap_spec(name, spec)
+
+
+def test_campaign_gap_files_stay_inside_training_or_name_their_excursions(tmp_path):
+    """Every shipped gap file draws inside each student's training randomisation (its artifact's metadata,
+    through the contract's vocabulary), or names the terms it draws beyond it in ``beyond_training:``."""
+    from efgcl_tools.campaign import load_gap_file
+
+    from efgcl_interface.artifact import load_artifact
+    from efgcl_interface.gaps import beyond_training
+
+    for path in sorted((ROOT / "config" / "campaign").glob("*.yaml")):
+        ranges, named = load_gap_file(str(path))
+        for task in ("jump", "backflip", "lateral_flip"):
+            iface = load_artifact(str(ROOT / "policies" / f"{task}_student.pt")).interface
+            beyond = beyond_training(ranges, iface.conventions["nominal_evaluation"], iface.control_dt)
+            assert sorted(beyond) == sorted(named), (path.name, task, beyond)
+    # a mass range wider than training is an excursion, with the two ranges in its reason
+    iface = load_artifact(str(ROOT / "policies" / "jump_student.pt")).interface
+    wide = beyond_training({"mass_scale": [0.5, 1.0]}, iface.conventions["nominal_evaluation"], iface.control_dt)
+    assert wide == {"mass_scale": "[0.5, 1] beyond training's [0.9, 1.1]"}
+    (tmp_path / "typo.yaml").write_text("sim_bridg:\n  mass_scale: 1.0\n")
+    with pytest.raises(ValueError, match="unknown key \\['sim_bridg'\\]"):
+        load_gap_file(str(tmp_path / "typo.yaml"))
     assert len(GAPS) == 15
 
 

@@ -28,6 +28,7 @@ def test_colcon_test_runs_the_package_tests(tmp_path):
             "--packages-select",
             "kleiyn_description",
             "efgcl_interface",
+            "efgcl_policy_node",
             "efgcl_tools",
             "efgcl_sim_bridge",
         ],

@@ -1,8 +1,11 @@
 # The default transfer campaign: bridge gap parameters, each [low, high] (uniform per trial) or a value.
-# Inside the students' training randomisation (efgcl_train.distill.transfer_randomization: friction
-# 0.6-1.4, mass 0.9-1.1, motor strength 0.9-1.1, 0-1 control periods of latency, the same noise levels),
-# plus small amounts of the terms a real robot adds that training does not randomise
+# Inside the students' training randomisation (efgcl_train.distill.transfer_randomization, stated in each
+# student's metadata as conventions.nominal_evaluation), plus small amounts of the terms a real robot adds that training does not randomise
 # (per-link masses, a payload, IMU mounting tilt, joint friction).
+# The terms drawn beyond the students' training randomisation (their artifacts state it): the campaign
+# report names them, and a test holds this list to the students' metadata.
+beyond_training: [accel_noise, link_mass_spread, payload_mass, payload_offset, imu_tilt, joint_friction_scale,
+                  initial_joint_offset]
 sim_bridge:
   mass_scale: [0.92, 1.08]
   friction_scale: [0.65, 1.3]

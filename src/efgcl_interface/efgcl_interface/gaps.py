@@ -44,6 +44,13 @@ GAP_TERMS: Tuple[GapTerm, ...] = (
     GapTerm("initial_joint_offset", 0, "rad", 0.0, 1.0, "each reset starts the joints uniform(-+) off the keyframe"),
 )
 GAPS: Dict[str, GapTerm] = {t.name: t for t in GAP_TERMS}
+# the value of a term that adds no gap (scales 1, the rest 0)
+NOMINAL: Dict[str, float] = {
+    "mass_scale": 1.0,
+    "friction_scale": 1.0,
+    "motor_strength": 1.0,
+    "joint_friction_scale": 1.0,
+}
 SEED_RANGE = (0, 2**32 - 1)  # numpy's SeedSequence takes any non-negative integer; a uint32 fits every consumer
 
 
@@ -109,6 +116,39 @@ TRAINING_SPREADS: Dict[str, str] = {
     "gyro_noise": "gyro_noise",
     "gyro_bias": "gyro_bias",
 }
+
+
+def _extent(term: GapTerm, spec: Any) -> Tuple[float, float]:
+    """The smallest and largest value a gap-file entry (value or [low, high], per component) can draw."""
+    parts = spec if term.size else [spec]
+    values = [v for part in parts for v in (part if isinstance(part, list) else [part])]
+    return min(float(v) for v in values), max(float(v) for v in values)
+
+
+def beyond_training(ranges: Dict[str, Any], training: Dict[str, Any], control_dt: float) -> Dict[str, str]:
+    """The terms of a campaign gap file (``ranges``, checked) that draw values the student never trained under
+    (``training``: the student's randomisation, as its artifact states it), each with why: outside the
+    training range, or not randomised in training at all. A term at its nominal value is no excursion."""
+    ranges_of = {gap: field for field, gap in TRAINING_RANGES.items()}
+    spreads_of = {gap: field for field, gap in TRAINING_SPREADS.items()}
+    out = {}
+    for name, spec in ranges.items():
+        term = _term(name)
+        lo, hi = _extent(term, spec)
+        if name in ranges_of and ranges_of[name] in training:
+            t_lo, t_hi = (float(v) for v in training[ranges_of[name]])
+        elif name in spreads_of and spreads_of[name] in training:
+            t_lo, t_hi = -abs(float(training[spreads_of[name]])), abs(float(training[spreads_of[name]]))
+        elif name == "command_latency" and "latency_steps" in training:
+            t_lo, t_hi = (float(v) * control_dt for v in training["latency_steps"])
+        else:
+            nominal = NOMINAL.get(name, 0.0)
+            if lo != nominal or hi != nominal:
+                out[name] = "not randomised in training"
+            continue
+        if lo < t_lo - 1e-12 or hi > t_hi + 1e-12:
+            out[name] = f"[{lo:g}, {hi:g}] beyond training's [{t_lo:g}, {t_hi:g}]"
+    return out
 
 
 def check_gap_range(name: str, value: Any) -> Tuple[float, float]:

@@ -53,6 +53,7 @@ from efgcl_interface.params import declare
 from efgcl_interface.timebase import fill_stamp, ns_to_seconds, seconds_to_ns, stamp_ns
 from kleiyn_description import robot
 
+from . import sensor_ticks
 from .controller import Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
 from .node_main import EXECUTORS, run_node
 from .realtime import GcPolicy, RealtimeSettings
@@ -61,9 +62,6 @@ from .realtime import apply as apply_realtime
 
 def _unused(_msg) -> None:
     """The timer mode's sensor subscriptions are never spun: the tick takes their messages."""
-
-
-CLOCK_OUTLIERS_ADOPTED = 50  # consecutive sensor pairs on a jumped driver clock before it is taken as the clock
 
 
 class PolicyNode(Node):
@@ -217,17 +215,12 @@ class PolicyNode(Node):
             topics.qos_profile(topics.SENSOR_QOS),
         )
         self.create_subscription(Joy, topics.JOY, self.on_joy, topics.qos_profile(topics.SENSOR_QOS))
-        self.period_ns = seconds_to_ns(iface.control_dt)
-        # tick_on_sensors: a driver-clock step beyond this between two ticks is a driver fault
-        self.max_clock_step_ns = seconds_to_ns(self.controller.stale_limit + iface.control_dt)
+        # tick_on_sensors: ticks on the driver's sensor pairs; a driver-clock step beyond stale_limit + one
+        # period between two ticks is a driver fault
+        self.ticks = sensor_ticks.SensorTicks(
+            seconds_to_ns(iface.control_dt), seconds_to_ns(self.controller.stale_limit + iface.control_dt)
+        )
         self._sensor_now = None  # in tick_on_sensors mode: the stamp (ns) of the sensor pair being processed
-        self._last_tick_stamp = None  # ns
-        self._last_tick_wall = None
-        self._latest_pair = None  # tick_on_sensors: the newest complete (joint state, IMU, stamp)
-        self._clock_outliers = 0
-        self._expect_clock_restart = False
-        self._pending = {"js": {}, "imu": {}}  # sensor messages by stamp (ns) awaiting their pair
-        self._next_tick_index = None
         self._pair_wall = 0.0
         self._timer_fired = 0.0  # timer mode: node time at which the tick's timer fired
         # DDS arrival stamps are wall time: the node's time only without use_sim_time (read-only here)
@@ -266,8 +259,8 @@ class PolicyNode(Node):
         if self.tick_on_sensors:  # the driver's time: the sensor stamp being (or last) processed
             if self._sensor_now is not None:
                 return self._sensor_now
-            if self._last_tick_stamp is not None:
-                return self._last_tick_stamp
+            if self.ticks.last_tick_stamp is not None:
+                return self.ticks.last_tick_stamp
         return self.get_clock().now().nanoseconds
 
     def now(self) -> float:
@@ -278,76 +271,38 @@ class PolicyNode(Node):
 
     # ------------------------------------------------- sensor-synchronous ticks
     def _sensor_arrived(self, kind: str, msg, stamp: int) -> None:
-        """Pair joint states and IMU messages by stamp (topics may arrive out of order) and tick on
-        the first complete pair at or after each multiple of the control period (integer ns)."""
-        pending = self._pending[kind]
-        pending[stamp] = msg
-        if len(pending) > 2000:  # a driver whose two topics never share a stamp: keep the newest
-            del pending[min(pending)]
-        other = self._pending["js" if kind == "imu" else "imu"]
-        if stamp not in other:
+        """Carry out what the tick scheduling (sensor_ticks.SensorTicks) decides for this message."""
+        c = self.controller
+        d = self.ticks.arrived(kind, msg, stamp, running=c.state != State.PASSIVE)
+        if d is None:
             return
         self._pair_wall = time.perf_counter()  # the pair is complete: obs_to_command counts from here
-        js, imu = self._pending["js"].pop(stamp), self._pending["imu"].pop(stamp)
-        for buf in self._pending.values():  # anything older can no longer complete a newer tick
-            for old in [k for k in buf if k < stamp]:
-                del buf[old]
-        k = stamp // self.period_ns  # ticks sit on multiples of the control period
-        c = self.controller
-        self._latest_pair = (js, imu, stamp)
-        if self._last_tick_stamp is not None:
-            if stamp <= self._last_tick_stamp and self._expect_clock_restart:
-                # after /policy/reset, the driver's reset restarts its clock: a fresh episode from this pair
-                # (whatever the node did on the old clock meanwhile is forgotten)
-                self._reset_state()  # also drops half pairs of the old clock, which would pair up as a jump
-                self._last_tick_stamp = self._next_tick_index = None
-                self._expect_clock_restart = False
-                self._tick_on(js, imu, stamp)
-                return
-            if self._expect_clock_restart and stamp // self.period_ns >= self._next_tick_index:
-                # reset, waiting for the driver's clock to restart: no controller tick on the old clock (it
-                # would stand up and judge a robot that is about to be reset), only damping for this tick
-                self._next_tick_index = stamp // self.period_ns + 1
-                self._last_tick_stamp = stamp
-                self._last_tick_wall = time.monotonic()
-                self.pub_cmd.publish(self._command_message(None, stamp))
-                self.commands_published += 1
-                return
-            if stamp <= self._last_tick_stamp:
-                self._warn(
-                    "clock",
-                    f"ignored sensors stamped {stamp * 1e-9:.3f} s: the driver clock did not advance "
-                    f"past {self._last_tick_stamp * 1e-9:.3f} s",
+        if d.action == sensor_ticks.RESTART:
+            self._reset_state()  # whatever the node did on the old clock meanwhile is forgotten
+            self._tick_on(d.js, d.imu, d.stamp)
+        elif d.action == sensor_ticks.DAMP:
+            self.pub_cmd.publish(self._command_message(None, d.stamp))
+            self.commands_published += 1
+        elif d.action == sensor_ticks.OLD_CLOCK:
+            self._warn(
+                "clock",
+                f"ignored sensors stamped {d.stamp * 1e-9:.3f} s: the driver clock did not advance "
+                f"past {d.last_stamp * 1e-9:.3f} s",
+            )
+        elif d.action == sensor_ticks.CLOCK_JUMP:
+            if c.state != State.FAULT:
+                c.fault(
+                    c.t_state,
+                    f"driver clock jumped forward by {d.jump_ns * 1e-9:.3f} s (sensors missing for "
+                    f"longer than {self.ticks.max_clock_step_ns * 1e-9:.3f} s of driver time)",
                 )
-                return
-            if k < self._next_tick_index:
-                return
-            jump = stamp - self._last_tick_stamp
-            if (
-                jump > self.max_clock_step_ns
-                and c.state != State.PASSIVE
-                and self._clock_outliers < CLOCK_OUTLIERS_ADOPTED
-            ):
-                # a driver fault; an outlier does not become the node's clock, so the ticks that follow on
-                # the driver's normal clock keep commanding damping (a clock that stays there is adopted)
-                if c.state != State.FAULT:
-                    c.fault(
-                        c.t_state,
-                        f"driver clock jumped forward by {jump * 1e-9:.3f} s (sensors missing for "
-                        f"longer than {self.max_clock_step_ns * 1e-9:.3f} s of driver time)",
-                    )
-                self._clock_outliers += 1
-                self._last_tick_wall = time.monotonic()
-                self.on_tick()
-                return
-        self._clock_outliers = 0
-        self._tick_on(js, imu, stamp)
+            self.on_tick()
+        else:
+            self._tick_on(d.js, d.imu, d.stamp)
 
     def _tick_on(self, js, imu, stamp: int) -> None:
         c = self.controller
-        self._next_tick_index = stamp // self.period_ns + 1
-        self._last_tick_stamp = stamp
-        self._last_tick_wall = time.monotonic()
+        self.ticks.ticked(stamp)
         t = stamp * 1e-9
         for reason, topic in (
             (c.on_joint_state(*joint_state_arrays(js), t), topics.JOINT_STATES),
@@ -365,11 +320,7 @@ class PolicyNode(Node):
         """tick_on_sensors: the watchdog watches control ticks, not arrivals; sensors that arrive but make
         no tick (stamps that went back, or never pair) are as bad as silence."""
         c = self.controller
-        if (
-            c.state not in (State.PASSIVE, State.FAULT)
-            and self._last_tick_wall is not None
-            and time.monotonic() - self._last_tick_wall > self.watchdog_s
-        ):
+        if c.state not in (State.PASSIVE, State.FAULT) and self.ticks.tick_overdue(self.watchdog_s):
             c.fault(
                 c.t_state,
                 f"no control tick for {self.watchdog_s:.3f} s of wall time (sensors stopped, "
@@ -431,9 +382,9 @@ class PolicyNode(Node):
             return
         c.gains_verified = True
         self.get_logger().info(f"driver '{self.driver_node}' PD gains match the policy's")
-        if self.tick_on_sensors and self._latest_pair is not None and c.state == State.PASSIVE:
+        if self.tick_on_sensors and self.ticks.latest_pair is not None and c.state == State.PASSIVE:
             # a lockstep driver waits for this node's first command: tick again on the pair it sent
-            self._tick_on(*self._latest_pair)
+            self._tick_on(*self.ticks.latest_pair)
 
     # -------------------------------------------------------- callbacks
     def on_joint_state(self, msg: JointState, arrived: Optional[float] = None) -> Optional[str]:
@@ -487,14 +438,14 @@ class PolicyNode(Node):
         self._last_state = None
         self._last_tick = None
         self._run_start_driver_ns = None
-        self._pending = {"js": {}, "imu": {}}
+        self.ticks.drop_pending()
 
     def on_reset(self, request, response):
         """Back to PASSIVE (damping) with a fresh episode, forgetting the driver clock: between trials of a
         campaign, after the driver was reset. The verified gains stay verified."""
         self._reset_state()
         # tick_on_sensors: keep ticking on the old clock (damping) until the driver's reset restarts it
-        self._expect_clock_restart = self._last_tick_stamp is not None
+        self.ticks.expect_restart()
         self._last_state = State.PASSIVE
         self.pub_state.publish(String(data=State.PASSIVE.value))  # at once: a campaign waits for it
         response.success, response.message = True, "reset to PASSIVE"

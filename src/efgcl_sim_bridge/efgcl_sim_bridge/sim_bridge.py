@@ -85,6 +85,8 @@ GAP_PARAMETERS = {
 }
 assert sorted(GAP_PARAMETERS.values()) == sorted(f.name for f in fields(RealityGap))
 assert sorted(GAP_PARAMETERS) == sorted(GAPS)  # the contract's vocabulary (efgcl_interface.gaps), all of it
+RECORDER_PARAMETERS = ("wait_for_recorder", "recorder_node")  # settable while running
+RECORDER_WAIT_S = 10.0  # wall s a reset's first tick waits for the recorder's matching before it goes on
 LOCKSTEP_DEPTH = 4000  # reliable publisher history in lockstep: 1.4 s of ground truth for a lagging recorder (Fast DDS caps a writer at 5000 samples)
 
 
@@ -162,9 +164,17 @@ class SimBridge(Node):
         # lockstep: start only once the run's recorder reads every topic (a boolean, not a node name that may
         # be empty, so that a launch file switches the wait with the same argument that starts the recorder)
         self.wait_for_recorder = bool(
-            p("wait_for_recorder", False, "lockstep: start only once the node recorder_node reads every topic of a run")
+            p(
+                "wait_for_recorder",
+                False,
+                "lockstep: start (and start again after sim/reset) only once the node recorder_node reads every "
+                "topic of a run",
+                read_only=False,
+            )
         )
-        self.recorder_node = p("recorder_node", "mcap_recorder", "the recorder that wait_for_recorder waits for")
+        self.recorder_node = p(
+            "recorder_node", "mcap_recorder", "the recorder that wait_for_recorder waits for", read_only=False
+        )
         self.publish_clock = p("publish_clock", True, "publish simulated time on /clock")
         self.frame_imu = p("imu_frame", "imu_link", "frame_id of imu/data")
         self.seed = check_seed(
@@ -214,6 +224,16 @@ class SimBridge(Node):
         self.pub_tf_static = self.create_publisher(TFMessage, topics.TF_STATIC, latched)
         self.pub_description = self.create_publisher(String, topics.ROBOT_DESCRIPTION, latched)
         self.pub_description.publish(String(data=robot.urdf_path().read_text()))
+        self.recorded_publishers = [
+            self.pub_js,
+            self.pub_imu,
+            self.pub_clock,
+            self.pub_gt,
+            self.pub_com,
+            self.pub_tf,
+            self.pub_tf_static,
+            self.pub_description,
+        ]
         self.tf_static = static_transforms()
         stamp_all(self.tf_static, self.sim.time_ns)
         self.pub_tf_static.publish(self.tf_static)
@@ -239,6 +259,7 @@ class SimBridge(Node):
         # lockstep bookkeeping
         self.tick_satisfied = False
         self.await_first_command = True
+        self.first_tick_pending = False  # lockstep: a reset's first tick waits for the recorder
         self.misses = 0
         self.ignored = 0  # lockstep: valid commands whose stamp was not the current tick's
         self._last_reject_log = {}
@@ -272,20 +293,25 @@ class SimBridge(Node):
     def on_set_parameters(self, params):
         """Only the gap terms and the seed change while running, and only to values the contract accepts
         (checked here, so a bad value is refused with its reason instead of crashing the next reset)."""
+        recorder = {}
         for prm in params:
             try:
                 if prm.name == "seed":
                     check_seed(prm.value)
+                elif prm.name in RECORDER_PARAMETERS:  # a campaign names each trial's recorder before its reset
+                    recorder[prm.name] = prm.value
                 elif prm.name in GAP_PARAMETERS:
                     check_gap_value(prm.name, prm.value)
                 else:
                     return SetParametersResult(
                         successful=False,
-                        reason=f"{prm.name} is read-only while running; "
-                        "only the reality-gap parameters and the seed can change (at the next sim/reset)",
+                        reason=f"{prm.name} is read-only while running; only the reality-gap parameters, the "
+                        f"seed (at the next sim/reset) and {', '.join(RECORDER_PARAMETERS)} can change",
                     )
             except GapError as exc:
                 return SetParametersResult(successful=False, reason=str(exc))
+        for name, value in recorder.items():
+            setattr(self, name, value)
         return SetParametersResult(successful=True)
 
     # ---------------------------------------------------------------- loop
@@ -314,12 +340,24 @@ class SimBridge(Node):
 
     def lockstep_cycle(self, executor) -> None:
         """Lockstep: wait for the command of the current tick (or the deadline), then step one control period."""
+        if self.first_tick_pending:  # after a reset, with a recorder to wait for
+            wall0 = time.monotonic()
+            while rclpy.ok() and not self.recorder_present():
+                executor.spin_once(timeout_sec=0.01)
+                if time.monotonic() - wall0 > RECORDER_WAIT_S:
+                    self.get_logger().warn(
+                        f"lockstep: '{self.recorder_node}' not matched on every topic after {RECORDER_WAIT_S} s; "
+                        "starting without it"
+                    )
+                    break
+            self.first_tick_pending = False
+            self.publish_state()
         self.tick_satisfied = False
         tick = self.sim.time_ns
         wall0 = time.monotonic()
         while rclpy.ok() and not self.tick_satisfied:
             executor.spin_once(timeout_sec=0.002)
-            if self.sim.time_ns != tick:  # a reset happened while waiting: start over from its first tick
+            if self.sim.time_ns != tick or self.first_tick_pending:  # a reset: start over from its first tick
                 return
             now = time.monotonic()
             if not self.await_first_command and now - wall0 > self.lockstep_deadline:
@@ -366,8 +404,15 @@ class SimBridge(Node):
         return bool(commanders)
 
     def recorder_present(self) -> bool:
-        """The recorder reads every topic of a run, or wait_for_recorder is off."""
-        return not self.wait_for_recorder or topics.reads_all(self, self.recorder_node)
+        """The recorder reads every topic of a run, and this node's writers have matched every reader the
+        graph shows (or wait_for_recorder is off). The graph can run ahead of the matching, and another
+        node's view of it can run ahead of this node's: a campaign that saw its trial recorder and started the
+        trial lost the recorder the first samples of /sim/com when the bridge's writer matched it late."""
+        if not self.wait_for_recorder:
+            return True
+        if not topics.reads_all(self, self.recorder_node):
+            return False
+        return all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in self.recorded_publishers)
 
     def wait_for_controller(self, executor) -> None:
         """Lockstep start: publish the first tick only once the policy can receive it (and the recorder, if
@@ -449,7 +494,10 @@ class SimBridge(Node):
         self.sim_start = self.sim.time
         self.await_first_command = True
         self.tick_satisfied = False
-        self.publish_state()
+        if self.lockstep and self.wait_for_recorder:
+            self.first_tick_pending = True  # the loop publishes the first tick once the recorder is matched
+        else:
+            self.publish_state()
         response.success = True
         response.message = f"reset to the standing keyframe, motors damping; gap {self.sim.gap}"
         self.get_logger().info(response.message)

@@ -34,6 +34,7 @@ from typing import Dict, List
 import numpy as np
 
 from efgcl_interface import topics
+from efgcl_interface.gaps import beyond_training
 from efgcl_interface.outputs import check_output_dir
 
 from . import processes
@@ -52,9 +53,18 @@ def wilson_interval(successes: int, n: int, z: float = 1.96):
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
+GAP_FILE_KEYS = ("sim_bridge", "beyond_training")
+
+
 def load_gaps(path: str) -> Dict:
     """A gap file's ``sim_bridge:`` ranges, every entry checked against the contract's vocabulary
-    (efgcl_interface.gaps, the bridge's own check) before any process starts."""
+    (efgcl_interface.gaps, the bridge's own check) before any process starts. ``beyond_training:`` (optional)
+    lists the terms the file knowingly draws beyond the students' training randomisation."""
+    return load_gap_file(path)[0]
+
+
+def load_gap_file(path: str):
+    """(ranges, the terms the file names as beyond training)."""
     import yaml
 
     from efgcl_interface.gaps import GapError, check_gap_spec
@@ -70,6 +80,10 @@ def load_gaps(path: str) -> Dict:
             f"gap file {path}: not valid YAML{where} ({getattr(exc, 'problem', None) or type(exc).__name__})"
         ) from None
     ranges = data.get("sim_bridge") if isinstance(data, dict) else None
+    if isinstance(data, dict) and sorted(set(data) - set(GAP_FILE_KEYS)):
+        raise GapError(
+            f"gap file {path}: unknown key {sorted(set(data) - set(GAP_FILE_KEYS))}; valid: {list(GAP_FILE_KEYS)}"
+        )
     if not isinstance(ranges, dict):
         raise GapError(f"gap file {path}: needs a 'sim_bridge:' mapping of bridge parameter -> value or [low, high]")
     for name, spec in ranges.items():
@@ -77,7 +91,10 @@ def load_gaps(path: str) -> Dict:
             check_gap_spec(name, spec)
         except GapError as exc:
             raise GapError(f"gap file {path}: {exc}") from None
-    return ranges
+    named = data.get("beyond_training") or []
+    if not isinstance(named, list) or not all(isinstance(n, str) and n in ranges for n in named):
+        raise GapError(f"gap file {path}: beyond_training must list terms of its sim_bridge: mapping")
+    return ranges, named
 
 
 def _draw_one(spec, rng):
@@ -140,16 +157,16 @@ class Campaign:
             raise RuntimeError(f"service {client.srv_name} did not answer")
         return future.result()
 
-    def set_gap(self, gap: Dict) -> None:
+    def set_bridge_parameters(self, values: Dict, what: str = "the gap") -> None:
         from rcl_interfaces.srv import SetParameters
         from rclpy.parameter import Parameter
 
         req = SetParameters.Request(
-            parameters=[Parameter(name, value=value).to_parameter_msg() for name, value in gap.items()]
+            parameters=[Parameter(name, value=value).to_parameter_msg() for name, value in values.items()]
         )
         for r in self.call(self.set_params, req).results:
             if not r.successful:
-                raise RuntimeError(f"the bridge refused the gap: {r.reason}")
+                raise RuntimeError(f"the bridge refused {what}: {r.reason}")
 
 
 def run(args) -> int:
@@ -186,7 +203,7 @@ def run(args) -> int:
         camp = Campaign(args.domain)
         for i, gap in enumerate(gaps):
             gap = dict(gap, seed=args.seed * 1000 + i)  # the sensor noise of each trial differs, reproducibly
-            camp.set_gap(gap)
+            camp.set_bridge_parameters(gap)
             for attempt in range(1 + RECORDING_RETRIES):
                 bag = out / "bags" / f"trial_{i:03d}.mcap"
                 # the recorder must hold every topic the judgement reads before the trial starts
@@ -201,6 +218,8 @@ def run(args) -> int:
                 )
                 if not camp.watcher.spin_until(lambda: topics.reads_all(camp.watcher.node, recorder), 30.0):
                     raise RuntimeError("the trial's recorder did not subscribe to every topic")
+                if lockstep:  # and the bridge starts the trial only once its own writers have matched it
+                    camp.set_bridge_parameters({"recorder_node": recorder, "wait_for_recorder": True}, "the recorder")
                 restarts = 0
                 while True:
                     # the policy first: it then takes the bridge's restarted clock as a fresh start. Its states
@@ -277,6 +296,8 @@ def run(args) -> int:
         "command": command,
         "gaps": args.gaps,
         "gap_ranges": ranges,
+        # what the student never trained under: judged all the same, and named
+        "beyond_training": beyond_training(ranges, iface.conventions.get("nominal_evaluation") or {}, iface.control_dt),
         "seed": args.seed,
         "mode": "lockstep" if lockstep else "paced",
         "trials": n,
@@ -346,6 +367,9 @@ def report(summary: Dict, out: Path) -> None:
         f"seed {summary['seed']}, {summary['wall_s']} s.",
         "",
         f"Success test (from the student): {summary['success_test']}",
+        "",
+        "Beyond the student's training randomisation: "
+        + (", ".join(f"`{k}` ({v})" for k, v in summary["beyond_training"].items()) or "nothing"),
         "",
         "| trial | success | " + key + " | landing error (m) | tilt (rad) | gap |",
         "|---|---|---|---|---|---|",

@@ -1,0 +1,115 @@
+"""Sensor-synchronous control ticks without ROS: which sensor pair makes a tick, on the driver's clock.
+
+In lockstep (``tick_on_sensors``) the policy node ticks on the driver's sensors rather than a timer. Joint
+states and IMU messages are paired by stamp (the two topics may arrive in either order); the first complete
+pair at or after each multiple of the control period (integer nanoseconds) is a tick. Around that, the
+driver's clock may restart (a reset between campaign trials), stall or jump: ``SensorTicks.arrived`` says
+for each message what the node must do, and keeps the bookkeeping; the node only carries it out.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any, Callable, Dict, Optional
+
+CLOCK_OUTLIERS_ADOPTED = 50  # consecutive sensor pairs on a jumped driver clock before it is taken as the clock
+PENDING_LIMIT = 2000  # half pairs kept per topic: a driver whose two topics never share a stamp keeps the newest
+
+# what arrived() asks of the node
+TICK = "tick"  # a control tick on this pair
+RESTART = "restart"  # the driver's clock restarted after a reset: a fresh episode, ticking on this pair
+DAMP = "damp"  # waiting for the driver's clock to restart after a reset: damping for this tick, no controller
+OLD_CLOCK = "old_clock"  # the driver's clock did not advance: the pair is ignored (warn)
+CLOCK_JUMP = "clock_jump"  # the driver's clock jumped forward: a driver fault (the outlier is not adopted)
+
+
+@dataclass
+class Decision:
+    action: str
+    js: Any = None
+    imu: Any = None
+    stamp: int = 0  # ns, driver clock
+    jump_ns: int = 0  # CLOCK_JUMP: how far
+    last_stamp: int = 0  # OLD_CLOCK: the newest tick's stamp
+
+
+class SensorTicks:
+    def __init__(
+        self,
+        period_ns: int,
+        max_clock_step_ns: int,
+        outliers_adopted: int = CLOCK_OUTLIERS_ADOPTED,
+        wall: Callable[[], float] = time.monotonic,
+    ):
+        self.period_ns = int(period_ns)
+        self.max_clock_step_ns = int(max_clock_step_ns)
+        self.outliers_adopted = outliers_adopted
+        self.wall = wall
+        self.pending: Dict[str, Dict[int, Any]] = {"js": {}, "imu": {}}  # messages by stamp awaiting their pair
+        self.last_tick_stamp: Optional[int] = None
+        self.next_tick_index: Optional[int] = None
+        self.last_tick_wall: Optional[float] = None
+        self.latest_pair = None  # the newest complete (joint state, IMU, stamp)
+        self.expect_clock_restart = False
+        self.clock_outliers = 0
+
+    def drop_pending(self) -> None:
+        """A fresh episode: half pairs of the old clock would pair up as a jump."""
+        self.pending = {"js": {}, "imu": {}}
+
+    def expect_restart(self) -> None:
+        """After the node's reset: keep ticking on the old clock (damping) until the driver's clock restarts."""
+        self.expect_clock_restart = self.last_tick_stamp is not None
+
+    def ticked(self, stamp: int) -> None:
+        """The node ticked (or commanded damping) on the pair stamped ``stamp``."""
+        self.next_tick_index = stamp // self.period_ns + 1
+        self.last_tick_stamp = stamp
+        self.last_tick_wall = self.wall()
+
+    def tick_overdue(self, limit_s: float) -> bool:
+        """No tick for ``limit_s`` wall seconds since the first one (the watchdog: sensors that arrive but
+        make no tick are as bad as silence)."""
+        return self.last_tick_wall is not None and self.wall() - self.last_tick_wall > limit_s
+
+    def arrived(self, kind: str, msg, stamp: int, running: bool) -> Optional[Decision]:
+        """A sensor message (``kind`` 'js' or 'imu') stamped ``stamp`` ns; ``running``: the node has left
+        PASSIVE (a jump of the driver's clock is a fault only then). None: nothing to do yet."""
+        pending = self.pending[kind]
+        pending[stamp] = msg
+        if len(pending) > PENDING_LIMIT:
+            del pending[min(pending)]
+        other = self.pending["js" if kind == "imu" else "imu"]
+        if stamp not in other:
+            return None
+        js, imu = self.pending["js"].pop(stamp), self.pending["imu"].pop(stamp)
+        for buf in self.pending.values():  # anything older can no longer complete a newer tick
+            for old in [k for k in buf if k < stamp]:
+                del buf[old]
+        self.latest_pair = (js, imu, stamp)
+        if self.last_tick_stamp is not None:
+            if stamp <= self.last_tick_stamp and self.expect_clock_restart:
+                # the driver's reset restarted its clock: a fresh episode from this pair
+                self.drop_pending()
+                self.last_tick_stamp = self.next_tick_index = None
+                self.expect_clock_restart = False
+                return Decision(RESTART, js, imu, stamp)
+            if self.expect_clock_restart and stamp // self.period_ns >= self.next_tick_index:
+                # reset, waiting for the driver's clock to restart: no controller tick on the old clock (it
+                # would stand up and judge a robot that is about to be reset), only damping for this tick
+                self.ticked(stamp)
+                return Decision(DAMP, js, imu, stamp)
+            if stamp <= self.last_tick_stamp:
+                return Decision(OLD_CLOCK, js, imu, stamp, last_stamp=self.last_tick_stamp)
+            if stamp // self.period_ns < self.next_tick_index:
+                return None  # a pair between two ticks
+            jump = stamp - self.last_tick_stamp
+            if jump > self.max_clock_step_ns and running and self.clock_outliers < self.outliers_adopted:
+                # a driver fault; an outlier does not become the node's clock, so the ticks that follow on the
+                # driver's normal clock keep commanding damping (a clock that stays there is adopted)
+                self.clock_outliers += 1
+                self.last_tick_wall = self.wall()
+                return Decision(CLOCK_JUMP, js, imu, stamp, jump_ns=jump)
+        self.clock_outliers = 0
+        return Decision(TICK, js, imu, stamp)

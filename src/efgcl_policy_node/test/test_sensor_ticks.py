@@ -1,0 +1,92 @@
+"""The policy node's sensor-synchronous tick scheduling without ROS (sensor_ticks.SensorTicks): pairing by
+stamp, one tick per control period, the clock restart after a reset, a clock that stalls or jumps."""
+
+from efgcl_policy_node.sensor_ticks import (
+    CLOCK_JUMP,
+    CLOCK_OUTLIERS_ADOPTED,
+    DAMP,
+    OLD_CLOCK,
+    RESTART,
+    TICK,
+    SensorTicks,
+)
+
+MS = 1_000_000
+PERIOD = 20 * MS
+
+
+class Wall:
+    def __init__(self):
+        self.t = 0.0
+
+    def __call__(self):
+        return self.t
+
+
+def both(ticks, stamp, running=True):
+    """A joint state then an IMU message with one stamp: the decision on the completed pair."""
+    assert ticks.arrived("js", f"js{stamp}", stamp, running) is None
+    return ticks.arrived("imu", f"imu{stamp}", stamp, running)
+
+
+def test_pairs_by_stamp_in_either_order_and_ticks_once_a_period():
+    ticks = SensorTicks(PERIOD, 60 * MS)
+    assert ticks.arrived("imu", "i0", 0, False) is None  # half a pair
+    d = ticks.arrived("js", "j0", 0, False)
+    assert (d.action, d.js, d.imu, d.stamp) == (TICK, "j0", "i0", 0)
+    ticks.ticked(0)
+    assert both(ticks, 2 * MS) is None  # within the same period: no tick (500 Hz sensors, 50 Hz control)
+    assert both(ticks, 20 * MS).action == TICK
+    ticks.ticked(20 * MS)
+    # an IMU of a later stamp arrives first; the joint state of the earlier one cannot complete a tick any more
+    assert ticks.arrived("imu", "i44", 44 * MS, True) is None
+    assert ticks.arrived("js", "j40", 40 * MS, True) is None
+    assert ticks.arrived("js", "j44", 44 * MS, True).action == TICK
+    assert ticks.pending == {"js": {}, "imu": {}}
+
+
+def test_a_driver_whose_topics_never_pair_keeps_a_bounded_number_of_halves():
+    ticks = SensorTicks(PERIOD, 60 * MS)
+    for k in range(5000):
+        assert ticks.arrived("js", k, 2 * k + 1, True) is None
+    assert len(ticks.pending["js"]) == 2000
+
+
+def test_the_old_clock_and_a_restart_after_reset():
+    wall = Wall()
+    ticks = SensorTicks(PERIOD, 60 * MS, wall=wall)
+    for k in range(3):
+        assert both(ticks, k * PERIOD).action == TICK
+        ticks.ticked(k * PERIOD)
+    d = both(ticks, PERIOD)  # the clock went back, no reset asked
+    assert d.action == OLD_CLOCK and d.last_stamp == 2 * PERIOD
+    ticks.expect_restart()  # the node was reset: damp on the old clock until the driver's clock restarts
+    assert both(ticks, 3 * PERIOD).action == DAMP and ticks.last_tick_stamp == 3 * PERIOD
+    assert both(ticks, 3 * PERIOD + 2 * MS) is None
+    d = both(ticks, 0)  # the driver's reset: its clock starts again at 0
+    assert d.action == RESTART and ticks.last_tick_stamp is None and not ticks.expect_clock_restart
+
+
+def test_a_clock_jump_is_a_fault_until_the_new_clock_is_adopted():
+    wall = Wall()
+    ticks = SensorTicks(PERIOD, 60 * MS, wall=wall)
+    assert both(ticks, 0).action == TICK
+    ticks.ticked(0)
+    assert both(ticks, 10_000 * MS, running=False).action == TICK  # PASSIVE: a jump is only a new start
+    ticks.ticked(10_000 * MS)
+    decisions = [both(ticks, (20_000 + k * 20) * MS) for k in range(CLOCK_OUTLIERS_ADOPTED + 1)]
+    assert [d.action for d in decisions[:-1]] == [CLOCK_JUMP] * CLOCK_OUTLIERS_ADOPTED
+    assert decisions[0].jump_ns == 10_000 * MS
+    assert decisions[-1].action == TICK  # a clock that stays there becomes the clock
+
+
+def test_the_watchdog_counts_wall_time_since_the_last_tick():
+    wall = Wall()
+    ticks = SensorTicks(PERIOD, 60 * MS, wall=wall)
+    assert not ticks.tick_overdue(0.5)  # no tick yet: nothing to watch
+    ticks.ticked(0)
+    wall.t = 0.4
+    assert not ticks.tick_overdue(0.5)
+    both(ticks, 0)  # sensors that arrive but make no tick do not feed the watchdog
+    wall.t = 0.6
+    assert ticks.tick_overdue(0.5)
