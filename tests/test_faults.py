@@ -18,7 +18,7 @@ from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import Imu, JointState
 from test_ros_nodes import FakeDriver, _until_state, start_policy
 
-from efgcl_interface.timebase import NS_PER_S, fill_stamp
+from efgcl_interface.timebase import NS_PER_S, fill_stamp, stamp_ns
 from kleiyn_description import robot
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
@@ -111,29 +111,53 @@ def _q(msg):
 
 def test_fault_velocity_targets_beyond_the_limit_and_active_damping_are_rejected(procs, tmp_path):
     """Case 3: velocity 1e6 rad/s is rejected like a position outside the range; a damping command
-    (no positions) with a velocity target cannot drive the joints."""
-    bridge, tn, states, pub = _bridge_and_operator(next_domain(), tmp_path, procs)
+    (no positions) with a velocity target cannot drive the joints. In lockstep, with this test commanding each
+    tick of the bridge's clock: the outcome does not depend on how fast this process runs (as a paced operator
+    it paused past command_timeout on a loaded machine, and the damped robot sagged 1.2 rad)."""
+    domain = next_domain()
+    bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {"lockstep": True}, tmp_path)
+    procs.append(bridge)
+    tn = RosTestNode(domain)
+    period = int(robot.CONTROL_DT * NS_PER_S)
+    ticks = []  # the joint states of control ticks (stamps on multiples of the control period)
+    reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    tn.node.create_subscription(
+        JointState,
+        "/joint_states",
+        lambda m: ticks.append(m) if stamp_ns(m.header.stamp) % period == 0 else None,
+        reliable,
+    )
+    tn.node.create_subscription(Imu, "/imu/data", lambda m: None, reliable)  # the bridge waits for a controller
+    pub = tn.node.create_publisher(
+        JointState, "/joint_commands", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    )
+    hold = JointState(name=list(robot.JOINT_NAMES), position=robot.DEFAULT_POSE.tolist())
+    fast = JointState(name=list(robot.JOINT_NAMES), position=robot.DEFAULT_POSE.tolist(), velocity=[1e6] * 13)
+    push = JointState(name=list(robot.JOINT_NAMES), position=[], velocity=[20.0] * 13)
+    answered = set()
+
+    def next_tick(bad=None, words=None):
+        """At the bridge's next tick: the bad command first (until the bridge has logged its rejection), then
+        the valid hold for that tick."""
+        tn.spin_until(lambda: ticks and stamp_ns(ticks[-1].header.stamp) not in answered, 30, "the next tick")
+        stamp = stamp_ns(ticks[-1].header.stamp)
+        if bad is not None:
+            pub.publish(bad)
+            tn.spin_until(lambda: words in bridge.output(), 30, f"the rejection ({words})")
+        fill_stamp(hold.header.stamp, stamp)
+        pub.publish(hold)
+        answered.add(stamp)
+
     try:
-        hold = JointState(name=list(robot.JOINT_NAMES), position=robot.DEFAULT_POSE.tolist())
-        t_end = time.monotonic() + 2.0
-        while time.monotonic() < t_end:  # hold the default pose
-            pub.publish(hold)
-            tn.spin_for(0.02)
-        q0 = _q(states[-1])
-        fast = JointState(name=list(robot.JOINT_NAMES), position=robot.DEFAULT_POSE.tolist(), velocity=[1e6] * 13)
-        push = JointState(name=list(robot.JOINT_NAMES), position=[], velocity=[20.0] * 13)
-        t_end = time.monotonic() + 0.5
-        while time.monotonic() < t_end:  # commands are keep-last-1: one at a time, a valid one between
-            for msg in (fast, hold, push, hold):
-                pub.publish(msg)
-                tn.spin_for(0.01)
-        swing = np.max(np.abs(_q(states[-1]) - q0))
+        for _ in range(100):  # 2 s of driver time holding the default pose
+            next_tick()
+        q0 = _q(ticks[-1])
+        next_tick(fast, "beyond its limit")
+        next_tick(push, "must not carry velocity")
+        for _ in range(25):  # and half a second after them
+            next_tick()
+        swing = np.max(np.abs(_q(ticks[-1]) - q0))
         assert swing < 0.2, f"joints moved {swing:.3f} rad under rejected commands"
-        tn.spin_until(
-            lambda: "beyond its limit" in bridge.output() and "must not carry velocity" in bridge.output(),
-            10,
-            "both rejections in the bridge log",
-        )
     finally:
         tn.close()
 
