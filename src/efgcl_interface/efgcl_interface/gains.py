@@ -29,7 +29,15 @@ def gains_from_reply(values) -> Tuple[List[str], List[float], List[float]]:
     )
 
 
-def gain_problem(
+def gain_layout_problem(order: JointOrder, names: Sequence[str], kp, kd, whose: str = "the policy") -> Optional[str]:
+    """Why the driver's gains cannot be compared at all (sizes, joint names); None when they can."""
+    if len(kp) != len(names) or len(kd) != len(names):
+        return f"the driver reports {len(names)} joint_names but {len(kp)} kp and {len(kd)} kd values"
+    reason = order.mismatch(names, whose)
+    return f"the driver's {reason}" if reason else None
+
+
+def gain_value_problem(
     order: JointOrder,
     names: Sequence[str],
     kp: Sequence[float],
@@ -38,13 +46,9 @@ def gain_problem(
     expected_kd: Sequence[float],
     whose: str = "the policy",
 ) -> Optional[str]:
-    """Why the driver's gains (``kp``/``kd`` in ``names`` order) are not ``expected_kp``/``expected_kd`` (in
-    ``order``); None when they agree within GAIN_TOLERANCE. One line, bounded: at most three joints are named."""
-    if len(kp) != len(names) or len(kd) != len(names):
-        return f"the driver reports {len(names)} joint_names but {len(kp)} kp and {len(kd)} kd values"
-    reason = order.mismatch(names, whose)
-    if reason:
-        return f"the driver's {reason}"
+    """Why the driver's gains (``kp``/``kd`` in ``names`` order, which pass ``gain_layout_problem``) are not
+    ``expected_kp``/``expected_kd`` (in ``order``); None when they agree within GAIN_TOLERANCE. One line,
+    bounded: at most three joints are named."""
     kp, kd = order.from_named(names, kp), order.from_named(names, kd)
     bad = [
         f"{n}: driver kp {a:g} kd {b:g} vs {whose} kp {x:g} kd {y:g}"
@@ -55,3 +59,12 @@ def gain_problem(
         more = f"; ... {len(bad) - 3} more" if len(bad) > 3 else ""
         return f"PD gain mismatch between the driver and {whose}: " + "; ".join(bad[:3]) + more
     return None
+
+
+def gain_problem(
+    order: JointOrder, names, kp, kd, expected_kp, expected_kd, whose: str = "the policy"
+) -> Optional[str]:
+    """Either problem of the driver's gains (layout first), or None."""
+    return gain_layout_problem(order, names, kp, kd, whose) or gain_value_problem(
+        order, names, kp, kd, expected_kp, expected_kd, whose
+    )

@@ -46,9 +46,9 @@ def tilt(quat_wxyz) -> np.ndarray:
 
 def airborne_apex(rise, airborne, axis: int = -1):
     """Jump's task variable: the highest CoM rise among the samples with all four feet off the ground, and
-    0 before the first flight (standing tall is no jump). Training and the analysis of recordings both take it from here; they differ
-    only in how they know a sample is airborne (training: the feet's touch sensors; a recording: the CoM in
-    free fall, which is the same thing, as only contacts and gravity act on a robot left alone)."""
+    0 before the first flight (standing tall is no jump). Training and the analysis of recordings both take it
+    from here; they differ only in how they know a sample is airborne (training: the feet's touch sensors; a
+    recording: the CoM in free fall, the same thing, as only contacts and gravity act on a robot left alone)."""
     xp = namespace(rise, airborne)
     if airborne.shape[axis] == 0:
         return xp.zeros(airborne.shape[:axis] + airborne.shape[axis:][1:], dtype=xp.float64)

@@ -48,7 +48,7 @@ from std_srvs.srv import Trigger
 
 from efgcl_interface import topics
 from efgcl_interface.artifact import ArtifactError, load_artifact
-from efgcl_interface.gains import GAIN_PARAMETERS, gain_problem, gains_from_reply
+from efgcl_interface.gains import GAIN_PARAMETERS, gain_layout_problem, gain_value_problem, gains_from_reply
 from efgcl_interface.params import declare
 from efgcl_interface.timebase import fill_stamp, ns_to_seconds, seconds_to_ns, stamp_ns
 from kleiyn_description import robot
@@ -369,12 +369,13 @@ class PolicyNode(Node):
         iface = self.artifact.interface
         try:
             names, kp, kd = gains_from_reply(result.values)
-            problem = gain_problem(c.order, names, kp, kd, iface.kp, iface.kd)
-            if problem and not problem.startswith("PD gain mismatch"):
-                problem = f"PD gains of driver '{self.driver_node}' not verified: {problem}"
+            unreadable = gain_layout_problem(c.order, names, kp, kd)
         except Exception as exc:  # a driver answering with anything else must not kill the node
-            problem = f"PD gains of driver '{self.driver_node}' not verified: could not read them: "
-            problem += f"{type(exc).__name__}: {exc}"
+            unreadable = f"could not read them: {type(exc).__name__}: {exc}"
+        if unreadable:
+            problem = f"PD gains of driver '{self.driver_node}' not verified: {unreadable}"
+        else:
+            problem = gain_value_problem(c.order, names, kp, kd, iface.kp, iface.kd)
         if problem:
             c.fault(self.now(), problem)
             self.get_logger().error(c.reason)

@@ -87,7 +87,9 @@ assert sorted(GAP_PARAMETERS.values()) == sorted(f.name for f in fields(RealityG
 assert sorted(GAP_PARAMETERS) == sorted(GAPS)  # the contract's vocabulary (efgcl_interface.gaps), all of it
 RECORDER_PARAMETERS = ("wait_for_recorder", "recorder_node")  # settable while running
 RECORDER_WAIT_S = 10.0  # wall s a reset's first tick waits for the recorder's matching before it goes on
-LOCKSTEP_DEPTH = 4000  # reliable publisher history in lockstep: 1.4 s of ground truth for a lagging recorder (Fast DDS caps a writer at 5000 samples)
+# reliable publisher history in lockstep, for a lagging recorder: 8 s of the 500 Hz sensors, 40 s of the 100 Hz
+# ground truth in simulated time (Fast DDS caps a writer at 5000 samples)
+LOCKSTEP_DEPTH = 4000
 
 
 def fill_joint_state(js: JointState, sim: Simulator, order, stamp) -> JointState:

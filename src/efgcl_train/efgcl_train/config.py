@@ -169,7 +169,7 @@ def _check_randomization(values: Dict) -> None:
                 if lo <= 0.0:
                     raise gaps.GapError("a gain scale must be > 0")
             elif key == "latency_steps":
-                most = int(gaps.GAPS["command_latency"].high / spec.CONTROL_DT)
+                most = round(gaps.GAPS["command_latency"].high / spec.CONTROL_DT)
                 if (
                     not isinstance(value, (list, tuple))
                     or len(value) != 2
