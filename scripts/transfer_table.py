@@ -10,9 +10,10 @@ from pathlib import Path
 
 def main(paths) -> int:
     print(
-        "| task | gaps | trials | successes | rate | 95 % Wilson | re-run for recording | failures (kind: count) | wall |"
+        "| task | driver | PD rate | gaps | trials | successes | rate | 95 % Wilson | re-run for recording "
+        "| failures (kind: count) | wall |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for path in paths:
         d = json.loads(Path(path).read_text())
         kinds = {}
@@ -31,8 +32,9 @@ def main(paths) -> int:
             kinds[kind] = kinds.get(kind, 0) + 1
         reruns = sum(r.get("attempts", 1) - 1 for r in d["records"])
         lo, hi = d["ci95"]
+        gaps = Path(d["gaps"]).stem + "".join(f" + `{item}`" for item in d.get("gap_set", []))
         print(
-            f"| {d['task']} | {Path(d['gaps']).stem} | {d['trials']} | {d['successes']} | {d['success_rate']:.0%} | "
+            f"| {d['task']} | {d.get('driver', 'mujoco')} | {d.get('pd_rate_hz', 1000.0):g} Hz | {gaps} | {d['trials']} | {d['successes']} | {d['success_rate']:.0%} | "
             f"{lo:.0%}-{hi:.0%} | {reruns} | {', '.join(f'{k}: {v}' for k, v in sorted(kinds.items())) or '-'} | "
             f"{d['wall_s']:.0f} s |"
         )

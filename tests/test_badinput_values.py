@@ -37,7 +37,7 @@ def node_start(package, name, *params, domain=None, timeout=60):
     "param, words",
     [
         ("physics_rate:=abc", "is not a number"),
-        ("pd_rate_hz:=200.0", "pd_rate_hz 200 Hz is not physics_rate 1000 Hz"),
+        ("pd_rate_hz:=300.0", "PD rate 300 Hz: its period must be a whole number of physics steps"),
         ("command_timeout:=nan", "command_timeout:=nan"),
         ("lockstep_deadline:=0.0", "[0.01, 60.0]"),
         ("seed:=-5", "seed -5 is not an integer"),
@@ -191,7 +191,7 @@ def test_campaign_gap_files_stay_inside_training_or_name_their_excursions(tmp_pa
     (tmp_path / "typo.yaml").write_text("sim_bridg:\n  mass_scale: 1.0\n")
     with pytest.raises(ValueError, match="unknown key \\['sim_bridg'\\]"):
         load_gap_file(str(tmp_path / "typo.yaml"))
-    assert len(GAPS) == 15
+    assert len(GAPS) == 17
 
 
 def campaign(*args, domain=None, timeout=120):
@@ -230,6 +230,11 @@ def test_badinput_campaign_gap_files_and_flags_refused_before_any_process(tmp_pa
         (("--task", "jump", "--trials", -3), "--trials -3"),
         (("--task", "jump", "--trials", 1, "--command", 5.0), "outside the student's trained range"),
         (("--task", "jump", "--trials", 1, "--seed", 10**16), "--seed"),
+        (("--task", "jump", "--trials", 1, "--pd-rate", 300), "--pd-rate 300: PD rate 300 Hz: its period must be"),
+        (("--task", "jump", "--trials", 1, "--pd-rate", 0), "--pd-rate 0"),
+        (("--task", "jump", "--trials", 1, "--gap-set", "rotor_inertia_scale=-1"), "outside its physical range"),
+        (("--task", "jump", "--trials", 1, "--gap-set", "rotor_inertia"), "needs NAME=VALUE"),
+        (("--task", "jump", "--trials", 1, "--gap-set", "armature=0.5"), "unknown gap term 'armature'"),
     ):
         one_line_refusal(campaign(*extra, *base, domain=next_domain()), words)
     for bad in (300, -1):

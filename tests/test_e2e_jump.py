@@ -168,3 +168,31 @@ def test_campaign_runs_trials_through_the_nodes(tmp_path):
     assert (out / "report.md").read_text().count("| yes |") + (out / "report.md").read_text().count("| no |") == 2
     assert (out / "success_vs_gap.png").stat().st_size > 1000 and (out / "apex_m_distribution.png").exists()
     assert proc.stdout.count("[campaign] trial") == 2
+
+
+def test_a_campaign_through_the_pybullet_driver_names_the_terms_it_does_not_model(tmp_path):
+    """campaign --driver bullet --pd-rate 500: the same nodes, the second engine; a rotor-inertia term set over the
+    gap file is not drawn for it (PyBullet has none) and the summary and report say so."""
+    out = tmp_path / "campaign"
+    proc = subprocess.run(
+        [
+            executable("efgcl_tools", "campaign"),
+            *("--task", "backflip", "--trials", "1", "--seed", "0", "--out", str(out)),
+            *("--gaps", str(ROOT / "config" / "campaign" / "default.yaml")),
+            *("--driver", "bullet", "--pd-rate", "500", "--gap-set", "rotor_inertia_scale=0.0"),
+            *("--domain", str(next_domain())),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=400,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["driver"], summary["pd_rate_hz"]) == ("bullet", 500.0)
+    assert summary["terms_not_modelled"] == ["rotor_inertia_scale"]
+    assert "rotor_inertia_scale" not in summary["records"][0]["gap"] and "mass_scale" in summary["records"][0]["gap"]
+    assert summary["successes"] == 1, summary["records"][0]["metrics"]  # 49 of 50 in the 500 Hz campaign
+    report = (out / "report.md").read_text()
+    assert "Driver: bullet, PD loop 500 Hz" in report and "does not model (not drawn): `rotor_inertia_scale`" in report
+    graph = json.loads((out / "logs" / "graph.json").read_text())
+    assert graph["nodes"][0]["package"] == "efgcl_bullet_driver"

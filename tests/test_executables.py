@@ -50,6 +50,30 @@ def test_training_does_not_depend_on_the_node_package():
 ROBOT_SIDE_FORBIDDEN = ("mujoco", "matplotlib", "efgcl_sim_bridge", "efgcl_train", "efgcl_tools")
 
 
+SECOND_ENGINE_FORBIDDEN = ("mujoco", "efgcl_sim_bridge", "efgcl_train")
+
+
+def test_the_bullet_driver_imports_no_bridge_code_and_no_mujoco():
+    """efgcl_bullet_driver stands where a real robot's driver would: its package.xml, its modules and a process
+    that loads all of them (the shared efgcl_sim_driver shell included) name neither the MuJoCo bridge nor
+    MuJoCo nor training."""
+    pkg = ROOT / "src" / "efgcl_bullet_driver"
+    for package in ("efgcl_bullet_driver", "efgcl_sim_driver"):
+        root = ROOT / "src" / package
+        deps = {d.text for d in ET.parse(root / "package.xml").getroot() if d.tag.endswith("depend")}
+        assert not [d for d in deps if any(f in d for f in SECOND_ENGINE_FORBIDDEN)], (package, deps)
+        for path in sorted((root / package).glob("*.py")):
+            bad = sorted(set(_imported(path)) & set(SECOND_ENGINE_FORBIDDEN))
+            assert not bad, f"{path.name} imports {bad}"
+    names = ", ".join(f"efgcl_bullet_driver.{m.stem}" for m in sorted((pkg / "efgcl_bullet_driver").glob("*.py")))
+    code = (
+        f"import sys, {names}, efgcl_sim_driver.driver_node; "
+        f"bad = sorted(m for m in {SECOND_ENGINE_FORBIDDEN!r} if m in sys.modules); print(bad); sys.exit(1 if bad else 0)"
+    )
+    proc = subprocess.run(["python", "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr[-2000:]
+
+
 def _imported(path: Path):
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):

@@ -75,6 +75,40 @@ def test_the_reader_accepts_only_what_launch_ros_jazzy_reads():
         assert set(RULES[tag].required) <= set(required), tag  # the reader asks at least what launch requires
 
 
+def test_sim_launch_starts_the_driver_its_driver_argument_names():
+    """driver:=mujoco|bullet picks the simulated driver's package through $(if $(equals ...)), as launch does;
+    the node keeps the name the tools and parameter files know; pd_rate reaches it as pd_rate_hz."""
+    sim = SHARE / "launch" / "sim.launch.xml"
+    for driver, package, executable_name in (
+        ("mujoco", "efgcl_sim_bridge", "sim_bridge"),
+        ("bullet", "efgcl_bullet_driver", "bullet_driver"),
+    ):
+        node = read_launch(str(sim), {"driver": driver, "pd_rate": "500.0"})[0]
+        assert (node.package, node.executable, node.name) == (package, executable_name, "sim_bridge")
+        assert ("pd_rate_hz", "500.0") in node.params
+    assert read_launch(str(sim))[0].package == "efgcl_sim_bridge"  # the default: the students' own physics
+    with pytest.raises(LaunchFileError, match="argument 'driver' value 'ode' is not one of"):
+        read_launch(str(sim), {"driver": "ode"})
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("$(equals a a)", "true"),
+        ("$(equals a b)", "false"),
+        ("$(equals True 1)", "true"),  # booleans compare as booleans
+        ("$(equals 1.0 1)", "true"),  # numbers as numbers
+        ("$(if $(equals $(var x) y) then else)", "then"),
+        ("$(if false then)", ""),
+        ("pre-$(var x)-post", "pre-y-post"),
+    ],
+)
+def test_the_readers_substitutions_evaluate_as_launchs(tmp_path, text, expected):
+    f = tmp_path / "x.launch.xml"
+    f.write_text(f'<launch><arg name="x" default="y"/><node pkg="p" exec="e" name="{text}"/></launch>')
+    assert read_launch(str(f))[0].name == expected
+
+
 def test_the_reader_refuses_what_it_does_not_understand(tmp_path):
     bad = tmp_path / "x.launch.xml"
     bad.write_text('<launch><include file="other.launch.xml"/></launch>')
@@ -82,6 +116,10 @@ def test_the_reader_refuses_what_it_does_not_understand(tmp_path):
         read_launch(str(bad))
     with pytest.raises(LaunchFileError, match="unknown launch arguments"):
         read_launch(str(LAUNCH_FILES[1]), {"tsak": "jump"})
+    for text in ("$(if maybe a b)", "$(equals a)", "$(env HOME)", "$(var x"):
+        bad.write_text(f'<launch><arg name="x" default="y"/><node pkg="p" exec="e" name="{text}"/></launch>')
+        with pytest.raises(LaunchFileError):
+            read_launch(str(bad))
 
 
 @pytest.mark.ros

@@ -7,12 +7,12 @@ import pytest
 import torch
 from artifact_edit import edit_metadata
 from builtin_interfaces.msg import Time
+from efgcl_sim_driver.driver_node import fill_joint_state, imu_message
 from sensor_msgs.msg import JointState
 
 from efgcl_interface.artifact import ArtifactError, load_artifact
 from efgcl_interface.timebase import fill_stamp
 from efgcl_policy_node.controller import Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
-from efgcl_sim_bridge.sim_bridge import fill_joint_state, imu_message
 from efgcl_sim_bridge.simulator import Simulator
 from efgcl_train.env import EnvConfig, KleiynEnv
 from efgcl_train.export import export_student

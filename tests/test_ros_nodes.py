@@ -15,16 +15,26 @@ pytestmark = pytest.mark.ros  # separate processes over DDS
 STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-def test_sim_bridge_passes_the_driver_conformance_check(domain, procs, tmp_path):
-    procs.append(Proc("efgcl_sim_bridge", "sim_bridge", domain, {"command_timeout": 0.1}, tmp_path))
-    check = Proc("efgcl_tools", "driver_conformance", domain, log_dir=tmp_path, args=["--timeout", "30"])
+@pytest.mark.parametrize(
+    "package, executable", [("efgcl_sim_bridge", "sim_bridge"), ("efgcl_bullet_driver", "bullet_driver")]
+)
+def test_the_simulated_drivers_pass_the_driver_conformance_check(domain, procs, tmp_path, package, executable):
+    """The MuJoCo bridge and the PyBullet driver (which imports no bridge code: tests/test_executables.py)."""
+    procs.append(Proc(package, executable, domain, {"command_timeout": 0.1}, tmp_path))
+    check = Proc(
+        "efgcl_tools",
+        "driver_conformance",
+        domain,
+        log_dir=tmp_path,
+        args=["--timeout", "30", "--driver-node", executable],
+    )
     procs.append(check)
     rc = check.popen.wait(timeout=120)
     out = check.output()
     assert rc == 0, out
     assert "driver conforms" in out and "[FAIL]" not in out
-    # the bridge's PD rate against the one the installed Jump student was trained with (its artifact)
-    assert "[PASS] driver PD loop rate (pd_rate_hz) on 'sim_bridge': 1000 Hz, at least the policy's 200 Hz" in out
+    # the driver's PD rate against what the installed Jump student requires (its driver_requirements)
+    assert f"[PASS] driver PD loop rate (pd_rate_hz) on '{executable}': 1000 Hz, at least the policy's 500 Hz" in out
     bridge_log = procs[0].output()
     for reason in (
         "unknown ['bogus_joint']",
@@ -72,6 +82,9 @@ class FakeDriver:
             self.pub_imu.publish(imu)
 
 
+STARTUP_TIMEOUT = 180.0  # wall s for a node process to come up: a cap on an event, not a budget of the check
+
+
 def start_policy(domain, tmp_path, artifact, **params):
     base = {"policy": str(artifact), "command": 0.25, "driver_node": "sim_bridge", "stand_up_duration": 0.5}
     base.update(params)
@@ -79,6 +92,9 @@ def start_policy(domain, tmp_path, artifact, **params):
 
 
 def _until_state(tn, driver, state, timeout=40.0):
+    # first the node's first state (PASSIVE, latched): a process that imports torch on a machine with more
+    # runnable processes than cores took more than 40 s to get there (loaded CI); then the state itself
+    tn.spin_until(lambda: bool(driver.states), STARTUP_TIMEOUT, "the policy node's first state (starting up)")
     tn.spin_until(
         lambda: driver.states and driver.states[-1] == state, timeout, f"policy state {state} (seen {driver.states})"
     )

@@ -81,3 +81,30 @@ def test_committed_flip_students_match_their_teachers(task, axis):
     summary = json.loads(path.with_suffix(".json").read_text())
     assert summary["episodes"] >= 100 and summary["student_success_rate"] >= 0.85
     assert abs(summary["student_success_rate"] - summary["teacher_success_rate"]) <= 0.05
+
+
+@pytest.mark.parametrize("task", ["jump", "backflip", "lateral_flip"])
+def test_committed_students_state_the_driver_they_need_from_committed_campaigns(task):
+    """conventions.driver_requirements (efgcl_tools driver_requirements): the same in the TorchScript student
+    and its ONNX twin, every campaign it cites is in results/ with the figures it quotes, and the minimum PD rate
+    is the lowest rate at which every campaign at that rate or faster met the stated success rate."""
+    stated = [
+        load_artifact(str(ROOT / "policies" / f"{task}_student.{ext}")).interface.conventions["driver_requirements"]
+        for ext in ("pt", "onnx")
+    ]
+    assert stated[0] == stated[1]
+    req = stated[0]
+    engines = set()
+    for entry in req["campaigns"] + req["actuator_campaigns"]:
+        summary = json.loads((ROOT / entry["summary"]).read_text())
+        assert summary["task"] == task
+        assert (summary["successes"], summary["trials"]) == (entry["successes"], entry["trials"]), entry["summary"]
+        assert summary.get("pd_rate_hz", 1000.0) == entry["pd_rate_hz"]
+        engines.add(entry["driver"])
+    assert engines == {"mujoco", "bullet"}  # measured on both engines
+    plain = req["campaigns"]
+    at_or_above = [e for e in plain if e["pd_rate_hz"] >= req["min_pd_rate_hz"]]
+    assert at_or_above and all(e["success_rate"] >= req["min_success"] for e in at_or_above)
+    assert any(e["pd_rate_hz"] == req["min_pd_rate_hz"] for e in plain)  # a rate a campaign measured
+    below = [e for e in plain if e["pd_rate_hz"] < req["min_pd_rate_hz"]]
+    assert all(any(not f["meets"] for f in plain if f["pd_rate_hz"] >= e["pd_rate_hz"]) for e in below)

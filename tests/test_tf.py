@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from efgcl_sim_driver.driver_node import static_transforms
 from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain
 from rclpy.serialization import serialize_message
 from rosbag2_rules import check_recording
@@ -22,7 +23,6 @@ from efgcl_interface.tf import stamp_all, tf_message
 from efgcl_interface.timebase import fill_stamp
 from efgcl_policy_node.bag_writer import BagWriter
 from efgcl_policy_node.mcap_io import qos_dict, ros2msg_schema
-from efgcl_sim_bridge.sim_bridge import static_transforms
 from efgcl_sim_bridge.simulator import MotorCommand, Simulator
 from kleiyn_description import kinematics, robot
 

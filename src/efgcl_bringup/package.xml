@@ -8,6 +8,7 @@
   <maintainer email="dev@efgcl.local">EFGCL developers</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>efgcl_sim_bridge</exec_depend>
+  <exec_depend>efgcl_bullet_driver</exec_depend>
   <exec_depend>efgcl_policy_node</exec_depend>
   <exec_depend>launch_xml</exec_depend>
   <exec_depend>launch_ros</exec_depend>

@@ -9,7 +9,9 @@
   <exec_depend>efgcl_interface</exec_depend>
   <exec_depend>kleiyn_description</exec_depend>
   <exec_depend>efgcl_policy_node</exec_depend>
+  <exec_depend>efgcl_sim_driver</exec_depend>
   <exec_depend>efgcl_sim_bridge</exec_depend>
+  <exec_depend>efgcl_bullet_driver</exec_depend>
   <exec_depend>efgcl_bringup</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

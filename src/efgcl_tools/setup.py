@@ -23,6 +23,7 @@ setup(
             "campaign = efgcl_tools.campaign:main",
             "compare = efgcl_tools.compare:main",
             "driver_conformance = efgcl_tools.conformance:main",
+            "driver_requirements = efgcl_tools.driver_requirements:main",
         ],
     },
 )

@@ -1,10 +1,17 @@
-<!-- The simulated robot: MuJoCo bridge + policy node + MCAP recorder.
+<!-- The simulated robot: a simulated driver (MuJoCo bridge, or the PyBullet driver) + policy node + MCAP recorder.
      ros2 launch efgcl_bringup sim.launch.xml task:=backflip
+     ros2 launch efgcl_bringup sim.launch.xml task:=jump driver:=bullet pd_rate:=500.0
      On a pip-only machine `ros2 run efgcl_tools demo` starts exactly these nodes, read from this file. -->
 <launch>
   <arg name="task" default="jump" description="jump | backflip | lateral_flip"/>
   <arg name="policy" default="$(find-pkg-share efgcl_bringup)/policies/$(var task)_student.pt"/>
   <arg name="command" default="-1.0" description="task command; below 0: the middle of the student's trained range"/>
+  <arg name="driver" default="mujoco"
+       description="the simulated robot's physics: mujoco (efgcl_sim_bridge, the students' own model) or bullet (efgcl_bullet_driver, from the URDF)">
+    <choice value="mujoco"/>
+    <choice value="bullet"/>
+  </arg>
+  <arg name="pd_rate" default="1000.0" description="Hz of the simulated motor drivers' PD loop: a divisor of the 1000 Hz physics"/>
   <arg name="gap_file" default="$(find-pkg-share efgcl_bringup)/config/nodes/sim_bridge.yaml"
        description="a bridge parameter file with reality-gap values (e.g. config/nodes/sim_bridge_gap.yaml)"/>
   <arg name="lockstep" default="true" description="bridge and policy in lockstep (false: the wall clock)"/>
@@ -24,9 +31,13 @@
 
   <group>
     <push-ros-namespace namespace="$(var namespace)"/>
-    <node pkg="efgcl_sim_bridge" exec="sim_bridge" name="sim_bridge" output="screen" launch-prefix="$(var bridge_prefix)">
+    <!-- named sim_bridge whichever engine: the simulated robot's driver, as the tools and parameter files know it -->
+    <node pkg="$(if $(equals $(var driver) bullet) efgcl_bullet_driver efgcl_sim_bridge)"
+          exec="$(if $(equals $(var driver) bullet) bullet_driver sim_bridge)"
+          name="sim_bridge" output="screen" launch-prefix="$(var bridge_prefix)">
       <param from="$(find-pkg-share efgcl_bringup)/config/nodes/sim_bridge.yaml"/>
       <param from="$(var gap_file)"/>
+      <param name="pd_rate_hz" value="$(var pd_rate)"/>
       <param name="lockstep" value="$(var lockstep)"/>
       <param name="wait_for_recorder" value="$(var record)"/>
       <remap from="/clock" to="clock"/>

@@ -12,9 +12,10 @@ Either format answers ``act(obs_history) -> numpy (N, joints)``.
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, Optional
+from typing import Any, Callable, Dict, Optional
 
 import numpy as np
 import torch
@@ -162,3 +163,34 @@ def _checked(artifact: PolicyArtifact, metadata: str, training: str, robot_descr
         raise ArtifactError(f"policy file {p} outputs shape {tuple(out.shape)}, expected (1, {interface.num_joints})")
     artifact.training = json.loads(training) if training else {}
     return artifact
+
+
+def edit_metadata(src: Path, dst: Path, edit: Callable[[dict], Optional[dict]]) -> Path:
+    """Copy src to dst with metadata.json replaced by edit(metadata) (edit returning None removes it), every other
+    entry byte for byte: the weights and the training record are not touched. TorchScript or ONNX."""
+    if str(src).endswith(".onnx"):
+        import onnx
+
+        model = onnx.load(str(src))
+        props = {p.key: p.value for p in model.metadata_props}
+        new = edit(json.loads(props[METADATA_FILE]))
+        del model.metadata_props[:]
+        for key, value in props.items():
+            if key == METADATA_FILE:
+                if new is None:
+                    continue
+                value = json.dumps(new)
+            entry = model.metadata_props.add()
+            entry.key, entry.value = key, value
+        onnx.save(model, str(dst))
+        return dst
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename.endswith("extra/" + METADATA_FILE):
+                new = edit(json.loads(data))
+                if new is None:
+                    continue
+                data = json.dumps(new).encode()
+            zout.writestr(item, data)
+    return dst

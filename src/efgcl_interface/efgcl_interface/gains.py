@@ -3,11 +3,10 @@ stands the robot up) and for the driver conformance check.
 
 A driver states its gains as three parameters (``GAIN_PARAMETERS``) in the order of its ``joint_names``; they
 are compared, by name, with the expected gains in the policy's joint order. It states the rate of its PD
-loop as ``pd_rate_hz``: the students were trained with the PD law applied at every 200 Hz physics step (the
-artifact's ``conventions.pd_rate_hz``) and validated on the sim bridge's 1000 Hz PD, so a driver whose loop
-runs slower than the artifact's rate runs a policy on a plant it never saw, and is refused. That bound is
-necessary, not sufficient (an explicit PD at 200 Hz in another engine did not hold the robot up; see
-docs/driver_contract.md).
+loop as ``pd_rate_hz``. The students were trained with the PD law applied at every 200 Hz physics step (the
+artifact's ``conventions.pd_rate_hz``); what a driver must serve is the artifact's
+``conventions.driver_requirements.min_pd_rate_hz`` where it states one (measured by campaigns on two physics
+engines, docs/driver_contract.md), else that training rate. A driver whose loop runs slower is refused.
 """
 
 from __future__ import annotations
@@ -48,18 +47,26 @@ def gains_from_reply(values) -> Tuple[List[str], List[float], List[float], Optio
     )
 
 
-def pd_rate_problem(driver_rate: Optional[float], trained_rate: float, whose: str = "the policy") -> Optional[str]:
-    """Why the driver's PD loop rate does not serve a policy trained with its PD at ``trained_rate`` Hz; None
-    when the driver's loop runs at least that often."""
+def required_pd_rate(conventions: dict) -> Tuple[float, str]:
+    """(the slowest PD loop a student runs on, why): its measured requirement where the artifact states one,
+    else the rate it was trained with."""
+    stated = (conventions.get("driver_requirements") or {}).get("min_pd_rate_hz")
+    if stated is not None:
+        return float(stated), "requires (its driver_requirements, measured)"
+    return float(conventions["pd_rate_hz"]), "was trained with"
+
+
+def pd_rate_problem(
+    driver_rate: Optional[float], trained_rate: float, whose: str = "the policy", why: str = "was trained with"
+) -> Optional[str]:
+    """Why the driver's PD loop rate does not serve a policy that needs its PD at ``trained_rate`` Hz (it
+    ``why``: was trained with, or requires); None when the driver's loop runs at least that often."""
     if driver_rate is None:
         return f"the driver's {PD_RATE_PARAMETER} is not a number: it must state its PD loop rate in Hz"
     if not np.isfinite(driver_rate) or driver_rate <= 0:
         return f"the driver's {PD_RATE_PARAMETER} is {driver_rate!r}, not a rate in Hz"
     if driver_rate < trained_rate - GAIN_TOLERANCE:
-        return (
-            f"the driver's PD loop runs at {driver_rate:g} Hz, slower than the {trained_rate:g} Hz {whose} was "
-            "trained with"
-        )
+        return f"the driver's PD loop runs at {driver_rate:g} Hz, slower than the {trained_rate:g} Hz {whose} {why}"
     return None
 
 

@@ -42,6 +42,16 @@ GAP_TERMS: Tuple[GapTerm, ...] = (
     GapTerm("imu_tilt", 2, "rad", -1.5, 1.5, "(roll, pitch) IMU mounting error"),
     GapTerm("joint_friction_scale", 0, "", 0.0, 100.0, "scale of the joints' Coulomb friction"),
     GapTerm("initial_joint_offset", 0, "rad", 0.0, 1.0, "each reset starts the joints uniform(-+) off the keyframe"),
+    # actuator models (issue 26): what a real motor adds to the ideal torque source the students trained with
+    GapTerm("rotor_inertia_scale", 0, "", 0.0, 10.0, "scale of the motors' reflected rotor inertia (MJCF armature)"),
+    GapTerm(
+        "motor_no_load_speed",
+        0,
+        "rad/s",
+        0.0,
+        1000.0,
+        "joint speed at which a motor's driving torque falls to 0, linearly from its limit at rest (0: no such limit)",
+    ),
 )
 GAPS: Dict[str, GapTerm] = {t.name: t for t in GAP_TERMS}
 # the value of a term that adds no gap (scales 1, the rest 0)
@@ -50,6 +60,7 @@ NOMINAL: Dict[str, float] = {
     "friction_scale": 1.0,
     "motor_strength": 1.0,
     "joint_friction_scale": 1.0,
+    "rotor_inertia_scale": 1.0,
 }
 SEED_RANGE = (0, 2**32 - 1)  # numpy's SeedSequence takes any non-negative integer; a uint32 fits every consumer
 

@@ -54,6 +54,7 @@ from efgcl_interface.gains import (
     gain_value_problem,
     gains_from_reply,
     pd_rate_problem,
+    required_pd_rate,
 )
 from efgcl_interface.node_main import EXECUTORS, run_node
 from efgcl_interface.params import declare
@@ -382,7 +383,8 @@ class PolicyNode(Node):
             problem = f"PD gains of driver '{self.driver_node}' not verified: {unreadable}"
         else:
             problem = gain_value_problem(c.order, names, kp, kd, iface.kp, iface.kd)
-            rate_problem = pd_rate_problem(pd_rate, iface.conventions["pd_rate_hz"])
+            needed, why = required_pd_rate(iface.conventions)
+            rate_problem = pd_rate_problem(pd_rate, needed, why=why)
             if not problem and rate_problem:
                 problem = f"PD loop of driver '{self.driver_node}' refused: {rate_problem}"
         if problem:
@@ -393,7 +395,7 @@ class PolicyNode(Node):
         c.gains_verified = True
         self.get_logger().info(
             f"driver '{self.driver_node}' PD gains match the policy's; its PD loop runs at {pd_rate:g} Hz "
-            f"(trained at {iface.conventions['pd_rate_hz']:g} Hz)"
+            f"(the policy {required_pd_rate(iface.conventions)[1]} {required_pd_rate(iface.conventions)[0]:g} Hz)"
         )
         if self.tick_on_sensors and self.ticks.latest_pair is not None and c.state == State.PASSIVE:
             # a lockstep driver waits for this node's first command: tick again on the pair it sent

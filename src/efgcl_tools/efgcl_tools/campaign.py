@@ -2,7 +2,14 @@
 drawn from ranges, judged by the student's own success test.
 
     ros2 run efgcl_tools campaign --task backflip --trials 50 --gaps config/campaign/default.yaml \
-        --seed 0 --out results/campaign/backflip [--record] [--paced] [--min-success 0.9]
+        --seed 0 --out results/campaign/backflip [--record] [--paced] [--min-success 0.9] \
+        [--driver mujoco|bullet] [--pd-rate 1000]
+
+`--gap-set NAME=VALUE` (repeatable) puts one term over the file's, for sweeps of a single term:
+`--gap-set rotor_inertia_scale=0.0`, `--gap-set "motor_no_load_speed=[30, 60]"` (VALUE is YAML, checked as
+a gap file's entry). `--driver` picks sim.launch.xml's simulated driver (MuJoCo, the students' own physics, or PyBullet from
+the URDF) and `--pd-rate` its motor drivers' PD loop rate. A gap term the driver does not model (its
+read-only parameter supported_gaps) is not drawn for it, and the report names it.
 
 The sim bridge and the policy node run once, as separate processes (lockstep by
 default, `--paced` for the wall clock); between trials the campaign sets the
@@ -38,7 +45,19 @@ from efgcl_interface.gaps import beyond_training
 from efgcl_interface.outputs import check_output_dir
 
 from . import processes
-from .graph import GraphWatcher, launch_arguments, ros2_run, ros_env, share_dir, start_graph, stop, student_path
+from .graph import (
+    DRIVERS,
+    PHYSICS_RATE_HZ,
+    GraphWatcher,
+    check_pd_rate,
+    launch_arguments,
+    ros2_run,
+    ros_env,
+    share_dir,
+    start_graph,
+    stop,
+    student_path,
+)
 
 RECORDING_RETRIES = 2  # a trial whose recording is incomplete runs again, at most this many times
 
@@ -97,6 +116,29 @@ def load_gap_file(path: str):
     return ranges, named
 
 
+def gap_overrides(items: List[str]) -> Dict:
+    """``--gap-set NAME=VALUE`` items: each a term of the vocabulary and a value or range it allows."""
+    import yaml
+
+    from efgcl_interface.gaps import GapError, check_gap_spec
+
+    out = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        if not sep:
+            raise GapError(f"--gap-set {item!r}: needs NAME=VALUE")
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError:
+            raise GapError(f"--gap-set {item!r}: the value is not YAML") from None
+        try:
+            check_gap_spec(name.strip(), value)
+        except GapError as exc:
+            raise GapError(f"--gap-set: {exc}") from None
+        out[name.strip()] = value
+    return out
+
+
 def _draw_one(spec, rng):
     if isinstance(spec, list):  # [low, high], checked by load_gaps
         return float(rng.uniform(float(spec[0]), float(spec[1])))
@@ -133,6 +175,7 @@ def check_arguments(args, iface) -> float:
         raise ValueError(f"--trial-timeout {args.trial_timeout}: a positive number of seconds")
     if not 0 <= args.domain <= 232:
         raise ValueError(f"--domain {args.domain}: a ROS domain id in [0, 232]")
+    check_pd_rate(args.pd_rate)
     return command
 
 
@@ -158,6 +201,16 @@ class Campaign:
         if not self.watcher.spin_until(future.done, timeout):
             raise RuntimeError(f"service {client.srv_name} did not answer")
         return future.result()
+
+    def supported_gaps(self) -> List[str]:
+        """The gap terms the driver models, as it declares them (efgcl_sim_driver: supported_gaps)."""
+        from rcl_interfaces.srv import GetParameters
+
+        client = self.watcher.node.create_client(GetParameters, "/sim_bridge/get_parameters")
+        reply = self.call(client, GetParameters.Request(names=["supported_gaps"]))
+        if not reply.values or not reply.values[0].string_array_value:
+            raise RuntimeError("the driver does not declare supported_gaps")
+        return list(reply.values[0].string_array_value)
 
     def set_bridge_parameters(self, values: Dict, what: str = "the gap") -> None:
         from rcl_interfaces.srv import SetParameters
@@ -284,13 +337,20 @@ def prepare_output(out_arg: str, force: bool) -> Tuple[Path, Path]:
     return out, logs
 
 
-def summarize(args, policy: Path, iface, command: float, ranges: Dict, lockstep: bool, records, wall_s: float) -> Dict:
+def summarize(
+    args, policy: Path, iface, command: float, ranges: Dict, lockstep: bool, records, wall_s: float, not_modelled
+) -> Dict:
     n, k = len(records), sum(r["success"] for r in records)
     return {
         "task": args.task,
+        "driver": args.driver,
+        "pd_rate_hz": args.pd_rate,
+        # gap terms of the file the driver's engine does not model: not drawn for it
+        "terms_not_modelled": list(not_modelled),
         "policy": str(policy),
         "command": command,
         "gaps": args.gaps,
+        "gap_set": list(args.gap_set),
         "gap_ranges": ranges,
         # what the student never trained under: judged all the same, and named
         "beyond_training": beyond_training(ranges, iface.conventions.get("nominal_evaluation") or {}, iface.control_dt),
@@ -313,7 +373,7 @@ def run(args) -> int:
     policy = Path(args.policy) if args.policy else student_path(share, args.task)
     iface = load_artifact(str(policy)).interface
     command = check_arguments(args, iface)
-    ranges = load_gaps(args.gaps)
+    ranges = dict(load_gaps(args.gaps), **gap_overrides(args.gap_set))
     rng = np.random.default_rng(args.seed)
     gaps = [draw_gap(ranges, rng) for _ in range(args.trials)]
     out, logs = prepare_output(args.out, args.force)
@@ -321,15 +381,23 @@ def run(args) -> int:
     lockstep = not args.paced
     judge = Judge(iface, command, args.trial_timeout)
     # the graph of sim.launch.xml without its recorder (each trial has its own)
-    arguments = launch_arguments(args.task, policy, command, lockstep, record=False)
+    arguments = launch_arguments(
+        args.task, policy, command, lockstep, record=False, driver=args.driver, pd_rate=args.pd_rate
+    )
     procs: Dict = {}
     records: List[Dict] = []
+    not_modelled: List[str] = []
     t_start = time.monotonic()
     camp = None
     try:
         procs = start_graph(share / "launch" / "sim.launch.xml", arguments, env, logs)
         camp = Campaign(args.domain, env, logs, lockstep)
+        supported = camp.supported_gaps()
+        not_modelled = sorted(set(ranges) - set(supported))
+        if not_modelled:
+            print(f"[campaign] the {args.driver} driver does not model {not_modelled}: not drawn", flush=True)
         for i, gap in enumerate(gaps):
+            gap = {k: v for k, v in gap.items() if k in supported}
             gap = dict(gap, seed=args.seed * 1000 + i)  # the sensor noise of each trial differs, reproducibly
             bag = out / "bags" / f"trial_{i:03d}.mcap"
             record, line = camp.run_trial(i, gap, bag, judge, args.record, procs)
@@ -347,7 +415,9 @@ def run(args) -> int:
             camp.watcher.close()
         stop(procs)
         processes.stop_all()  # a trial's recorder too, whatever ended the loop
-    summary = summarize(args, policy, iface, command, ranges, lockstep, records, time.monotonic() - t_start)
+    summary = summarize(
+        args, policy, iface, command, ranges, lockstep, records, time.monotonic() - t_start, not_modelled
+    )
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     report(summary, out)
     print(
@@ -403,8 +473,13 @@ def report(summary: Dict, out: Path) -> None:
         f"# Transfer campaign: {summary['task']}",
         "",
         f"**{summary['successes']}/{summary['trials']} = {summary['success_rate']:.1%}** "
-        f"(95 % Wilson interval {lo:.1%}-{hi:.1%}), {summary['mode']}, gaps from `{summary['gaps']}`, "
+        f"(95 % Wilson interval {lo:.1%}-{hi:.1%}), {summary['mode']}, gaps from `{summary['gaps']}`"
+        + "".join(f" `--gap-set {item}`" for item in summary["gap_set"])
+        + ", "
         f"seed {summary['seed']}, {summary['wall_s']} s.",
+        "",
+        f"Driver: {summary['driver']}, PD loop {summary['pd_rate_hz']:g} Hz. Gap terms of the file it does not "
+        "model (not drawn): " + (", ".join(f"`{t}`" for t in summary["terms_not_modelled"]) or "none"),
         "",
         f"Success test (from the student): {summary['success_test']}",
         "",
@@ -445,6 +520,9 @@ def main(argv=None) -> int:
     parser.add_argument("--task", required=True, choices=("jump", "backflip", "lateral_flip"))
     parser.add_argument("--trials", type=int, default=50)
     parser.add_argument("--gaps", required=True, help="YAML of bridge gap parameters: value or [low, high]")
+    parser.add_argument(
+        "--gap-set", action="append", default=[], metavar="NAME=VALUE", help="one gap term over the file's (YAML value)"
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True)
     parser.add_argument("--force", action="store_true", help="replace the results of an earlier campaign in --out")
@@ -452,6 +530,8 @@ def main(argv=None) -> int:
     parser.add_argument("--command", type=float, default=None)
     parser.add_argument("--record", action="store_true", help="keep each trial's recording (DIR/bags/)")
     parser.add_argument("--paced", action="store_true", help="bridge on the wall clock instead of lockstep")
+    parser.add_argument("--driver", default="mujoco", choices=DRIVERS, help="the simulated driver's engine")
+    parser.add_argument("--pd-rate", type=float, default=PHYSICS_RATE_HZ, help="Hz of the driver's PD loop")
     parser.add_argument("--min-success", type=float, default=0.0)
     parser.add_argument("--trial-timeout", type=float, default=120.0, help="wall s for one trial")
     parser.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "18")))

@@ -28,7 +28,14 @@ from sensor_msgs.msg import Imu, JointState
 
 from efgcl_interface import topics
 from efgcl_interface.artifact import load_artifact
-from efgcl_interface.gains import DRIVER_PARAMETERS, PD_RATE_PARAMETER, gain_problem, gains_from_reply, pd_rate_problem
+from efgcl_interface.gains import (
+    DRIVER_PARAMETERS,
+    PD_RATE_PARAMETER,
+    gain_problem,
+    gains_from_reply,
+    pd_rate_problem,
+    required_pd_rate,
+)
 from efgcl_interface.joints import JointOrder
 from efgcl_interface.timebase import first_backward_step, stamp_ns, stamp_seconds
 from kleiyn_description import robot
@@ -37,9 +44,9 @@ from .graph import share_dir, student_path
 
 
 class Checker:
-    def __init__(self, node, driver_node: str, timeout: float, trained_pd_rate: float):
+    def __init__(self, node, driver_node: str, timeout: float, trained_pd_rate: float, why: str = "was trained with"):
         self.node = node
-        self.trained_pd_rate = trained_pd_rate
+        self.trained_pd_rate, self.why = trained_pd_rate, why
         self.driver_node = driver_node
         self.timeout = timeout
         self.js: List[Tuple[float, JointState]] = []
@@ -155,7 +162,7 @@ class Checker:
                 try:
                     names, kp, kd, pd_rate = gains_from_reply(fut.result().values)
                     detail = gain_problem(JointOrder(robot.JOINT_NAMES), names, kp, kd, robot.KP, robot.KD, "KLEIYN")
-                    rate_detail = pd_rate_problem(pd_rate, self.trained_pd_rate)
+                    rate_detail = pd_rate_problem(pd_rate, self.trained_pd_rate, why=self.why)
                 except ValueError as exc:
                     detail = rate_detail = str(exc)
                 good, rate_good = detail is None, rate_detail is None
@@ -218,13 +225,13 @@ def main(argv=None) -> int:
     args, ros_args = parser.parse_known_args(sys.argv[1:] if argv is None else argv)
     try:
         policy = args.policy or str(student_path(share_dir(), "jump"))
-        trained_pd_rate = float(load_artifact(policy).interface.conventions["pd_rate_hz"])
+        trained_pd_rate, why = required_pd_rate(load_artifact(policy).interface.conventions)
     except (ValueError, OSError, KeyError) as exc:
         print(f"driver_conformance: --policy: {exc}", file=sys.stderr)
         return 2
     rclpy.init(args=[sys.argv[0]] + ros_args)
     node = rclpy.create_node("driver_conformance")
-    checker = Checker(node, args.driver_node, args.timeout, trained_pd_rate)
+    checker = Checker(node, args.driver_node, args.timeout, trained_pd_rate, why)
     try:
         ok = checker.run()
     finally:

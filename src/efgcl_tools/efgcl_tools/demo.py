@@ -26,8 +26,11 @@ from typing import Dict, List
 
 from . import processes
 from .graph import (
+    DRIVERS,
+    PHYSICS_RATE_HZ,
     TASKS,
     GraphWatcher,
+    check_pd_rate,
     launch_arguments,
     ros_env,
     share_dir,
@@ -57,6 +60,8 @@ def main(argv=None) -> int:
         help="bridge and policy in lockstep (default): the run does not depend on machine load",
     )
     mode.add_argument("--paced", dest="lockstep", action="store_false", help="the bridge follows the wall clock")
+    parser.add_argument("--driver", default="mujoco", choices=DRIVERS, help="the simulated driver's engine")
+    parser.add_argument("--pd-rate", type=float, default=PHYSICS_RATE_HZ, help="Hz of the driver's PD loop")
     parser.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "17")))
     parser.add_argument("--namespace", default="", help="put the whole graph under this namespace (several robots)")
     parser.add_argument("--timeout", type=float, default=120.0)
@@ -75,6 +80,7 @@ def main(argv=None) -> int:
             raise ValueError(f"--domain {args.domain}: a ROS domain id in [0, 232]")
         if not (math.isfinite(args.timeout) and args.timeout > 0):
             raise ValueError(f"--timeout {args.timeout}: a positive number of seconds")
+        check_pd_rate(args.pd_rate)
     except ValueError as exc:
         print(f"demo: {exc}", file=sys.stderr)
         return 2
@@ -128,6 +134,8 @@ def main(argv=None) -> int:
         args.sensor_timeout_periods,
         overwrite,
         realtime=not args.lockstep,
+        driver=args.driver,
+        pd_rate=args.pd_rate,
     )
     procs: Dict[str, subprocess.Popen] = {}
     watcher = GraphWatcher(args.domain, args.namespace)

@@ -18,6 +18,18 @@ from ament_index_python.packages import get_package_prefix
 from . import processes
 
 TASKS = ("jump", "backflip", "lateral_flip")
+DRIVERS = ("mujoco", "bullet")  # sim.launch.xml's driver argument
+PHYSICS_RATE_HZ = 1000.0  # the simulated drivers' physics_rate in config/nodes/sim_bridge.yaml
+
+
+def check_pd_rate(rate: float) -> None:
+    """--pd-rate against the drivers' own rule (a whole fraction of the physics rate), before anything starts."""
+    from efgcl_sim_driver.engine import pd_decimation
+
+    try:
+        pd_decimation(1.0 / PHYSICS_RATE_HZ, rate)
+    except ValueError as exc:
+        raise ValueError(f"--pd-rate {rate:g}: {exc}") from None
 
 
 def student_path(share: Path, task: str) -> Path:
@@ -58,6 +70,8 @@ def launch_arguments(
     sensor_timeout_periods: float = 2.0,
     overwrite: bool = False,
     realtime: bool = False,
+    driver: str = "mujoco",
+    pd_rate: float = 1000.0,
 ) -> Dict[str, str]:
     """sim.launch.xml's arguments for a run (what `ros2 launch efgcl_bringup sim.launch.xml ...` would get).
     ``realtime``: the policy node at SCHED_FIFO 50 and the bridge under ``chrt -f 45``, as on a robot (paced
@@ -71,6 +85,8 @@ def launch_arguments(
         "record": str(record).lower(),
         "sensor_timeout_periods": repr(float(sensor_timeout_periods)),
         "overwrite": str(overwrite).lower(),
+        "driver": driver,
+        "pd_rate": repr(float(pd_rate)),
     }
     if realtime:
         out.update(thread_priority=str(REALTIME_PRIORITY), bridge_prefix=" ".join(BRIDGE_REALTIME_PREFIX))

@@ -14,7 +14,8 @@ skipped in silence (tests/launch_rules.py holds the accepted set to what launch_
     <node pkg exec [name] [namespace] [output] [launch-prefix] [if|unless]>
         <param name value/> | <param from/>      in document order (a later one wins, as in launch_ros)
         <remap from to/>
-    substitutions $(var NAME) and $(find-pkg-share PKG); conditions true/1/false/0 (stripped, any case)
+    substitutions $(var NAME), $(find-pkg-share PKG), $(equals A B), $(if COND THEN [ELSE]) (nested, unquoted);
+    conditions true/1/false/0 (stripped, any case)
 
 `launch-prefix` is split as a shell would (shlex). `output` is accepted and left to the caller (the demo
 writes each node's output to a log file).
@@ -22,6 +23,7 @@ writes each node's output to a log file).
 
 from __future__ import annotations
 
+import math
 import re
 import shlex
 import xml.etree.ElementTree as ET
@@ -102,30 +104,86 @@ class NodeSpec:
         return args
 
 
-_SUB = re.compile(r"\$\((var|find-pkg-share) ([A-Za-z0-9_]+)\)")
+def _is_bool(text: str) -> bool:
+    return text.lower() in ("true", "false", "1", "0")
 
 
-def _substitute(text: str, configs: Dict[str, str], where: str) -> str:
-    def one(m):
-        kind, name = m.groups()
-        if kind == "var":
-            if name not in configs:
-                raise LaunchFileError(f"{where}: $(var {name}): launch configuration {name!r} does not exist here")
-            return configs[name]
+def _as_bool(text: str, where: str, what: str) -> bool:
+    if not _is_bool(text.strip()):
+        raise LaunchFileError(f"{where}: {what} {text!r} is not one of true, false, 1, 0")
+    return text.strip().lower() in ("true", "1")
+
+
+def _equals(left: str, right: str) -> str:
+    """launch's EqualsSubstitution: booleans as booleans, numbers within float closeness, else the text."""
+    if _is_bool(left) and _is_bool(right):
+        return str((left.lower() in ("true", "1")) == (right.lower() in ("true", "1"))).lower()
+    try:
+        return str(math.isclose(float(left), float(right))).lower()
+    except ValueError:
+        return str(left == right).lower()
+
+
+def _split_arguments(text: str, where: str) -> List[str]:
+    """A substitution's arguments: split at whitespace outside nested $( ) (quotes are not read here)."""
+    if "'" in text or '"' in text:
+        raise LaunchFileError(f"{where}: quoted substitution arguments are not supported by this reader")
+    args, depth, current = [], 0, ""
+    for ch in text:
+        if ch.isspace() and depth == 0:
+            if current:
+                args.append(current)
+            current = ""
+            continue
+        depth += ch == "("
+        depth -= ch == ")"
+        current += ch
+    if current:
+        args.append(current)
+    return args
+
+
+def _one_substitution(name: str, raw_args: str, configs: Dict[str, str], where: str) -> str:
+    args = [_substitute(a, configs, where) for a in _split_arguments(raw_args, where)]
+    if name == "var" and len(args) == 1:
+        if args[0] not in configs:
+            raise LaunchFileError(f"{where}: $(var {args[0]}): launch configuration {args[0]!r} does not exist here")
+        return configs[args[0]]
+    if name == "find-pkg-share" and len(args) == 1:
         from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
         try:
-            return get_package_share_directory(name)
+            return get_package_share_directory(args[0])
         except PackageNotFoundError:
             raise LaunchFileError(
-                f"{where}: $(find-pkg-share {name}): package {name!r} is not in the ament index"
+                f"{where}: $(find-pkg-share {args[0]}): package {args[0]!r} is not in the ament index"
             ) from None
+    if name == "equals" and len(args) == 2:
+        return _equals(*args)
+    if name == "if" and len(args) in (2, 3):
+        return args[1] if _as_bool(args[0], where, "$(if) condition") else (args[2] if len(args) == 3 else "")
+    raise LaunchFileError(f"{where}: substitution $({name} {raw_args}) is not supported by this reader")
 
-    out = _SUB.sub(one, text)
-    if "$(" in out:
-        bad = out[out.index("$(") :].split(")")[0] + ")"
-        raise LaunchFileError(f"{where}: substitution {bad} is not supported by this reader")
-    return out
+
+def _substitute(text: str, configs: Dict[str, str], where: str) -> str:
+    """Perform the substitutions of an attribute's text, nested ones first, as launch's frontend does."""
+    out, i = "", 0
+    while True:
+        start = text.find("$(", i)
+        if start < 0:
+            return out + text[i:]
+        out += text[i:start]
+        depth, j = 1, start + 2
+        while j < len(text) and depth:
+            depth += text[j] == "("
+            depth -= text[j] == ")"
+            j += 1
+        if depth:
+            raise LaunchFileError(f"{where}: unclosed substitution in {text!r}")
+        body = text[start + 2 : j - 1]
+        name, _, raw_args = body.strip().partition(" ")
+        out += _one_substitution(name, raw_args.strip(), configs, where)
+        i = j
 
 
 def _prefix_namespace(base: Optional[str], ns: Optional[str]) -> Optional[str]:

@@ -1,10 +1,10 @@
-"""The bridge's command gate without ROS: what a driver accepts, what it refuses (one bounded reason), and
+"""The drivers' command gate without ROS: what a driver accepts, what it refuses (one bounded reason), and
 the watchdog that damps after the last valid command grows old."""
 
 import numpy as np
 import pytest
 
-from efgcl_sim_bridge.command_gate import CommandGate
+from efgcl_interface.command import CommandGate
 from kleiyn_description import robot
 
 N = robot.NUM_JOINTS

@@ -1,4 +1,5 @@
-"""Validation of incoming joint commands and the stale-command watchdog (no ROS).
+"""What a driver accepts on joint_commands (the driver contract's command rules), as one gate every driver
+built here uses, and the stale-command watchdog. No ROS, no physics engine.
 
 A command is a JointState-like triple (names, position, velocity, effort).
 Accepted: the robot's joint names (any order, each once), arrays of matching
@@ -13,16 +14,25 @@ No valid command for ``timeout_s`` -> damping.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
-from efgcl_interface.joints import JointOrder
 from kleiyn_description import robot
 
-from .simulator import MotorCommand
+from .joints import JointOrder
 
 RANGE_MARGIN = 0.05  # rad beyond the joint range that is still accepted (then clipped)
+
+
+@dataclass
+class MotorCommand:
+    """A validated command in the robot's joint order; position None = damping mode."""
+
+    position: Optional[np.ndarray]
+    velocity: np.ndarray
+    effort: np.ndarray
 
 
 class CommandGate:

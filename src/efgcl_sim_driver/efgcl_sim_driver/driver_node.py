@@ -1,0 +1,553 @@
+"""ROS 2 node shell of a simulated KLEIYN driver behind the driver topic contract (docs/driver_contract.md);
+the physics is an engine (efgcl_sim_driver.engine.Engine): MuJoCo in efgcl_sim_bridge, PyBullet in
+efgcl_bullet_driver. Each of those packages' executable is this node with its engine:
+
+    ros2 run efgcl_sim_bridge sim_bridge --ros-args -p real_time_factor:=1.0
+    ros2 run efgcl_bullet_driver bullet_driver --ros-args -p lockstep:=true -p pd_rate_hz:=500.0
+
+Publishes joint_states and imu/data (sensor-data QoS, publish_rate Hz), /clock,
+sim/ground_truth and sim/com; subscribes joint_commands; serves sim/reset. For
+viewers (Foxglove, RViz) it publishes robot_description (the URDF, latched),
+/tf_static (the fixed feet and IMU frames, latched) and /tf (world -> trunk_front
+and every moving joint's parent -> child link, from the simulated link poses,
+stamped and sent with each ground-truth sample). All names are relative to the
+node's namespace except /clock, /tf and /tf_static (global, as tf2_ros has them;
+sim.launch.xml remaps them into a robot's namespace). A real-robot driver
+that honours the same contract replaces it unchanged.
+
+The PD loop runs at pd_rate_hz (default: every physics step), a whole fraction of physics_rate; between
+its ticks the torque is held. The read-only parameter supported_gaps lists the gap terms the engine
+models; a term it lacks is refused at start and when set (one line), never ignored.
+
+Two ways to run the clock:
+- paced (default): physics follows the wall clock times real_time_factor (<= 0:
+  as fast as it goes); commands apply whenever they arrive, so a run depends on
+  the machine's timing, like a real robot.
+- lockstep: at every control tick (control_rate) the driver publishes the
+  sensors and /clock, then waits until the command for that tick has arrived
+  (header stamp == the tick's time; commands stamped otherwise are ignored)
+  before it steps one control period. The command latency still applies, in
+  simulated time. A command missing after lockstep_deadline wall seconds is a
+  counted, logged miss (the last command is held). The policy's inputs
+  (joint_states, imu/data) and /clock are published once a tick, at the tick,
+  and reliably (a reliable publisher also serves best-effort subscribers), so no
+  tick is lost on the way; sim/ground_truth and sim/com come at
+  ground_truth_rate (100 Hz), sent while the policy computes. The first tick is published once a node that
+  publishes joint_commands subscribes to the sensors; after start and after each
+  reset the driver waits for the first command without a deadline. Same
+  student, gap and seed: the same run, whatever the machine's load.
+
+Reality-gap parameters and the noise seed can be changed while running; they
+take effect at the next sim/reset (the model is rebuilt with them).
+"""
+
+from __future__ import annotations
+
+import time
+
+from geometry_msgs.msg import PointStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+from tf2_msgs.msg import TFMessage
+
+from efgcl_interface import topics
+from efgcl_interface.command import CommandGate
+from efgcl_interface.gains import PD_RATE_PARAMETER
+from efgcl_interface.gaps import GAPS, NOMINAL, GapError, check_gap_value, check_seed
+from efgcl_interface.joints import JointOrder
+from efgcl_interface.node_main import run_node
+from efgcl_interface.params import declare
+from efgcl_interface.tf import stamp_all, tf_message
+from efgcl_interface.timebase import fill_stamp, ns_to_seconds, period_ns, stamp_ns
+from kleiyn_description import kinematics, robot
+
+from .engine import GAP_PARAMETERS, Engine, RealityGap, pd_decimation
+
+SUPPORTED_GAPS_PARAMETER = "supported_gaps"  # read-only: the gap terms this driver's engine models
+RECORDER_PARAMETERS = ("wait_for_recorder", "recorder_node")  # settable while running
+RECORDER_WAIT_S = 10.0  # wall s a reset's first tick waits for the recorder's matching before it goes on
+# reliable publisher history in lockstep, for a lagging recorder: 8 s of the 500 Hz sensors, 40 s of the 100 Hz
+# ground truth in simulated time (Fast DDS caps a writer at 5000 samples)
+LOCKSTEP_DEPTH = 4000
+
+
+def fill_joint_state(js: JointState, sim: Engine, order, stamp) -> JointState:
+    """The simulator's joint state in the driver's joint_names order (rad, rad/s, Nm)."""
+    q, dq, tau = sim.joint_state()
+    js.header.stamp = stamp
+    js.position = q[order].tolist()
+    js.velocity = dq[order].tolist()
+    js.effort = tau[order].tolist()
+    return js
+
+
+def static_transforms() -> TFMessage:
+    """/tf_static: the URDF's fixed joints (feet, IMU), as robot_state_publisher sends them."""
+    return tf_message(kinematics.fixed_transforms())
+
+
+def imu_message(sim: Engine, stamp, frame: str, imu: Imu = None) -> Imu:
+    """REP 145: orientation of the IMU frame in the world (ENU), rates and specific force in the IMU frame."""
+    quat, gyro, acc = sim.imu()
+    imu = imu or Imu()
+    imu.header.stamp = stamp
+    imu.header.frame_id = frame
+    imu.orientation.w, imu.orientation.x, imu.orientation.y, imu.orientation.z = (float(v) for v in quat)
+    imu.angular_velocity.x, imu.angular_velocity.y, imu.angular_velocity.z = (float(v) for v in gyro)
+    imu.linear_acceleration.x, imu.linear_acceleration.y, imu.linear_acceleration.z = (float(v) for v in acc)
+    return imu
+
+
+def is_nominal(name: str, value) -> bool:
+    values = value if isinstance(value, (list, tuple)) else [value]
+    return all(float(v) == NOMINAL.get(name, 0.0) for v in values)
+
+
+class SimDriver(Node):
+    def __init__(self, engine: type, node_name: str):
+        super().__init__(node_name)
+        self.engine = engine
+
+        def p(name, default, description, **kw):
+            return declare(self, name, default, description, **kw)
+
+        self.physics_rate = p("physics_rate", 1000.0, "Hz of physics and of the motor drivers' PD loop")
+        # the driver contract's statement of the PD loop rate (gains.PD_RATE_PARAMETER), checked by the policy
+        # node against the student's requirement; the PD law runs every physics_rate / pd_rate_hz physics steps
+        self.pd_rate = p(
+            PD_RATE_PARAMETER, self.physics_rate, "Hz of the motor drivers' PD loop (a divisor of physics_rate)"
+        )
+        pd_decimation(1.0 / self.physics_rate, self.pd_rate)  # one line and exit 2 on a rate that does not divide
+        self.publish_rate = p("publish_rate", 500.0, "Hz of joint_states/imu (paced) and of the ground truth")
+        self.real_time_factor = p(
+            "real_time_factor", 1.0, "paced mode: simulated s per wall s (<= 0: as fast as it goes)"
+        )
+        self.lockstep = bool(p("lockstep", False, "step one control period per policy command (see the node doc)"))
+        self.control_rate = p("control_rate", 1.0 / robot.CONTROL_DT, "Hz of the policy's ticks (lockstep)")
+        self.ground_truth_rate = p(
+            "ground_truth_rate", 100.0, "lockstep: Hz of sim/ground_truth and sim/com (paced: publish_rate)"
+        )
+        self.lockstep_deadline = float(
+            p(
+                "lockstep_deadline",
+                1.0,
+                "lockstep: wall s to wait for a tick's command before a counted miss",
+                value_range=(0.01, 60.0),
+            )
+        )
+        timeout = p(
+            "command_timeout", 0.1, "s of driver time without a valid command before damping", value_range=(0.001, 10.0)
+        )
+        self.joint_names = list(p("joint_names", list(robot.JOINT_NAMES), "the joints' order of kp, kd and the topics"))
+        kp = list(p("kp", robot.KP.tolist(), "PD stiffness per joint (Nm/rad), in joint_names order"))
+        kd = list(p("kd", robot.KD.tolist(), "PD damping per joint (Nm s/rad), in joint_names order"))
+        self.damping_kd = p("damping_kd", 1.0, "Nm s/rad of the damping mode")
+        supported = sorted(engine.SUPPORTED_GAPS)
+        p(SUPPORTED_GAPS_PARAMETER, supported, f"the gap terms {engine.NAME} models (read-only)")
+        defaults = RealityGap()
+        for name, attr in GAP_PARAMETERS.items():
+            value = getattr(defaults, attr)
+            term = GAPS[name]
+            given = p(
+                name,
+                list(map(float, value)) if isinstance(value, tuple) else float(value),
+                f"reality gap: {term.description}{' (' + term.unit + ')' if term.unit else ''}, in "
+                f"[{term.low:g}, {term.high:g}] (changes apply at the next sim/reset)",
+                read_only=False,
+            )
+            check_gap_value(name, given)  # one line and exit 2 before anything starts
+            if name not in engine.SUPPORTED_GAPS and not is_nominal(name, given):
+                raise ValueError(
+                    f"gap term {name}: {engine.NAME} does not model it (supported: {', '.join(supported)})"
+                )
+        # lockstep: start only once the run's recorder reads every topic (a boolean, not a node name that may
+        # be empty, so that a launch file switches the wait with the same argument that starts the recorder)
+        self.wait_for_recorder = bool(
+            p(
+                "wait_for_recorder",
+                False,
+                "lockstep: start (and start again after sim/reset) only once the node recorder_node reads every "
+                "topic of a run",
+                read_only=False,
+            )
+        )
+        self.recorder_node = p(
+            "recorder_node", "mcap_recorder", "the recorder that wait_for_recorder waits for", read_only=False
+        )
+        self.publish_clock = p("publish_clock", True, "publish simulated time on /clock")
+        self.frame_imu = p("imu_frame", "imu_link", "frame_id of imu/data")
+        self.seed = check_seed(
+            p("seed", 0, "seed of the sensor noise and the drawn gap terms (at the next sim/reset)", read_only=False)
+        )
+        n = robot.NUM_JOINTS
+        robot_order = JointOrder(robot.JOINT_NAMES)
+        if robot_order.mismatch(self.joint_names) or len(kp) != n or len(kd) != n:
+            raise ValueError(f"joint_names must be the robot's {n} joints and kp/kd {n} values each")
+        self.physics_ns = period_ns(self.physics_rate)
+        self.publish_ns = period_ns(self.publish_rate)
+        self.tick_ns = period_ns(self.control_rate)
+        if self.publish_ns % self.physics_ns or self.tick_ns % self.publish_ns:
+            raise ValueError(
+                f"publish period {self.publish_ns} ns must be a multiple of the physics period "
+                f"{self.physics_ns} ns and the control period {self.tick_ns} ns of the publish period"
+            )
+        self.steps_per_publish = self.publish_ns // self.physics_ns
+        self.publishes_per_tick = self.tick_ns // self.publish_ns
+        # lockstep: the ground truth at its own rate (100 Hz: apex within 0.1 mm and a flip's rotation within
+        # 0.01 rad of 500 Hz on the shipped recordings, at a fifth of the messages a recorder must keep up with)
+        truth_ns = period_ns(self.ground_truth_rate)
+        if truth_ns % self.publish_ns or self.tick_ns % truth_ns:
+            raise ValueError(
+                f"ground_truth_rate {self.ground_truth_rate} Hz must divide publish_rate and be a "
+                f"multiple of control_rate"
+            )
+        self.publishes_per_truth = truth_ns // self.publish_ns
+        # the parameters are in joint_names order, the simulator in the robot's
+        self.kp, self.kd = robot_order.from_named(self.joint_names, kp), robot_order.from_named(self.joint_names, kd)
+        self.gate = CommandGate(timeout)
+        self.catch_up_chunks = max(1, min(50, int(0.5 * timeout / ns_to_seconds(self.publish_ns))))
+        self._build_sim()
+        if self.lockstep:
+            sensor_qos = other_qos = topics.qos_profile(topics.DEFAULT_QOS, depth=LOCKSTEP_DEPTH)
+        else:
+            sensor_qos, other_qos = topics.qos_profile(topics.SENSOR_QOS), topics.qos_profile(topics.DEFAULT_QOS)
+        self.pub_js = self.create_publisher(JointState, topics.JOINT_STATES, sensor_qos)
+        self.pub_imu = self.create_publisher(Imu, topics.IMU, sensor_qos)
+        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, other_qos)
+        self.pub_gt = self.create_publisher(Odometry, topics.GROUND_TRUTH, other_qos)
+        self.pub_com = self.create_publisher(PointStamped, topics.COM, other_qos)
+        # what a viewer needs to show the robot: the URDF and static frames (latched), and the link poses
+        latched = topics.qos_profile(topics.LATCHED_QOS)
+        self.pub_tf = self.create_publisher(
+            TFMessage, topics.TF, other_qos if self.lockstep else topics.qos_profile(topics.TF_QOS)
+        )
+        self.pub_tf_static = self.create_publisher(TFMessage, topics.TF_STATIC, latched)
+        self.pub_description = self.create_publisher(String, topics.ROBOT_DESCRIPTION, latched)
+        self.pub_description.publish(String(data=robot.urdf_path().read_text()))
+        self.recorded_publishers = [
+            self.pub_js,
+            self.pub_imu,
+            self.pub_clock,
+            self.pub_gt,
+            self.pub_com,
+            self.pub_tf,
+            self.pub_tf_static,
+            self.pub_description,
+        ]
+        self.tf_static = static_transforms()
+        stamp_all(self.tf_static, self.sim.time_ns)
+        self.pub_tf_static.publish(self.tf_static)
+        self.create_subscription(
+            JointState, topics.JOINT_COMMANDS, self.on_command, topics.qos_profile(topics.COMMAND_QOS)
+        )
+        self.create_service(Trigger, topics.SIM_RESET, self.on_reset)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self.publish_order = JointOrder(self.joint_names).taken_from(robot.JOINT_NAMES)
+        # messages built once and refilled (no per-publish allocation of the message objects)
+        self.js = JointState(name=self.joint_names)
+        self.imu = Imu()
+        truths_per_tick = self.publishes_per_tick // self.publishes_per_truth
+        self.gt_buf = [Odometry() for _ in range(truths_per_tick)]
+        self.com_buf = [PointStamped() for _ in range(truths_per_tick)]
+        frames = self.sim.link_transforms()
+        self.tf_buf = [tf_message(frames, frames_only=True) for _ in range(truths_per_tick)]
+        for gt, com in zip(self.gt_buf, self.com_buf):
+            gt.header.frame_id = com.header.frame_id = "world"
+            gt.child_frame_id = robot.BASE_LINK
+        self.gt, self.com, self.tf = self.gt_buf[0], self.com_buf[0], self.tf_buf[0]
+        self.clock = Clock()
+        # lockstep bookkeeping
+        self.tick_satisfied = False
+        self.await_first_command = True
+        self.first_tick_pending = False  # lockstep: a reset's first tick waits for the recorder
+        self.misses = 0
+        self.ignored = 0  # lockstep: valid commands whose stamp was not the current tick's
+        self._last_reject_log = {}
+        self._rate_start = (time.monotonic(), 0.0)  # (wall, sim) at the last first command
+        self.wall_start = time.monotonic()
+        self.sim_start = self.sim.time
+        self.get_logger().info(
+            f"KLEIYN simulated driver ({engine.NAME}): physics {self.physics_rate:.0f} Hz, PD {self.pd_rate:.0f} Hz, "
+            f"publish {self.publish_rate:.0f} Hz, "
+            + (
+                f"lockstep at {self.control_rate:.0f} Hz (deadline {self.lockstep_deadline} s wall)"
+                if self.lockstep
+                else f"real-time factor {self.real_time_factor}"
+            )
+            + f", command timeout {timeout} s, gap {self.sim.gap}"
+        )
+
+    def _gap(self) -> RealityGap:
+        values = {}
+        for name, attr in GAP_PARAMETERS.items():
+            v = self.get_parameter(name).value
+            values[attr] = tuple(float(x) for x in v) if hasattr(v, "__len__") else float(v)
+        return RealityGap(**values)
+
+    def _build_sim(self) -> None:
+        self.seed = int(self.get_parameter("seed").value)
+        self.sim = self.engine(
+            ns_to_seconds(self.physics_ns), self._gap(), self.kp, self.kd, self.damping_kd, self.seed, self.pd_rate
+        )
+
+    def on_set_parameters(self, params):
+        """Only the gap terms and the seed change while running, and only to values the contract accepts
+        (checked here, so a bad value is refused with its reason instead of crashing the next reset)."""
+        recorder = {}
+        for prm in params:
+            try:
+                if prm.name == "seed":
+                    check_seed(prm.value)
+                elif prm.name in RECORDER_PARAMETERS:  # a campaign names each trial's recorder before its reset
+                    recorder[prm.name] = prm.value
+                elif prm.name in GAP_PARAMETERS:
+                    check_gap_value(prm.name, prm.value)
+                    if prm.name not in self.engine.SUPPORTED_GAPS and not is_nominal(prm.name, prm.value):
+                        return SetParametersResult(
+                            successful=False, reason=f"gap term {prm.name}: {self.engine.NAME} does not model it"
+                        )
+                else:
+                    return SetParametersResult(
+                        successful=False,
+                        reason=f"{prm.name} is read-only while running; only the reality-gap parameters, the "
+                        f"seed (at the next sim/reset) and {', '.join(RECORDER_PARAMETERS)} can change",
+                    )
+            except GapError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        for name, value in recorder.items():
+            setattr(self, name, value)
+        return SetParametersResult(successful=True)
+
+    # ---------------------------------------------------------------- loop
+    def chunks_due(self) -> int:
+        """Paced mode: how many publish periods to advance to catch the simulation up with the wall clock."""
+        if self.real_time_factor <= 0:
+            return 1
+        target = self.sim_start + (time.monotonic() - self.wall_start) * self.real_time_factor
+        chunks = int((target - self.sim.time) / ns_to_seconds(self.publish_ns))
+        # after a stall, catch up gradually: at most half a command timeout of simulated time per tick
+        return min(chunks, self.catch_up_chunks)
+
+    def advance_one_publish_period(self) -> None:
+        self.sim.step(self.steps_per_publish)
+        self.check_command_timeout()
+        self.publish_state()
+
+    def check_command_timeout(self) -> None:
+        if self.gate.check_timeout(self.sim.time):
+            self.sim.set_damping()
+            self.get_logger().warn(f"no valid {topics.JOINT_COMMANDS} for {self.gate.timeout_s} s: damping")
+
+    def lockstep_cycle(self, executor, running) -> None:
+        """Lockstep: wait for the command of the current tick (or the deadline), then step one control period."""
+        if self.first_tick_pending:  # after a reset, with a recorder to wait for
+            wall0 = time.monotonic()
+            while running() and not self.recorder_present():
+                executor.spin_once(timeout_sec=0.01)
+                if time.monotonic() - wall0 > RECORDER_WAIT_S:
+                    self.get_logger().warn(
+                        f"lockstep: '{self.recorder_node}' not matched on every topic after {RECORDER_WAIT_S} s; "
+                        "starting without it"
+                    )
+                    break
+            self.first_tick_pending = False
+            self.publish_state()
+        self.tick_satisfied = False
+        tick = self.sim.time_ns
+        wall0 = time.monotonic()
+        while running() and not self.tick_satisfied:
+            executor.spin_once(timeout_sec=0.002)
+            if self.sim.time_ns != tick or self.first_tick_pending:  # a reset: start over from its first tick
+                return
+            now = time.monotonic()
+            if not self.await_first_command and now - wall0 > self.lockstep_deadline:
+                self.misses += 1
+                self.get_logger().warn(
+                    f"lockstep: no command for the tick at {ns_to_seconds(tick):.3f} s within "
+                    f"{self.lockstep_deadline} s (miss {self.misses}); holding the last command",
+                    throttle_duration_sec=1.0,
+                )
+                break
+        if not running():
+            return
+        if self.await_first_command:
+            self._rate_start = (time.monotonic(), self.sim.time)
+        self.await_first_command = False
+        # the ground truth is sampled at ground_truth_rate but sent after the tick's sensors, so this
+        # process publishes it while the policy computes the next command
+        sampled = 0
+        for k in range(self.publishes_per_tick):
+            self.sim.step(self.steps_per_publish)
+            self.check_command_timeout()
+            if (k + 1) % self.publishes_per_truth == 0:
+                self.sample_truth(self.gt_buf[sampled], self.com_buf[sampled], self.tf_buf[sampled])
+                sampled += 1
+        self.sample_sensors()
+        self.publish_sensors()
+        for gt, com, tf in zip(self.gt_buf[:sampled], self.com_buf[:sampled], self.tf_buf[:sampled]):
+            self.pub_gt.publish(gt)
+            self.pub_com.publish(com)
+            self.pub_tf.publish(tf)
+
+    def controller_present(self) -> bool:
+        """A node that publishes joint_commands and subscribes to both sensor topics (the policy, not a recorder)."""
+        commanders = {
+            (i.node_namespace, i.node_name)
+            for i in self.get_publishers_info_by_topic(self.resolve_topic_name(topics.JOINT_COMMANDS))
+        }
+        for topic in (topics.JOINT_STATES, topics.IMU):
+            readers = {
+                (i.node_namespace, i.node_name)
+                for i in self.get_subscriptions_info_by_topic(self.resolve_topic_name(topic))
+            }
+            commanders &= readers
+        return bool(commanders)
+
+    def recorder_present(self) -> bool:
+        """The recorder reads every topic of a run, and this node's writers have matched every reader the
+        graph shows (or wait_for_recorder is off). The graph can run ahead of the matching, and another
+        node's view of it can run ahead of this node's: a campaign that saw its trial recorder and started the
+        trial lost the recorder the first samples of /sim/com when the driver's writer matched it late."""
+        if not self.wait_for_recorder:
+            return True
+        if not topics.reads_all(self, self.recorder_node):
+            return False
+        return all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in self.recorded_publishers)
+
+    def wait_for_controller(self, executor, running) -> None:
+        """Lockstep start: publish the first tick only once the policy can receive it (and the recorder, if
+        one is named, records all of the run: at 5x real time a late subscription misses its start)."""
+        self.get_logger().info(
+            "lockstep: waiting for a node that publishes joint_commands and reads the sensors"
+            + (f", and for '{self.recorder_node}' to subscribe" if self.wait_for_recorder else "")
+        )
+        while running() and not (self.controller_present() and self.recorder_present()):
+            executor.spin_once(timeout_sec=0.05)
+
+    def publish_state(self) -> None:
+        """Sample sensors and ground truth into the pre-built messages, then publish them."""
+        self.sample_sensors()
+        self.sample_truth(self.gt, self.com, self.tf)
+        self.publish_sensors()
+        self.pub_gt.publish(self.gt)
+        self.pub_com.publish(self.com)
+        self.pub_tf.publish(self.tf)
+
+    def sample_sensors(self) -> None:
+        stamp = fill_stamp(self.js.header.stamp, self.sim.time_ns)
+        fill_joint_state(self.js, self.sim, self.publish_order, stamp)
+        imu_message(self.sim, stamp, self.frame_imu, self.imu)
+        fill_stamp(self.clock.clock, self.sim.time_ns)
+
+    def publish_sensors(self) -> None:
+        self.pub_js.publish(self.js)
+        self.pub_imu.publish(self.imu)
+        if self.publish_clock:
+            self.pub_clock.publish(self.clock)
+
+    def sample_truth(self, gt: Odometry, com_msg: PointStamped, tf: TFMessage) -> None:
+        """Ground truth, centre of mass and the TF tree of the true state, all with the same stamp."""
+        tf_message(self.sim.link_transforms(), msg=tf)
+        stamp_all(tf, self.sim.time_ns)
+        pos, rot, lin, ang, com = self.sim.ground_truth()
+        fill_stamp(gt.header.stamp, self.sim.time_ns)
+        gt.pose.pose.position.x, gt.pose.pose.position.y, gt.pose.pose.position.z = (float(v) for v in pos)
+        o = gt.pose.pose.orientation
+        o.w, o.x, o.y, o.z = (float(v) for v in rot)
+        gt.twist.twist.linear.x, gt.twist.twist.linear.y, gt.twist.twist.linear.z = (float(v) for v in lin)
+        gt.twist.twist.angular.x, gt.twist.twist.angular.y, gt.twist.twist.angular.z = (float(v) for v in ang)
+        fill_stamp(com_msg.header.stamp, self.sim.time_ns)
+        com_msg.point.x, com_msg.point.y, com_msg.point.z = (float(v) for v in com)
+
+    # ------------------------------------------------------------ callbacks
+    def on_command(self, msg: JointState) -> None:
+        cmd, reason = self.gate.offer(self.sim.time, msg.name, msg.position, msg.velocity, msg.effort)
+        if cmd is None:
+            # throttled per kind of reason (rclpy's throttle is per call site): every kind is reported,
+            # a bad stream cannot flood the log, and the reasons themselves are of bounded length
+            kind = "".join(c for c in reason[:24] if c.isalpha())
+            now = time.monotonic()
+            if now - self._last_reject_log.get(kind, -1e9) > 1.0:
+                self._last_reject_log[kind] = now
+                self.get_logger().error(
+                    f"rejected {topics.JOINT_COMMANDS} ({self.gate.rejected} so far): {reason}; "
+                    "holding the last valid command"
+                )
+            return
+        if self.lockstep:
+            stamp = stamp_ns(msg.header.stamp)
+            if stamp != self.sim.time_ns or self.tick_satisfied:
+                self.get_logger().warn(
+                    f"lockstep: ignored a command stamped {ns_to_seconds(stamp):.3f} s while at the tick "
+                    f"{self.sim.time:.3f} s{' (already commanded)' if self.tick_satisfied else ''}",
+                    throttle_duration_sec=1.0,
+                )
+                self.ignored += 1
+                return
+            self.tick_satisfied = True
+        self.sim.command(cmd)
+
+    def on_reset(self, request, response):
+        self._build_sim()  # picks up changed reality-gap parameters
+        self.gate.reset()
+        self.wall_start = time.monotonic()
+        self.sim_start = self.sim.time
+        self.await_first_command = True
+        self.tick_satisfied = False
+        if self.lockstep and self.wait_for_recorder:
+            self.first_tick_pending = True  # the loop publishes the first tick once the recorder is matched
+        else:
+            self.publish_state()
+        response.success = True
+        response.message = f"reset to the standing keyframe, motors damping; gap {self.sim.gap}"
+        self.get_logger().info(response.message)
+        return response
+
+
+def spin_driver(node: SimDriver, executor, running) -> None:
+    """Lockstep: one control period at a time, as the controller commands. Paced: the publish periods of
+    simulated time that are due, with the callbacks that are ready (commands, services) taken between
+    them: a timer callback that caught up 25 periods at a time took one command in five while PyBullet ran
+    at 0.75x real time beside two CPU-bound processes, and the stream timed out (0.1 s without a command)."""
+    if node.lockstep:
+        node.wait_for_controller(executor, running)
+        if running():
+            node.publish_state()  # the first tick's sensors
+        while running():
+            node.lockstep_cycle(executor, running)
+        return
+    period = 0.0 if node.real_time_factor <= 0 else 1.0 / node.publish_rate
+    due = time.monotonic()
+    while running():
+        executor.spin_once(timeout_sec=max(0.0, min(due - time.monotonic(), 0.1)))
+        if time.monotonic() < due:
+            continue
+        # one state message per publish period of simulated time, also while catching up (consumers on
+        # /clock see the same 500 Hz stream whatever the wall clock did), and what arrived between them
+        for _ in range(node.chunks_due()):
+            node.advance_one_publish_period()
+            executor.spin_once(timeout_sec=0.0)
+        due = max(due + period, time.monotonic() - 0.1)  # after a long stall, no burst of ticks
+
+
+def report_exit(node: SimDriver) -> None:
+    if node.lockstep:
+        wall0, sim0 = node._rate_start
+        rate = (node.sim.time - sim0) / max(time.monotonic() - wall0, 1e-9)
+        print(
+            f"{node.get_name()}: lockstep ended at {node.sim.time:.3f} s simulated, {node.misses} missed ticks, "
+            f"{rate:.2f}x real time since the last start; commands: {node.gate.accepted} accepted, "
+            f"{node.gate.rejected} rejected, {node.ignored} ignored (stamped for another tick)",
+            flush=True,
+        )
+
+
+def run_driver(engine: type, node_name: str, package: str, argv=None) -> int:
+    """A package's executable: this shell with its engine, through the one node lifecycle (run_node)."""
+    usage = f"usage: ros2 run {package} {node_name} [--ros-args -p NAME:=VALUE ...]\n\n" + __doc__
+    return run_node(node_name, usage, lambda: SimDriver(engine, node_name), argv, spin=spin_driver, on_exit=report_exit)

@@ -1,0 +1,282 @@
+"""A simulated KLEIYN behind the driver contract, engine-agnostic: what every simulated driver here shares.
+
+The motor driver's PD loop, in torque mode, at its own rate (``pd_rate``, a whole fraction of the physics
+rate; between its ticks the torque is held, as a real driver's loop holds it):
+    tau = kp (q* - q) + kd (dq* - dq) + tau_ff, clipped at the torque limit
+    (and, with motor_no_load_speed, at the motor's torque-speed line while it drives the joint).
+A damping command (no position targets) sets kp = 0 and ignores any velocity target: damping is passive.
+The gains are the driver's own (parameters), like on a real robot; the policy node checks that they equal
+the ones its artifact was trained with.
+
+Also shared: the command latency (a queue in simulated time), the sensor side of the reality gap (noise,
+gyro bias, IMU mounting tilt: the same draws from the same seed whatever the engine), the payload's
+mass properties, and the clock: a count of physics steps, each a whole number of nanoseconds
+(``time_ns``), so stamps built from it can only increase.
+
+An engine (MuJoCo in efgcl_sim_bridge, PyBullet in efgcl_bullet_driver) subclasses ``Engine`` and
+supplies the physics: the joints' true state, torques in, a physics step, the base's true IMU readings,
+ground truth, link poses and feet. ``SUPPORTED_GAPS`` names the gap terms it models; a driver refuses the
+others (one line) instead of ignoring them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, fields
+from typing import FrozenSet, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from efgcl_interface.command import MotorCommand
+from efgcl_interface.gaps import GAPS, NOMINAL
+from efgcl_interface.timebase import ns_to_seconds, seconds_to_ns
+from kleiyn_description import kinematics, robot
+from kleiyn_description.kinematics import quat_multiply
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices of unit w-x-y-z quaternions, (4,) -> (3, 3) or (n, 4) -> (n, 3, 3) (the frame's axes
+    in the parent frame, as columns), in the form and operation order of MuJoCo's mju_quat2Mat."""
+    w, x, y, z = np.asarray(q, dtype=float).T
+    ww, wx, wy, wz = w * w, w * x, w * y, w * z
+    xx, xy, xz, yy, yz, zz = x * x, x * y, x * z, y * y, y * z, z * z
+    rows = [
+        [ww + xx - yy - zz, 2 * (xy - wz), 2 * (xz + wy)],
+        [2 * (xy + wz), ww - xx + yy - zz, 2 * (yz - wx)],
+        [2 * (xz - wy), 2 * (yz + wx), ww - xx - yy + zz],
+    ]
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+@dataclass
+class RealityGap:
+    """What makes the simulated robot differ from the nominal model (defaults: none)."""
+
+    mass_scale: float = 1.0
+    friction_scale: float = 1.0
+    motor_strength: float = 1.0  # scale of the torque limits
+    command_latency_s: float = 0.0  # delay from a command's arrival to the motors
+    joint_pos_noise: float = 0.0  # rad std
+    joint_vel_noise: float = 0.0  # rad/s std
+    gyro_noise: float = 0.0  # rad/s std
+    gyro_bias: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # rad/s
+    accel_noise: float = 0.0  # m/s^2 std
+    link_mass_spread: float = 0.0  # each link's mass scaled by its own uniform(1 - s, 1 + s), drawn from the seed
+    payload_mass: float = 0.0  # kg rigidly fixed to the front trunk (the base link), e.g. a battery or a camera
+    payload_offset: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # m, payload position in the base frame
+    imu_tilt: Tuple[float, float] = (0.0, 0.0)  # rad (roll, pitch): IMU mounting error, rotates all IMU readings
+    joint_friction_scale: float = 1.0  # scale of the joints' Coulomb friction (MJCF frictionloss)
+    initial_joint_offset: float = 0.0  # rad: each reset starts the joints uniform(+-) off the keyframe (seeded)
+    rotor_inertia_scale: float = 1.0  # scale of the motors' reflected rotor inertia (MJCF armature)
+    motor_no_load_speed: float = 0.0  # rad/s where the driving torque reaches 0 (0: no torque-speed limit)
+
+    def differs_in(self) -> List[str]:
+        """The gap terms (driver parameter names) this gap sets away from their nominal value."""
+        out = []
+        for name, attr in GAP_PARAMETERS.items():
+            value = getattr(self, attr)
+            nominal = NOMINAL.get(name, 0.0)
+            if any(float(v) != nominal for v in (value if isinstance(value, tuple) else (value,))):
+                out.append(name)
+        return out
+
+
+# driver parameter name (the contract's gap vocabulary, efgcl_interface.gaps) -> RealityGap field
+GAP_PARAMETERS = {name: ("command_latency_s" if name == "command_latency" else name) for name in GAPS}
+assert sorted(GAP_PARAMETERS.values()) == sorted(f.name for f in fields(RealityGap))
+
+
+def payload_inertia(
+    mass: float, com: np.ndarray, inertia_diag: np.ndarray, payload: float, offset: np.ndarray
+) -> Tuple[float, np.ndarray, np.ndarray]:
+    """A body with a point mass rigidly added: its new mass, centre of mass and (diagonal) inertia about it,
+    by the parallel-axis theorem, all in the body frame (off-diagonal terms of a small payload neglected)."""
+    total = mass + payload
+    c = (mass * com + payload * offset) / total
+    inertia = np.diag(np.asarray(inertia_diag, dtype=np.float64).copy())
+    for mi, ci in ((mass, com), (payload, offset)):
+        d = ci - c
+        inertia += mi * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+    return total, c, np.diag(inertia)
+
+
+class Engine:
+    """The shared driver model; subclasses supply the physics (the methods that raise NotImplementedError)."""
+
+    NAME = "engine"
+    SUPPORTED_GAPS: FrozenSet[str] = frozenset(GAPS)
+
+    def __init__(
+        self,
+        physics_dt: float = 0.001,
+        gap: RealityGap = RealityGap(),
+        kp: Sequence[float] = None,
+        kd: Sequence[float] = None,
+        damping_kd: float = 1.0,
+        seed: int = 0,
+        pd_rate: Optional[float] = None,
+    ):
+        unsupported = sorted(set(gap.differs_in()) - self.SUPPORTED_GAPS)
+        if unsupported:
+            raise ValueError(f"{self.NAME} does not model the gap term(s) {unsupported}")
+        self.gap = gap
+        self.rng = np.random.default_rng(seed)
+        self._physics_dt = float(physics_dt)
+        self.physics_dt_ns = seconds_to_ns(physics_dt)
+        self.pd_decimation = pd_decimation(physics_dt, pd_rate)
+        self.step_count = 0
+        self.kp = np.asarray(kp if kp is not None else robot.KP, dtype=np.float64)
+        self.kd = np.asarray(kd if kd is not None else robot.KD, dtype=np.float64)
+        self.damping_kd = damping_kd
+        self.torque_limit = robot.TORQUE_LIMITS * gap.motor_strength
+        # IMU mounting error: readings are in a frame rotated by roll, then pitch, from the base frame
+        r, pch = gap.imu_tilt
+        q_roll = np.array([np.cos(r / 2), np.sin(r / 2), 0.0, 0.0])
+        q_pitch = np.array([np.cos(pch / 2), 0.0, np.sin(pch / 2), 0.0])
+        self.imu_mount = self.compose(q_roll, q_pitch)
+        self.imu_mount_rot = self.rotation(self.imu_mount)  # IMU axes in base coordinates (columns)
+        self._pending: deque = deque()  # (apply_time, MotorCommand) for the latency
+        self.active = MotorCommand(None, np.zeros(robot.NUM_JOINTS), np.zeros(robot.NUM_JOINTS))
+        self.last_torque = np.zeros(robot.NUM_JOINTS)
+        self.build()
+        self.reset()
+
+    # ------------------------------------------------------------ the engine's part
+    # quaternion product and rotation matrix of the IMU's mounting (an engine may use its own library's, so
+    # that its readings stay bit-identical to what it computed before this base class existed)
+    compose = staticmethod(quat_multiply)
+    rotation = staticmethod(quat_to_matrix)
+
+    def build(self) -> None:
+        """Make the physics of this gap (self.gap, self.rng, self.physics_dt); reset() follows."""
+        raise NotImplementedError
+
+    def true_joints(self) -> Tuple[np.ndarray, np.ndarray]:
+        """(q, dq) of the joints in the robot's order, without noise."""
+        raise NotImplementedError
+
+    def apply_torque(self, tau: np.ndarray) -> None:
+        """The motors' torques (robot joint order) for the next physics step."""
+        raise NotImplementedError
+
+    def physics_step(self) -> None:
+        raise NotImplementedError
+
+    def reset_physics(self, joint_offset: np.ndarray) -> None:
+        """The standing keyframe, joints at DEFAULT_POSE + joint_offset, at rest."""
+        raise NotImplementedError
+
+    def true_imu(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The IMU site (at the base origin, base axes): orientation in the world (w-x-y-z), angular velocity
+        and specific force (m/s^2, +g at rest) in that frame."""
+        raise NotImplementedError
+
+    def ground_truth(self):
+        """Base position, orientation (w-x-y-z), world linear velocity, base-frame angular velocity, CoM."""
+        raise NotImplementedError
+
+    def link_transforms(self) -> List[kinematics.Transform]:
+        """world -> base link and every moving joint's parent -> child link, of the current state."""
+        raise NotImplementedError
+
+    def foot_positions(self) -> np.ndarray:
+        """(4, 3) world positions of the foot-sphere centres, leg order, of the current state."""
+        raise NotImplementedError
+
+    # ------------------------------------------------------------ shared
+    @property
+    def time_ns(self) -> int:
+        """Simulated time since the last reset, integer nanoseconds."""
+        return self.step_count * self.physics_dt_ns
+
+    @property
+    def time(self) -> float:
+        return ns_to_seconds(self.time_ns)
+
+    @property
+    def physics_dt(self) -> float:
+        return self._physics_dt
+
+    @property
+    def pd_rate(self) -> float:
+        return 1e9 / (self.physics_dt_ns * self.pd_decimation)
+
+    def reset(self) -> None:
+        """Back to the standing keyframe, motors damping until the first command."""
+        offset = np.zeros(robot.NUM_JOINTS)
+        if self.gap.initial_joint_offset:
+            a = self.gap.initial_joint_offset
+            offset = self.rng.uniform(-a, a, robot.NUM_JOINTS)
+        self.reset_physics(offset)
+        self.step_count = 0
+        self._pending.clear()
+        self.active = MotorCommand(None, np.zeros(robot.NUM_JOINTS), np.zeros(robot.NUM_JOINTS))
+
+    def command(self, cmd: MotorCommand) -> None:
+        """A validated command; it reaches the motors after the configured latency."""
+        self._pending.append((self.time_ns + seconds_to_ns(self.gap.command_latency_s), cmd))
+
+    def set_damping(self) -> None:
+        self._pending.clear()
+        self.active = MotorCommand(None, np.zeros(robot.NUM_JOINTS), np.zeros(robot.NUM_JOINTS))
+
+    def pd_torque(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        c = self.active
+        if c.position is None:  # damping is passive: a velocity target cannot drive the joints
+            tau = -self.damping_kd * dq
+        else:
+            tau = self.kp * (c.position - q) + self.kd * (c.velocity - dq) + c.effort
+        limit = self.torque_limit
+        if self.gap.motor_no_load_speed > 0:
+            # a motor's driving torque falls linearly with speed (back-EMF at a fixed bus voltage); braking
+            # (torque against the motion) keeps the full limit
+            driving = np.sign(tau) == np.sign(dq)
+            speed_share = np.clip(1.0 - np.abs(dq) / self.gap.motor_no_load_speed, 0.0, 1.0)
+            limit = np.where(driving, limit * speed_share, limit)
+        return np.clip(tau, -limit, limit)
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            while self._pending and self._pending[0][0] <= self.time_ns:
+                self.active = self._pending.popleft()[1]
+            if self.step_count % self.pd_decimation == 0:  # the PD loop's tick; between them, the torque holds
+                self.last_torque = self.pd_torque(*self.true_joints())
+            self.apply_torque(self.last_torque)
+            self.physics_step()
+            self.step_count += 1
+
+    def joint_state(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q, dq = (v.copy() for v in self.true_joints())
+        if self.gap.joint_pos_noise:
+            q += self.rng.normal(0.0, self.gap.joint_pos_noise, q.shape)
+        if self.gap.joint_vel_noise:
+            dq += self.rng.normal(0.0, self.gap.joint_vel_noise, dq.shape)
+        return q, dq, self.last_torque.copy()
+
+    def imu(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(orientation w-x-y-z of the IMU in the world frame, gyro rad/s, accelerometer m/s^2), IMU frame."""
+        site_quat, site_gyro, site_acc = self.true_imu()
+        quat = self.compose(site_quat, self.imu_mount)
+        # a mounting error rotates the readings into the tilted frame
+        gyro = self.imu_mount_rot.T @ site_gyro + np.asarray(self.gap.gyro_bias)
+        if self.gap.gyro_noise:
+            gyro += self.rng.normal(0.0, self.gap.gyro_noise, 3)
+        acc = self.imu_mount_rot.T @ site_acc
+        if self.gap.accel_noise:
+            acc += self.rng.normal(0.0, self.gap.accel_noise, 3)
+        return quat, gyro, acc
+
+
+def pd_decimation(physics_dt: float, pd_rate: Optional[float]) -> int:
+    """Physics steps per PD tick: the PD period must be a whole number of physics steps."""
+    if pd_rate is None:
+        return 1
+    physics_ns = seconds_to_ns(physics_dt)
+    pd_ns = seconds_to_ns(1.0 / pd_rate) if pd_rate > 0 and math.isfinite(pd_rate) else 0
+    if pd_ns <= 0 or pd_ns % physics_ns:
+        raise ValueError(
+            f"PD rate {pd_rate:g} Hz: its period must be a whole number of physics steps of {physics_ns} ns "
+            f"(a divisor of the physics rate {1e9 / physics_ns:g} Hz)"
+        )
+    return pd_ns // physics_ns

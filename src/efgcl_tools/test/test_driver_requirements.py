@@ -1,0 +1,74 @@
+"""driver_requirements: the lowest PD rate every campaign at or above it met, written into a copy of a student,
+which then loads with it and is what the policy node and driver_conformance hold a driver to."""
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from efgcl_tools.driver_requirements import main, requirements
+
+from efgcl_interface.artifact import load_artifact
+from efgcl_interface.gains import pd_rate_problem, required_pd_rate
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+def summary(driver, rate, successes, trials=20, task="backflip", gap_set=()):
+    return {
+        "task": task,
+        "driver": driver,
+        "pd_rate_hz": rate,
+        "gaps": "config/campaign/default.yaml",
+        "gap_set": list(gap_set),
+        "trials": trials,
+        "successes": successes,
+        "success_rate": successes / trials,
+        "ci95": [0.0, 1.0],
+    }
+
+
+CAMPAIGNS = {
+    "a": summary("mujoco", 200.0, 20),
+    "b": summary("bullet", 200.0, 3),  # one engine fails at 200 Hz: 200 is not enough
+    "c": summary("bullet", 500.0, 49, 50),
+    "d": summary("mujoco", 1000.0, 49, 50),
+    "e": summary("bullet", 1000.0, 50, 50),
+    "f": summary("mujoco", 250.0, 2, gap_set=["rotor_inertia_scale=0.0"]),
+    "g": summary("bullet", 1000.0, 20, task="jump"),
+}
+
+
+def test_the_lowest_rate_that_every_campaign_at_or_above_it_met():
+    stated = requirements("backflip", CAMPAIGNS, 0.9)
+    assert stated["min_pd_rate_hz"] == 500.0
+    assert [c["summary"] for c in stated["campaigns"]] == ["a", "b", "c", "d", "e"]
+    assert [c["summary"] for c in stated["actuator_campaigns"]] == ["f"] and not stated["actuator_campaigns"][0][
+        "meets"
+    ]
+    # a failure above a passing rate moves the requirement above it
+    worse = dict(CAMPAIGNS, h=summary("mujoco", 500.0, 10))
+    assert requirements("backflip", worse, 0.9)["min_pd_rate_hz"] == 1000.0
+    with pytest.raises(ValueError, match="several gap files"):
+        requirements("backflip", dict(CAMPAIGNS, i=dict(summary("mujoco", 1000.0, 20), gaps="none.yaml")), 0.9)
+    with pytest.raises(ValueError, match="no PD rate"):
+        requirements("jump", {"x": summary("bullet", 1000.0, 2, task="jump")}, 0.9)
+
+
+def test_the_requirement_lands_in_the_artifact_and_rules_the_pd_rate_check(tmp_path):
+    student = tmp_path / "backflip_student.pt"
+    shutil.copy(ROOT / "policies" / "backflip_student.pt", student)
+    for name, s in CAMPAIGNS.items():
+        (tmp_path / f"{name}.json").write_text(json.dumps(s))
+    before = student.read_bytes()
+    assert main(["--policy", str(student), "--campaigns", str(tmp_path / "*.json"), "--dry-run"]) == 0
+    assert student.read_bytes() == before  # a dry run writes nothing
+    assert main(["--policy", str(student), "--campaigns", str(tmp_path / "*.json")]) == 0
+    conventions = load_artifact(str(student)).interface.conventions
+    assert conventions["driver_requirements"]["min_pd_rate_hz"] == 500.0
+    assert conventions["pd_rate_hz"] == 200.0  # the training step stays what it was
+    rate, why = required_pd_rate(conventions)
+    assert rate == 500.0 and "requires" in why
+    assert "slower than the 500 Hz the policy requires" in pd_rate_problem(250.0, rate, why=why)
+    assert pd_rate_problem(500.0, rate, why=why) is None
+    assert not list(tmp_path.glob(".*requirements*"))  # no temporary file left behind
