@@ -395,7 +395,7 @@ class PolicyNode(Node):
         c.gains_verified = True
         self.get_logger().info(
             f"driver '{self.driver_node}' PD gains match the policy's; its PD loop runs at {pd_rate:g} Hz "
-            f"(the policy {required_pd_rate(iface.conventions)[1]} {required_pd_rate(iface.conventions)[0]:g} Hz)"
+            f"(the policy {why} {needed:g} Hz)"
         )
         if self.tick_on_sensors and self.ticks.latest_pair is not None and c.state == State.PASSIVE:
             # a lockstep driver waits for this node's first command: tick again on the pair it sent

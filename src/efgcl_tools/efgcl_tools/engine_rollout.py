@@ -46,9 +46,10 @@ def rollout(
     command: Optional[float] = None,
 ) -> Dict:
     """The motion metrics of one run (``success`` among them), with the states the controller went through."""
-    iface = load_artifact(str(policy)).interface
+    artifact = load_artifact(str(policy))
+    iface = artifact.interface
     command = sum(iface.command_range) / 2 if command is None else command
-    ctl = Controller(load_artifact(str(policy)), ControllerConfig(command=command, auto_start=True))
+    ctl = Controller(artifact, ControllerConfig(command=command, auto_start=True))
     ctl.gains_verified = True  # the engine is built with the artifact's own gains below
     sim = engine_class(driver)(PHYSICS_DT, gap, iface.kp, iface.kd, 1.0, seed, pd_rate)
     steps = round(iface.control_dt / PHYSICS_DT)
