@@ -3,14 +3,15 @@ deadman that damps when the operator's heartbeat stops; the controller alone, th
 (service, topic and gamepad)."""
 
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
-from efgcl_tools.ros_harness import RosTestNode
+from efgcl_tools.ros_harness import Proc, RosTestNode
 from sensor_msgs.msg import Joy
-from std_msgs.msg import Bool, Empty
+from std_msgs.msg import Bool, Empty, String
 from std_srvs.srv import Trigger
-from test_ros_nodes import FakeDriver, _until_state, start_policy
+from test_ros_nodes import STATE_QOS, FakeDriver, _until_state, start_policy
 
 from efgcl_interface.artifact import load_artifact
 from efgcl_policy_node.controller import Controller, ControllerConfig, State
@@ -187,5 +188,147 @@ def test_deadman_and_gamepad_through_dds(domain, procs, tmp_path, untrained_arti
         _until_state(tn, driver, "RUNNING", 10.0)
         press(1)
         _until_state(tn, driver, "ESTOP", 10.0)
+    finally:
+        tn.close()
+
+
+def _tilted(angle, axis=(1.0, 0.0, 0.0)):
+    return [float(np.cos(angle / 2)), *(float(np.sin(angle / 2)) * np.asarray(axis))]
+
+
+def _feed_pose(c, now, q, quat):
+    assert c.on_joint_state(list(robot.JOINT_NAMES), q, np.zeros(13), now) is None
+    assert c.on_imu(quat, [0.0, 0.0, 0.0], now) is None
+
+
+# a robot collapsed on its belly after damping (MuJoCo, 2 s from the standing keyframe): knees folded, feet below
+FOLDED = robot.DEFAULT_POSE + np.array([0, 0.7, -1.1] * 4 + [0.0])
+
+
+def test_a_fallen_robot_is_not_stood_up_and_righting_it_by_hand_does_not_either(untrained_artifact):
+    c = _controller(untrained_artifact)
+    t = 0.0
+    for _ in range(50):  # on its side after an e-stop: 0.63 rad of roll, as in the round-three report
+        t += 0.02
+        _feed_pose(c, t, FOLDED, _tilted(0.63))
+        cmd = c.tick(t)
+        assert cmd.state == State.PASSIVE and cmd.position is None
+    assert "not upright (tilt 0.63 rad > 0.35 rad)" in c.reason and "reset" in c.reason
+    for _ in range(50):  # set upright by hand: still down, until a reset looks again
+        t += 0.02
+        _feed_pose(c, t, FOLDED, _tilted(0.0))
+        assert c.tick(t).state == State.PASSIVE
+    fresh = _controller(untrained_artifact)  # what /policy/reset makes
+    _feed_pose(fresh, t, FOLDED, _tilted(0.0))
+    assert fresh.tick(t).state == State.STAND_UP  # from its belly, upright, feet below: it gets up
+
+
+def test_a_robot_with_a_foot_above_its_body_is_not_stood_up(untrained_artifact):
+    c = _controller(untrained_artifact)
+    q = robot.DEFAULT_POSE.copy()
+    q[1], q[2] = 3.1, -0.6  # FL thigh swung over the back: the foot above the trunk
+    _feed_pose(c, 0.02, q, _tilted(0.0))
+    assert c.tick(0.02).state == State.PASSIVE
+    assert "FL_foot is not below the body" in c.reason
+
+
+def test_ready_and_start_need_the_robot_standing(untrained_artifact):
+    # joints that never reach the default pose (a weak or blocked leg): no READY, a FAULT after the settle time
+    c = _controller(untrained_artifact, settle_time=0.5)
+    t, states = 0.0, []
+    while c.state not in (State.FAULT, State.READY) and t < 5.0:
+        t += 0.02
+        _feed_pose(c, t, FOLDED, _tilted(0.0))
+        states.append(c.tick(t).state)
+    assert c.state == State.FAULT and State.READY not in states
+    assert "did not stand up: not at its standing height" in c.reason
+    assert 0.1 + 0.5 - 1e-9 <= t - 0.02 <= 0.1 + 0.5 + 0.04
+    # standing, then pushed over to 0.3 rad while READY: start is refused, auto_start waits
+    c = _controller(untrained_artifact, auto_start=True, ready_duration=0.1)
+    _, t = _run_until(c, State.READY, 0.0)
+    assert c.base_height() == pytest.approx(c.standing_height) and c.standing_height == pytest.approx(0.373, abs=1e-3)
+    for _ in range(20):
+        t += 0.02
+        _feed_pose(c, t, robot.DEFAULT_POSE, _tilted(0.3, (0.0, 1.0, 0.0)))
+        assert c.tick(t).state == State.READY
+    ok, why = c.start(t)
+    assert not ok and "not standing upright (tilt 0.30 rad > 0.20 rad)" in why
+    assert c.reason.startswith("start held: not standing upright")
+    t += 0.02
+    _feed_pose(c, t, robot.DEFAULT_POSE, _tilted(0.0))
+    assert c.tick(t).state == State.RUNNING  # upright again: auto_start goes on
+
+
+def _truth_tilt_height(odom):
+    o = odom.pose.pose.orientation
+    tilt = float(np.arccos(np.clip(1.0 - 2.0 * (o.x**2 + o.y**2), -1.0, 1.0)))
+    return tilt, float(odom.pose.pose.position.z)
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize("task, command", [("jump", 0.3), ("lateral_flip", 6.283)])
+def test_estop_mid_motion_then_reset_starts_only_a_robot_standing_upright(domain, procs, tmp_path, task, command):
+    """The round-three report: e-stopped mid-jump, the robot collapsed, and /policy/reset stood it up at once
+    (READY at 0.63 rad of tilt, start accepted). Now a reset stands up only an upright robot with its feet
+    below it, READY and start need it standing; the simulator's ground truth checks every acceptance. The
+    jump is stopped at its flight (it lands on its belly: it may get up), the lateral flip half way over (it
+    lands on its side: it must stay down)."""
+    from nav_msgs.msg import Odometry
+
+    from efgcl_interface import topics
+
+    student = Path(__file__).resolve().parents[1] / "policies" / f"{task}_student.pt"
+    procs.append(Proc("efgcl_sim_bridge", "sim_bridge", domain, {}, tmp_path))
+    policy = Proc(
+        "efgcl_policy_node",
+        "policy_node",
+        domain,
+        {"policy": str(student), "command": command, "auto_start": True, "ready_duration": 0.5},
+        tmp_path,
+    )
+    procs.append(policy)
+    tn = RosTestNode(domain)
+    try:
+        states, truth = [], []
+        tn.node.create_subscription(String, "/policy/state", lambda m: states.append((m.data, truth[-1:])), STATE_QOS)
+        tn.node.create_subscription(Odometry, "/" + topics.GROUND_TRUTH, truth.append, 100)
+        clients = {n: tn.node.create_client(Trigger, f"/policy/{n}") for n in ("estop", "reset", "start")}
+        tn.spin_until(lambda: states and states[-1][0] == "RUNNING", 240, f"RUNNING (seen {[s for s, _ in states]})")
+        standing = _truth_tilt_height(truth[-1])[1]
+        if task == "jump":
+            tn.spin_until(lambda: _truth_tilt_height(truth[-1])[1] > standing + 0.1, 30, "the jump's flight")
+        else:
+            tn.spin_until(lambda: _truth_tilt_height(truth[-1])[0] > 1.2, 30, "the flip half way over")
+        assert _call(tn, clients["estop"]).success  # mid-air
+        tn.spin_until(lambda: states[-1][0] == "ESTOP", 10, "ESTOP")
+        t_estop = truth[-1].header.stamp.sec
+        tn.spin_until(lambda: truth[-1].header.stamp.sec >= t_estop + 2, 30, "2 s of the collapse")
+        fallen_tilt, fallen_height = _truth_tilt_height(truth[-1])
+        assert fallen_height < 0.2, fallen_height  # damped: it is down
+        mark = len(states)
+        assert _call(tn, clients["reset"]).success
+        t_reset = truth[-1].header.stamp.sec
+        tn.spin_until(lambda: truth[-1].header.stamp.sec >= t_reset + 4, 30, "4 s after the reset")
+        after = [s for s, _ in states[mark:]]
+        assert after[0] == "PASSIVE"
+        if task == "lateral_flip":
+            assert fallen_tilt > 0.35, fallen_tilt  # on its side
+        if fallen_tilt > 0.35:  # not upright: it stays down, and says why
+            assert after == ["PASSIVE"], after
+            assert "not standing up: the robot is not upright" in policy.output()
+        for state, sample in states[mark:]:
+            if state in ("READY", "RUNNING"):
+                tilt, height = _truth_tilt_height(sample[0])
+                assert tilt < 0.2 and abs(height - robot.STANDING_BASE_HEIGHT) < 0.1, (tilt, height)
+        answer = _call(tn, clients["start"])
+        if answer.success:  # accepted only standing upright at its height
+            tilt, height = _truth_tilt_height(truth[-1])
+            assert tilt < 0.2 and abs(height - robot.STANDING_BASE_HEIGHT) < 0.1, (tilt, height, after)
+        else:
+            assert "start needs READY" in answer.message or "cannot start" in answer.message
+        print(
+            f"fallen: tilt {fallen_tilt:.2f} rad, height {fallen_height:.3f} m; after the reset {after}; "
+            f"start {answer.success}: {answer.message}"
+        )
     finally:
         tn.close()

@@ -129,7 +129,7 @@ def _ready_controller(artifact_path, **kw):
 def test_state_machine_stand_up_ready_run_hold(artifact_path):
     ctl, now = _ready_controller(artifact_path)
     assert ctl.transitions[:2] == [
-        "PASSIVE -> STAND_UP: sensors fresh, gains verified",
+        "PASSIVE -> STAND_UP: sensors fresh, gains verified, upright",
         "STAND_UP -> READY: standing at the default pose",
     ]
     ok, _ = ctl.start(now)

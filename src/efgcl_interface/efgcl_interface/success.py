@@ -34,6 +34,15 @@ AXES = {"roll": 0, "pitch": 1}  # rotation axis -> component of the base angular
 # and after it, in HOLD (a landing stumble below it is held, not damped into a fall).
 RUNNING_TILT_LIMIT = {"jump_height": 1.2, "rotation": 0.0}
 HOLD_TILT_LIMIT = 1.2
+# Standing, judged from what a robot measures (IMU tilt; base height from the legs' kinematics with the feet
+# on the ground): a policy node stands the robot up only from an upright base with every foot below it
+# (STAND_UP_TILT_LIMIT: a robot lying on its belly gets up, one on its side or back stays down), and it is
+# READY, and starts a motion, only upright at its standing height. Measured in MuJoCo at the default pose's PD
+# targets: the legs' height estimate within 1.3 mm of the true base height; the robot stands 0.30-0.34 m under its
+# own weight (mass x0.9-1.1, a 2 kg payload), and lies on its belly at 0.14-0.2 m.
+STAND_UP_TILT_LIMIT = 0.35
+STANDING_TILT_LIMIT = 0.2
+STANDING_HEIGHT_TOLERANCE = 0.1  # m from the default pose's height (0.373 m; under its own weight 0.30-0.34 m)
 ROTATION_SIGN = -1.0  # backflip = nose up = -y rate, lateral flip = right side up = -x rate
 
 
@@ -91,6 +100,21 @@ class SuccessTest:
     @property
     def hold_tilt_limit(self) -> float:
         return HOLD_TILT_LIMIT
+
+    @property
+    def stand_up_tilt_limit(self) -> float:
+        """rad of tilt beyond which a robot is not stood up (it has fallen: it stays damped)."""
+        return STAND_UP_TILT_LIMIT
+
+    @property
+    def standing_tilt_limit(self) -> float:
+        """rad of tilt within which a robot counts as standing (READY, and the start of a motion)."""
+        return STANDING_TILT_LIMIT
+
+    @property
+    def standing_height_tolerance(self) -> float:
+        """m between the base height from the legs and the default pose's, within which it stands."""
+        return STANDING_HEIGHT_TOLERANCE
 
     @property
     def axis_index(self) -> int:

@@ -1,9 +1,16 @@
 """The policy node's logic without ROS: sensor intake, state machine, safety.
 
 States (as in rl_sar / unitree deploy):
-  PASSIVE   damping; waits for fresh sensors and verified PD gains
-  STAND_UP  interpolates the joint targets from the measured pose to the default pose
-  READY     holds the default pose; `start()` (or auto_start) begins the motion
+  PASSIVE   damping; waits for fresh sensors and verified PD gains, and stands the robot up only from an
+            upright base (IMU tilt within the task's stand-up limit) with every foot below the body (leg
+            kinematics). A robot found otherwise (fallen, e-stopped mid-motion) stays PASSIVE and says why,
+            until a reset (a fresh controller) looks again: righting it by hand never makes it stand up
+            on its own.
+  STAND_UP  interpolates the joint targets from the measured pose to the default pose, then holds it
+            until the robot stands (tilt and base height from the legs within the task's standing
+            limits), for at most settle_time; one that does not stand by then is a FAULT
+  READY     holds the default pose, entered only standing; `start()` (or auto_start, start_at) begins
+            the motion only while the robot still stands
   RUNNING   the policy at 50 Hz; the episode clock t starts at 0, so tau(t) and
             the motion timing match training
   HOLD      the motion's episode length has passed: holds the default pose
@@ -30,6 +37,7 @@ import numpy as np
 from efgcl_interface.artifact import PolicyArtifact
 from efgcl_interface.joints import JointOrder
 from efgcl_interface.policy import ObservationHistory
+from kleiyn_description import kinematics, robot
 
 
 def imu_arrays(msg):
@@ -57,6 +65,8 @@ class State(str, Enum):
 class ControllerConfig:
     command: float  # the task command (target height in m, target angle in rad)
     stand_up_duration: float = 2.0  # s, interpolation to the default pose
+    # s after the interpolation for the robot to stand (tilt and height within the task's standing limits)
+    settle_time: float = 1.0
     ready_duration: float = 1.0  # s in READY before auto_start fires
     auto_start: bool = False
     start_at: float = -1.0  # >= 0: begin RUNNING at the first tick at or after this time (replays)
@@ -121,6 +131,10 @@ class Controller:
         self.last_stall = 0.0
         self._grace_until = -math.inf
         self.last_heartbeat: Optional[float] = None  # wall time of the operator's last heartbeat
+        self.test = test
+        self.legs = kinematics.LegKinematics(self.names, robot.FOOT_NAMES, robot.BASE_LINK)
+        self.standing_height = self.base_height(self.default, np.array([1.0, 0.0, 0.0, 0.0]))
+        self.posture_refused: Optional[str] = None  # why this controller will not stand the robot up
 
     # ---------------------------------------------------------------- inputs
     def on_joint_state(self, names: Sequence[str], position, velocity, now: float) -> Optional[str]:
@@ -176,13 +190,54 @@ class Controller:
         self.estop(now, f"operator heartbeat lost ({age}, limit {self.cfg.operator_timeout} s)")
 
     def start(self, now: float):
-        """The start trigger: READY -> RUNNING."""
+        """The start trigger: READY -> RUNNING, with the robot standing."""
         if self.state != State.READY:
             return False, f"cannot start from {self.state.value}: start needs READY"
         if self.cfg.require_operator and self.last_heartbeat is None:
             return False, "cannot start: no operator heartbeat"
+        problem = self.standing_problem()
+        if problem:
+            return False, f"cannot start: {problem}"
         self._enter(State.RUNNING, now, "start requested")
         return True, "running"
+
+    # ---------------------------------------------------------- standing
+    def _depths(self, q: np.ndarray, quat: np.ndarray) -> np.ndarray:
+        """How far each foot is below the base along gravity (m): the legs' kinematics turned by the IMU."""
+        w, x, y, z = (float(v) for v in quat)
+        down = -np.array([2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)])
+        return self.legs.foot_positions(q) @ down
+
+    def base_height(self, q: Optional[np.ndarray] = None, quat: Optional[np.ndarray] = None) -> float:
+        """The base's height above the ground from the legs, with the lowest foot on the ground (what a robot
+        with encoders and an IMU knows of its height while it stands)."""
+        q = self.q if q is None else q
+        quat = self.quat if quat is None else quat
+        return float(self._depths(q, quat).max()) + robot.FOOT_RADIUS
+
+    def stand_up_problem(self) -> Optional[str]:
+        """Why the robot must not be stood up from where it is (None: it may)."""
+        tilt, limit = self.tilt(), self.test.stand_up_tilt_limit
+        if tilt > limit:
+            return f"the robot is not upright (tilt {tilt:.2f} rad > {limit:.2f} rad)"
+        depths = self._depths(self.q, self.quat)
+        if depths.min() <= 0.0:
+            foot = robot.FOOT_NAMES[int(np.argmin(depths))]
+            return f"{foot} is not below the body ({-depths.min():.3f} m above the base)"
+        return None
+
+    def standing_problem(self) -> Optional[str]:
+        """Why the robot does not count as standing (None: upright at its standing height)."""
+        tilt, limit = self.tilt(), self.test.standing_tilt_limit
+        if tilt > limit:
+            return f"not standing upright (tilt {tilt:.2f} rad > {limit:.2f} rad)"
+        height, tol = self.base_height(), self.test.standing_height_tolerance
+        if abs(height - self.standing_height) > tol:
+            return (
+                f"not at its standing height ({height:.3f} m from the legs, standing "
+                f"{self.standing_height:.3f} +- {tol:.2f} m)"
+            )
+        return None
 
     # ----------------------------------------------------------------- logic
     def _enter(self, state: State, now: float, reason: str) -> None:
@@ -249,7 +304,12 @@ class Controller:
         if self.state == State.PASSIVE:
             operator = wall_now is None or self.operator_present(wall_now)
             if stale is None and self.gains_verified and operator:
-                self._enter(State.STAND_UP, now, "sensors fresh, gains verified")
+                # judged once: a robot refused stays down until a reset looks again
+                self.posture_refused = self.posture_refused or self.stand_up_problem()
+                if self.posture_refused:
+                    self.reason = f"not standing up: {self.posture_refused}; right the robot, then reset"
+                    return Command(State.PASSIVE, None)
+                self._enter(State.STAND_UP, now, "sensors fresh, gains verified, upright")
             else:
                 self.reason = stale or (
                     "PD gains of the driver not verified"
@@ -269,14 +329,25 @@ class Controller:
             s = min(1.0, elapsed / self.cfg.stand_up_duration)
             target = (1 - s) * self.stand_from + s * self.default
             if s >= 1.0:
-                self._enter(State.READY, now, "standing at the default pose")
+                problem = self.standing_problem()
+                if problem is None:
+                    self._enter(State.READY, now, "standing at the default pose")
+                elif elapsed >= self.cfg.stand_up_duration + self.cfg.settle_time:
+                    return self.fault(now, f"did not stand up: {problem}")
+                else:
+                    self.reason = f"holding the default pose until standing: {problem}"
             return self._out(target)
         if self.state == State.READY:
-            if self.cfg.start_at >= 0 and now >= self.cfg.start_at - 1e-6:
-                self._enter(State.RUNNING, now, f"start_at {self.cfg.start_at:.3f} s")
-            elif self.cfg.auto_start and elapsed >= self.cfg.ready_duration:
-                self._enter(State.RUNNING, now, "auto start")
+            due = (self.cfg.start_at >= 0 and now >= self.cfg.start_at - 1e-6) or (
+                self.cfg.auto_start and elapsed >= self.cfg.ready_duration
+            )
+            problem = self.standing_problem() if due else None
+            if due and problem is None:
+                why = f"start_at {self.cfg.start_at:.3f} s" if self.cfg.start_at >= 0 else "auto start"
+                self._enter(State.RUNNING, now, why)
             else:
+                if problem:
+                    self.reason = f"start held: {problem}"
                 return self._out(self.default)
         if self.state == State.RUNNING:
             t = now - self.run_start

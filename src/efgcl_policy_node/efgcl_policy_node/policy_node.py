@@ -241,6 +241,7 @@ class PolicyNode(Node):
         self.create_timer(1.0, self.publish_diagnostics)
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self._last_state = None
+        self._posture_said = False
         self._last_warn = {}
         self.latency, self.compute, self.period = (deque(maxlen=1000) for _ in range(3))
         self._last_tick = None
@@ -451,6 +452,7 @@ class PolicyNode(Node):
         self.controller = Controller(self.artifact, self.controller.cfg)
         self.controller.gains_verified, self.controller.last_heartbeat = verified, heartbeat
         self._last_state = None
+        self._posture_said = False
         self._last_tick = None
         self._run_start_driver_ns = None
         self.ticks.drop_pending()
@@ -561,6 +563,10 @@ class PolicyNode(Node):
             if self._last_tick is not None:
                 self.period.append(fired - self._last_tick)
             self._last_tick = fired
+        if self.controller.posture_refused and not self._posture_said:
+            self._posture_said = True  # once per reset: it stays down until the next one
+            self.get_logger().warn(f"state PASSIVE: {self.controller.reason}")
+            self.publish_diagnostics()
         if cmd.state != self._last_state:
             if cmd.state == State.READY:
                 self.gc.warmed_up()  # stood up: the node's objects are all made

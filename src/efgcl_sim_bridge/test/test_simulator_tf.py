@@ -20,3 +20,21 @@ def test_urdf_kinematics_from_joint_positions_equal_mujocos_link_poses():
         assert from_urdf[child][0] == parent
         np.testing.assert_allclose(from_urdf[child][1], xyz, atol=1e-9)
         assert min(np.abs(from_urdf[child][2] - quat).max(), np.abs(from_urdf[child][2] + quat).max()) < 1e-9
+
+
+def test_leg_kinematics_from_the_urdf_put_the_feet_where_mujoco_has_them():
+    """The robot side's foot positions (encoders + URDF, no simulator) equal MuJoCo's foot geoms."""
+    sim = Simulator()
+    legs = kinematics.LegKinematics(robot.JOINT_NAMES, robot.FOOT_NAMES, robot.BASE_LINK)
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        target = np.clip(
+            robot.DEFAULT_POSE + rng.uniform(-0.5, 0.5, robot.NUM_JOINTS), robot.JOINT_LOWER, robot.JOINT_UPPER
+        )
+        sim.command(MotorCommand(target, np.zeros(robot.NUM_JOINTS), np.zeros(robot.NUM_JOINTS)))
+        sim.step(150)
+        q, _, _ = sim.joint_state()
+        pos, rot, *_ = sim.ground_truth()
+        world = sim.foot_positions()
+        in_base = (world - pos) @ kinematics.quat_to_rotation(rot)  # R^T (p - p_base), row by row
+        np.testing.assert_allclose(legs.foot_positions(q), in_base, atol=1e-9)

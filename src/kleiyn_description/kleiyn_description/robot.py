@@ -27,6 +27,7 @@ VELOCITY_LIMITS = np.array([j.velocity_limit for j in spec.JOINTS], dtype=np.flo
 JOINT_LOWER = np.array([j.range[0] for j in spec.JOINTS], dtype=np.float64)
 JOINT_UPPER = np.array([j.range[1] for j in spec.JOINTS], dtype=np.float64)
 TOTAL_MASS = spec.TOTAL_MASS
+FOOT_RADIUS = spec.FOOT_RADIUS
 PHYSICS_DT = spec.PHYSICS_DT
 CONTROL_DT = spec.CONTROL_DT
 STANDING_BASE_HEIGHT = spec.standing_base_height()
