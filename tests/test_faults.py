@@ -94,9 +94,9 @@ def test_fault_a_driver_with_12_gains_faults_the_node_which_stays_alive(procs, t
 
 
 def _bridge_and_operator(domain, tmp_path, procs):
-    bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {}, tmp_path)
+    bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {"commander_node": "efgcl_test"}, tmp_path)
     procs.append(bridge)
-    tn = RosTestNode(domain)
+    tn = RosTestNode(domain)  # the test commands the bridge: its commander
     states = []
     tn.node.create_subscription(JointState, "/joint_states", states.append, qos_profile_sensor_data)
     pub = tn.node.create_publisher(
@@ -116,7 +116,9 @@ def test_fault_velocity_targets_beyond_the_limit_and_active_damping_are_rejected
     tick of the bridge's clock: the outcome does not depend on how fast this process runs (as a paced operator
     it paused past command_timeout on a loaded machine, and the damped robot sagged 1.2 rad)."""
     domain = next_domain()
-    bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {"lockstep": True}, tmp_path)
+    bridge = Proc(
+        "efgcl_sim_bridge", "sim_bridge", domain, {"lockstep": True, "commander_node": "efgcl_test"}, tmp_path
+    )
     procs.append(bridge)
     tn = RosTestNode(domain)
     period = int(robot.CONTROL_DT * NS_PER_S)

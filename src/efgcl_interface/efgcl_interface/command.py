@@ -15,7 +15,7 @@ No valid command for ``timeout_s`` -> damping.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple
+from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -130,3 +130,65 @@ class CommandGate:
             self.timed_out = True
             return True
         return False
+
+
+# One commander (driver contract): a driver obeys joint_commands from one node only, named by this read-only
+# parameter of the driver (relative names are in the driver's namespace); the rest is refused and counted.
+COMMANDER_PARAMETER = "commander_node"
+DEFAULT_COMMANDER = "policy_node"
+
+
+def qualified_node_name(name: str, namespace: str) -> str:
+    """A node name as the graph reports it (namespace + name); a name with a leading / is absolute."""
+    if name.startswith("/"):
+        return name
+    return namespace.rstrip("/") + "/" + name
+
+
+class CommanderFilter:
+    """Which publishers of joint_commands a driver obeys, message by message, by the DDS identity (GID) of
+    each message's writer: only the one node it trusts. No ROS here: the driver feeds it the graph's
+    (node, GID) pairs and each message's GID.
+
+    A GID the graph has not named yet is refused (``None``: the caller looks at the graph again). Two writers
+    on nodes of the trusted name (a second node calling itself the commander) are both refused: with no way
+    to tell the real one, damping (no valid command) is the safe side. ``commander`` empty: any publisher
+    (bring-up only; driver_conformance fails such a driver)."""
+
+    def __init__(self, commander: str):
+        self.commander = commander
+        self.names: Dict[bytes, str] = {}
+        self.refused: Dict[str, int] = {}  # publisher node -> commands refused
+        self.unidentified = 0
+
+    def update(self, endpoints: Iterable[Tuple[str, bytes]]) -> None:
+        """The graph's publishers of joint_commands: (fully qualified node name, GID)."""
+        self.names = {gid: node for node, gid in endpoints}
+
+    @property
+    def trusted(self) -> List[bytes]:
+        return [gid for gid, node in self.names.items() if node == self.commander]
+
+    def admit(self, gid: bytes) -> Tuple[Optional[bool], str]:
+        """(True, node): obey; (False, node): refused and counted; (None, ''): a GID the graph has not named."""
+        if not self.commander:
+            return True, self.names.get(gid, "")
+        node = self.names.get(gid)
+        if node is None:
+            return None, ""
+        if node == self.commander and len(self.trusted) == 1:
+            return True, node
+        self.refused[node] = self.refused.get(node, 0) + 1
+        return False, node
+
+    def refuse_unidentified(self) -> None:
+        self.unidentified += 1
+
+    def why_refused(self, node: str) -> str:
+        if node == self.commander:
+            return f"{len(self.trusted)} publishers on nodes named {self.commander}: none is obeyed"
+        return f"{node} is not the commander {self.commander}"
+
+    @property
+    def refused_total(self) -> int:
+        return sum(self.refused.values()) + self.unidentified

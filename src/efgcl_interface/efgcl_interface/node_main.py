@@ -44,11 +44,13 @@ def run_node(
     until: Optional[Callable] = None,
     on_exit: Optional[Callable] = None,
     spin: Optional[Callable] = None,
+    executor_factory: Optional[Callable] = None,
 ) -> int:
     """Build the node with ``factory()`` and spin it until a signal, a shutdown or ``until(node)``.
 
     ``spin(node, executor, running)``, where given, replaces the plain spin loop (the sim bridge's
-    lockstep); it must return soon after ``running()`` turns false."""
+    lockstep); it must return soon after ``running()`` turns false. ``executor_factory()``, where given,
+    makes the executor (the simulated driver's takes its commands with their publisher's identity)."""
     import rclpy
     import rclpy.executors
     from rclpy._rclpy_pybind11 import RCLError
@@ -82,7 +84,7 @@ def run_node(
 
     executor = None
     try:
-        executor = make_executor(getattr(node, "executor_kind", "single"))
+        executor = executor_factory() if executor_factory else make_executor(getattr(node, "executor_kind", "single"))
         executor.add_node(node)
         if spin is not None:
             spin(node, executor, running)

@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
@@ -56,7 +57,13 @@ from std_srvs.srv import Trigger
 from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
-from efgcl_interface.command import CommandGate
+from efgcl_interface.command import (
+    COMMANDER_PARAMETER,
+    DEFAULT_COMMANDER,
+    CommanderFilter,
+    CommandGate,
+    qualified_node_name,
+)
 from efgcl_interface.gains import PD_RATE_PARAMETER
 from efgcl_interface.gaps import GAPS, NOMINAL, GapError, check_gap_value, check_seed
 from efgcl_interface.joints import JointOrder
@@ -66,6 +73,7 @@ from efgcl_interface.tf import stamp_all, tf_message
 from efgcl_interface.timebase import fill_stamp, ns_to_seconds, period_ns, stamp_ns
 from kleiyn_description import kinematics, robot
 
+from . import publisher_identity
 from .engine import GAP_PARAMETERS, Engine, RealityGap, pd_decimation
 
 SUPPORTED_GAPS_PARAMETER = "supported_gaps"  # read-only: the gap terms this driver's engine models
@@ -74,6 +82,7 @@ RECORDER_WAIT_S = 10.0  # wall s a reset's first tick waits for the recorder's m
 # reliable publisher history in lockstep, for a lagging recorder: 8 s of the 500 Hz sensors, 40 s of the 100 Hz
 # ground truth in simulated time (Fast DDS caps a writer at 5000 samples)
 LOCKSTEP_DEPTH = 4000
+COMMAND_READER_DEPTH = 20  # joint_commands queued for the driver (the last valid one from the commander wins)
 
 
 def fill_joint_state(js: JointState, sim: Engine, order, stamp) -> JointState:
@@ -147,6 +156,13 @@ class SimDriver(Node):
         kp = list(p("kp", robot.KP.tolist(), "PD stiffness per joint (Nm/rad), in joint_names order"))
         kd = list(p("kd", robot.KD.tolist(), "PD damping per joint (Nm s/rad), in joint_names order"))
         self.damping_kd = p("damping_kd", 1.0, "Nm s/rad of the damping mode")
+        commander = p(
+            COMMANDER_PARAMETER,
+            DEFAULT_COMMANDER,
+            "the one node whose joint_commands drive the motors (relative: in this node's namespace; the rest "
+            "is refused and counted; empty: any publisher, for bring-up only)",
+        )
+        self.commanders = CommanderFilter(qualified_node_name(commander, self.get_namespace()) if commander else "")
         supported = sorted(engine.SUPPORTED_GAPS)
         p(SUPPORTED_GAPS_PARAMETER, supported, f"the gap terms {engine.NAME} models (read-only)")
         defaults = RealityGap()
@@ -242,9 +258,21 @@ class SimDriver(Node):
         self.tf_static = static_transforms()
         stamp_all(self.tf_static, self.sim.time_ns)
         self.pub_tf_static.publish(self.tf_static)
-        self.create_subscription(
-            JointState, topics.JOINT_COMMANDS, self.on_command, topics.qos_profile(topics.COMMAND_QOS)
+        # a reader's history is one queue for all writers: with keep-last-1, a 500 Hz stream from another node
+        # displaced the commander's commands before they were taken (conformance: the robot timed out into
+        # damping); COMMAND_READER_DEPTH keeps them through a flood of that rate. Refused ones are only counted.
+        self.sub_cmd = self.create_subscription(
+            JointState,
+            topics.JOINT_COMMANDS,
+            self.on_command,
+            topics.qos_profile(topics.COMMAND_QOS, depth=COMMAND_READER_DEPTH),
         )
+        publisher_identity.take_with_publisher(self.sub_cmd)  # on_command gets each command's writer GID
+        self._graph_checked = -1e9
+        self.pub_diag = self.create_publisher(
+            DiagnosticArray, topics.DIAGNOSTICS, topics.qos_profile(topics.DIAGNOSTICS_QOS)
+        )
+        self.create_timer(1.0, self.publish_diagnostics)
         self.create_service(Trigger, topics.SIM_RESET, self.on_reset)
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.publish_order = JointOrder(self.joint_names).taken_from(robot.JOINT_NAMES)
@@ -465,19 +493,75 @@ class SimDriver(Node):
         com_msg.point.x, com_msg.point.y, com_msg.point.z = (float(v) for v in com)
 
     # ------------------------------------------------------------ callbacks
-    def on_command(self, msg: JointState) -> None:
+    def refresh_commanders(self) -> None:
+        """The graph's publishers of joint_commands and their GIDs, for the commander filter."""
+        infos = self.get_publishers_info_by_topic(self.resolve_topic_name(topics.JOINT_COMMANDS))
+        self.commanders.update(
+            (qualified_node_name(i.node_name, i.node_namespace), publisher_identity.gid_bytes(i.endpoint_gid))
+            for i in infos
+        )
+        self._graph_checked = time.monotonic()
+
+    def admit_commander(self, gid: bytes) -> bool:
+        """Whether this command's publisher is the one commander (the rest is refused, counted and logged)."""
+        admitted, node = self.commanders.admit(gid)
+        if admitted is None and time.monotonic() - self._graph_checked > 0.05:
+            self.refresh_commanders()  # a publisher the graph had not named when last looked at
+            admitted, node = self.commanders.admit(gid)
+        if admitted:
+            return True
+        if admitted is None:
+            self.commanders.refuse_unidentified()
+            why = "a publisher the ROS graph does not name (yet)"
+        else:
+            why = self.commanders.why_refused(node)
+        self._log_refusal(
+            "commander" + node,
+            f"refused {topics.JOINT_COMMANDS} ({self.commanders.refused_total} so far): {why}; "
+            f"only {self.commanders.commander} commands the motors",
+        )
+        return False
+
+    def _log_refusal(self, kind: str, text: str) -> None:
+        # throttled per kind (rclpy's throttle is per call site): every kind is reported, a bad stream cannot
+        # flood the log, and the texts themselves are of bounded length
+        now = time.monotonic()
+        if now - self._last_reject_log.get(kind, -1e9) > 1.0:
+            self._last_reject_log[kind] = now
+            self.get_logger().error(text)
+
+    def publish_diagnostics(self) -> None:
+        """The driver's command intake, once a second (wall): the commander, and what was refused."""
+        self.refresh_commanders()  # a commander that left, or a second one that came, is seen within a second
+        c = self.commanders
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if c.refused_total else DiagnosticStatus.OK,
+            name=f"{self.get_name()}: command intake",
+            message=f"commander {c.commander or '(any publisher)'}: {self.gate.accepted} accepted, "
+            f"{self.gate.rejected} malformed, {c.refused_total} from others refused",
+            hardware_id=robot.ROBOT_NAME,
+        )
+        status.values = [
+            KeyValue(key="commander", value=c.commander),
+            KeyValue(key="commands_accepted", value=str(self.gate.accepted)),
+            KeyValue(key="commands_rejected", value=str(self.gate.rejected)),
+            KeyValue(key="commands_refused", value=str(c.refused_total)),
+            KeyValue(key="commands_unidentified", value=str(c.unidentified)),
+        ] + [KeyValue(key=f"refused_from:{node}", value=str(n)) for node, n in sorted(c.refused.items())[:10]]
+        arr = DiagnosticArray(status=[status])
+        fill_stamp(arr.header.stamp, self.sim.time_ns)
+        self.pub_diag.publish(arr)
+
+    def on_command(self, msg: JointState, publisher_gid: bytes) -> None:
+        if not self.admit_commander(publisher_gid):
+            return
         cmd, reason = self.gate.offer(self.sim.time, msg.name, msg.position, msg.velocity, msg.effort)
         if cmd is None:
-            # throttled per kind of reason (rclpy's throttle is per call site): every kind is reported,
-            # a bad stream cannot flood the log, and the reasons themselves are of bounded length
-            kind = "".join(c for c in reason[:24] if c.isalpha())
-            now = time.monotonic()
-            if now - self._last_reject_log.get(kind, -1e9) > 1.0:
-                self._last_reject_log[kind] = now
-                self.get_logger().error(
-                    f"rejected {topics.JOINT_COMMANDS} ({self.gate.rejected} so far): {reason}; "
-                    "holding the last valid command"
-                )
+            self._log_refusal(
+                "".join(c for c in reason[:24] if c.isalpha()),
+                f"rejected {topics.JOINT_COMMANDS} ({self.gate.rejected} so far): {reason}; "
+                "holding the last valid command",
+            )
             return
         if self.lockstep:
             stamp = stamp_ns(msg.header.stamp)
@@ -542,7 +626,8 @@ def report_exit(node: SimDriver) -> None:
         print(
             f"{node.get_name()}: lockstep ended at {node.sim.time:.3f} s simulated, {node.misses} missed ticks, "
             f"{rate:.2f}x real time since the last start; commands: {node.gate.accepted} accepted, "
-            f"{node.gate.rejected} rejected, {node.ignored} ignored (stamped for another tick)",
+            f"{node.gate.rejected} rejected, {node.ignored} ignored (stamped for another tick), "
+            f"{node.commanders.refused_total} from others than {node.commanders.commander or 'any'} refused",
             flush=True,
         )
 
@@ -550,4 +635,12 @@ def report_exit(node: SimDriver) -> None:
 def run_driver(engine: type, node_name: str, package: str, argv=None) -> int:
     """A package's executable: this shell with its engine, through the one node lifecycle (run_node)."""
     usage = f"usage: ros2 run {package} {node_name} [--ros-args -p NAME:=VALUE ...]\n\n" + __doc__
-    return run_node(node_name, usage, lambda: SimDriver(engine, node_name), argv, spin=spin_driver, on_exit=report_exit)
+    return run_node(
+        node_name,
+        usage,
+        lambda: SimDriver(engine, node_name),
+        argv,
+        spin=spin_driver,
+        on_exit=report_exit,
+        executor_factory=publisher_identity.make_executor,
+    )

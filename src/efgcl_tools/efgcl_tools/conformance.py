@@ -7,9 +7,12 @@ Checks the contract of docs/driver_contract.md: joint names and array sizes,
 units and limits, sensor-data QoS, >= 500 Hz by header stamps that strictly increase, IMU frame and
 REP 145 conventions, the driver's kp/kd/joint_names parameters, its PD loop rate (pd_rate_hz) against
 the rate the policy was trained with (default: the installed Jump student's), that a
-malformed command is rejected while the last valid one is held, and that
-stale commands end in damping. The robot must be able to stand (or hang) at
-the default pose: the check commands it there. Exit code 0 only if all pass.
+malformed command is rejected while the last valid one is held, that the driver obeys
+one commander (its commander_node parameter) and ignores valid commands from any other
+node, and that stale commands end in damping. The check commands as the driver's
+commander (a node of that name, so no policy node may run meanwhile). The robot must be
+able to stand (or hang) at the default pose: the check commands it there. Exit code 0
+only if all pass.
 """
 
 from __future__ import annotations
@@ -22,12 +25,14 @@ from typing import List, Tuple
 
 import numpy as np
 import rclpy
+import rclpy.executors
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
 from efgcl_interface import topics
 from efgcl_interface.artifact import load_artifact
+from efgcl_interface.command import COMMANDER_PARAMETER
 from efgcl_interface.gains import (
     DRIVER_PARAMETERS,
     PD_RATE_PARAMETER,
@@ -60,15 +65,30 @@ class Checker:
         node.create_subscription(
             Imu, topics.IMU, lambda m: self.imu.append((time.monotonic(), m)), topics.qos_profile(topics.SENSOR_QOS)
         )
-        self.pub = node.create_publisher(JointState, topics.JOINT_COMMANDS, topics.qos_profile(topics.COMMAND_QOS))
         self.results: List[Tuple[str, bool, str]] = []
+        self.executor = rclpy.executors.SingleThreadedExecutor(context=node.context)
+        self.executor.add_node(node)
+        self.nodes = [node]
+        self.commander = None  # the node name the driver obeys (its commander_node), once read
+        self.pub = None  # commands, from a node of the commander's name
+
+    def add_node(self, name: str, namespace: str):
+        node = rclpy.create_node(name, namespace=namespace or None, context=self.node.context)
+        self.executor.add_node(node)
+        self.nodes.append(node)
+        return node.create_publisher(JointState, topics.JOINT_COMMANDS, topics.qos_profile(topics.COMMAND_QOS))
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        for node in self.nodes[1:]:
+            node.destroy_node()
 
     def spin_until(self, cond, timeout):
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             if cond():
                 return True
-            rclpy.spin_once(self.node, timeout_sec=0.01)
+            self.executor.spin_once(timeout_sec=0.01)
         return cond()
 
     def check(self, name: str, ok: bool, detail: str) -> bool:
@@ -78,8 +98,10 @@ class Checker:
     def stamp(self, msg) -> float:
         return stamp_seconds(msg.header.stamp)
 
-    def stream(self, seconds_sim: float, position, extra=None) -> None:
-        """Send position commands at 50 Hz (by driver stamps) for a span of driver time."""
+    def stream(self, seconds_sim: float, position, extra=None, extra_publisher=None) -> None:
+        """Send position commands at 50 Hz (by driver stamps) for a span of driver time, and ``extra`` once half
+        a period after the first as the commander; or, with ``extra_publisher``, ``extra`` from it all along
+        (every 2 ms: a driver that obeyed it would follow it most of the time)."""
         start = self.stamp(self.js[-1][1])
         next_send = next_extra = 0.0
         while self.stamp(self.js[-1][1]) - start < seconds_sim:
@@ -88,10 +110,12 @@ class Checker:
                 names = list(robot.JOINT_NAMES)
                 self.pub.publish(JointState(name=names, position=[float(v) for v in position]))
                 next_send, next_extra = now + 0.02, now + 0.01
-            if extra is not None and now >= next_extra:  # half a period later: commands are keep-last-1
+            if extra_publisher is not None:
+                extra_publisher.publish(extra)
+            elif extra is not None and now >= next_extra:  # half a period later: commands are keep-last-1
                 self.pub.publish(extra)
                 next_extra = math.inf
-            rclpy.spin_once(self.node, timeout_sec=0.002)
+            self.executor.spin_once(timeout_sec=0.002)
 
     def efforts(self, seconds_sim: float) -> np.ndarray:
         """Mean |effort| per joint over the latest span of driver time."""
@@ -153,14 +177,20 @@ class Checker:
 
         params = AsyncParameterClient(self.node, self.driver_node)
         ready = self.spin_until(params.services_are_ready, self.timeout)
-        detail = rate_detail = "no parameter service"
+        detail = rate_detail = commander_detail = "no parameter service"
         good = rate_good = False
         if ready:
-            fut = params.get_parameters(list(DRIVER_PARAMETERS))
+            fut = params.get_parameters(list(DRIVER_PARAMETERS) + [COMMANDER_PARAMETER])
             self.spin_until(fut.done, self.timeout)
             if fut.done():
+                values = fut.result().values
+                commander = values[-1].string_value if values[-1].type == 4 else ""  # ParameterType.STRING
+                commander_detail = (
+                    f"'{commander}'" if commander else f"no {COMMANDER_PARAMETER}: the driver obeys any publisher"
+                )
+                self.commander = commander or None
                 try:
-                    names, kp, kd, pd_rate = gains_from_reply(fut.result().values)
+                    names, kp, kd, pd_rate = gains_from_reply(values[:-1])
                     detail = gain_problem(JointOrder(robot.JOINT_NAMES), names, kp, kd, robot.KP, robot.KD, "KLEIYN")
                     rate_detail = pd_rate_problem(pd_rate, self.trained_pd_rate, why=self.why)
                 except ValueError as exc:
@@ -170,6 +200,11 @@ class Checker:
                 rate_detail = rate_detail or f"{pd_rate:g} Hz, at least the policy's {self.trained_pd_rate:g} Hz"
         self.check(f"driver parameters joint_names/kp/kd on '{self.driver_node}'", good, detail)
         self.check(f"driver PD loop rate ({PD_RATE_PARAMETER}) on '{self.driver_node}'", rate_good, rate_detail)
+        self.check(f"one commander ({COMMANDER_PARAMETER}) on '{self.driver_node}'", self.commander, commander_detail)
+        if not self.commander:
+            return False
+        namespace, _, name = self.commander.rpartition("/")
+        self.pub = self.add_node(name, namespace or self.node.get_namespace())
 
         # hold the default pose, then send malformed commands in between valid ones
         self.stream(1.5, robot.DEFAULT_POSE)
@@ -193,6 +228,18 @@ class Checker:
             "malformed commands rejected, last valid held",
             moved < 0.1,
             f"max joint change {moved:.3f} rad while malformed commands were interleaved",
+        )
+        # valid commands from another node, in between the commander's: ignored
+        foreign = self.add_node(self.node.get_name() + "_foreign", self.node.get_namespace())
+        self.spin_until(lambda: foreign.get_subscription_count() > 0, self.timeout)
+        q_hold = self._joint_positions()
+        foreign_target = JointState(name=list(robot.JOINT_NAMES), position=bad_target.tolist())
+        self.stream(1.0, robot.DEFAULT_POSE, extra=foreign_target, extra_publisher=foreign)
+        moved = float(np.max(np.abs(self._joint_positions() - q_hold)))
+        self.check(
+            f"commands of another node than '{self.commander}' ignored",
+            moved < 0.1,
+            f"max joint change {moved:.3f} rad while another node sent valid targets 0.6 rad away",
         )
         # stop commanding: the driver must fall back to damping
         t_stop = self.stamp(self.js[-1][1])
@@ -235,6 +282,7 @@ def main(argv=None) -> int:
     try:
         ok = checker.run()
     finally:
+        checker.close()
         for name, passed, detail in checker.results:
             print(f"[{'PASS' if passed else 'FAIL'}] {name}: {detail}")
         node.destroy_node()
