@@ -86,3 +86,38 @@ def test_badinput_study_specs(tmp_path):
         from efgcl_train.study_spec import load_study
 
         load_study(str(path))
+
+
+@pytest.mark.parametrize(
+    "override, words",
+    [
+        ("runner.num_steps_per_env=[1,2]", "runner.num_steps_per_env=[1, 2]: must be a int (like 24)"),
+        ("runner.algorithm.learning_rate=abc", "runner.algorithm.learning_rate='abc': must be a float"),
+        ("runner.algorithm.learning_rate=0.0", "runner.algorithm.learning_rate=0.0: outside (0.0, 1.0]"),
+        ("runner.actor.hidden_dims=abc", "runner.actor.hidden_dims='abc': must be a list (like [256, 128, 64])"),
+        ("runner.actor.hidden_dims=[256,abc]", "must be a list"),
+        ("runner.actor=3", "runner.actor=3: must be a section"),
+        ("env.reward.joint_vel=[1,2]", "env.reward.joint_vel=[1, 2]: must be a finite number"),
+        ("runner.save_interval=0", "runner.save_interval=0: outside [1,"),
+    ],
+)
+def test_badinput_runner_and_reward_keys_are_checked_by_kind_not_only_name(override, words):
+    """Round three: these passed the name check and failed deep inside rsl_rl (or divided by zero after the first
+    iteration, for save_interval=0). Checked where the config is, in-process; the CLI prints the same line."""
+    with pytest.raises(ValueError) as exc:
+        set_override(load_config("jump"), override)
+    assert words in str(exc.value), str(exc.value)
+
+
+def test_badinput_train_resume_from_a_truncated_or_empty_checkpoint(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    for content in (b"", b"PK\x03\x04 truncated"):
+        (run / "model_latest.pt").write_bytes(content)
+        proc = subprocess.run(
+            [executable("efgcl_train", "train"), "--task", "jump", "--log-dir", str(run), "--iterations", "1"],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        one_line_refusal(proc, "train: cannot resume:", "is not a readable checkpoint", "--no-resume")

@@ -4,6 +4,7 @@ exit 2, before anything starts; a bad value set while running is refused with it
 lives on; a campaign stopped mid-trial leaves no process of its own.
 """
 
+import json
 import os
 import signal
 import subprocess
@@ -47,10 +48,33 @@ def node_start(package, name, *params, domain=None, timeout=60):
         ("joint_pos_noise:=-0.1", "joint_pos_noise: -0.1 rad is outside"),
         ("initial_joint_offset:=.nan", "not finite"),
         ("gyro_bias:=[1.0]", "needs 3 numbers"),
+        # round three: rates that divided by zero or overflowed
+        ("physics_rate:=0.0", "physics_rate:=0.0 is not a number in [1.0, 100000.0]"),
+        ("physics_rate:=1e-300", "physics_rate:=1e-300 is not a number in [1.0, 100000.0]"),
+        ("publish_rate:=1e-300", "publish_rate:=1e-300 is not a number in [1.0, 100000.0]"),
     ],
 )
 def test_badinput_bridge_start_values(param, words):
     one_line_refusal(node_start("efgcl_sim_bridge", "sim_bridge", param), words)
+
+
+@pytest.mark.parametrize("driver", [("efgcl_sim_bridge", "sim_bridge"), ("efgcl_bullet_driver", "bullet_driver")])
+def test_badinput_the_bullet_driver_refuses_a_zero_physics_rate_too(driver):
+    one_line_refusal(node_start(*driver, "physics_rate:=0.0"), "is not a number in [1.0, 100000.0]")
+
+
+@pytest.mark.parametrize(
+    "node, param",
+    [
+        (("efgcl_policy_node", "mcap_recorder"), "include:=[ji]mu"),
+        (("efgcl_policy_node", "mcap_recorder"), "exclude:=*bad"),
+        (("efgcl_sim_bridge", "sim_bridge"), "mass_scale:=[1.0"),
+        (("efgcl_policy_node", "policy_node"), "command:=[1.0"),
+    ],
+)
+def test_badinput_a_parameter_value_that_is_not_yaml_is_one_line(node, param):
+    """Round three: rcl's refusal of such a -p killed every node in rclpy.init with an RCLError traceback."""
+    one_line_refusal(node_start(*node, param), f"Couldn't parse parameter override rule: '-p {param}'")
 
 
 @pytest.mark.parametrize(
@@ -70,6 +94,7 @@ def test_badinput_policy_node_start_values(param, words):
     [
         ("max_bag_duration:=.inf", "max_bag_duration"),
         ("max_bag_size:=-5", "max_bag_size:=-5"),
+        ("max_bag_size:=1", "max_bag_size:=1 is below 65536 bytes"),
         ("topics:=[bad//name]", "'bad//name' is not a valid topic name"),
     ],
 )
@@ -215,6 +240,11 @@ def test_badinput_campaign_gap_files_and_flags_refused_before_any_process(tmp_pa
         "huge.yaml": "sim_bridge:\n  gyro_bias: [" + ", ".join(["0.0"] * 20000) + "]\n",
     }
     out = tmp_path / "out"
+    (tmp_path / "latin1.yaml").write_bytes("sim_bridge:\n  mass_scale: 1.0  # \u00e9t\u00e9\n".encode("latin-1"))
+    one_line_refusal(
+        campaign("--task", "jump", "--trials", 1, "--gaps", tmp_path / "latin1.yaml", "--out", out),
+        f"gap file {tmp_path / 'latin1.yaml'}: not UTF-8 text",
+    )
     for name, text in files.items():
         (tmp_path / name).write_text(text)
         proc = campaign("--task", "jump", "--trials", 1, "--gaps", tmp_path / name, "--out", out, domain=next_domain())
@@ -240,6 +270,25 @@ def test_badinput_campaign_gap_files_and_flags_refused_before_any_process(tmp_pa
     for bad in (300, -1):
         one_line_refusal(campaign("--task", "jump", "--trials", 1, *base, domain=bad), f"--domain {bad}")
     assert not (out / "summary.json").exists()
+    # a term set by name on an engine that does not model it (round three: "not drawn", exit 0, and the
+    # summary listed it under gap_set, which driver_requirements then wrote into the student as met)
+    one_line_refusal(
+        campaign(
+            "--task",
+            "jump",
+            "--trials",
+            1,
+            "--gaps",
+            GAPS_FILE,
+            "--out",
+            tmp_path / "rotor",
+            "--driver",
+            "bullet",
+            "--gap-set",
+            "rotor_inertia_scale=0.0",
+        ),
+        "--gap-set rotor_inertia_scale: the bullet driver does not model rotor_inertia_scale",
+    )
     # an earlier campaign's results are kept unless --force
     used = tmp_path / "used"
     used.mkdir()
@@ -325,3 +374,42 @@ def test_fault_campaign_stopped_mid_trial_leaves_no_process(tmp_path):
     for pid, _ in left:
         os.kill(pid, signal.SIGKILL)
     assert not left, left
+
+
+def test_fault_a_campaign_stopped_after_a_trial_keeps_its_summary_and_force_clears_old_figures(tmp_path):
+    """Round three: SIGTERM after trial 1 of 2 left no summary.json or report (and trial 1's recording was gone,
+    as it succeeded); a --force over earlier results left their figures, linked from the new report."""
+    domain = next_domain()
+    out = tmp_path / "stopped"
+    out.mkdir()
+    (out / "success_vs_gap.png").write_bytes(b"an earlier campaign's figure")
+    (out / "summary.json").write_text("{}")
+    cmd = [executable("efgcl_tools", "campaign"), "--task", "jump", "--trials", "3", "--gaps", str(GAPS_FILE)]
+    proc = subprocess.Popen(
+        cmd + ["--gap-set", "mass_scale=1.0", "--out", str(out), "--force", "--domain", str(domain)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    lines = []
+    try:
+        for line in proc.stdout:  # the campaign's own progress line for trial 1 is the event waited for
+            lines.append(line)
+            if line.startswith("[campaign] trial 1/3"):
+                proc.send_signal(signal.SIGTERM)
+                break
+        lines += proc.stdout.readlines()
+        proc.wait(120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 143, "".join(lines)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] is False and summary["trials"] == 1 and summary["trials_planned"] == 3
+    assert len(summary["records"]) == 1 and "metrics" in summary["records"][0]
+    report = (out / "report.md").read_text()
+    assert "Incomplete: stopped after 1 of 3 trials" in report
+    # the file's gap ranges vary, so the figure is made anew (not the earlier campaign's bytes)
+    assert (out / "success_vs_gap.png").read_bytes() != b"an earlier campaign's figure"
+    assert "stopped after 1 of 3 trials" in "".join(lines)
+    assert not _processes_on_domain(domain)

@@ -31,6 +31,15 @@ def test_the_filter_obeys_one_node_by_its_writers_identity():
     )
     assert f.refused_total == 2
     assert CommanderFilter("").admit(other)[0] is True  # bring-up: any publisher
+    # the graph names a writer's node only once its node list arrived, and for moments not while its process
+    # adds entities: a name known stays known, an unnamed writer waits (None), it is not refused as foreign
+    g = CommanderFilter("/policy_node")
+    unknown = "_NODE_NAMESPACE_UNKNOWN_/_NODE_NAME_UNKNOWN_"
+    g.update([(unknown, policy)])
+    assert g.admit(policy) == (None, "")
+    g.update([("/policy_node", policy)])
+    g.update([(unknown, policy)])
+    assert g.admit(policy) == (True, "/policy_node") and g.refused_total == 0
     assert qualified_node_name("/abs/name", "/robot1") == "/abs/name"
     assert qualified_node_name("policy_node", "/") == "/policy_node"
 

@@ -171,15 +171,22 @@ def test_campaign_runs_trials_through_the_nodes(tmp_path):
 
 
 def test_a_campaign_through_the_pybullet_driver_names_the_terms_it_does_not_model(tmp_path):
-    """campaign --driver bullet --pd-rate 500: the same nodes, the second engine; a rotor-inertia term set over the
-    gap file is not drawn for it (PyBullet has none) and the summary and report say so."""
+    """campaign --driver bullet --pd-rate 500: the same nodes, the second engine; a rotor-inertia term of the gap
+    file is not drawn for it (PyBullet has none) and the summary and report say so (set by name with --gap-set, the
+    same term is refused before anything starts: test_badinput_values.py)."""
+    import yaml
+
     out = tmp_path / "campaign"
+    spec = yaml.safe_load((ROOT / "config" / "campaign" / "default.yaml").read_text())
+    spec["sim_bridge"]["rotor_inertia_scale"] = 0.5
+    gap_file = tmp_path / "with_rotor_inertia.yaml"
+    gap_file.write_text(yaml.safe_dump(spec))
     proc = subprocess.run(
         [
             executable("efgcl_tools", "campaign"),
             *("--task", "backflip", "--trials", "1", "--seed", "0", "--out", str(out)),
-            *("--gaps", str(ROOT / "config" / "campaign" / "default.yaml")),
-            *("--driver", "bullet", "--pd-rate", "500", "--gap-set", "rotor_inertia_scale=0.0"),
+            *("--gaps", str(gap_file)),
+            *("--driver", "bullet", "--pd-rate", "500"),
             *("--domain", str(next_domain())),
         ],
         capture_output=True,

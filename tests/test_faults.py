@@ -19,6 +19,7 @@ from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import Imu, JointState
 from test_ros_nodes import FakeDriver, _until_state, start_policy
 
+from efgcl_interface import topics
 from efgcl_interface.timebase import NS_PER_S, fill_stamp, stamp_ns
 from kleiyn_description import robot
 
@@ -30,6 +31,7 @@ class StampedDriver(FakeDriver):
 
     def __init__(self, tn, kp=None):
         self.t_ns = 0
+        self.stamp_sec = None  # set: every message stamped (stamp_sec, 0) instead, a participant's bad clock
         super().__init__(tn, kp)
 
     def publish(self):
@@ -40,6 +42,9 @@ class StampedDriver(FakeDriver):
         fill_stamp(imu.header.stamp, self.t_ns)
         imu.orientation.w, imu.orientation.x, imu.orientation.y, imu.orientation.z = self.quat
         imu.linear_acceleration.z = 9.81
+        if self.stamp_sec is not None:
+            for m in (js, imu):
+                m.header.stamp.sec, m.header.stamp.nanosec = self.stamp_sec, 0
         if self.send_js:
             self.pub_js.publish(js)
         if self.send_imu:
@@ -72,6 +77,41 @@ def test_fault_sensor_synchronous_node_faults_on_a_clock_jump(procs, tmp_path, u
         if jump > 0:  # the node keeps ticking and commands damping
             tn.spin_until(lambda: len(driver.commands) > n + 3, 10.0, "damping commands after the fault")
             assert len(driver.commands[-1].position) == 0
+    finally:
+        tn.close()
+
+
+@pytest.mark.parametrize(
+    "tick_on_sensors, stamp_sec, expected",
+    [
+        (True, -5, "before the driver clock's zero"),
+        (False, -5, "before the driver clock's zero"),
+        (False, 2**31 - 1, "s ahead)"),
+        (False, 0, "the clock did not advance"),
+    ],
+)
+def test_fault_sensor_stamps_before_zero_far_ahead_or_stuck_are_bad_samples(
+    procs, tmp_path, untrained_artifact, tick_on_sensors, stamp_sec, expected
+):
+    """Round three: a pair stamped -5 s killed a sensor-synchronous node (negative time); in timer mode stamps of
+    2^31 s, or going back, were used in silence. Now both modes count and name such samples and use none; one
+    pair is survived, a stream of them ends in FAULT (stale sensors, or no control tick)."""
+    domain = next_domain()
+    tn = RosTestNode(domain, "sim_bridge")
+    try:
+        driver = StampedDriver(tn)
+        params = {"tick_on_sensors": True, "sensor_watchdog_timeout": 1.0} if tick_on_sensors else {}
+        node = start_policy(domain, tmp_path, untrained_artifact, **params)
+        procs.append(node)
+        _until_state(tn, driver, "READY")
+        driver.stamp_sec = stamp_sec  # one bad pair, then the driver's clock again
+        tn.spin_until(lambda: expected in node.output(), 10.0, f"log line '{expected}'")
+        driver.stamp_sec = None
+        tn.spin_for(0.3)  # a measurement window: the node must still be READY, having used no bad sample
+        assert node.popen.poll() is None and driver.states[-1] == "READY", driver.states
+        driver.stamp_sec = stamp_sec  # and for good: a FAULT
+        _until_state(tn, driver, "FAULT", 10.0)
+        assert node.popen.poll() is None and "Traceback" not in node.output()
     finally:
         tn.close()
 
@@ -335,5 +375,104 @@ def test_fault_a_stall_of_the_node_is_not_taken_for_a_silent_driver(procs, tmp_p
         n = len(driver.commands)
         tn.spin_until(lambda: len(driver.commands) > n + 5, 10, "commands after the stalls")
         assert len(driver.commands[-1].position) == 13
+    finally:
+        tn.close()
+
+
+def test_fault_a_split_bag_cut_short_is_reindexed_by_mcap_repair(tmp_path):
+    """Round three: after a SIGKILL a split bag's folder has no metadata.yaml, so replay and compare refused it and
+    mcap_repair said "does not exist". Now `mcap_repair FOLDER` repairs its torn file beside it and writes the
+    folder's metadata.yaml, as `ros2 bag reindex` does; rosbag2's rules and our readers take the folder."""
+    from efgcl_policy_node.mcap_io import bag_files
+
+    domain = next_domain()
+    bag = tmp_path / "split.mcap"
+    folder = tmp_path / "split"
+    rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag), "max_bag_size": 64 * 1024}, tmp_path)
+    tn = RosTestNode(domain)
+    try:
+        pub = tn.node.create_publisher(
+            JointState, "/joint_states", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        )
+        tn.spin_until(lambda: tn.node.count_subscribers("/joint_states") > 0, 30, "the recorder")
+        published = 0
+        # until the recorder has rotated to a third file: two whole ones and the one a kill tears
+        while len(list(folder.glob("*.mcap"))) < 3:
+            pub.publish(_js(published))
+            published += 1
+            tn.executor.spin_once(timeout_sec=0.002)
+            assert published < 200_000, "the recorder never split"
+        rec.stop(signal.SIGKILL)
+    finally:
+        tn.close()
+    assert not (folder / "metadata.yaml").exists()
+    repair = [executable("efgcl_policy_node", "mcap_repair"), str(folder)]
+    proc = subprocess.run(repair, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "wrote" in proc.stdout and "metadata.yaml" in proc.stdout
+    files = bag_files(str(folder))
+    assert [f.name for f in files[:2]] == ["split_0.mcap", "split_1.mcap"] and len(files) >= 2
+    meta = check_recording(folder)  # rosbag2 jazzy's metadata rules, through the folder's metadata.yaml
+    counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+    with AnyReader(files) as reader:
+        n = sum(1 for c, _, _ in reader.messages() if c.topic == "/joint_states")
+    assert counts["/joint_states"] == n > 0 and meta["message_count"] == sum(counts.values())
+    # a second run does not replace what the first wrote, unless told
+    again = subprocess.run(repair, capture_output=True, text=True, timeout=120)
+    assert again.returncode == 2 and "exists (--force replaces it)" in again.stderr
+
+
+def test_fault_a_lockstep_sim_reset_without_a_policy_reset_does_not_freeze_the_clock(
+    procs, tmp_path, untrained_artifact
+):
+    """Round three: in lockstep, /sim/reset alone froze /clock (the driver waited for the restarted tick's command,
+    which the policy node never sent: it took the pair for a stale one), and a /policy/reset after it did not help.
+    Now the node takes a driver clock restarted at 0 as a fresh episode, says so, and the clock runs on."""
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+    from std_srvs.srv import Trigger
+    from test_ros_nodes import STATE_QOS
+
+    domain = next_domain()
+    procs.append(Proc("efgcl_sim_bridge", "sim_bridge", domain, {"lockstep": True}, tmp_path))
+    node = start_policy(
+        domain, tmp_path, untrained_artifact, tick_on_sensors=True, sensor_reliable=True, sensor_watchdog_timeout=5.0
+    )
+    procs.append(node)
+    tn = RosTestNode(domain)
+    try:
+        states, clock = [], []
+        tn.node.create_subscription(String, "/policy/state", lambda m: states.append(m.data), STATE_QOS)
+        tn.node.create_subscription(Clock, "/clock", lambda m: clock.append(stamp_ns(m.clock)), 100)
+        tn.spin_until(lambda: states and states[-1] == "READY", 240, f"READY (seen {states})")
+        reset = tn.node.create_client(Trigger, "/sim/reset")
+        tn.spin_until(reset.service_is_ready, 30, "/sim/reset")
+        future = reset.call_async(Trigger.Request())
+        tn.spin_until(future.done, 30, "the reset's answer")
+        tn.spin_until(lambda: clock and clock[-1] < NS_PER_S, 30, "the restarted clock")
+        tn.spin_until(lambda: clock[-1] > 2 * NS_PER_S, 60, f"/clock 2 s past the reset (at {clock[-1] * 1e-9} s)")
+        tn.spin_until(lambda: states[-1] == "READY", 60, f"READY again (seen {states})")
+        assert "restarted at 0 without /policy/reset" in node.output()
+    finally:
+        tn.close()
+
+
+def test_fault_fifty_concurrent_service_calls_are_all_answered(procs, tmp_path, untrained_artifact):
+    """Round three: services dropped requests past about 10 queued and their callers waited forever (40 of 50
+    concurrent /sim/reset, 190 of 200 /policy/start). Now each service queues 1000 requests (a caller keeping 50
+    answers needs a reader that deep too: rclpy's default client keeps 10)."""
+    from std_srvs.srv import Trigger
+
+    domain = next_domain()
+    procs.append(Proc("efgcl_sim_bridge", "sim_bridge", domain, {}, tmp_path))
+    procs.append(start_policy(domain, tmp_path, untrained_artifact))
+    tn = RosTestNode(domain)
+    try:
+        for name, n in (("/sim/reset", 50), ("/policy/start", 200)):
+            client = tn.node.create_client(Trigger, name, qos_profile=topics.qos_profile(topics.SERVICE_QOS))
+            tn.spin_until(client.service_is_ready, 240, name)
+            futures = [client.call_async(Trigger.Request()) for _ in range(n)]
+            tn.spin_until(lambda: all(f.done() for f in futures), 120, f"{n} answers from {name}")
+            assert all(f.result() is not None for f in futures)
     finally:
         tn.close()

@@ -41,6 +41,8 @@ def test_ray_runs_a_tiny_study_and_resumes(tmp_path):
         assert (run / "done.json").exists(), (run / "train.log").read_text()[-3000:]
         assert sorted(p.name for p in run.glob("model_*.pt")) == ["model_1.pt", "model_2.pt", "model_latest.pt"]
         assert json.loads((run / "config.json").read_text())["method"] == variant
+        # Ray's worker runs at nice 15; as root here, the run is put back at the study's priority, and says so
+        assert "this run at the study's nice 0" in (run / "train.log").read_text()
     assert proc.stdout.count("submitted") == 2 and proc.stdout.count("finished") == 2
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary["variants"]) == {"efgcl", "baseline"}

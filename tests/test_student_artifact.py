@@ -90,9 +90,9 @@ def test_committed_students_state_the_driver_they_need_from_committed_campaigns(
     is the lowest rate at which every campaign at that rate or faster met the stated success rate."""
     stated = [
         load_artifact(str(ROOT / "policies" / f"{task}_student.{ext}")).interface.conventions["driver_requirements"]
-        for ext in ("pt", "onnx")
+        for ext in ("pt", "onnx", "pt2")
     ]
-    assert stated[0] == stated[1]
+    assert stated[0] == stated[1] == stated[2]
     req = stated[0]
     engines = set()
     for entry in req["campaigns"] + req["actuator_campaigns"]:

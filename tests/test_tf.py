@@ -4,13 +4,16 @@ Foxglove's 3D panel and RViz resolve every URDF link through the TF tree; these 
 way from what a recording holds (read with rosbags, an independent reader) and compare with MuJoCo.
 """
 
+import math
+import os
 import signal
+import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
 from efgcl_sim_driver.driver_node import static_transforms
-from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain
+from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain
 from rclpy.serialization import serialize_message
 from rosbag2_rules import check_recording
 from rosbags.highlevel import AnyReader
@@ -20,7 +23,7 @@ from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
 from efgcl_interface.tf import stamp_all, tf_message
-from efgcl_interface.timebase import fill_stamp
+from efgcl_interface.timebase import NS_PER_S, fill_stamp
 from efgcl_policy_node.bag_writer import BagWriter
 from efgcl_policy_node.mcap_io import qos_dict, ros2msg_schema
 from efgcl_sim_bridge.simulator import MotorCommand, Simulator
@@ -180,3 +183,49 @@ def test_the_shipped_foxglove_layout_is_current_and_reads_the_shipped_bags(tmp_p
         assert topic in first, f"{path}: {topic} is not in the recording"
         value = _field(first[topic], "." + rest)
         assert isinstance(value, (float, int, str)), (path, value)
+
+
+@pytest.mark.ros
+def test_state_publisher_survives_bad_joint_states_and_refuses_a_urdf_that_is_not_xml(tmp_path):
+    """Round three: a joint state stamped -1 s killed it, NaN positions went out on /tf, and a URDF that is not
+    XML gave a ParseError traceback. Now the first two are refused (counted, named), the last is one line."""
+    bad_urdf = tmp_path / "bad.urdf"
+    bad_urdf.write_text("this is not <xml")
+    done = subprocess.run(
+        [executable("efgcl_policy_node", "state_publisher"), "--ros-args", "-p", f"urdf_file:={bad_urdf}"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=dict(os.environ, ROS_DOMAIN_ID=str(next_domain())),
+    )
+    assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+    assert f"cannot read the URDF {bad_urdf}: ParseError" in done.stderr.strip().splitlines()[-1]
+
+    domain = next_domain()
+    node = Proc("efgcl_policy_node", "state_publisher", domain, log_dir=tmp_path)
+    tn = RosTestNode(domain)
+    tf = []
+    try:
+        pub = tn.node.create_publisher(JointState, "/joint_states", topics.qos_profile(topics.SENSOR_QOS))
+        tn.node.create_subscription(TFMessage, "/tf", tf.append, topics.qos_profile(topics.TF_QOS))
+        tn.spin_until(lambda: tn.node.count_subscribers("/joint_states") > 0, 30, "the state publisher")
+        tn.spin_until(lambda: tn.node.count_publishers("/tf") > 0, 30, "/tf")
+        names = list(robot.JOINT_NAMES)
+        negative = JointState(name=names, position=robot.DEFAULT_POSE.tolist())
+        negative.header.stamp.sec = -1
+        nan = JointState(name=names, position=[math.nan] + robot.DEFAULT_POSE.tolist()[1:])
+        good = JointState(name=names, position=robot.DEFAULT_POSE.tolist())
+        fill_stamp(good.header.stamp, 5 * NS_PER_S)
+        for msg in (negative, nan, good):
+            pub.publish(msg)
+            tn.spin_for(0.02)
+        tn.spin_until(lambda: tf, 30, "/tf of the good joint state")
+        tn.spin_until(lambda: "not finite" in node.output() and "before zero" in node.output(), 30, "the refusals")
+        tn.spin_for(0.2)  # a window for any /tf of the bad ones
+        assert node.popen.poll() is None, node.output()
+    finally:
+        code = node.stop(signal.SIGINT)
+        tn.close()
+    assert code == 0 and "Traceback" not in node.output(), node.output()
+    assert len(tf) == 1 and tf[0].transforms[0].header.stamp.sec == 5
+    assert all(math.isfinite(t.transform.rotation.w) for t in tf[0].transforms)

@@ -29,6 +29,7 @@ setup(
             "render = efgcl_train.render:main",
             "calibrate = efgcl_train.calibration:main",
             "export_onnx = efgcl_train.export:export_onnx_main",
+            "export_pt2 = efgcl_train.export:export_pt2_main",
         ],
     },
 )

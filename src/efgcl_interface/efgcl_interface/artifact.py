@@ -1,4 +1,4 @@
-"""Load and validate an exported student: TorchScript (the default) or ONNX, with embedded metadata.
+"""Load and validate an exported student: TorchScript (.pt), torch.export (.pt2) or ONNX, with embedded metadata.
 
 Needs only torch and numpy (onnxruntime for an ``.onnx`` file). The artifact
 carries its interface (joint order, default pose, gains, scales, control
@@ -6,7 +6,8 @@ period, observation layout, history length) as the TorchScript extra file
 ``metadata.json``, or in an ONNX file as the ``metadata_props`` entry of the
 same name; ``load_artifact`` refuses a file that is corrupt, lacks that
 metadata, or disagrees with the robot description it is meant to drive.
-Either format answers ``act(obs_history) -> numpy (N, joints)``.
+A ``.pt2`` file is a ``torch.export`` program (torch 2.13 deprecates ``torch.jit``; this is its successor)
+holding the same two files as extra files. Every format answers ``act(obs_history) -> numpy (N, joints)``.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ ONNX_INPUT, ONNX_OUTPUT = "obs_history", "action"
 
 @dataclass
 class PolicyArtifact:
-    module: Optional[torch.jit.ScriptModule]  # TorchScript; None for ONNX
+    module: Optional[torch.nn.Module]  # TorchScript, or a torch.export program's module; None for ONNX
     interface: PolicyInterface
     training: Dict
     path: str
@@ -43,7 +44,9 @@ class PolicyArtifact:
 
     @property
     def format(self) -> str:
-        return "onnx" if self.session is not None else "torchscript"
+        if self.session is not None:
+            return "onnx"
+        return "torch.export" if self.path.endswith(".pt2") else "torchscript"
 
     def act(self, obs_history) -> np.ndarray:
         """Actions (N, joints) as float32 from stacked histories (N, obs_dim)."""
@@ -89,6 +92,31 @@ def save_onnx_artifact(
     onnx.save(model, str(path))
 
 
+def save_export_artifact(
+    module: torch.nn.Module, interface: PolicyInterface, path: str, training: Optional[Dict] = None
+) -> None:
+    """The same student as a torch.export program (.pt2, batch dimension dynamic), its metadata as extra files."""
+    module = module.eval()
+    batch = torch.export.Dim("batch", min=1, max=1 << 16)
+    program = torch.export.export(module, (torch.zeros(2, interface.obs_dim),), dynamic_shapes=({0: batch},))
+    files = {METADATA_FILE: interface.to_json(), TRAINING_FILE: json.dumps(training or {}, indent=2, default=str)}
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    torch.export.save(program, str(path), extra_files=files)
+
+
+def _load_exported(p: Path):
+    """(module, metadata text, training text) of a torch.export student."""
+    files = {METADATA_FILE: "", TRAINING_FILE: ""}
+    try:
+        program = torch.export.load(str(p), extra_files=files)
+    except Exception as exc:  # a bad zip, a truncated archive, a foreign file
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ArtifactError(
+            f"policy file {p} is not a readable torch.export program (corrupt or truncated?): {first[:200]}"
+        ) from None
+    return program.module(), files[METADATA_FILE], files[TRAINING_FILE]
+
+
 def _load_onnx(p: Path):
     """(session, metadata text, training text) of an ONNX student."""
     import onnxruntime
@@ -117,6 +145,9 @@ def load_artifact(path: str, robot_description: Optional[Dict] = None) -> Policy
     if p.suffix == ".onnx":
         session, metadata, training = _load_onnx(p)
         return _checked(PolicyArtifact(None, None, {}, str(p), session), metadata, training, robot_description)
+    if p.suffix == ".pt2":
+        module, metadata, training = _load_exported(p)
+        return _checked(PolicyArtifact(module, None, {}, str(p)), metadata, training, robot_description)
     files = {METADATA_FILE: "", TRAINING_FILE: ""}
     try:
         module = torch.jit.load(str(p), map_location="cpu", _extra_files=files)

@@ -136,6 +136,7 @@ class CommandGate:
 # parameter of the driver (relative names are in the driver's namespace); the rest is refused and counted.
 COMMANDER_PARAMETER = "commander_node"
 DEFAULT_COMMANDER = "policy_node"
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # what rmw reports for a writer whose node it has not been told of yet
 
 
 def qualified_node_name(name: str, namespace: str) -> str:
@@ -162,8 +163,18 @@ class CommanderFilter:
         self.unidentified = 0
 
     def update(self, endpoints: Iterable[Tuple[str, bytes]]) -> None:
-        """The graph's publishers of joint_commands: (fully qualified node name, GID)."""
-        self.names = {gid: node for node, gid in endpoints}
+        """The graph's publishers of joint_commands: (fully qualified node name, GID). The graph names a writer's
+        node only once its participant's node list has arrived (rmw gives ``_NODE_NAME_UNKNOWN_`` until then,
+        and for moments after, while a process adds entities): such a writer keeps the name it had, or stays
+        unnamed."""
+        names = {}
+        for node, gid in endpoints:
+            if UNKNOWN_NODE in node:
+                if gid in self.names:
+                    names[gid] = self.names[gid]
+            else:
+                names[gid] = node
+        self.names = names
 
     @property
     def trusted(self) -> List[bytes]:

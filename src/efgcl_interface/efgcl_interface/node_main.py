@@ -35,6 +35,24 @@ def make_executor(kind: str):
     return rclpy.executors.SingleThreadedExecutor()
 
 
+def ros_arguments_problem(rcl_message: str) -> str:
+    """One line from rcl's refusal of the command line ("Couldn't parse parameter override rule: '-p x:=[1'.
+    Error: ..., at .../parse.c:935, ..."): the argument it names and what is wrong, without rcl's file trail."""
+    text = " ".join(rcl_message.split())
+    text = text.removeprefix("failed to initialize rcl: ")
+    head, _, detail = text.partition(". Error: ")
+    detail = detail.split(", at ")[0]
+    return (
+        f"cannot read the ROS arguments: {head}"
+        + (f" ({detail})" if detail else "")
+        + (
+            "; -p NAME:=VALUE takes a YAML value: a string YAML reads otherwise needs its quotes, -p include:=\"'[ji]mu'\""
+            if "parameter override" in head
+            else ""
+        )
+    )
+
+
 def run_node(
     name: str,
     usage: str,
@@ -62,7 +80,11 @@ def run_node(
         return 0
     # Python's default SIGINT handler (KeyboardInterrupt) stays until the node is built: a stop while
     # building is not a crash (exit 130)
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RCLError as exc:  # a -p value that is not YAML, a malformed remap: rcl names the argument
+        print(f"{name}: {ros_arguments_problem(str(exc))}", file=sys.stderr)
+        return 2
     try:
         node = factory()
     except build_errors as exc:

@@ -77,6 +77,9 @@ TF_QOS: Dict = {"reliability": "reliable", "durability": "volatile", "depth": 10
 LATCHED_QOS: Dict = {"reliability": "reliable", "durability": "transient_local", "depth": 1}
 # diagnostics carry the policy start on the driver clock: deep enough for a recorder that lags behind
 DIAGNOSTICS_QOS: Dict = {"reliability": "reliable", "durability": "volatile", "depth": 100}
+# services (reset, start, e-stop): rclpy's default keeps 10 requests, and 40 of 50 concurrent /sim/reset calls
+# were dropped with their callers waiting forever; 1000 queued requests are answered in turn
+SERVICE_QOS: Dict = {"reliability": "reliable", "durability": "volatile", "depth": 1000}
 
 
 def qos_profile(spec: Dict, depth: int = None):

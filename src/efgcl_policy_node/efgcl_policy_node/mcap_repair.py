@@ -2,6 +2,7 @@
 MCAP CLI's `recover` or `ros2 bag reindex`.
 
     ros2 run efgcl_policy_node mcap_repair bags/run.mcap [bags/run.repaired.mcap]
+    ros2 run efgcl_policy_node mcap_repair bags/run/          # a split bag folder, like `ros2 bag reindex`
 
 Reads the file front to back without seeking (a killed recorder leaves no
 footer, summary or index), keeps every intact record (schemas, channels,
@@ -11,6 +12,12 @@ metadata record that any reader opens. A corrupt chunk is dropped and the
 chunks after it are kept. Exit 0 when messages were recovered and only the
 torn end of the file (what a SIGKILL leaves) was lost, 1 when a corrupt chunk
 was dropped (each is named), 2 when the input holds none or cannot be read.
+
+A split bag folder cut short (SIGKILL, full disk) has no metadata.yaml, so no reader takes it as a bag.
+Given the folder, each of its MCAP files that does not open whole is repaired beside it
+(``STEM_k.repaired.mcap``; the torn file is kept), and the folder's ``metadata.yaml`` is written from what
+the files hold, listing the intact and repaired files in their split order (an existing one is replaced
+only with ``--force``).
 """
 
 from __future__ import annotations
@@ -112,6 +119,89 @@ def repair(src: str, dst: str) -> Tuple[int, Dict[str, int], str, List[str]]:
     return sum(counts.values()), counts, stopped, dropped
 
 
+def _split_index(path: Path) -> int:
+    tail = path.name.removesuffix(".mcap").rsplit("_", 1)[-1]
+    return int(tail) if tail.isdigit() else -1
+
+
+def _opens_whole(path: Path) -> bool:
+    """The file has its footer and summary (what a finished writer leaves)."""
+    from mcap.reader import make_reader
+
+    try:
+        with open(path, "rb") as f:
+            return make_reader(f).get_summary() is not None
+    except Exception:  # no footer, a torn end: any reader error means it needs repair
+        return False
+
+
+def file_info(path: Path):
+    """(channels by topic, FileInfo, messages per topic) of a whole MCAP file, for rosbag2's metadata."""
+    from mcap.reader import make_reader
+
+    from .bag_writer import Channel as BagChannel
+    from .bag_writer import FileInfo
+    from .mcap_io import parse_qos_metadata
+
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    stats = summary.statistics
+    channels, counts = {}, {}
+    for cid, c in summary.channels.items():
+        schema = summary.schemas.get(c.schema_id)
+        qos = parse_qos_metadata(c.metadata.get("offered_qos_profiles", ""))
+        channels[c.topic] = BagChannel(
+            c.topic, schema.name if schema else "", "", qos, c.metadata.get("topic_type_hash", "")
+        )
+        counts[c.topic] = counts.get(c.topic, 0) + (stats.channel_message_counts.get(cid, 0) if stats else 0)
+    n = stats.message_count if stats else sum(counts.values())
+    start = stats.message_start_time if stats and n else None
+    end = stats.message_end_time if stats and n else None
+    return channels, FileInfo(path, start, end, n), counts
+
+
+def reindex(folder: Path, force: bool) -> Tuple[List[Path], List[str], int]:
+    """A split bag folder's metadata.yaml from its files (torn ones repaired beside them); (files, notes, corrupt
+    chunks dropped). A file with no intact message (the one a kill tore before its first chunk) is left out."""
+    import yaml
+
+    from .bag_writer import rosbag2_metadata
+
+    meta = folder / "metadata.yaml"
+    if meta.exists() and not force:
+        raise ValueError(f"{meta} exists (--force replaces it)")
+    sources = sorted((p for p in folder.glob("*.mcap") if not p.name.endswith(".repaired.mcap")), key=_split_index)
+    if not sources:
+        raise ValueError(f"{folder}: no .mcap files")
+    files, notes, channels, per_topic, infos = [], [], {}, {}, []
+    corrupt = 0
+    for src in sources:
+        use = src
+        if not _opens_whole(src):
+            use = src.with_suffix(".repaired.mcap")
+            try:
+                n, _, stopped, dropped = repair(str(src), str(use))
+            except ValueError as exc:  # a file with no intact message (killed before its first chunk)
+                notes.append(f"{src.name}: left out ({exc})")
+                continue
+            notes.append(f"{src.name}: repaired into {use.name} ({n} messages; read stopped at {stopped})")
+            notes += [f"{src.name}: dropped {d}" for d in dropped]
+            corrupt += len(dropped)
+        chans, info, counts = file_info(use)
+        channels.update(chans)
+        for topic, k in counts.items():
+            per_topic[topic] = per_topic.get(topic, 0) + k
+        infos.append(info)
+        files.append(use)
+    if not files:
+        raise ValueError(f"{folder}: no file holds an intact message")
+    bag = {"rosbag2_bagfile_information": rosbag2_metadata(channels, infos, per_topic)}
+    tmp = meta.with_suffix(".tmp")
+    tmp.write_text(yaml.safe_dump(bag, sort_keys=False))
+    tmp.replace(meta)
+    return files, notes, corrupt
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="mcap_repair", description=__doc__.splitlines()[0])
     parser.add_argument("input")
@@ -119,6 +209,19 @@ def main(argv=None) -> int:
     parser.add_argument("--force", action="store_true", help="replace an existing output")
     args = parser.parse_args(argv)
     src = Path(args.input)
+    if src.is_dir():
+        if args.output:
+            print("mcap_repair: a bag folder is repaired in place (its metadata.yaml): no OUTPUT", file=sys.stderr)
+            return 2
+        try:
+            files, notes, corrupt = reindex(src, args.force)
+        except (ValueError, OSError) as exc:
+            print(f"mcap_repair: {exc}", file=sys.stderr)
+            return 2
+        for note in notes:
+            print(f"mcap_repair: {note}")
+        print(f"mcap_repair: wrote {src / 'metadata.yaml'}: {len(files)} files ({', '.join(f.name for f in files)})")
+        return 1 if corrupt else 0
     dst = Path(args.output) if args.output else src.with_suffix(".repaired.mcap")
     if not src.is_file():
         print(f"mcap_repair: {src} does not exist", file=sys.stderr)

@@ -58,7 +58,7 @@ from efgcl_interface.gains import (
 )
 from efgcl_interface.node_main import EXECUTORS, run_node
 from efgcl_interface.params import declare
-from efgcl_interface.timebase import fill_stamp, ns_to_seconds, seconds_to_ns, stamp_ns
+from efgcl_interface.timebase import NS_PER_S, fill_stamp, ns_to_seconds, seconds_to_ns, stamp_ns
 from kleiyn_description import robot
 
 from . import sensor_ticks
@@ -211,9 +211,10 @@ class PolicyNode(Node):
         self.pub_diag = self.create_publisher(
             DiagnosticArray, topics.DIAGNOSTICS, topics.qos_profile(topics.DIAGNOSTICS_QOS)
         )
-        self.create_service(Trigger, topics.POLICY_START, self.on_start)
-        self.create_service(Trigger, topics.POLICY_RESET, self.on_reset)
-        self.create_service(Trigger, topics.POLICY_ESTOP, self.on_estop_service)
+        service_qos = topics.qos_profile(topics.SERVICE_QOS)
+        self.create_service(Trigger, topics.POLICY_START, self.on_start, qos_profile=service_qos)
+        self.create_service(Trigger, topics.POLICY_RESET, self.on_reset, qos_profile=service_qos)
+        self.create_service(Trigger, topics.POLICY_ESTOP, self.on_estop_service, qos_profile=service_qos)
         self.create_subscription(Bool, topics.ESTOP, self.on_estop_topic, topics.qos_profile(topics.DEFAULT_QOS))
         self.create_subscription(
             Empty,
@@ -227,6 +228,9 @@ class PolicyNode(Node):
         self.ticks = sensor_ticks.SensorTicks(
             seconds_to_ns(iface.control_dt), seconds_to_ns(self.controller.stale_limit + iface.control_dt)
         )
+        # timer mode: each sensor topic's stamps as a driver's clock must behave (a bad sample is not used)
+        self.stamp_checks = {t: sensor_ticks.StampCheck(NS_PER_S) for t in (topics.JOINT_STATES, topics.IMU)}
+        self.negative_stamps = 0  # tick_on_sensors: sensor messages stamped before zero
         self._sensor_now = None  # in tick_on_sensors mode: the stamp (ns) of the sensor pair being processed
         self._pair_wall = 0.0
         self._timer_fired = 0.0  # timer mode: node time at which the tick's timer fired
@@ -286,6 +290,11 @@ class PolicyNode(Node):
             return
         self._pair_wall = time.perf_counter()  # the pair is complete: obs_to_command counts from here
         if d.action == sensor_ticks.RESTART:
+            if not d.announced:
+                self.get_logger().warn(
+                    "the driver's clock restarted at 0 without /policy/reset (a driver reset alone): a fresh "
+                    "episode from PASSIVE"
+                )
             self._reset_state()  # whatever the node did on the old clock meanwhile is forgotten
             self._tick_on(d.js, d.imu, d.stamp)
         elif d.action == sensor_ticks.DAMP:
@@ -339,19 +348,33 @@ class PolicyNode(Node):
     def _drain_sensors(self) -> None:
         """Timer mode: take every sensor message queued since the last tick and use the newest one that is
         valid, judged at its arrival time (so staleness and obs_to_command keep their meaning; the older
-        ones are superseded). A stall of this node is then not mistaken for a silent driver either."""
-        for sub, callback in ((self.sub_js, self.on_joint_state), (self.sub_imu, self.on_imu)):
+        ones are superseded). A stall of this node is then not mistaken for a silent driver either. Each
+        message's stamp is checked in arrival order first: a bad one is never used."""
+        for sub, callback, topic in (
+            (self.sub_js, self.on_joint_state, topics.JOINT_STATES),
+            (self.sub_imu, self.on_imu, topics.IMU),
+        ):
             queued = []
             for _ in range(1000):
                 with sub.handle:
                     taken = sub.handle.take_message(sub.msg_type, sub.raw)
                 if taken is None:
                     break
-                queued.append(taken)
+                if self._stamp_ok(topic, taken[0]):
+                    queued.append(taken)
             for msg, info in reversed(queued):  # newest first: stop at the first one taken
                 arrived = info.get("received_timestamp") if self._arrival_is_node_time else None
                 if callback(msg, arrived * 1e-9 if arrived else None) is None:
                     break
+
+    def _stamp_ok(self, topic: str, msg) -> bool:
+        """A sensor message's stamp as a driver clock must behave (sensor_ticks.StampCheck); a bad one is
+        counted and named, and not used."""
+        check = self.stamp_checks[topic]
+        reason = check.check(stamp_ns(msg.header.stamp))
+        if reason:
+            self._warn("stamp" + topic, f"ignored {topic} ({check.rejected} so far): {reason}")
+        return reason is None
 
     def _warn(self, key: str, text: str) -> None:
         t = time.monotonic()  # throttled on the wall clock: a driver clock that jumps must not silence it
@@ -405,10 +428,13 @@ class PolicyNode(Node):
     # -------------------------------------------------------- callbacks
     def on_joint_state(self, msg: JointState, arrived: Optional[float] = None) -> Optional[str]:
         """Returns why the message was rejected (None: taken)."""
-        self._latest_js_stamp_ns = stamp_ns(msg.header.stamp)
         if self.tick_on_sensors:
+            if self._stamp_before_zero(topics.JOINT_STATES, msg):
+                return None
+            self._latest_js_stamp_ns = stamp_ns(msg.header.stamp)
             self._sensor_arrived("js", msg, self._latest_js_stamp_ns)
             return None
+        self._latest_js_stamp_ns = stamp_ns(msg.header.stamp)
         reason = self.controller.on_joint_state(*joint_state_arrays(msg), self.now() if arrived is None else arrived)
         if reason:
             self._warn("js", f"ignored /joint_states: {reason}")
@@ -417,12 +443,28 @@ class PolicyNode(Node):
     def on_imu(self, msg: Imu, arrived: Optional[float] = None) -> Optional[str]:
         """Returns why the message was rejected (None: taken)."""
         if self.tick_on_sensors:
-            self._sensor_arrived("imu", msg, stamp_ns(msg.header.stamp))
+            if not self._stamp_before_zero(topics.IMU, msg):
+                self._sensor_arrived("imu", msg, stamp_ns(msg.header.stamp))
             return None
         reason = self.controller.on_imu(*imu_arrays(msg), self.now() if arrived is None else arrived)
         if reason:
             self._warn("imu", f"ignored /imu/data: {reason}")
         return reason
+
+    def _stamp_before_zero(self, topic: str, msg) -> bool:
+        """tick_on_sensors: a stamp before the driver clock's zero can be no tick (the rest of a clock's
+        misbehaviour is the tick scheduling's to judge); counted and named, and a stream of them makes no
+        tick, which the watchdog faults."""
+        stamp = stamp_ns(msg.header.stamp)
+        if stamp >= 0:
+            return False
+        self.negative_stamps += 1
+        self._warn(
+            "negative" + topic,
+            f"ignored {topic} ({self.negative_stamps} so far): stamped {stamp * 1e-9:.3f} s, before the driver "
+            "clock's zero",
+        )
+        return True
 
     def on_set_parameters(self, params):
         """Runtime changes: `command` outside RUNNING, within the trained range; the rest is read-only."""

@@ -55,6 +55,9 @@ def _resolves(node, topic: str) -> bool:
         return False
 
 
+MIN_SPLIT_SIZE = 64 * 1024  # bytes: the smallest max_bag_size (a file of one message each below it)
+
+
 class McapRecorder(Node):
     def __init__(self):
         super().__init__("mcap_recorder")
@@ -75,13 +78,26 @@ class McapRecorder(Node):
             p("exclude", "", "do not record topics whose name matches this regular expression"),
         )
         out = p("output", f"bags/run_{time.strftime('%Y%m%d_%H%M%S')}.mcap", "the MCAP file (split: its folder)")
+        chunk_size = int(p("chunk_size", 1 << 20, "bytes of an MCAP chunk before zstd", value_range=(1024, 1 << 28)))
+        max_bag_size = int(
+            p(
+                "max_bag_size",
+                0,
+                f"bytes per file before the next (0: one file; else at least {MIN_SPLIT_SIZE})",
+                value_range=(0, 2**62),
+            )
+        )
+        if 0 < max_bag_size < MIN_SPLIT_SIZE:
+            # rosbag2 refuses a split size below its storage's minimum too; 1 byte wrote a file per message
+            raise ValueError(
+                f"parameter max_bag_size:={max_bag_size} is below {MIN_SPLIT_SIZE} bytes (0: one file): a split "
+                "file holds at least a chunk of messages"
+            )
         self.bag = BagWriter(
             Path(out),
-            chunk_size=int(p("chunk_size", 1 << 20, "bytes of an MCAP chunk before zstd", value_range=(1024, 1 << 28))),
+            chunk_size=chunk_size,
             flush_period=float(p("flush_period", 1.0, "s between writes of the open chunk", value_range=(0.05, 60.0))),
-            max_bag_size=int(
-                p("max_bag_size", 0, "bytes per file before the next (0: one file)", value_range=(0, 2**62))
-            ),
+            max_bag_size=max_bag_size,
             max_bag_duration=float(
                 p("max_bag_duration", 0.0, "s per file before the next (0: one file)", value_range=(0.0, 1e7))
             ),

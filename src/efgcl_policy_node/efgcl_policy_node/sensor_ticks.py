@@ -32,6 +32,7 @@ class Decision:
     stamp: int = 0  # ns, driver clock
     jump_ns: int = 0  # CLOCK_JUMP: how far
     last_stamp: int = 0  # OLD_CLOCK: the newest tick's stamp
+    announced: bool = True  # RESTART: after the node's own reset (False: the driver's clock restarted at 0 alone)
 
 
 class SensorTicks:
@@ -89,12 +90,17 @@ class SensorTicks:
                 del buf[old]
         self.latest_pair = (js, imu, stamp)
         if self.last_tick_stamp is not None:
-            if stamp <= self.last_tick_stamp and self.expect_clock_restart:
+            # a simulated driver's reset restarts its clock at 0: announced by the node's own reset (a campaign
+            # resets the policy first), or not (a /sim/reset alone, after which the lockstep driver waited for a
+            # command no node sent: /clock froze for good)
+            restarted = stamp == 0 < self.last_tick_stamp
+            if stamp <= self.last_tick_stamp and (self.expect_clock_restart or restarted):
                 # the driver's reset restarted its clock: a fresh episode from this pair
+                announced = self.expect_clock_restart
                 self.drop_pending()
                 self.last_tick_stamp = self.next_tick_index = None
                 self.expect_clock_restart = False
-                return Decision(RESTART, js, imu, stamp)
+                return Decision(RESTART, js, imu, stamp, announced=announced)
             if self.expect_clock_restart and stamp // self.period_ns >= self.next_tick_index:
                 # reset, waiting for the driver's clock to restart: no controller tick on the old clock (it
                 # would stand up and judge a robot that is about to be reset), only damping for this tick
@@ -113,3 +119,44 @@ class SensorTicks:
                 return Decision(CLOCK_JUMP, js, imu, stamp, jump_ns=jump)
         self.clock_outliers = 0
         return Decision(TICK, js, imu, stamp)
+
+
+STAMPS_ADOPTED = 25  # consecutive samples on a new clock (a driver restart) before a stamp check takes it
+
+
+class StampCheck:
+    """One sensor topic's stamps, judged as a driver's clock must behave: never before zero, and each sample
+    after the one before by at most ``max_step_ns``. A sample that breaks this is a bad sample (counted,
+    named; the node does not use it, so a stream of them goes stale and faults). A clock that restarted (a
+    driver reset: stamps back near zero) or resumed far ahead is taken once ``adopted`` samples in a row go on
+    from there."""
+
+    def __init__(self, max_step_ns: int, adopted: int = STAMPS_ADOPTED):
+        self.max_step_ns = int(max_step_ns)
+        self.adopted = adopted
+        self.last: Optional[int] = None
+        self._candidate: Optional[int] = None
+        self._run = 0
+        self.rejected = 0
+
+    def _follows(self, prev: Optional[int], stamp: int) -> bool:
+        return prev is not None and prev < stamp <= prev + self.max_step_ns
+
+    def check(self, stamp: int) -> Optional[str]:
+        """None: a good sample; else why it is not."""
+        if stamp < 0:
+            self.rejected += 1
+            return f"stamped {stamp * 1e-9:.3f} s, before the driver clock's zero"
+        if self.last is None or self._follows(self.last, stamp):
+            self.last, self._candidate, self._run = stamp, None, 0
+            return None
+        self._run = self._run + 1 if self._follows(self._candidate, stamp) else 1
+        self._candidate = stamp
+        if self._run >= self.adopted:  # a clock that goes on from there: the driver's new clock
+            self.last, self._candidate, self._run = stamp, None, 0
+            return None
+        self.rejected += 1
+        step = (stamp - self.last) * 1e-9
+        return f"stamped {stamp * 1e-9:.3f} s, {step:+.3f} s from the last good sample" + (
+            " (the clock did not advance)" if step <= 0 else f" (more than {self.max_step_ns * 1e-9:g} s ahead)"
+        )

@@ -13,6 +13,9 @@ equivalent. The floating base (world -> trunk_front) needs an estimator, which n
 
 from __future__ import annotations
 
+import math
+import time
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from rclpy.node import Node
@@ -35,8 +38,8 @@ class StatePublisher(Node):
         try:
             urdf = path.read_text()
             self.joints = kinematics.urdf_joints(urdf)
-        except (OSError, ValueError, AttributeError) as exc:  # ET.ParseError is a ValueError
-            raise ValueError(f"cannot read the URDF {path}: {exc}") from None
+        except (OSError, ValueError, AttributeError, ET.ParseError) as exc:  # ParseError is a SyntaxError
+            raise ValueError(f"cannot read the URDF {path}: {type(exc).__name__}: {exc}") from None
         latched = topics.qos_profile(topics.LATCHED_QOS)
         self.create_publisher(String, topics.ROBOT_DESCRIPTION, latched).publish(String(data=urdf))
         static = self.create_publisher(TFMessage, topics.TF_STATIC, latched)
@@ -48,14 +51,34 @@ class StatePublisher(Node):
             JointState, topics.JOINT_STATES, self.on_joint_states, topics.qos_profile(topics.SENSOR_QOS)
         )
         self.published = 0
+        self.refused = 0
+        self._last_warn = -math.inf
         moving = sum(j.type != "fixed" for j in self.joints)
         self.get_logger().info(f"{path.name}: {moving} moving and {len(self.joints) - moving} fixed joints")
 
     def on_joint_states(self, msg: JointState) -> None:
-        transforms = kinematics.moving_transforms(dict(zip(msg.name, msg.position)), self.joints)
+        """A joint state's transforms on /tf; one stamped before zero, with a position for each name missing
+        or not finite is refused (counted, a warning a second): a viewer must never be shown a NaN link."""
+        stamp = stamp_ns(msg.header.stamp)
+        positions = dict(zip(msg.name, msg.position))
+        if stamp < 0:
+            return self._refuse(f"stamped {stamp * 1e-9:.3f} s, before zero")
+        if len(msg.position) != len(msg.name):
+            return self._refuse(f"{len(msg.position)} positions for {len(msg.name)} names")
+        bad = [n for n, v in positions.items() if not math.isfinite(v)]
+        if bad:
+            return self._refuse(f"position of {', '.join(bad[:3])}{' ...' if len(bad) > 3 else ''} not finite")
+        transforms = kinematics.moving_transforms(positions, self.joints)
         if transforms:
-            self.pub_tf.publish(stamp_all(tf_message(transforms), stamp_ns(msg.header.stamp)))
+            self.pub_tf.publish(stamp_all(tf_message(transforms), stamp))
             self.published += 1
+
+    def _refuse(self, why: str) -> None:
+        self.refused += 1
+        now = time.monotonic()
+        if now - self._last_warn > 1.0:
+            self._last_warn = now
+            self.get_logger().warn(f"ignored {topics.JOINT_STATES} ({self.refused} so far): {why}")
 
 
 def main(argv=None) -> int:

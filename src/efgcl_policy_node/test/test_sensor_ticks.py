@@ -90,3 +90,34 @@ def test_the_watchdog_counts_wall_time_since_the_last_tick():
     both(ticks, 0)  # sensors that arrive but make no tick do not feed the watchdog
     wall.t = 0.6
     assert ticks.tick_overdue(0.5)
+
+
+def test_stamp_check_refuses_negative_backward_and_far_ahead_stamps_and_adopts_a_restarted_clock():
+    from efgcl_policy_node.sensor_ticks import StampCheck
+
+    c = StampCheck(max_step_ns=1_000_000_000, adopted=3)
+    ms = 1_000_000
+    assert c.check(10 * ms) is None and c.check(12 * ms) is None
+    assert "before the driver clock's zero" in c.check(-5_000 * ms)
+    assert "did not advance" in c.check(12 * ms)
+    assert "ahead" in c.check(2**31 * 1_000 * ms)
+    assert c.check(14 * ms) is None  # the clock went on: one outlier changed nothing
+    # a driver reset: the clock restarts near zero; taken after 3 samples in a row on it
+    assert c.check(2 * ms) is not None and c.check(4 * ms) is not None
+    assert c.check(6 * ms) is None and c.check(8 * ms) is None
+    assert c.rejected == 5
+
+
+def test_a_driver_clock_restarted_at_zero_without_the_nodes_reset_is_a_fresh_episode():
+    """A /sim/reset alone: the lockstep driver's clock restarts at 0 and waits for a command; taking the pair as
+    a stale one froze /clock for good. A step back elsewhere is still no restart (test above)."""
+    ticks = SensorTicks(PERIOD, 60 * MS)
+    for k in range(5):
+        assert both(ticks, k * PERIOD).action == TICK
+        ticks.ticked(k * PERIOD)
+    d = both(ticks, 0)
+    assert d.action == RESTART and d.announced is False
+    ticks.ticked(0)
+    assert both(ticks, 0).action == OLD_CLOCK  # the same first tick sent twice (a reset waiting for its recorder)
+    ticks.expect_restart()
+    assert both(ticks, 0).announced is True

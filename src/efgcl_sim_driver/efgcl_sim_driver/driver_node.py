@@ -82,7 +82,10 @@ RECORDER_WAIT_S = 10.0  # wall s a reset's first tick waits for the recorder's m
 # reliable publisher history in lockstep, for a lagging recorder: 8 s of the 500 Hz sensors, 40 s of the 100 Hz
 # ground truth in simulated time (Fast DDS caps a writer at 5000 samples)
 LOCKSTEP_DEPTH = 4000
-COMMAND_READER_DEPTH = 20  # joint_commands queued for the driver (the last valid one from the commander wins)
+# Hz: every rate of the driver (a whole-nanosecond period each; 0 divided by zero, 1e-300 overflowed)
+RATE_RANGE = (1.0, 100_000.0)
+COMMAND_READER_DEPTH = 20
+UNIDENTIFIED_WAIT_S = 1.0  # wall s a command waits for the ROS graph to name its publisher  # joint_commands queued for the driver (the last valid one from the commander wins)
 
 
 def fill_joint_state(js: JointState, sim: Engine, order, stamp) -> JointState:
@@ -125,21 +128,33 @@ class SimDriver(Node):
         def p(name, default, description, **kw):
             return declare(self, name, default, description, **kw)
 
-        self.physics_rate = p("physics_rate", 1000.0, "Hz of physics and of the motor drivers' PD loop")
+        self.physics_rate = p(
+            "physics_rate", 1000.0, "Hz of physics and of the motor drivers' PD loop", value_range=RATE_RANGE
+        )
         # the driver contract's statement of the PD loop rate (gains.PD_RATE_PARAMETER), checked by the policy
         # node against the student's requirement; the PD law runs every physics_rate / pd_rate_hz physics steps
         self.pd_rate = p(
-            PD_RATE_PARAMETER, self.physics_rate, "Hz of the motor drivers' PD loop (a divisor of physics_rate)"
+            PD_RATE_PARAMETER,
+            self.physics_rate,
+            "Hz of the motor drivers' PD loop (a divisor of physics_rate)",
+            value_range=RATE_RANGE,
         )
         pd_decimation(1.0 / self.physics_rate, self.pd_rate)  # one line and exit 2 on a rate that does not divide
-        self.publish_rate = p("publish_rate", 500.0, "Hz of joint_states/imu (paced) and of the ground truth")
+        self.publish_rate = p(
+            "publish_rate", 500.0, "Hz of joint_states/imu (paced) and of the ground truth", value_range=RATE_RANGE
+        )
         self.real_time_factor = p(
             "real_time_factor", 1.0, "paced mode: simulated s per wall s (<= 0: as fast as it goes)"
         )
         self.lockstep = bool(p("lockstep", False, "step one control period per policy command (see the node doc)"))
-        self.control_rate = p("control_rate", 1.0 / robot.CONTROL_DT, "Hz of the policy's ticks (lockstep)")
+        self.control_rate = p(
+            "control_rate", 1.0 / robot.CONTROL_DT, "Hz of the policy's ticks (lockstep)", value_range=RATE_RANGE
+        )
         self.ground_truth_rate = p(
-            "ground_truth_rate", 100.0, "lockstep: Hz of sim/ground_truth and sim/com (paced: publish_rate)"
+            "ground_truth_rate",
+            100.0,
+            "lockstep: Hz of sim/ground_truth and sim/com (paced: publish_rate)",
+            value_range=RATE_RANGE,
         )
         self.lockstep_deadline = float(
             p(
@@ -269,11 +284,14 @@ class SimDriver(Node):
         )
         publisher_identity.take_with_publisher(self.sub_cmd)  # on_command gets each command's writer GID
         self._graph_checked = -1e9
+        self._unidentified = None  # (command, publisher GID, wall time) awaiting its publisher's name
         self.pub_diag = self.create_publisher(
             DiagnosticArray, topics.DIAGNOSTICS, topics.qos_profile(topics.DIAGNOSTICS_QOS)
         )
         self.create_timer(1.0, self.publish_diagnostics)
-        self.create_service(Trigger, topics.SIM_RESET, self.on_reset)
+        self.create_service(
+            Trigger, topics.SIM_RESET, self.on_reset, qos_profile=topics.qos_profile(topics.SERVICE_QOS)
+        )
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.publish_order = JointOrder(self.joint_names).taken_from(robot.JOINT_NAMES)
         # messages built once and refilled (no per-publish allocation of the message objects)
@@ -390,6 +408,7 @@ class SimDriver(Node):
         wall0 = time.monotonic()
         while running() and not self.tick_satisfied:
             executor.spin_once(timeout_sec=0.002)
+            self.retry_unidentified()
             if self.sim.time_ns != tick or self.first_tick_pending:  # a reset: start over from its first tick
                 return
             now = time.monotonic()
@@ -502,25 +521,48 @@ class SimDriver(Node):
         )
         self._graph_checked = time.monotonic()
 
-    def admit_commander(self, gid: bytes) -> bool:
-        """Whether this command's publisher is the one commander (the rest is refused, counted and logged)."""
+    def admit_commander(self, gid: bytes):
+        """Whether this command's publisher is the one commander: True, False (refused, counted and logged), or
+        None while the graph does not name its node yet (the command waits, see retry_unidentified)."""
         admitted, node = self.commanders.admit(gid)
-        if admitted is None and time.monotonic() - self._graph_checked > 0.05:
+        if admitted is None and time.monotonic() - self._graph_checked > 0.005:
             self.refresh_commanders()  # a publisher the graph had not named when last looked at
             admitted, node = self.commanders.admit(gid)
+        if admitted is False:
+            self._log_refusal(
+                "commander" + node,
+                f"refused {topics.JOINT_COMMANDS} ({self.commanders.refused_total} so far): "
+                f"{self.commanders.why_refused(node)}; only {self.commanders.commander} commands the motors",
+            )
+        return admitted
+
+    def retry_unidentified(self) -> None:
+        """A command whose publisher the graph did not name yet (its node list arrives after its first data,
+        and a lockstep tick's one command must not be lost to that): looked at again every few ms, applied once
+        its node is the commander, refused once UNIDENTIFIED_WAIT_S wall seconds passed without a name."""
+        if self._unidentified is None or time.monotonic() - self._graph_checked < 0.005:
+            return
+        msg, gid, since = self._unidentified
+        self.refresh_commanders()
+        admitted, node = self.commanders.admit(gid)
+        if admitted is None and time.monotonic() - since < UNIDENTIFIED_WAIT_S:
+            return
+        self._unidentified = None
         if admitted:
-            return True
-        if admitted is None:
+            self.apply_command(msg)
+        elif admitted is None:
             self.commanders.refuse_unidentified()
-            why = "a publisher the ROS graph does not name (yet)"
+            self._log_refusal(
+                "unidentified",
+                f"refused {topics.JOINT_COMMANDS} ({self.commanders.refused_total} so far): its publisher is "
+                f"not in the ROS graph after {UNIDENTIFIED_WAIT_S} s",
+            )
         else:
-            why = self.commanders.why_refused(node)
-        self._log_refusal(
-            "commander" + node,
-            f"refused {topics.JOINT_COMMANDS} ({self.commanders.refused_total} so far): {why}; "
-            f"only {self.commanders.commander} commands the motors",
-        )
-        return False
+            self._log_refusal(
+                "commander" + node,
+                f"refused {topics.JOINT_COMMANDS} ({self.commanders.refused_total} so far): "
+                f"{self.commanders.why_refused(node)}; only {self.commanders.commander} commands the motors",
+            )
 
     def _log_refusal(self, kind: str, text: str) -> None:
         # throttled per kind (rclpy's throttle is per call site): every kind is reported, a bad stream cannot
@@ -553,8 +595,14 @@ class SimDriver(Node):
         self.pub_diag.publish(arr)
 
     def on_command(self, msg: JointState, publisher_gid: bytes) -> None:
-        if not self.admit_commander(publisher_gid):
-            return
+        admitted = self.admit_commander(publisher_gid)
+        if admitted is None:
+            self._unidentified = (msg, publisher_gid, time.monotonic())  # the newest waits for its name
+        elif admitted:
+            self.apply_command(msg)
+
+    def apply_command(self, msg: JointState) -> None:
+        """A command of the commander: the contract's rules (CommandGate), then lockstep's stamp rule."""
         cmd, reason = self.gate.offer(self.sim.time, msg.name, msg.position, msg.velocity, msg.effort)
         if cmd is None:
             self._log_refusal(
@@ -609,6 +657,7 @@ def spin_driver(node: SimDriver, executor, running) -> None:
     due = time.monotonic()
     while running():
         executor.spin_once(timeout_sec=max(0.0, min(due - time.monotonic(), 0.1)))
+        node.retry_unidentified()
         if time.monotonic() < due:
             continue
         # one state message per publish period of simulated time, also while catching up (consumers on

@@ -57,6 +57,7 @@ from .graph import (
     start_graph,
     stop,
     student_path,
+    supported_gaps,
 )
 
 RECORDING_RETRIES = 2  # a trial whose recording is incomplete runs again, at most this many times
@@ -92,6 +93,8 @@ def load_gap_file(path: str):
         data = yaml.safe_load(Path(path).read_text())
     except OSError as exc:
         raise GapError(f"gap file {path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise GapError(f"gap file {path}: not UTF-8 text (byte {exc.start})") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
@@ -326,12 +329,26 @@ class Judge:
             return f"FAILURE: {exc}"
 
 
+RESULT_FILES = ("summary.json", "report.md")
+
+
+def write_results(summary: Dict, out: Path) -> None:
+    """summary.json (replaced whole: a kill mid-write leaves the previous one) and the report."""
+    tmp = out / ".summary.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=2))
+    os.replace(tmp, out / "summary.json")
+    report(summary, out)
+
+
 def prepare_output(out_arg: str, force: bool) -> Tuple[Path, Path]:
     """DIR (refused if it holds earlier results, unless --force) with bags/ (emptied) and logs/."""
     out = check_output_dir(out_arg, force)
     (out / "bags").mkdir(parents=True, exist_ok=True)
-    for old in (out / "bags").glob("trial_*.mcap"):
-        old.unlink()  # --force: an earlier, longer campaign's trials must not pass for this one's
+    # --force: an earlier campaign's trials and figures must not pass for this one's (a stale plot stayed
+    # linked from the new report)
+    for old in [*(out / "bags").glob("trial_*.mcap"), *(out / name for name in RESULT_FILES), *out.glob("*.png")]:
+        if old.is_file():
+            old.unlink()
     logs = out / "logs"
     logs.mkdir(exist_ok=True)
     return out, logs
@@ -342,6 +359,9 @@ def summarize(
 ) -> Dict:
     n, k = len(records), sum(r["success"] for r in records)
     return {
+        # a campaign stopped early (a signal, a node that died) keeps what it measured, marked so
+        "complete": n == args.trials,
+        "trials_planned": args.trials,
         "task": args.task,
         "driver": args.driver,
         "pd_rate_hz": args.pd_rate,
@@ -373,7 +393,15 @@ def run(args) -> int:
     policy = Path(args.policy) if args.policy else student_path(share, args.task)
     iface = load_artifact(str(policy)).interface
     command = check_arguments(args, iface)
-    ranges = dict(load_gaps(args.gaps), **gap_overrides(args.gap_set))
+    overrides = gap_overrides(args.gap_set)
+    # a term set by name on an engine that lacks it is refused (a file's such terms are not drawn, and named)
+    lacking = sorted(set(overrides) - supported_gaps(args.driver))
+    if lacking:
+        raise ValueError(
+            f"--gap-set {', '.join(lacking)}: the {args.driver} driver does not model "
+            f"{' or '.join(lacking)} (it models {', '.join(sorted(supported_gaps(args.driver)))})"
+        )
+    ranges = dict(load_gaps(args.gaps), **overrides)
     rng = np.random.default_rng(args.seed)
     gaps = [draw_gap(ranges, rng) for _ in range(args.trials)]
     out, logs = prepare_output(args.out, args.force)
@@ -389,6 +417,12 @@ def run(args) -> int:
     not_modelled: List[str] = []
     t_start = time.monotonic()
     camp = None
+
+    def results() -> Dict:
+        return summarize(
+            args, policy, iface, command, ranges, lockstep, records, time.monotonic() - t_start, not_modelled
+        )
+
     try:
         procs = start_graph(share / "launch" / "sim.launch.xml", arguments, env, logs)
         camp = Campaign(args.domain, env, logs, lockstep)
@@ -402,6 +436,7 @@ def run(args) -> int:
             bag = out / "bags" / f"trial_{i:03d}.mcap"
             record, line = camp.run_trial(i, gap, bag, judge, args.record, procs)
             records.append(record)
+            write_results(results(), out)  # after every trial: a stop loses at most the trial under way
             done = sum(r["success"] for r in records)
             print(
                 f"[campaign] trial {i + 1}/{args.trials} ({time.monotonic() - t_start:.0f} s): {line} "
@@ -415,11 +450,14 @@ def run(args) -> int:
             camp.watcher.close()
         stop(procs)
         processes.stop_all()  # a trial's recorder too, whatever ended the loop
-    summary = summarize(
-        args, policy, iface, command, ranges, lockstep, records, time.monotonic() - t_start, not_modelled
-    )
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    report(summary, out)
+        summary = results()
+        write_results(summary, out)  # on every path out, the trials done (complete: false if stopped early)
+        if not summary["complete"]:
+            print(
+                f"[campaign] stopped after {summary['trials']} of {args.trials} trials; "
+                f"{out / 'summary.json'} holds them (complete: false)",
+                flush=True,
+            )
     print(
         f"[campaign] {args.task}: {summary['successes']}/{summary['trials']} = {summary['success_rate']:.1%} "
         f"(95 % CI {summary['ci95'][0]:.1%}-{summary['ci95'][1]:.1%}); {out / 'summary.json'}"
@@ -472,6 +510,11 @@ def report(summary: Dict, out: Path) -> None:
     lines = [
         f"# Transfer campaign: {summary['task']}",
         "",
+        *(
+            []
+            if summary.get("complete", True)
+            else [f"**Incomplete: stopped after {summary['trials']} of {summary['trials_planned']} trials.**", ""]
+        ),
         f"**{summary['successes']}/{summary['trials']} = {summary['success_rate']:.1%}** "
         f"(95 % Wilson interval {lo:.1%}-{hi:.1%}), {summary['mode']}, gaps from `{summary['gaps']}`"
         + "".join(f" `--gap-set {item}`" for item in summary["gap_set"])
@@ -503,13 +546,11 @@ def report(summary: Dict, out: Path) -> None:
                 f"| {r['trial']} | {'yes' if r['success'] else 'no'} | {m[key]:.3f} | "
                 f"{m['landing_height_error_m']:+.3f} | {m['tilt_at_end_rad']:.2f} | {gap} |"
             )
-    lines += [
-        "",
-        "![success against each gap parameter](success_vs_gap.png)",
-        "",
-        f"![distribution]({key}_distribution.png)",
-        "",
-    ]
+    lines.append("")
+    if columns:
+        lines += ["![success against each gap parameter](success_vs_gap.png)", ""]
+    if values:
+        lines += [f"![distribution]({key}_distribution.png)", ""]
     (out / "report.md").write_text("\n".join(lines))
 
 

@@ -9,7 +9,12 @@ never stated. The artifact's ``conventions.driver_requirements`` gets that rate,
 and the actuator campaigns (those with --gap-set) with their outcome. The policy node and driver_conformance
 then refuse a slower driver by it (efgcl_interface.gains.required_pd_rate) instead of by the training step.
 Only the metadata entry is rewritten (efgcl_interface.artifact.edit_metadata, into a new file that then
-replaces the old one); the weights are kept byte for byte.
+replaces the old one); the weights are kept byte for byte. Every file given is rewritten, or none: each new
+file is written and loaded first, then a journal names the pairs and they replace the old ones; a run killed
+half way is finished by the next run. A file's mode stays, a symbolic link stays a link (its target is
+rewritten), and a file with hard links is rewritten in place so that every link sees the new one.
+Summaries are checked first: each a campaign's complete summary of this student (its file name, .pt or .onnx,
+as the campaign ran it), with its fields of the right kinds.
 """
 
 from __future__ import annotations
@@ -18,11 +23,104 @@ import argparse
 import glob
 import json
 import os
+import shutil
+import stat
 import sys
 from pathlib import Path
-from typing import Dict
+from typing import Dict, List, Sequence, Tuple
 
 from efgcl_interface.artifact import ArtifactError, edit_metadata, load_artifact
+
+# a campaign summary's fields this tool reads: their kinds (optional ones have a default in campaign_entry)
+SUMMARY_FIELDS = {
+    "task": (str,),
+    "policy": (str,),
+    "gaps": (str,),
+    "trials": (int,),
+    "successes": (int,),
+    "success_rate": (int, float),
+    "ci95": (list,),
+}
+OPTIONAL_FIELDS = {"driver": (str,), "pd_rate_hz": (int, float), "gap_set": (list,), "terms_not_modelled": (list,)}
+JOURNAL = ".driver_requirements.journal"
+
+
+def check_summary(path: str, summary, task: str, students: Sequence[Path]) -> None:
+    """One line for what makes a file no campaign summary, or one of another student of this task
+    (ValueError); summaries of other tasks are only checked for their fields (a glob over all campaigns)."""
+    if not isinstance(summary, dict):
+        raise ValueError(f"{path}: a campaign summary is a JSON object, not a {type(summary).__name__}")
+    for fields, needed in ((SUMMARY_FIELDS, True), (OPTIONAL_FIELDS, False)):
+        for name, kinds in fields.items():
+            if name not in summary:
+                if needed:
+                    raise ValueError(f"{path}: no '{name}' (not a campaign summary)")
+                continue
+            value = summary[name]
+            if isinstance(value, bool) or not isinstance(value, kinds):
+                raise ValueError(f"{path}: '{name}' is {json.dumps(value)[:40]}, not a {kinds[0].__name__}")
+    if len(summary["ci95"]) != 2:
+        raise ValueError(f"{path}: 'ci95' needs 2 numbers")
+    if summary["task"] != task:
+        return
+    if summary.get("complete", True) is not True:
+        raise ValueError(f"{path}: an incomplete campaign ({summary['trials']} trials of those planned)")
+    stems = {p.stem for p in students}
+    if Path(summary["policy"]).stem not in stems:
+        raise ValueError(
+            f"{path}: a campaign of {Path(summary['policy']).name}, not of {' / '.join(sorted(p.name for p in students))}"
+        )
+    unmodelled = {t.partition("=")[0] for t in summary.get("gap_set", [])} & set(summary.get("terms_not_modelled", []))
+    if unmodelled:
+        raise ValueError(f"{path}: --gap-set {sorted(unmodelled)} on a driver that does not model it")
+
+
+def _commit(new: Path, old: Path) -> None:
+    """``new`` replaces ``old``: renamed over it, or, where ``old`` has other hard links, copied into it."""
+    if old.exists() and os.stat(old).st_nlink > 1:
+        shutil.copyfile(new, old)  # the same inode: every link sees the new file
+        new.unlink()
+    else:
+        os.replace(new, old)
+
+
+def finish_interrupted(targets: Sequence[Path]) -> List[str]:
+    """A journal left by a run killed between its replacements: carry them out (the new files were complete
+    and loaded before it was written)."""
+    done = []
+    for journal in {t.parent / JOURNAL for t in targets}:
+        if not journal.exists():
+            continue
+        for new, old in json.loads(journal.read_text()):
+            if Path(new).exists():
+                _commit(Path(new), Path(old))
+                done.append(old)
+        journal.unlink()
+    return done
+
+
+def write_all(targets: Sequence[Path], edit) -> List[Tuple[Path, Path]]:
+    """Every target rewritten by ``edit``, or none (see the module doc)."""
+    pairs = []
+    try:
+        for old in targets:
+            new = old.with_name(f".{old.stem}.requirements{old.suffix}")  # the same suffix: the same format
+            edit_metadata(old, new, edit)
+            load_artifact(str(new))  # the rewritten file loads and validates before anything is replaced
+            os.chmod(new, stat.S_IMODE(os.stat(old).st_mode))
+            pairs.append((new, old))
+    except BaseException:
+        for new, _ in pairs:
+            new.unlink(missing_ok=True)
+        raise
+    journal = targets[0].parent / JOURNAL
+    tmp = journal.with_suffix(".tmp")
+    tmp.write_text(json.dumps([[str(n), str(o)] for n, o in pairs]))
+    os.replace(tmp, journal)
+    for new, old in pairs:
+        _commit(new, old)
+    journal.unlink()
+    return pairs
 
 
 def campaign_entry(path: str, summary: Dict, min_success: float) -> Dict:
@@ -69,17 +167,28 @@ def main(argv=None) -> int:
     parser.add_argument("--min-success", type=float, default=0.9)
     parser.add_argument("--dry-run", action="store_true", help="print the requirements, write nothing")
     args = parser.parse_args(argv)
+    # a symbolic link's target is what gets rewritten: the link stays a link
+    targets = [Path(os.path.realpath(p)) for p in args.policy]
     try:
+        for old in finish_interrupted(targets):
+            print(f"finished the write an earlier run was stopped in: {old}")
         if not 0.0 < args.min_success <= 1.0:
             raise ValueError(f"--min-success {args.min_success}: a success rate in (0, 1]")
         tasks = {load_artifact(p).interface.task for p in args.policy}
         if len(tasks) != 1:
             raise ValueError(f"--policy: files of several tasks {sorted(tasks)}")
+        task = tasks.pop()
         paths = sorted(glob.glob(args.campaigns))
         if not paths:
             raise ValueError(f"--campaigns {args.campaigns!r}: no file matches")
-        summaries = {p: json.loads(Path(p).read_text()) for p in paths}
-        stated = requirements(tasks.pop(), summaries, args.min_success)
+        summaries = {}
+        for p in paths:
+            try:
+                summaries[p] = json.loads(Path(p).read_text())
+            except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+                raise ValueError(f"{p}: not JSON ({exc})") from None
+            check_summary(p, summaries[p], task, [Path(x) for x in args.policy])
+        stated = requirements(task, summaries, args.min_success)
     except (ValueError, OSError, KeyError, ArtifactError) as exc:
         print(f"driver_requirements: {exc}", file=sys.stderr)
         return 2
@@ -96,13 +205,8 @@ def main(argv=None) -> int:
         metadata["conventions"]["driver_requirements"] = stated
         return metadata
 
-    for path in args.policy:
-        p = Path(path)
-        tmp = p.with_name(f".{p.stem}.requirements{p.suffix}")  # the same suffix: the same format
-        edit_metadata(p, tmp, edit)
-        load_artifact(str(tmp))  # the rewritten file loads and validates before it replaces the old one
-        os.replace(tmp, p)
-        print(f"wrote conventions.driver_requirements into {p}")
+    for _, old in write_all(targets, edit):
+        print(f"wrote conventions.driver_requirements into {old}")
     return 0
 
 

@@ -19,6 +19,21 @@ from . import processes
 
 TASKS = ("jump", "backflip", "lateral_flip")
 DRIVERS = ("mujoco", "bullet")  # sim.launch.xml's driver argument
+ENGINES = {  # each driver's engine class (module, name): what it models, known before anything starts
+    "mujoco": ("efgcl_sim_bridge.simulator", "Simulator"),
+    "bullet": ("efgcl_bullet_driver.bullet_engine", "BulletEngine"),
+}
+
+
+def supported_gaps(driver: str) -> frozenset:
+    """The gap terms a simulated driver's engine models (its SUPPORTED_GAPS, which the running driver also
+    states in its read-only supported_gaps parameter)."""
+    import importlib
+
+    module, name = ENGINES[driver]
+    return getattr(importlib.import_module(module), name).SUPPORTED_GAPS
+
+
 PHYSICS_RATE_HZ = 1000.0  # the simulated drivers' physics_rate in config/nodes/sim_bridge.yaml
 
 

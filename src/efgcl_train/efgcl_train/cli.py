@@ -47,7 +47,13 @@ def train_main(argv=None) -> int:
     if args.seed is not None:
         cfg["seed"] = args.seed
     log_dir = args.log_dir or f"runs/{cfg['task']}/{cfg['method']}_s{cfg['seed']}"
-    train(cfg, log_dir, resume=not args.no_resume, max_iterations=args.iterations, wall_budget_s=args.budget)
+    from .evaluate import CheckpointError
+
+    try:
+        train(cfg, log_dir, resume=not args.no_resume, max_iterations=args.iterations, wall_budget_s=args.budget)
+    except CheckpointError as exc:  # the run folder's model_latest.pt, truncated or empty
+        print(f"train: cannot resume: {exc} (--no-resume starts afresh)", file=sys.stderr)
+        return 2
     if os.environ.get("RANK", "0") == "0":  # under torchrun: rank 0 wrote them
         print(f"checkpoints and logs in {log_dir}")
     return 0
@@ -112,7 +118,7 @@ def distill_main(argv=None) -> int:
         "--out", help="TorchScript artifact to write (default policies/TASK_student.pt, the teacher's task)"
     )
     parser.add_argument(
-        "--force", action="store_true", help="replace an existing student (and its .onnx, .json, .pairs.npz)"
+        "--force", action="store_true", help="replace an existing student (and its .onnx, .pt2, .json, .pairs.npz)"
     )
     parser.add_argument("--config", help="a YAML of DistillConfig fields (distill.py; unknown keys are an error)")
     parser.add_argument(
@@ -157,7 +163,13 @@ def distill_main(argv=None) -> int:
         if out.suffix != ".pt":
             raise OutputRefused(f"--out {out}: a TorchScript student's file name ends in .pt")
         # the student and the files written beside it
-        for path in (out, out.with_suffix(".onnx"), out.with_suffix(".json"), out.with_suffix(".pairs.npz")):
+        for path in (
+            out,
+            out.with_suffix(".onnx"),
+            out.with_suffix(".pt2"),
+            out.with_suffix(".json"),
+            out.with_suffix(".pairs.npz"),
+        ):
             check_output(path, [args.teacher], args.force)
     except (CheckpointError, OutputRefused) as exc:
         print(f"distill: {exc}", file=sys.stderr)

@@ -190,12 +190,45 @@ def _unknown(where: str, keys, valid) -> None:
         )
 
 
+# runner keys whose values have a range beyond their kind (a save_interval of 0 divided by zero)
+RUNNER_RANGES = {"save_interval": (1, 10**9), "num_steps_per_env": (1, 10**6), "learning_rate": (0.0, 1.0)}
+
+
+def _same_kind(value: Any, like: Any) -> bool:
+    """Whether a runner value has the kind of the task YAML's value it overrides (a number for a number, a list of
+    the same kinds for a list, ...)."""
+    if like is None:
+        return True  # a key rsl_rl writes itself: not ours to judge
+    if isinstance(like, bool):
+        return isinstance(value, bool)
+    if isinstance(like, int):
+        return isinstance(value, int) and not isinstance(value, bool)
+    if isinstance(like, float):
+        return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if isinstance(like, str):
+        return isinstance(value, str)
+    if isinstance(like, list):
+        return isinstance(value, list) and all(_same_kind(v, like[0]) for v in value) if like else True
+    return True
+
+
 def _check_tree(where: str, value: Any, schema: Any) -> None:
-    """`value` may hold only the keys `schema` (a dict from the base YAML) holds, recursively."""
+    """`value` may hold only the keys `schema` (a dict from the base YAML) holds, recursively, each of the kind
+    the YAML's own value has."""
     if isinstance(schema, dict) and isinstance(value, dict):
         _unknown(where, value, schema)
         for key, sub in value.items():
             _check_tree(f"{where}{key}.", sub, schema[key])
+        return
+    name = where.rstrip(".")
+    if isinstance(schema, dict) or not _same_kind(value, schema):
+        kind = "section" if isinstance(schema, dict) else type(schema).__name__
+        raise ValueError(f"config {name}={value!r}: must be a {kind} (like {schema!r})")
+    key = name.rsplit(".", 1)[-1]
+    if key in RUNNER_RANGES and isinstance(value, (int, float)):
+        lo, hi = RUNNER_RANGES[key]
+        if not lo <= value <= hi or (key == "learning_rate" and value <= 0):
+            raise ValueError(f"config {name}={value!r}: outside {'(' if key == 'learning_rate' else '['}{lo}, {hi}]")
 
 
 def check_config(cfg: Dict) -> Dict:
@@ -220,6 +253,7 @@ def check_config(cfg: Dict) -> Dict:
         _check_randomization(env["randomization"])
     if env.get("reward"):
         _unknown("env.reward.", env["reward"], [f.name for f in dataclasses.fields(RewardWeights)])
+        _check_values("env.reward.", env["reward"], dataclasses.asdict(RewardWeights()))
     cur = cfg.setdefault("curriculum", {})
     _unknown("curriculum.", cur, [f.name for f in dataclasses.fields(CurriculumSection)])
     for key, value in dataclasses.asdict(CurriculumSection()).items():

@@ -1,10 +1,12 @@
-"""Export a student as the self-describing artifact the policy node runs: TorchScript (the default) and ONNX.
+"""Export a student as the self-describing artifact the policy node runs: TorchScript (the default), ONNX and
+torch.export.
 
     export_onnx policies/jump_student.pt [--out policies/jump_student.onnx]
+    export_pt2 policies/jump_student.pt [--out policies/jump_student.pt2]
 
-writes the ONNX twin of a TorchScript student (same weights, same metadata, in
-``metadata_props``) and checks their parity on the observations of
-``policies/parity/TASK_obs.npz`` or, without it, on random histories.
+writes the ONNX (or torch.export) twin of a TorchScript student (same weights, same metadata, in
+``metadata_props`` or as extra files) and checks their parity on the observations of ``--observations``
+(an .npz with obs_history) or, without it, on random histories.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from typing import Dict, Optional
 
 import torch
 
-from efgcl_interface.artifact import load_artifact, save_artifact, save_onnx_artifact
+from efgcl_interface.artifact import load_artifact, save_artifact, save_export_artifact, save_onnx_artifact
 from efgcl_interface.policy import PolicyInterface
 
 from .runner import code_revision
@@ -30,8 +32,9 @@ def export_student(
     info = {"code_revision": code_revision(), "torch": torch.__version__, "python": platform.python_version()}
     info.update(training or {})
     save_artifact(copy.deepcopy(student).eval(), iface, path, info)
-    if str(path).endswith(".pt"):  # the ONNX twin beside it
+    if str(path).endswith(".pt"):  # the ONNX and torch.export twins beside it
         save_onnx_artifact(copy.deepcopy(student).eval(), iface, str(path)[:-3] + ".onnx", info)
+        save_export_artifact(copy.deepcopy(student).eval(), iface, str(path)[:-3] + ".pt2", info)
     return iface
 
 
@@ -59,24 +62,41 @@ def parity(a, b, observations) -> float:
     return float(np.max(np.abs(a.act(observations) - b.act(observations))))
 
 
-def export_onnx(pt_path: str, out: Optional[str] = None) -> str:
-    """Write the ONNX twin of a TorchScript student; returns its path."""
+TWINS = {".onnx": ("ONNX", save_onnx_artifact), ".pt2": ("torch.export", save_export_artifact)}
+
+
+def export_twin(pt_path: str, out: Optional[str] = None, suffix: str = ".onnx") -> str:
+    """Write the ONNX (``suffix`` .onnx) or torch.export (.pt2) twin of a TorchScript student; returns its path."""
     art = load_artifact(pt_path)
-    out = out or (str(pt_path)[:-3] + ".onnx" if str(pt_path).endswith(".pt") else str(pt_path) + ".onnx")
-    save_onnx_artifact(student_from_torchscript(art.module, art.interface), art.interface, out, art.training)
+    out = out or (str(pt_path)[:-3] + suffix if str(pt_path).endswith(".pt") else str(pt_path) + suffix)
+    TWINS[suffix][1](student_from_torchscript(art.module, art.interface), art.interface, out, art.training)
     return out
 
 
+def export_onnx(pt_path: str, out: Optional[str] = None) -> str:
+    return export_twin(pt_path, out, ".onnx")
+
+
 def export_onnx_main(argv=None) -> int:
+    return _export_main(argv, ".onnx")
+
+
+def export_pt2_main(argv=None) -> int:
+    return _export_main(argv, ".pt2")
+
+
+def _export_main(argv, suffix: str) -> int:
     import argparse
     import sys
     from pathlib import Path
 
     import numpy as np
 
-    parser = argparse.ArgumentParser(prog="export_onnx", description=__doc__.splitlines()[0])
+    kind = TWINS[suffix][0]
+    prog = "export_onnx" if suffix == ".onnx" else "export_pt2"
+    parser = argparse.ArgumentParser(prog=prog, description=f"Write the {kind} twin of a TorchScript student.")
     parser.add_argument("policy", help="a TorchScript student (.pt)")
-    parser.add_argument("--out", help="the .onnx file (default: beside the .pt)")
+    parser.add_argument("--out", help=f"the {suffix} file (default: beside the .pt)")
     parser.add_argument("--observations", help="an .npz with obs_history (N, obs_dim) for the parity check")
     parser.add_argument("--tolerance", type=float, default=1e-5, help="largest allowed action difference")
     parser.add_argument("--force", action="store_true", help="replace an existing --out")
@@ -87,14 +107,14 @@ def export_onnx_main(argv=None) -> int:
     try:
         if not str(args.policy).endswith(".pt"):
             raise ArtifactError(f"{args.policy}: not a TorchScript student (.pt)")
-        out = args.out or str(args.policy)[:-3] + ".onnx"
-        if not out.endswith(".onnx"):
-            raise OutputRefused(f"--out {out}: an ONNX student's file name ends in .onnx")
+        out = args.out or str(args.policy)[:-3] + suffix
+        if not out.endswith(suffix):
+            raise OutputRefused(f"--out {out}: a {kind} student's file name ends in {suffix}")
         check_output(out, [args.policy], args.force)
         ts = load_artifact(args.policy)
-        out = export_onnx(args.policy, out)
+        out = export_twin(args.policy, out, suffix)
     except (ArtifactError, OutputRefused, OSError) as exc:
-        print(f"export_onnx: {exc}", file=sys.stderr)
+        print(f"{prog}: {exc}", file=sys.stderr)
         return 2
     ox = load_artifact(out)
     if args.observations:

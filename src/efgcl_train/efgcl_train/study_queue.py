@@ -152,10 +152,24 @@ def pending_runs(specs: List[Dict], only: Optional[List[str]]) -> List:
     return [(spec, run) for spec, run, _ in pending]
 
 
-def _run_job(line: str, folder: str) -> int:
-    """One job, where Ray placed it: the shell line with its log in the run folder."""
+def _run_job(line: str, folder: str, nice: Optional[int] = None) -> int:
+    """One job, where Ray placed it: the shell line with its log in the run folder. ``nice``: the priority to
+    run it at (the study's own): Ray starts its workers at nice 15, where beside any busy process a run got a
+    few % of a core; a worker may lower its niceness back only with the privilege to (root, CAP_SYS_NICE), and
+    the log says which it got."""
     Path(folder).mkdir(parents=True, exist_ok=True)
     with open(Path(folder) / "train.log", "a") as log:
+        own = os.getpriority(os.PRIO_PROCESS, 0)
+        if nice is not None and nice < own:
+            try:
+                os.setpriority(os.PRIO_PROCESS, 0, nice)  # the job inherits it
+                log.write(f"[study] Ray worker at nice {own}: this run at the study's nice {nice}\n")
+            except PermissionError:
+                log.write(
+                    f"[study] Ray worker at nice {own}, not allowed to run at the study's nice {nice}: this run "
+                    "gets a small share of a busy machine (--runner local, or Ray with CAP_SYS_NICE)\n"
+                )
+            log.flush()
         return subprocess.run(
             ["bash", "-c", line], stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ, **JOB_ENV)
         ).returncode
@@ -182,8 +196,9 @@ def run_ray(
             ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
     task = ray.remote(num_cpus=1, num_gpus=gpus_per_run, max_retries=0)(_run_job)
     refs = {}
+    nice = os.getpriority(os.PRIO_PROCESS, 0)  # the study's own priority, for its runs (Ray's workers: 15)
     for spec, run in pending:
-        refs[task.remote(job_command(spec, run), str(run["dir"]))] = run["dir"]
+        refs[task.remote(job_command(spec, run), str(run["dir"]), nice)] = run["dir"]
         print(f"[study] submitted {run['dir']} to Ray", flush=True)
     codes = {}
     try:

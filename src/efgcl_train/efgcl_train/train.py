@@ -7,8 +7,6 @@ import json
 from pathlib import Path
 from typing import Dict, Optional
 
-import torch
-
 from . import distributed
 from .calibration import resolve_auto_magnitude
 from .config import check_config, load_config, repo_root  # noqa: F401  (where callers used to find them)
@@ -74,7 +72,10 @@ def _train(
             raise RuntimeError(f"ranks {blind} do not see {latest}: the run folder must be shared by every rank")
     if resume and latest.exists():
         # the run's own config (with its calibrated assist), not a fresh calibration
-        saved = torch.load(latest, weights_only=False, map_location="cpu")["config"]
+        from .evaluate import read_checkpoint
+
+        # a truncated or empty file (a kill while saving before saves went through a rename) is one line
+        saved = read_checkpoint(str(latest))["config"]
         if saved.get("assist"):
             cfg["assist"] = saved["assist"]
     set_threads(cfg["threads"])
