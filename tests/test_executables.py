@@ -82,18 +82,19 @@ def _imported(path: Path):
             yield node.module.split(".")[0]
 
 
-def test_the_robot_side_needs_no_simulator_and_no_plotting():
-    """efgcl_policy_node is what runs on the robot: neither its package.xml nor any of its imports (lazy ones
-    included) names MuJoCo, matplotlib, the simulator bridge, training or the workstation tools; and a
-    process that loads every robot-side module ends with none of them imported."""
-    pkg = ROOT / "src" / "efgcl_policy_node"
+@pytest.mark.parametrize("package", ["efgcl_policy_node", "efgcl_estimator"])
+def test_the_robot_side_needs_no_simulator_and_no_plotting(package):
+    """efgcl_policy_node and efgcl_estimator are what runs on the robot: neither their package.xml nor any of
+    their imports (lazy ones included) names MuJoCo, matplotlib, the simulator bridge, training or the
+    workstation tools; and a process that loads every robot-side module ends with none of them imported."""
+    pkg = ROOT / "src" / package
     deps = {d.text for d in ET.parse(pkg / "package.xml").getroot() if d.tag.endswith("depend")}
     assert not [d for d in deps if any(f in d for f in ROBOT_SIDE_FORBIDDEN)], deps
-    modules = sorted((pkg / "efgcl_policy_node").glob("*.py"))
+    modules = sorted((pkg / package).glob("*.py"))
     for path in modules:
         bad = sorted(set(_imported(path)) & set(ROBOT_SIDE_FORBIDDEN))
         assert not bad, f"{path.name} imports {bad}"
-    names = ", ".join(f"efgcl_policy_node.{m.stem}" for m in modules if m.stem != "__init__")
+    names = ", ".join(f"{package}.{m.stem}" for m in modules if m.stem != "__init__")
     code = (
         f"import sys, {names}; "
         f"bad = sorted(m for m in {ROBOT_SIDE_FORBIDDEN!r} if m in sys.modules); print(bad); sys.exit(1 if bad else 0)"

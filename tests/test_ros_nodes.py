@@ -52,7 +52,7 @@ class FakeDriver:
     """The test side plays the robot driver: parameters kp/kd/joint_names and sensor topics."""
 
     def __init__(self, tn: RosTestNode, kp=None, pd_rate_hz=1000.0):
-        node = tn.node
+        node = self.node = tn.node
         node.declare_parameter("joint_names", list(robot.JOINT_NAMES))
         node.declare_parameter("kp", list(kp if kp is not None else robot.KP))
         node.declare_parameter("kd", robot.KD.tolist())
@@ -69,14 +69,17 @@ class FakeDriver:
         node.create_timer(0.004, self.publish)
 
     def publish(self):
+        # stamped by this node's clock, as the contract wants (a policy node refuses stamps that do not advance)
+        stamp = self.node.get_clock().now().to_msg()
         if self.send_js:
-            self.pub_js.publish(
-                JointState(
-                    name=list(robot.JOINT_NAMES), position=self.q.tolist(), velocity=[0.0] * 13, effort=[0.0] * 13
-                )
+            js = JointState(
+                name=list(robot.JOINT_NAMES), position=self.q.tolist(), velocity=[0.0] * 13, effort=[0.0] * 13
             )
+            js.header.stamp = stamp
+            self.pub_js.publish(js)
         if self.send_imu:
             imu = Imu()
+            imu.header.stamp = stamp
             imu.orientation.w, imu.orientation.x, imu.orientation.y, imu.orientation.z = self.quat
             imu.linear_acceleration.z = 9.81
             self.pub_imu.publish(imu)

@@ -8,6 +8,7 @@ import math
 import os
 import signal
 import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -216,16 +217,19 @@ def test_state_publisher_survives_bad_joint_states_and_refuses_a_urdf_that_is_no
         nan = JointState(name=names, position=[math.nan] + robot.DEFAULT_POSE.tolist()[1:])
         good = JointState(name=names, position=robot.DEFAULT_POSE.tolist())
         fill_stamp(good.header.stamp, 5 * NS_PER_S)
-        for msg in (negative, nan, good):
-            pub.publish(msg)
-            tn.spin_for(0.02)
-        tn.spin_until(lambda: tf, 30, "/tf of the good joint state")
-        tn.spin_until(lambda: "not finite" in node.output() and "before zero" in node.output(), 30, "the refusals")
-        tn.spin_for(0.2)  # a window for any /tf of the bad ones
+        deadline = time.monotonic() + 60  # best effort: sent until the node has seen (and refused) each
+        while not ("not finite" in node.output() and "before zero" in node.output()) and time.monotonic() < deadline:
+            for msg in (negative, nan):
+                pub.publish(msg)
+            tn.spin_for(0.05)
+        assert "not finite" in node.output() and "before zero" in node.output(), node.output()
+        while not tf and time.monotonic() < deadline:
+            pub.publish(good)
+            tn.spin_for(0.05)
         assert node.popen.poll() is None, node.output()
     finally:
         code = node.stop(signal.SIGINT)
         tn.close()
     assert code == 0 and "Traceback" not in node.output(), node.output()
-    assert len(tf) == 1 and tf[0].transforms[0].header.stamp.sec == 5
-    assert all(math.isfinite(t.transform.rotation.w) for t in tf[0].transforms)
+    assert tf and all(m.transforms[0].header.stamp.sec == 5 for m in tf)  # none of the bad ones went out
+    assert all(math.isfinite(t.transform.rotation.w) for m in tf for t in m.transforms)

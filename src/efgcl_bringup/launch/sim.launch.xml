@@ -20,6 +20,8 @@
   <arg name="bag" default="demo.mcap"/>
   <arg name="overwrite" default="false" description="true: the recorder replaces an existing bag"/>
   <arg name="auto_start" default="true"/>
+  <arg name="estimator" default="true"
+       description="the onboard state estimator beside the policy (odom, contacts, flight, rotation, CoM; TF stays the simulator's world -> base); in lockstep the driver then sends its sensors at every publish period, as a robot's does"/>
   <arg name="max_tilt_running" default="-1.0" description="rad; below 0: the student's task's limit (none for a flip, which turns the base over)"/>
   <arg name="sensor_timeout_periods" default="2.0"/>
   <arg name="sim_prefix" default="nice -n 5"
@@ -40,6 +42,7 @@
       <param name="pd_rate_hz" value="$(var pd_rate)"/>
       <param name="lockstep" value="$(var lockstep)"/>
       <param name="wait_for_recorder" value="$(var record)"/>
+      <param name="sensors_between_ticks" value="$(var estimator)"/>
       <remap from="/clock" to="clock"/>
       <remap from="/diagnostics" to="diagnostics"/>
       <remap from="/tf" to="tf"/>
@@ -57,6 +60,13 @@
       <param name="sensor_reliable" value="$(var lockstep)"/>
       <param name="sensor_watchdog_timeout" value="5.0"/>
       <remap from="/clock" to="clock"/>
+      <remap from="/diagnostics" to="diagnostics"/>
+    </node>
+    <node pkg="efgcl_estimator" exec="state_estimator" name="state_estimator" output="screen" if="$(var estimator)"
+          launch-prefix="$(var sim_prefix)">
+      <!-- the simulator places the base in the world from ground truth: one parent for the base frame -->
+      <param name="publish_tf" value="false"/>
+      <param name="sensor_reliable" value="$(var lockstep)"/>
       <remap from="/diagnostics" to="diagnostics"/>
     </node>
     <node pkg="efgcl_policy_node" exec="mcap_recorder" name="mcap_recorder" output="screen" if="$(var record)">

@@ -30,12 +30,31 @@ import xml.etree.ElementTree as ET
 from typing import List, Tuple
 
 import numpy as np
-import pybullet as pb
 from efgcl_sim_driver.engine import GAP_PARAMETERS, Engine, RealityGap, payload_inertia, quat_to_matrix
 
 from efgcl_interface.command import MotorCommand
 from kleiyn_description import kinematics, robot, spec
 from kleiyn_description.kinematics import quat_conjugate, quat_multiply
+
+
+def _import_pybullet():
+    """pybullet, without the build-time banner its C module writes to the process's stderr at import (a bad
+    parameter must be one line on stderr, and the banner was a second)."""
+    import sys
+
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            import pybullet
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+    return pybullet
+
+
+pb = _import_pybullet()
 
 __all__ = ["BulletEngine", "MotorCommand", "RealityGap"]
 

@@ -53,6 +53,33 @@ def ros_arguments_problem(rcl_message: str) -> str:
     )
 
 
+def parameter_override_problem(args: Sequence[str]) -> Optional[str]:
+    """Why a ``-p NAME:=VALUE`` of the command line's ROS arguments is no parameter rcl can read (its VALUE
+    must be YAML), or None."""
+    import yaml
+
+    inside, items = False, list(args)
+    for i, arg in enumerate(items):
+        if arg == "--ros-args":
+            inside = True
+        elif arg == "--":
+            inside = False
+        elif inside and arg in ("-p", "--param") and i + 1 < len(items):
+            rule = items[i + 1]
+            _, sep, value = rule.partition(":=")
+            if not sep:
+                continue
+            try:
+                yaml.safe_load(value)
+            except yaml.YAMLError as exc:
+                return (
+                    f"cannot read the ROS arguments: Couldn't parse parameter override rule: '-p {rule}' "
+                    f"({type(exc).__name__}); -p NAME:=VALUE takes a YAML value: a string YAML reads otherwise "
+                    "needs its quotes, -p include:=\"'[ji]mu'\""
+                )
+    return None
+
+
 def run_node(
     name: str,
     usage: str,
@@ -80,6 +107,10 @@ def run_node(
         return 0
     # Python's default SIGINT handler (KeyboardInterrupt) stays until the node is built: a stop while
     # building is not a crash (exit 130)
+    problem = parameter_override_problem(args)
+    if problem:  # before rcl, which logs its own line about it first
+        print(f"{name}: {problem}", file=sys.stderr)
+        return 2
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except RCLError as exc:  # a -p value that is not YAML, a malformed remap: rcl names the argument

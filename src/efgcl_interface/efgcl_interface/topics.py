@@ -31,6 +31,14 @@ JOY = "joy"  # sensor_msgs/Joy, from a gamepad node (joy_node): buttons and axes
 TF = "/tf"  # tf2_msgs/TFMessage: world -> base link (simulator), parent -> child link of every moving joint
 TF_STATIC = "/tf_static"  # tf2_msgs/TFMessage, latched: the fixed joints (feet, IMU)
 ROBOT_DESCRIPTION = "robot_description"  # std_msgs/String, latched: the URDF
+# the onboard estimate (efgcl_estimator), from joint_states and imu/data alone, at their rate
+ODOM = "odom"  # nav_msgs/Odometry: frame odom, child the base link (REP 105), covariances filled
+ESTIMATE_COM = "estimate/com"  # geometry_msgs/PointStamped, odom frame: the whole-body centre of mass
+ESTIMATE_ROTATION = "estimate/rotation"  # geometry_msgs/Vector3Stamped: rad accumulated about base x, y, z
+# sensor_msgs/JointState, one entry per foot: position = height of the foot above the ground plane (m),
+# velocity = its speed (m/s), effort = 1 in contact, 0 not; no foot in contact is the flight phase
+ESTIMATE_CONTACTS = "estimate/contacts"
+ESTIMATED = (ODOM, ESTIMATE_COM, ESTIMATE_ROTATION, ESTIMATE_CONTACTS)
 
 # the topics of a run (the recorder takes all topics; base_name maps a namespaced name back to one of these)
 RECORDED = (
@@ -45,6 +53,7 @@ RECORDED = (
     TF,
     TF_STATIC,
     ROBOT_DESCRIPTION,
+    *ESTIMATED,
 )
 # what a run is judged from: a run's recorder must read all of these before the run starts
 # (the TF topics too: a recording shows the robot from its first tick)

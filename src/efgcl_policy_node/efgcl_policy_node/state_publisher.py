@@ -52,7 +52,7 @@ class StatePublisher(Node):
         )
         self.published = 0
         self.refused = 0
-        self._last_warn = -math.inf
+        self._last_warn = {}  # per kind of reason: each is said, none floods the log
         moving = sum(j.type != "fixed" for j in self.joints)
         self.get_logger().info(f"{path.name}: {moving} moving and {len(self.joints) - moving} fixed joints")
 
@@ -75,9 +75,9 @@ class StatePublisher(Node):
 
     def _refuse(self, why: str) -> None:
         self.refused += 1
-        now = time.monotonic()
-        if now - self._last_warn > 1.0:
-            self._last_warn = now
+        now, kind = time.monotonic(), "".join(c for c in why[:16] if c.isalpha())
+        if now - self._last_warn.get(kind, -math.inf) > 1.0:
+            self._last_warn[kind] = now
             self.get_logger().warn(f"ignored {topics.JOINT_STATES} ({self.refused} so far): {why}")
 
 

@@ -88,9 +88,9 @@ COMMAND_READER_DEPTH = 20
 UNIDENTIFIED_WAIT_S = 1.0  # wall s a command waits for the ROS graph to name its publisher  # joint_commands queued for the driver (the last valid one from the commander wins)
 
 
-def fill_joint_state(js: JointState, sim: Engine, order, stamp) -> JointState:
+def fill_joint_state(js: JointState, sim: Engine, order, stamp, rng=None) -> JointState:
     """The simulator's joint state in the driver's joint_names order (rad, rad/s, Nm)."""
-    q, dq, tau = sim.joint_state()
+    q, dq, tau = sim.joint_state(rng)
     js.header.stamp = stamp
     js.position = q[order].tolist()
     js.velocity = dq[order].tolist()
@@ -103,9 +103,9 @@ def static_transforms() -> TFMessage:
     return tf_message(kinematics.fixed_transforms())
 
 
-def imu_message(sim: Engine, stamp, frame: str, imu: Imu = None) -> Imu:
+def imu_message(sim: Engine, stamp, frame: str, imu: Imu = None, rng=None) -> Imu:
     """REP 145: orientation of the IMU frame in the world (ENU), rates and specific force in the IMU frame."""
-    quat, gyro, acc = sim.imu()
+    quat, gyro, acc = sim.imu(rng)
     imu = imu or Imu()
     imu.header.stamp = stamp
     imu.header.frame_id = frame
@@ -149,6 +149,14 @@ class SimDriver(Node):
         self.lockstep = bool(p("lockstep", False, "step one control period per policy command (see the node doc)"))
         self.control_rate = p(
             "control_rate", 1.0 / robot.CONTROL_DT, "Hz of the policy's ticks (lockstep)", value_range=RATE_RANGE
+        )
+        self.sensors_between_ticks = bool(
+            p(
+                "sensors_between_ticks",
+                False,
+                "lockstep: publish joint_states and imu/data at every publish period, not only at the ticks (an "
+                "estimator's rate, as a robot's driver sends them; the ticks' samples stay the same)",
+            )
         )
         self.ground_truth_rate = p(
             "ground_truth_rate",
@@ -434,6 +442,10 @@ class SimDriver(Node):
             if (k + 1) % self.publishes_per_truth == 0:
                 self.sample_truth(self.gt_buf[sampled], self.com_buf[sampled], self.tf_buf[sampled])
                 sampled += 1
+            if self.sensors_between_ticks and k + 1 < self.publishes_per_tick:
+                self.sample_sensors(self.sim.between_rng)  # the tick's own sample below draws as before
+                self.pub_js.publish(self.js)
+                self.pub_imu.publish(self.imu)
         self.sample_sensors()
         self.publish_sensors()
         for gt, com, tf in zip(self.gt_buf[:sampled], self.com_buf[:sampled], self.tf_buf[:sampled]):
@@ -485,10 +497,10 @@ class SimDriver(Node):
         self.pub_com.publish(self.com)
         self.pub_tf.publish(self.tf)
 
-    def sample_sensors(self) -> None:
+    def sample_sensors(self, rng=None) -> None:
         stamp = fill_stamp(self.js.header.stamp, self.sim.time_ns)
-        fill_joint_state(self.js, self.sim, self.publish_order, stamp)
-        imu_message(self.sim, stamp, self.frame_imu, self.imu)
+        fill_joint_state(self.js, self.sim, self.publish_order, stamp, rng)
+        imu_message(self.sim, stamp, self.frame_imu, self.imu, rng)
         fill_stamp(self.clock.clock, self.sim.time_ns)
 
     def publish_sensors(self) -> None:

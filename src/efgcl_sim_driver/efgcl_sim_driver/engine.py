@@ -122,6 +122,9 @@ class Engine:
             raise ValueError(f"{self.NAME} does not model the gap term(s) {unsupported}")
         self.gap = gap
         self.rng = np.random.default_rng(seed)
+        # the sensor noise of samples a lockstep driver sends between its ticks (for an estimator at the sensor
+        # rate): a stream of its own, so that the ticks' samples, and the run, are the same with or without them
+        self.between_rng = np.random.default_rng([seed, 1])
         self._physics_dt = float(physics_dt)
         self.physics_dt_ns = seconds_to_ns(physics_dt)
         self.pd_decimation = pd_decimation(physics_dt, pd_rate)
@@ -246,25 +249,28 @@ class Engine:
             self.physics_step()
             self.step_count += 1
 
-    def joint_state(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def joint_state(self, rng=None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, dq, effort) as the encoders read them; ``rng``: the noise stream (default: the engine's)."""
+        rng = self.rng if rng is None else rng
         q, dq = (v.copy() for v in self.true_joints())
         if self.gap.joint_pos_noise:
-            q += self.rng.normal(0.0, self.gap.joint_pos_noise, q.shape)
+            q += rng.normal(0.0, self.gap.joint_pos_noise, q.shape)
         if self.gap.joint_vel_noise:
-            dq += self.rng.normal(0.0, self.gap.joint_vel_noise, dq.shape)
+            dq += rng.normal(0.0, self.gap.joint_vel_noise, dq.shape)
         return q, dq, self.last_torque.copy()
 
-    def imu(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def imu(self, rng=None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(orientation w-x-y-z of the IMU in the world frame, gyro rad/s, accelerometer m/s^2), IMU frame."""
+        rng = self.rng if rng is None else rng
         site_quat, site_gyro, site_acc = self.true_imu()
         quat = self.compose(site_quat, self.imu_mount)
         # a mounting error rotates the readings into the tilted frame
         gyro = self.imu_mount_rot.T @ site_gyro + np.asarray(self.gap.gyro_bias)
         if self.gap.gyro_noise:
-            gyro += self.rng.normal(0.0, self.gap.gyro_noise, 3)
+            gyro += rng.normal(0.0, self.gap.gyro_noise, 3)
         acc = self.imu_mount_rot.T @ site_acc
         if self.gap.accel_noise:
-            acc += self.rng.normal(0.0, self.gap.accel_noise, 3)
+            acc += rng.normal(0.0, self.gap.accel_noise, 3)
         return quat, gyro, acc
 
 

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Dict, List, Optional
 
 import numpy as np
+from efgcl_estimator.verdict import EstimatedRun, estimated_metrics
 
 from efgcl_interface import topics
 from efgcl_interface.joints import JointOrder
@@ -36,11 +37,13 @@ class Run:
     t_imu: np.ndarray = field(default_factory=lambda: np.zeros(0))
     imu_quat: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     imu_gyro: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    imu_acc: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     t_com: np.ndarray = field(default_factory=lambda: np.zeros(0))
     com: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     t_gt: np.ndarray = field(default_factory=lambda: np.zeros(0))
     gt_quat: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     gt_ang_vel: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # base frame
+    estimate: Optional["EstimatedRun"] = None  # the onboard estimate's topics, where recorded (efgcl_estimator)
     states: List = field(default_factory=list)  # (t, state)
     run_start: Optional[float] = None  # policy start on the driver clock, from /diagnostics
     run_start_last: Optional[float] = None  # the last one reported (a recording over several episodes)
@@ -79,6 +82,7 @@ def load_run(path: str, after_restart: bool = False) -> Run:
         raise RecordingError(str(exc)) from None
     run = Run(str(p))
     js, cmd, imu, com, gt, clock = [], [], [], [], [], []
+    est = {name: [] for name in topics.ESTIMATED}  # (stamp, values) in recorded order, per estimated topic
     try:
         for _, channel, message, msg in _decoded(files):
             topic = topics.base_name(channel.topic)
@@ -88,8 +92,8 @@ def load_run(path: str, after_restart: bool = False) -> Run:
             elif topic == topics.JOINT_COMMANDS and len(msg.position):
                 cmd.append((log_t, list(msg.name), list(msg.position)))
             elif topic == topics.IMU:
-                o, w = msg.orientation, msg.angular_velocity
-                imu.append((stamp_ns(msg.header.stamp), [o.w, o.x, o.y, o.z], [w.x, w.y, w.z]))
+                o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+                imu.append((stamp_ns(msg.header.stamp), [o.w, o.x, o.y, o.z], [w.x, w.y, w.z], [a.x, a.y, a.z]))
             elif topic == topics.COM:
                 com.append((stamp_ns(msg.header.stamp), [msg.point.x, msg.point.y, msg.point.z]))
             elif topic == topics.GROUND_TRUTH:
@@ -97,6 +101,15 @@ def load_run(path: str, after_restart: bool = False) -> Run:
                 gt.append((stamp_ns(msg.header.stamp), [o.w, o.x, o.y, o.z], [w.x, w.y, w.z]))
             elif topic == topics.CLOCK:
                 clock.append(stamp_ns(msg.clock))
+            elif topic == topics.ODOM:
+                o = msg.pose.pose.orientation
+                est[topic].append((stamp_ns(msg.header.stamp), [o.w, o.x, o.y, o.z]))
+            elif topic == topics.ESTIMATE_COM:
+                est[topic].append((stamp_ns(msg.header.stamp), [msg.point.x, msg.point.y, msg.point.z]))
+            elif topic == topics.ESTIMATE_ROTATION:
+                est[topic].append((stamp_ns(msg.header.stamp), [msg.vector.x, msg.vector.y, msg.vector.z]))
+            elif topic == topics.ESTIMATE_CONTACTS:
+                est[topic].append((stamp_ns(msg.header.stamp), not any(e > 0.5 for e in msg.effort)))
             elif topic == topics.POLICY_STATE:
                 run.states.append((log_t, msg.data))
             elif topic == topics.DIAGNOSTICS:
@@ -143,6 +156,9 @@ def load_run(path: str, after_restart: bool = False) -> Run:
             raise RecordingError(f"recording {p}: {reason}")
         return joint_order.taken_from(names)
 
+    if after_restart:
+        est = {name: _after_last_restart(rows) for name, rows in est.items()}
+    run.estimate = _estimated_run({name: dict(rows) for name, rows in est.items()})
     run.t_js = ns_to_seconds(np.array([x[0] for x in js], dtype=np.int64))
     run.js_log_t = np.array([x[4] for x in js])
     run.q = np.array([np.asarray(x[2])[order(x[1])] for x in js])
@@ -154,6 +170,7 @@ def load_run(path: str, after_restart: bool = False) -> Run:
         run.t_imu = ns_to_seconds(np.array([x[0] for x in imu], dtype=np.int64))
         run.imu_quat = np.array([x[1] for x in imu])
         run.imu_gyro = np.array([x[2] for x in imu])
+        run.imu_acc = np.array([x[3] for x in imu])
     if com:
         run.t_com = ns_to_seconds(np.array([x[0] for x in com], dtype=np.int64))
         run.com = np.array([x[1] for x in com])
@@ -162,6 +179,80 @@ def load_run(path: str, after_restart: bool = False) -> Run:
         run.gt_quat = np.array([x[1] for x in gt])
         run.gt_ang_vel = np.array([x[2] for x in gt])
     return run
+
+
+def _estimated_run(est: Dict[str, Dict]) -> Optional[EstimatedRun]:
+    """The estimate's series from its four topics (stamp -> values; the samples all four hold); None when the
+    recording has no estimate."""
+    stamps = set(est[topics.ESTIMATE_COM])
+    for name in topics.ESTIMATED:
+        stamps &= set(est[name])
+    if len(stamps) < 3:
+        return None
+    ordered = sorted(stamps)
+    return EstimatedRun(
+        t=ns_to_seconds(np.array(ordered, dtype=np.int64)),
+        com=np.array([est[topics.ESTIMATE_COM][s] for s in ordered]),
+        orientation=np.array([est[topics.ODOM][s] for s in ordered]),
+        rotation=np.array([est[topics.ESTIMATE_ROTATION][s] for s in ordered]),
+        flight=np.array([est[topics.ESTIMATE_CONTACTS][s] for s in ordered], dtype=bool),
+    )
+
+
+def estimate_from_sensors(run: Run) -> Optional[EstimatedRun]:
+    """The onboard estimate of a recording made without the estimator: the estimator (efgcl_estimator, the
+    node's and the `estimate` tool's code) over its joint states and IMU samples, paired by stamp."""
+    from efgcl_estimator.estimator import SensorPairs, StateEstimator
+
+    if not len(run.t_imu) or not len(run.imu_acc):
+        return None
+    pairs = SensorPairs(StateEstimator(run.joint_names))
+    js_ns = np.round(run.t_js * 1e9).astype(np.int64)
+    imu_ns = np.round(run.t_imu * 1e9).astype(np.int64)
+    rows, i = [], 0
+    for k, stamp in enumerate(js_ns):  # both streams in stamp order: each joint state, then the IMU up to it
+        while i < len(imu_ns) and imu_ns[i] <= stamp:
+            e, _ = pairs.imu(run.imu_quat[i], run.imu_gyro[i], run.imu_acc[i], int(imu_ns[i]))
+            rows += [e] if e is not None else []
+            i += 1
+        e, _ = pairs.joint_state(run.joint_names, run.q[k], run.dq[k], int(stamp))
+        rows += [e] if e is not None else []
+    if len(rows) < 3:
+        return None
+    return EstimatedRun(
+        t=ns_to_seconds(np.array([e.stamp_ns for e in rows], dtype=np.int64)),
+        com=np.array([e.com for e in rows]),
+        orientation=np.array([e.orientation for e in rows]),
+        rotation=np.array([e.rotation for e in rows]),
+        flight=np.array([e.flight for e in rows], dtype=bool),
+    )
+
+
+def judge_run(run: Run, test: SuccessTest, target: float, episode_length: float) -> Dict:
+    """A recorded motion's verdicts: from the onboard estimate (what a robot can say: the recorded estimate, or
+    the estimator run over the recorded sensors) and from ground truth (what the simulator knows) where the
+    recording has it, and whether they agree. ``success``: the ground truth's where it exists (it checks the
+    estimate), else the estimate's; ``source`` names it."""
+    out: Dict = {}
+    gt = est = None
+    if len(run.t_gt) and len(run.t_com):
+        gt = motion_metrics(run, test, target, episode_length)
+    estimate = run.estimate if run.estimate is not None else estimate_from_sensors(run)
+    if estimate is not None:
+        est = estimated_metrics(estimate, test, target, policy_start(run), episode_length)
+        est["estimate_recorded"] = run.estimate is not None
+    if gt is None and est is None:
+        raise RecordingError(
+            f"{run.path} has neither ground truth ({topics.GROUND_TRUTH}, {topics.COM}) nor the sensors to "
+            f"estimate from ({topics.JOINT_STATES}, {topics.IMU})"
+        )
+    out.update(gt if gt is not None else est)
+    out["source"] = "ground truth" if gt is not None else "onboard estimate"
+    if est is not None:
+        out["estimate"] = est
+    if gt is not None and est is not None:
+        out["verdicts_agree"] = bool(gt["success"] == est["success"])
+    return out
 
 
 GRAVITY = 9.81

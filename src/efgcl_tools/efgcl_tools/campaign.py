@@ -313,15 +313,21 @@ class Judge:
 
     def __call__(self, record: Dict, states: List[str], bag: Path) -> str:
         """Fills record's metrics, success and recording_failed; returns the trial's line."""
-        from .analysis import RecordingError, describe_metrics, load_run, motion_metrics
+        from .analysis import RecordingError, describe_metrics, judge_run, load_run
 
         try:
             if not states or states[-1] != "HOLD":
                 raise RecordingError(f"the motion did not complete (states {record['states']})")
             run = load_run(str(bag), after_restart=True)
-            m = motion_metrics(run, self.test, self.command, self.iface.episode_length_s)
+            m = judge_run(run, self.test, self.command, self.iface.episode_length_s)
             record.update(metrics=m, success=bool(m["success"]), recording_failed="judgement_error" in m)
-            return describe_metrics(m)
+            if "estimate" in m:  # the onboard verdict beside the ground truth's
+                record["estimate_success"] = bool(m["estimate"]["success"])
+                record["verdicts_agree"] = bool(m.get("verdicts_agree", True))
+            line = describe_metrics(m)
+            if "estimate" in m and not m.get("verdicts_agree", True):
+                line += f" | onboard estimate DISAGREES: {describe_metrics(m['estimate'])}"
+            return line
         except RecordingError as exc:
             record.update(metrics={"error": str(exc)}, success=False)
             # lost ground truth, or a file that cannot be read: a recording failure, not the robot's
@@ -381,6 +387,10 @@ def summarize(
         "success_rate": k / n if n else 0.0,
         "ci95": list(wilson_interval(k, n)),
         "success_test": iface.success_test().describe(),
+        # the onboard estimate's verdict (what the robot could say) against the ground truth's, trial by trial
+        "estimate_successes": sum(r.get("estimate_success", False) for r in records),
+        "verdicts_disagree": sum(not r.get("verdicts_agree", True) for r in records if "verdicts_agree" in r),
+        "verdicts_compared": sum("verdicts_agree" in r for r in records),
         "wall_s": round(wall_s, 1),
         "records": records,
     }
@@ -525,6 +535,10 @@ def report(summary: Dict, out: Path) -> None:
         "model (not drawn): " + (", ".join(f"`{t}`" for t in summary["terms_not_modelled"]) or "none"),
         "",
         f"Success test (from the student): {summary['success_test']}",
+        "",
+        f"Onboard estimate (encoders + IMU only): {summary.get('estimate_successes', 0)}/{summary['trials']} "
+        f"successes; the verdicts of estimate and ground truth disagree in {summary.get('verdicts_disagree', 0)} "
+        f"of {summary.get('verdicts_compared', 0)} trials judged by both.",
         "",
         "Beyond the student's training randomisation: "
         + (", ".join(f"`{k}` ({v})" for k, v in summary["beyond_training"].items()) or "nothing"),

@@ -24,7 +24,7 @@ from efgcl_interface.artifact import ArtifactError, load_artifact
 from efgcl_interface.joints import JointOrder
 from efgcl_interface.success import tilt
 
-from .analysis import RecordingError, Run, driver_time_at, load_run, motion_metrics, policy_start
+from .analysis import RecordingError, Run, driver_time_at, judge_run, load_run, policy_start
 
 RATE = 500.0
 JOINT_RMSE_LIMIT = 0.1  # rad: above this mean per-joint RMSE the runs are called different
@@ -75,12 +75,21 @@ def compare(sim_path: str, real_path: str, out_dir: str, target: float = None, p
     if "tilt" in a and "tilt" in b:
         report["tilt_rmse_rad"] = float(np.sqrt(np.mean((a["tilt"] - b["tilt"]) ** 2)))
         report["gyro_rmse_rad_s"] = np.sqrt(np.mean((a["gyro"] - b["gyro"]) ** 2, axis=0)).tolist()
+    # both runs judged from the same source: the onboard estimate, which every recording's sensors give (a real
+    # robot has no ground truth); the simulator's ground truth as well where both runs have it
+    both_truth = all(len(r.t_gt) and len(r.t_com) for r in (sim, real))
     for name, run in (("sim", sim), ("real", real)):
-        if len(run.t_com) and iface is not None:
-            try:
-                report[f"{name}_task"] = motion_metrics(run, iface.success_test(), target, episode)
-            except RecordingError as exc:
-                report[f"{name}_task"] = {"error": str(exc)}
+        if iface is None:
+            break
+        try:
+            judged = judge_run(run, iface.success_test(), target, episode)
+        except RecordingError as exc:
+            report[f"{name}_task"] = {"error": str(exc)}
+            continue
+        estimate = judged.get("estimate")
+        report[f"{name}_task"] = dict(estimate, source="onboard estimate") if estimate else {"error": "no estimate"}
+        if both_truth:
+            report[f"{name}_task_ground_truth"] = {k: v for k, v in judged.items() if k != "estimate"}
     mean_rmse = float(np.mean(rmse))
     same = mean_rmse < JOINT_RMSE_LIMIT
     tasks = [report[k].get("success") for k in ("sim_task", "real_task") if k in report]
@@ -89,7 +98,10 @@ def compare(sim_path: str, real_path: str, out_dir: str, target: float = None, p
         f"({'<' if same else '>='} {JOINT_RMSE_LIMIT} rad)"
     )
     if tasks:
-        verdict += "; task success sim/real: " + "/".join(str(t) for t in tasks)
+        verdict += "; task success sim/real (onboard estimate): " + "/".join(str(t) for t in tasks)
+        if both_truth:
+            truth = [report[f"{k}_task_ground_truth"].get("success") for k in ("sim", "real")]
+            verdict += " (ground truth: " + "/".join(str(t) for t in truth) + ")"
     report["verdict"] = verdict
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -162,9 +174,10 @@ def _markdown(r: Dict, path: Path) -> None:
     from .analysis import describe_metrics
 
     for name in ("sim", "real"):
-        m = r.get(f"{name}_task")
-        if m and "success" in m:
-            lines.append(f"- {name}: {describe_metrics(m)} ({m['success_test']})")
+        for key, source in ((f"{name}_task", "onboard estimate"), (f"{name}_task_ground_truth", "ground truth")):
+            m = r.get(key)
+            if m and "success" in m:
+                lines.append(f"- {name}, {source}: {describe_metrics(m)} ({m['success_test']})")
     lines += ["", "![joints, IMU and CoM](joints_imu_com.png)", ""]
     path.write_text("\n".join(lines))
 

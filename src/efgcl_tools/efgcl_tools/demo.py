@@ -164,14 +164,17 @@ def main(argv=None) -> int:
         if faults:
             print(f"[demo] policy node: {faults[-1][-400:]}")
         return 1
-    from .analysis import RecordingError, describe_metrics, load_run, motion_metrics
+    from .analysis import RecordingError, describe_metrics, judge_run, load_run
 
     try:
-        m = motion_metrics(load_run(str(bag)), test, command, iface.episode_length_s)
+        m = judge_run(load_run(str(bag)), test, command, iface.episode_length_s)
     except RecordingError as exc:
         print(f"demo: {exc}", file=sys.stderr)
         return 2
-    print(f"[demo] {describe_metrics(m)}")
+    print(f"[demo] {m['source']}: {describe_metrics(m)}")
+    if "estimate" in m and m["source"] != "onboard estimate":
+        agree = "the same verdict" if m.get("verdicts_agree") else "a DIFFERENT verdict"
+        print(f"[demo] onboard estimate: {describe_metrics(m['estimate'])} ({agree})")
     (bag.with_suffix(".json")).write_text(json.dumps(m, indent=2))
     return 0 if m["success"] else 1
 

@@ -222,3 +222,135 @@ class LegKinematics:
                 r = r @ _axis_rotation(axis, float(q[i]))
             poses[child] = (r, p_p + r_p @ xyz)
         return np.array([poses[f][1] for f in self.feet])
+
+
+def urdf_inertials(urdf: Optional[str] = None) -> Dict[str, Tuple[float, Tuple[float, float, float]]]:
+    """Each link's mass and centre of mass in its own frame (URDF <inertial>), for links that have one."""
+    root = ET.fromstring(urdf if urdf is not None else Path(URDF_PATH).read_text())
+    out = {}
+    for link in root.findall("link"):
+        inertial = link.find("inertial")
+        if inertial is None or inertial.find("mass") is None:
+            continue
+        origin = inertial.find("origin")
+        out[link.get("name")] = (
+            float(inertial.find("mass").get("value")),
+            _floats(origin.get("xyz") if origin is not None else None, (0.0, 0.0, 0.0)),
+        )
+    return out
+
+
+class BodyKinematics:
+    """Every link's frame, the feet and the whole-body centre of mass in the base frame, with their velocities,
+    from joint positions and velocities: the URDF's tree in plain floats (no numpy per joint), fast enough for a
+    500 Hz estimator. It takes the trees KLEIYN's URDF has: joint origins without rotation and joint axes
+    along x, y or z (anything else is refused; LegKinematics takes any tree)."""
+
+    def __init__(self, joint_names: Sequence[str], feet: Sequence[str], base: str, urdf: Optional[str] = None) -> None:
+        joints = urdf_joints(urdf)
+        index = {name: i for i, name in enumerate(joint_names)}
+        children: Dict[str, List[UrdfJoint]] = {}
+        for j in joints:
+            children.setdefault(j.parent, []).append(j)
+        self._steps = []  # parent first: (parent link, child link, offset, axis index or -1, q index or -1)
+        todo = [base]
+        while todo:
+            link = todo.pop(0)
+            for j in children.get(link, []):
+                if any(abs(v) > 1e-12 for v in j.rpy):
+                    raise ValueError(f"URDF joint {j.name!r}: a rotated origin (BodyKinematics takes none)")
+                axis, qi = -1, -1
+                if j.type in ("revolute", "continuous"):
+                    nonzero = [k for k, v in enumerate(j.axis) if abs(v) > 1e-12]
+                    if len(nonzero) != 1 or abs(abs(j.axis[nonzero[0]]) - 1.0) > 1e-9 or j.axis[nonzero[0]] < 0:
+                        raise ValueError(f"URDF joint {j.name!r}: axis {j.axis} is not +x, +y or +z")
+                    if j.name not in index:
+                        raise ValueError(f"URDF joint {j.name!r} is not among the joint names given")
+                    axis, qi = nonzero[0], index[j.name]
+                elif j.type != "fixed":
+                    raise ValueError(f"URDF joint {j.name!r}: type {j.type} is not supported")
+                self._steps.append((j.parent, j.child, tuple(float(v) for v in j.xyz), axis, qi))
+                todo.append(j.child)
+        reached = {base} | {s[1] for s in self._steps}
+        missing = [f for f in feet if f not in reached]
+        if missing:
+            raise ValueError(f"URDF: no chain from the base {base!r} to {missing}")
+        self.base, self.feet = base, list(feet)
+        inertials = urdf_inertials(urdf)
+        self._masses = [(link, m, c) for link, (m, c) in inertials.items() if link in reached]
+        self.mass = sum(m for _, m, _ in self._masses)
+
+    def evaluate(self, q, dq):
+        """(feet (n, 3), feet velocities (n, 3), centre of mass (3,), its velocity (3,)), base frame, relative to
+        the base (its own motion not included)."""
+        eye = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+        zero = (0.0, 0.0, 0.0)
+        frames = {self.base: (eye, zero, zero, zero)}  # rotation (row-major), origin, angular and linear velocity
+        for parent, child, (ox, oy, oz), axis, qi in self._steps:
+            r, p, w, v = frames[parent]
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+            # origin: p + R o; its velocity: v + w x (R o)
+            ro = (r00 * ox + r01 * oy + r02 * oz, r10 * ox + r11 * oy + r12 * oz, r20 * ox + r21 * oy + r22 * oz)
+            pc = (p[0] + ro[0], p[1] + ro[1], p[2] + ro[2])
+            vc = (
+                v[0] + w[1] * ro[2] - w[2] * ro[1],
+                v[1] + w[2] * ro[0] - w[0] * ro[2],
+                v[2] + w[0] * ro[1] - w[1] * ro[0],
+            )
+            if axis < 0:
+                frames[child] = (r, pc, w, vc)
+                continue
+            c, s = math.cos(q[qi]), math.sin(q[qi])
+            rate = float(dq[qi])
+            if axis == 0:  # R Rx: columns 1 and 2 turn
+                rc = (r00, r01 * c + r02 * s, -r01 * s + r02 * c, r10, r11 * c + r12 * s, -r11 * s + r12 * c,
+                      r20, r21 * c + r22 * s, -r21 * s + r22 * c)  # fmt: skip
+                a = (r00, r10, r20)
+            elif axis == 1:  # R Ry: columns 0 and 2
+                rc = (r00 * c - r02 * s, r01, r00 * s + r02 * c, r10 * c - r12 * s, r11, r10 * s + r12 * c,
+                      r20 * c - r22 * s, r21, r20 * s + r22 * c)  # fmt: skip
+                a = (r01, r11, r21)
+            else:  # R Rz: columns 0 and 1
+                rc = (r00 * c + r01 * s, -r00 * s + r01 * c, r02, r10 * c + r11 * s, -r10 * s + r11 * c, r12,
+                      r20 * c + r21 * s, -r20 * s + r21 * c, r22)  # fmt: skip
+                a = (r02, r12, r22)
+            frames[child] = (rc, pc, (w[0] + a[0] * rate, w[1] + a[1] * rate, w[2] + a[2] * rate), vc)
+        feet, feet_v = [], []
+        for foot in self.feet:
+            _, p, _, v = frames[foot]
+            feet.append(p)
+            feet_v.append(v)
+        cx = cy = cz = vx = vy = vz = 0.0
+        for link, m, (x, y, z) in self._masses:
+            r, p, w, v = frames[link]
+            rc = (r[0] * x + r[1] * y + r[2] * z, r[3] * x + r[4] * y + r[5] * z, r[6] * x + r[7] * y + r[8] * z)
+            cx += m * (p[0] + rc[0])
+            cy += m * (p[1] + rc[1])
+            cz += m * (p[2] + rc[2])
+            vx += m * (v[0] + w[1] * rc[2] - w[2] * rc[1])
+            vy += m * (v[1] + w[2] * rc[0] - w[0] * rc[2])
+            vz += m * (v[2] + w[0] * rc[1] - w[1] * rc[0])
+        k = 1.0 / self.mass
+        return feet, feet_v, (cx * k, cy * k, cz * k), (vx * k, vy * k, vz * k)
+
+
+def rotation_to_quat(r) -> Tuple[float, float, float, float]:
+    """A w-x-y-z quaternion (w >= 0) of a rotation matrix (Shepperd's method)."""
+    m00, m01, m02 = r[0]
+    m10, m11, m12 = r[1]
+    m20, m21, m22 = r[2]
+    tr = m00 + m11 + m22
+    if tr > 0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = (0.25 * s, (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s)
+    elif m00 > m11 and m00 > m22:
+        s = 2.0 * math.sqrt(1.0 + m00 - m11 - m22)
+        q = ((m21 - m12) / s, 0.25 * s, (m01 + m10) / s, (m02 + m20) / s)
+    elif m11 > m22:
+        s = 2.0 * math.sqrt(1.0 + m11 - m00 - m22)
+        q = ((m02 - m20) / s, (m01 + m10) / s, 0.25 * s, (m12 + m21) / s)
+    else:
+        s = 2.0 * math.sqrt(1.0 + m22 - m00 - m11)
+        q = ((m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s)
+    w, x, y, z = (float(v) for v in q)
+    return (w, x, y, z) if w >= 0 else (-w, -x, -y, -z)

@@ -1,0 +1,188 @@
+"""ROS 2 node: the robot's state estimate from its encoders and IMU (efgcl_estimator.estimator), at their rate.
+
+    ros2 run efgcl_estimator state_estimator
+    ros2 run efgcl_estimator state_estimator --ros-args -p publish_tf:=false   # beside a simulator's world TF
+
+Subscribes joint_states and imu/data; publishes odom (nav_msgs/Odometry, frame odom, child the base, REP 105,
+covariances filled), estimate/com, estimate/rotation, estimate/contacts (topics.ESTIMATED) and TF
+odom -> base link, each stamped like the sensor pair it comes from; /diagnostics once a second (the
+calibration, the samples refused). No MuJoCo: the kinematics come from the URDF (urdf_file, refused at start
+when its joints are not the robot's). A bad sample (NaN, a non-unit quaternion, joint names that are not the
+robot's, a stamp before zero) is refused, counted and named, and makes no estimate; sensors that stop (no
+pair for stale_after s) are said once, and the estimate starts again from the legs when they resume.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PointStamped, Vector3Stamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from sensor_msgs.msg import Imu, JointState
+from tf2_msgs.msg import TFMessage
+
+from efgcl_interface import topics
+from efgcl_interface.node_main import run_node
+from efgcl_interface.params import declare
+from efgcl_interface.timebase import stamp_ns
+from kleiyn_description import kinematics, robot
+
+from .estimator import SensorPairs, StateEstimator
+from .messages import EstimateMessages
+
+TYPES = {
+    topics.ODOM: Odometry,
+    topics.ESTIMATE_COM: PointStamped,
+    topics.ESTIMATE_ROTATION: Vector3Stamped,
+    topics.ESTIMATE_CONTACTS: JointState,
+}
+
+
+def check_urdf(path: str) -> None:
+    """A URDF the estimator can use: readable, KLEIYN's joints and feet, its mass (one line otherwise)."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        text = Path(path).read_text()
+        body = kinematics.BodyKinematics(robot.JOINT_NAMES, robot.FOOT_NAMES, robot.BASE_LINK, urdf=text)
+    except (OSError, ValueError, ET.ParseError, AttributeError) as exc:
+        raise ValueError(f"URDF {path}: {type(exc).__name__}: {exc}") from None
+    moving = sorted(j.name for j in kinematics.urdf_joints(text) if j.type != "fixed")
+    if moving != sorted(robot.JOINT_NAMES):
+        raise ValueError(f"URDF {path}: its moving joints {moving} are not the robot's {sorted(robot.JOINT_NAMES)}")
+    if abs(body.mass - robot.TOTAL_MASS) > 0.05 * robot.TOTAL_MASS:
+        raise ValueError(f"URDF {path}: {body.mass:.2f} kg, not the robot's {robot.TOTAL_MASS} kg")
+
+
+class EstimatorNode(Node):
+    def __init__(self):
+        super().__init__("state_estimator")
+
+        def p(name, default, description, **kw):
+            return declare(self, name, default, description, **kw)
+
+        urdf = p("urdf_file", str(robot.urdf_path()), "the robot's URDF (its kinematics and masses)")
+        check_urdf(urdf)
+        self.publish_tf = p("publish_tf", True, "publish TF odom -> base (off beside a simulator's world TF)")
+        odom_frame = p("odom_frame", "odom", "frame_id of odom (REP 105)")
+        self.stale_after = p(
+            "stale_after",
+            0.1,
+            "s without a sensor pair before the estimate is said to have stopped",
+            value_range=(0.01, 10.0),
+        )
+        reliable = p("sensor_reliable", False, "subscribe the sensors reliably (a lockstep driver publishes so)")
+        self.estimator = StateEstimator()
+        self.pairs = SensorPairs(self.estimator)
+        self.messages = EstimateMessages(odom_frame, robot.BASE_LINK)
+        qos = topics.qos_profile(topics.DEFAULT_QOS if reliable else topics.SENSOR_QOS, depth=100)
+        self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state, qos)
+        self.create_subscription(Imu, topics.IMU, self.on_imu, qos)
+        out = topics.qos_profile(topics.DEFAULT_QOS, depth=100)
+        self.pubs = {name: self.create_publisher(kind, name, out) for name, kind in TYPES.items()}
+        self.pub_tf = self.create_publisher(TFMessage, topics.TF, topics.qos_profile(topics.TF_QOS))
+        self.pub_diag = self.create_publisher(
+            DiagnosticArray, topics.DIAGNOSTICS, topics.qos_profile(topics.DIAGNOSTICS_QOS)
+        )
+        self.create_timer(1.0, self.publish_diagnostics)
+        self.create_timer(0.05, self.check_stale)
+        self.estimates = 0
+        self.update_s = []  # wall s of each step, for /diagnostics
+        self._last_pair_wall = None
+        self._stopped_said = False
+        self._last_warn = {}
+        self.get_logger().info(f"state estimator: {Path(urdf).name}, TF {'on' if self.publish_tf else 'off'}")
+
+    def _warn(self, key: str, text: str) -> None:
+        now = time.monotonic()
+        if now - self._last_warn.get(key, -1e9) > 1.0:
+            self._last_warn[key] = now
+            self.get_logger().warn(text)
+
+    def on_joint_state(self, msg: JointState) -> None:
+        t0 = time.perf_counter()
+        estimate, why = self.pairs.joint_state(msg.name, msg.position, msg.velocity, stamp_ns(msg.header.stamp))
+        self._after(estimate, why, "js", t0)
+
+    def on_imu(self, msg: Imu) -> None:
+        t0 = time.perf_counter()
+        o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+        estimate, why = self.pairs.imu(
+            (o.w, o.x, o.y, o.z), (w.x, w.y, w.z), (a.x, a.y, a.z), stamp_ns(msg.header.stamp)
+        )
+        self._after(estimate, why, "imu", t0)
+
+    def _after(self, estimate, why, kind: str, t0: float) -> None:
+        if why:  # throttled per kind of reason: every kind is said, a stream of one kind cannot flood the log
+            self._warn(
+                kind + "".join(c for c in why[:40] if c.isalpha()),
+                f"ignored {why} ({self.pairs.rejected[kind]} so far)",
+            )
+            return
+        if estimate is None:
+            return
+        self.update_s.append(time.perf_counter() - t0)
+        if len(self.update_s) > 5000:
+            del self.update_s[:2500]
+        self._last_pair_wall = time.monotonic()
+        if self._stopped_said:
+            self.get_logger().info("sensors back: estimating again")
+            self._stopped_said = False
+        for name, msg in self.messages.fill(estimate).items():
+            if name == topics.TF:
+                if self.publish_tf:
+                    self.pub_tf.publish(msg)
+            else:
+                self.pubs[name].publish(msg)
+        self.estimates += 1
+
+    def check_stale(self) -> None:
+        if self._last_pair_wall is None or self._stopped_said:
+            return
+        if time.monotonic() - self._last_pair_wall > self.stale_after:
+            self._stopped_said = True
+            self.get_logger().warn(
+                f"no joint_states + imu/data pair for {self.stale_after} s: no estimate until they resume "
+                "(then from the legs again)"
+            )
+            self.estimator.reset()
+
+    def publish_diagnostics(self) -> None:
+        import numpy as np
+
+        e = self.estimator
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.OK if e.calibrated and not self._stopped_said else DiagnosticStatus.WARN,
+            name="state_estimator",
+            message=("calibrated" if e.calibrated else "not calibrated (stand still on four feet)")
+            + (", sensors stopped" if self._stopped_said else ""),
+            hardware_id=robot.ROBOT_NAME,
+        )
+        status.values = [
+            KeyValue(key="estimates", value=str(self.estimates)),
+            KeyValue(key="calibrated", value=str(e.calibrated)),
+            KeyValue(key="gyro_bias", value=" ".join(f"{v:.4f}" for v in e.bias)),
+            KeyValue(key="rejected_joint_states", value=str(self.pairs.rejected["js"])),
+            KeyValue(key="rejected_imu", value=str(self.pairs.rejected["imu"])),
+        ]
+        if self.update_s:
+            ms = np.asarray(self.update_s) * 1e3
+            status.values += [
+                KeyValue(key="update_ms_p50", value=f"{np.percentile(ms, 50):.3f}"),
+                KeyValue(key="update_ms_p99", value=f"{np.percentile(ms, 99):.3f}"),
+            ]
+        arr = DiagnosticArray(status=[status])
+        arr.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(arr)
+
+
+def main(argv=None) -> int:
+    usage = "usage: ros2 run efgcl_estimator state_estimator [--ros-args -p NAME:=VALUE ...]\n\n" + __doc__
+    return run_node("state_estimator", usage, EstimatorNode, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

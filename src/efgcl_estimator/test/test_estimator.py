@@ -1,0 +1,134 @@
+"""The estimator on synthetic motion (no simulator): a stance at a known height, a ballistic flight, a full turn,
+and the samples it must refuse."""
+
+import math
+
+import numpy as np
+import pytest
+from efgcl_estimator.estimator import SensorPairs, StateEstimator
+
+from kleiyn_description import kinematics, robot
+
+DT_NS = 2_000_000  # 500 Hz
+G = 9.81
+LEGS = kinematics.LegKinematics(robot.JOINT_NAMES, robot.FOOT_NAMES, robot.BASE_LINK)
+
+
+def height(q):
+    """The base height of a level robot standing on its lowest foot."""
+    return float(-LEGS.foot_positions(q)[:, 2].min()) + robot.FOOT_RADIUS
+
+
+def crouch(s):
+    """The default pose bent by s (thighs forward, knees folded): lower as s grows, the feet under the hips."""
+    q = robot.DEFAULT_POSE.copy()
+    q[[1, 4, 7, 10]] += s
+    q[[2, 5, 8, 11]] -= 2 * s
+    return q
+
+
+def stand(est, n, q=None, t0=0, quat=(1.0, 0, 0, 0), gyro=(0, 0, 0)):
+    q = robot.DEFAULT_POSE if q is None else q
+    out = []
+    for k in range(n):
+        out.append(est.step(t0 + k * DT_NS, q, np.zeros(13), quat, gyro, (0.0, 0.0, G)))
+    return out
+
+
+def test_a_stance_at_a_known_height_holds_it_and_calibrates_the_gyro():
+    est = StateEstimator()
+    bias = np.array([0.02, -0.015, 0.01])
+    out = stand(est, 1500, gyro=bias)
+    e = out[-1]
+    assert e.position[2] == pytest.approx(height(robot.DEFAULT_POSE), abs=1e-4)
+    # until the bias is measured, it turns the legs' velocity a little; calibrated, the base stands still
+    assert np.abs(e.velocity).max() < 1e-4 and np.abs(e.position - out[1000].position).max() < 1e-4
+    assert all(e.contacts) and not e.flight
+    assert e.calibrated and np.allclose(e.gyro_bias, bias, atol=1e-6) and e.mount_tilt < 1e-7
+    assert np.abs(e.rotation).max() < 0.02  # the bias integrated only until it was measured
+
+
+def test_a_ballistic_flight_is_followed_by_the_imu_and_landed_on_by_the_legs():
+    """Legs extending from a crouch push the base up (the feet stay on the ground), it flies with the legs still
+    (free fall), and lands on the extended legs: the estimate follows the flight to its apex."""
+    est = StateEstimator()
+    s0, push = 0.5, 0.15  # crouch, and the push's duration (s)
+    stand(est, 500, q=crouch(s0))
+    t = 500 * DT_NS
+    n_push = round(push / 2e-3)
+    ss = [s0 * (1 - (k / n_push) ** 2) for k in range(n_push + 1)]
+    zs = [height(crouch(s)) for s in ss]
+    dt = 2e-3
+    v_lo = (zs[-1] - zs[-2]) / dt
+    truth = []
+    for k in range(1, n_push):
+        acc = (zs[k + 1] - 2 * zs[k] + zs[k - 1]) / dt**2
+        dq = (crouch(ss[k + 1]) - crouch(ss[k - 1])) / (2 * dt)
+        est.step(t, crouch(ss[k]), dq, (1.0, 0, 0, 0), (0, 0, 0), (0.0, 0.0, acc + G))
+        truth.append(zs[k])
+        t += DT_NS
+    z_lo, q_lo = zs[-1], crouch(0.0)
+    flight, apex_est, k = [], -1.0, -1
+    while True:  # ballistic from the lift-off (the sample after the push's last) until the feet are down again
+        k += 1
+        z = z_lo + v_lo * k * dt - 0.5 * G * (k * dt) ** 2
+        if z < z_lo and k > 0:
+            break
+        e = est.step(t, q_lo, np.zeros(13), (1.0, 0, 0, 0), (0, 0, 0), (0.0, 0.0, 0.0))
+        flight.append(e.flight)
+        apex_est = max(apex_est, e.position[2])
+        t += DT_NS
+    apex = z_lo + v_lo**2 / (2 * G)
+    assert apex_est == pytest.approx(apex, abs=0.005), (apex_est, apex)
+    assert sum(flight) >= 0.8 * len(flight) and flight[len(flight) // 2]  # in the air all along, the ends aside
+    # the landing: the body decelerates to rest over n_land samples, the legs folding under it (feet down)
+    v_td, n_land = v_lo - G * k * dt, 60
+    table_s = np.linspace(0.0, s0, 400)
+    table_z = np.array([height(crouch(x)) for x in table_s])[::-1]
+    fracs = np.arange(-1, n_land + 2) / n_land
+    z_land = z_lo + v_td * n_land * dt * np.where(fracs < 1, fracs - 0.5 * fracs**2, 0.5)
+    s_land = np.interp(z_land, table_z, table_s[::-1])
+    for k in range(1, n_land + 1):
+        acc = (z_land[k + 1] - 2 * z_land[k] + z_land[k - 1]) / dt**2
+        dq = (crouch(s_land[k + 1]) - crouch(s_land[k - 1])) / (2 * dt)
+        est.step(t, crouch(s_land[k]), dq, (1.0, 0, 0, 0), (0, 0, 0), (0.0, 0.0, acc + G))
+        t += DT_NS
+    z_now = z_land[n_land]
+    after = stand(est, 100, q=crouch(s_land[n_land]), t0=t)
+    assert not after[-1].flight and all(after[-1].contacts)
+    assert after[-1].position[2] == pytest.approx(z_now, abs=3e-3)
+
+
+def test_a_full_turn_is_unwrapped_with_no_jump_at_pi():
+    est = StateEstimator()
+    stand(est, 500)
+    rate = -2 * math.pi  # a backflip's pitch rate (nose up), one turn a second
+    t, rotation = 500 * DT_NS, []
+    for k in range(1, 501):
+        angle = rate * k * 2e-3
+        quat = (math.cos(angle / 2), 0.0, math.sin(angle / 2), 0.0)
+        e = est.step(t, robot.DEFAULT_POSE, np.zeros(13), quat, (0.0, rate, 0.0), (0.0, 0.0, 0.0))
+        rotation.append(e.rotation[1])
+        t += DT_NS
+    assert rotation[-1] == pytest.approx(-2 * math.pi, abs=0.01)  # the trapezoid of the step from rest: 6 mrad
+    assert np.max(np.abs(np.diff(rotation))) < 0.02  # smooth through +-pi
+
+
+def test_bad_samples_are_refused_with_their_reason_and_make_no_estimate():
+    pairs = SensorPairs(StateEstimator())
+    names = list(robot.JOINT_NAMES)
+    q, dq = robot.DEFAULT_POSE, np.zeros(13)
+    assert pairs.imu((1.0, 0.0, 0.0, 0.0), (0, 0, 0), (0, 0, G), 0)[1] is None
+    assert pairs.joint_state(names, q, dq, 0)[0] is not None  # a pair: an estimate
+    for sample, words in (
+        (pairs.imu((math.nan, 0, 0, 0), (0, 0, 0), (0, 0, G), DT_NS), "not a unit quaternion"),
+        (pairs.imu((2.0, 0, 0, 0), (0, 0, 0), (0, 0, G), DT_NS), "norm 2.000"),
+        (pairs.imu((1.0, 0, 0, 0), (math.inf, 0, 0), (0, 0, G), DT_NS), "not finite"),
+        (pairs.joint_state(names[:-1], q[:-1], dq[:-1], DT_NS), "12 joint names"),
+        (pairs.joint_state(names[:-1] + ["bogus"], q, dq, DT_NS), "unknown ['bogus']"),
+        (pairs.joint_state(names, np.full(13, math.nan), dq, DT_NS), "not finite"),
+        (pairs.joint_state(names, q, dq, -DT_NS), "before zero"),
+    ):
+        estimate, why = sample
+        assert estimate is None and words in why, why
+    assert pairs.rejected == {"js": 4, "imu": 3}

@@ -1,0 +1,121 @@
+"""The estimator node over real DDS: beside the MuJoCo bridge it follows the simulated robot's height from the
+sensors alone (ground truth only checks it), publishes REP 105 odometry, and refuses bad samples in one line."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain
+from nav_msgs.msg import Odometry
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Imu, JointState
+
+from efgcl_interface import topics
+from efgcl_interface.timebase import fill_stamp, stamp_ns
+from kleiyn_description import robot
+
+pytestmark = pytest.mark.ros
+
+
+def test_the_node_follows_the_simulated_robot_from_its_sensors(tmp_path):
+    domain = next_domain()
+    bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {}, tmp_path)
+    node = Proc("efgcl_estimator", "state_estimator", domain, {"publish_tf": False}, tmp_path)
+    tn = RosTestNode(domain)
+    try:
+        odom, truth = {}, {}
+        tn.node.create_subscription(Odometry, "/odom", lambda m: odom.__setitem__(stamp_ns(m.header.stamp), m), 1000)
+        tn.node.create_subscription(
+            Odometry, "/sim/ground_truth", lambda m: truth.__setitem__(stamp_ns(m.header.stamp), m), 1000
+        )
+        # the bridge starts at the standing keyframe, damping: the robot sinks onto its belly over half a second
+        tn.spin_until(lambda: len(set(odom) & set(truth)) >= 1000, 120, "2 s of estimates beside the ground truth")
+    finally:
+        node.stop()
+        bridge.stop()
+        tn.close()
+    common = sorted(set(odom) & set(truth))
+    err = np.array([odom[s].pose.pose.position.z - truth[s].pose.pose.position.z for s in common])
+    heights = np.array([truth[s].pose.pose.position.z for s in common])
+    assert heights.max() - heights.min() > 0.1  # the robot really sank: not a check of a still body
+    assert np.abs(err).max() < 0.01, np.abs(err).max()
+    last = odom[common[-1]]
+    assert (last.header.frame_id, last.child_frame_id) == ("odom", robot.BASE_LINK)
+    cov = np.array(last.pose.covariance).reshape(6, 6)
+    assert np.all(np.diag(cov) > 0) and np.all(np.array(last.twist.covariance).reshape(6, 6).diagonal() > 0)
+    assert "Traceback" not in node.output()
+
+
+def test_bad_samples_are_refused_in_one_line_and_make_no_estimate(tmp_path):
+    domain = next_domain()
+    node = Proc("efgcl_estimator", "state_estimator", domain, {}, tmp_path)
+    tn = RosTestNode(domain)
+    odom = []
+    try:
+        tn.node.create_subscription(Odometry, "/odom", odom.append, 100)
+        pub_js = tn.node.create_publisher(JointState, "/joint_states", qos_profile_sensor_data)
+        pub_imu = tn.node.create_publisher(Imu, "/imu/data", qos_profile_sensor_data)
+        tn.spin_until(lambda: tn.node.count_subscribers("/imu/data") > 0, 60, "the estimator")
+        tn.spin_until(lambda: tn.node.count_publishers("/odom") > 0, 60, "the estimator's odom")
+        t = [1_000_000_000]
+
+        def send(quat=(1.0, 0.0, 0.0, 0.0), names=robot.JOINT_NAMES, imu=True):
+            t[0] += 2_000_000
+            js = JointState(name=list(names), position=robot.DEFAULT_POSE[: len(names)].tolist())
+            js.velocity = [0.0] * len(names)
+            fill_stamp(js.header.stamp, t[0])
+            pub_js.publish(js)
+            if imu:
+                m = Imu()
+                fill_stamp(m.header.stamp, t[0])
+                m.orientation.w, m.orientation.x, m.orientation.y, m.orientation.z = quat
+                m.linear_acceleration.z = 9.81
+                pub_imu.publish(m)
+            tn.spin_for(0.003)
+
+        for _ in range(50):
+            send()
+        tn.spin_until(lambda: len(odom) >= 40, 30, "estimates of good samples")
+        n = len(odom)
+        for _ in range(20):
+            send(quat=(math.nan, 0.0, 0.0, 0.0))
+        for _ in range(20):
+            send(quat=(0.5, 0.0, 0.0, 0.0))
+        for _ in range(20):
+            send(names=robot.JOINT_NAMES[:-1])
+        # each kind of refusal is said (once a second: the NaN and the 0.5 norm are one kind)
+        tn.spin_until(
+            lambda: all(w in node.output() for w in ("not a unit quaternion (norm nan)", "12 joint names")),
+            30,
+            "the refusals",
+        )
+        assert len(odom) == n, "an estimate from a bad sample"
+        for _ in range(10):
+            send(imu=False)  # no IMU for a while
+        deadline = time.monotonic() + 30
+        while "no joint_states + imu/data pair" not in node.output() and time.monotonic() < deadline:
+            send(imu=False)
+        assert "no joint_states + imu/data pair" in node.output()
+        assert node.popen.poll() is None
+    finally:
+        code = node.stop()
+        tn.close()
+    assert code == 0 and "Traceback" not in node.output(), node.output()
+
+
+def test_a_urdf_that_does_not_match_is_one_line(tmp_path):
+    import subprocess
+
+    from efgcl_tools.ros_harness import executable
+
+    other = tmp_path / "other.urdf"
+    other.write_text(robot.urdf_path().read_text().replace('name="waist_joint"', 'name="spine_joint"'))
+    done = subprocess.run(
+        [executable("efgcl_estimator", "state_estimator"), "--ros-args", "-p", f"urdf_file:={other}"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1 and "spine_joint" in lines[0] and topics.ODOM, done.stderr
