@@ -14,51 +14,7 @@ import time
 
 import numpy as np
 from efgcl_estimator.estimator import StateEstimator
-from efgcl_sim_driver.engine import RealityGap
-from efgcl_tools.engine_rollout import engine_class
-
-from efgcl_interface.artifact import load_artifact
-from efgcl_interface.command import MotorCommand
-from efgcl_policy_node.controller import Controller, ControllerConfig, State
-from kleiyn_description import robot
-
-GAP = RealityGap(
-    imu_tilt=(0.02, -0.015),
-    gyro_bias=(0.02, -0.02, 0.01),
-    gyro_noise=0.02,
-    joint_pos_noise=0.005,
-    joint_vel_noise=0.1,
-    accel_noise=0.05,
-)
-
-
-def record(task: str, driver: str):
-    """(sensor samples [(stamp, q, dq, quat, gyro, acc)], ground truth [(t, pos, com)], policy start)."""
-    art = load_artifact(f"policies/{task}_student.pt")
-    iface = art.interface
-    ctl = Controller(art, ControllerConfig(command=sum(iface.command_range) / 2, auto_start=True))
-    ctl.gains_verified = True
-    sim = engine_class(driver)(0.001, GAP, iface.kp, iface.kd, 1.0, 0, 1000.0)
-    samples, truth, start, zero = [], [], None, np.zeros(13)
-    while sim.time < 12.0:
-        now = sim.time
-        q, dq, _ = sim.joint_state()
-        quat, gyro, _ = sim.imu()
-        ctl.on_joint_state(list(robot.JOINT_NAMES), q, dq, now)
-        ctl.on_imu(quat, gyro, now)
-        cmd = ctl.tick(now)
-        start = now if cmd.state == State.RUNNING and start is None else start
-        sim.set_damping() if cmd.position is None else sim.command(MotorCommand(np.asarray(cmd.position), zero, zero))
-        for _ in range(10):
-            sim.step(1)
-            if sim.step_count % 2 == 0:
-                q, dq, _ = sim.joint_state()
-                samples.append((sim.time_ns, q, dq, *sim.imu()))
-                pos, _, _, _, com = sim.ground_truth()
-                truth.append((sim.time, pos.copy(), com.copy()))
-        if start is not None and now > start + iface.episode_length_s + 1.0:
-            break
-    return samples, truth, start
+from efgcl_tools.engine_rollout import SENSOR_GAP, sensor_rollout
 
 
 def main():
@@ -66,7 +22,7 @@ def main():
     parser.add_argument("--task", default="jump")
     parser.add_argument("--driver", default="mujoco")
     args = parser.parse_args()
-    samples, truth, start = record(args.task, args.driver)
+    samples, truth, start = sensor_rollout(f"policies/{args.task}_student.pt", args.driver, SENSOR_GAP)
     results = {}
     for idle in (0.0, 0.002):
         est = StateEstimator()

@@ -18,21 +18,29 @@ def main() -> int:
     from efgcl_tools import processes
 
     processes.exit_on_sigterm()  # a timeout's SIGTERM stops the nodes this benchmark started
-    results = {}
+    results, without = {}, {}
+    # the graph with the onboard estimator (the default) and without it, side by side in one run, alternating
     for task in ("jump", "backflip", "lateral_flip"):
-        bag = ROOT / "out" / "bench" / f"lockstep_{task}.mcap"
-        bag.parent.mkdir(parents=True, exist_ok=True)
-        proc = run_demo(bag, task, "--force")  # the benchmark's own output, replaced each run
-        log = (ROOT / "out" / "demo_logs" / bag.stem / "sim_bridge.log").read_text()
-        m = re.search(r"lockstep ended at ([0-9.]+) s simulated, (\d+) missed ticks, ([0-9.]+)x real time", log)
-        verdict = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-300:]
-        print(f"{task}: {m.group(1)} s simulated, {m.group(2)} missed ticks, {m.group(3)}x real time; {verdict}")
-        results[task] = float(m.group(3))
+        for estimator in (False, True):
+            bag = ROOT / "out" / "bench" / f"lockstep_{task}{'' if estimator else '_no_estimator'}.mcap"
+            bag.parent.mkdir(parents=True, exist_ok=True)
+            extra = ("--estimator",) if estimator else ()
+            proc = run_demo(bag, task, "--force", *extra)  # the benchmark's own output, replaced each run
+            log = (ROOT / "out" / "demo_logs" / bag.stem / "sim_bridge.log").read_text()
+            m = re.search(r"lockstep ended at ([0-9.]+) s simulated, (\d+) missed ticks, ([0-9.]+)x real time", log)
+            verdict = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-300:]
+            print(
+                f"{task} ({'with' if estimator else 'without'} the estimator): {m.group(1)} s simulated, "
+                f"{m.group(2)} missed ticks, {m.group(3)}x real time; {verdict}"
+            )
+            (results if estimator else without)[task] = float(m.group(3))
     alone = bridge_and_policy_alone("backflip")
     print(f"backflip, bridge + policy without a recorder: {alone:.2f}x real time")
     for task, rate in results.items():
         print(f"RESULT lockstep_real_time_factor_{task}={rate:.2f}")
+        print(f"RESULT lockstep_real_time_factor_{task}_no_estimator={without[task]:.2f}")
     print(f"RESULT lockstep_real_time_factor_min={min(results.values()):.2f}")
+    print(f"RESULT lockstep_real_time_factor_min_no_estimator={min(without.values()):.2f}")
     print(f"RESULT lockstep_real_time_factor_no_recorder_backflip={alone:.2f}")
     return 0
 

@@ -203,3 +203,62 @@ def test_a_campaign_through_the_pybullet_driver_names_the_terms_it_does_not_mode
     assert "Driver: bullet, PD loop 500 Hz" in report and "does not model (not drawn): `rotor_inertia_scale`" in report
     graph = json.loads((out / "logs" / "graph.json").read_text())
     assert graph["nodes"][0]["package"] == "efgcl_bullet_driver"
+
+
+@pytest.mark.parametrize("driver", ["mujoco", "bullet"])
+def test_the_onboard_estimate_judges_a_fresh_run_as_ground_truth_does(tmp_path, driver):
+    """Through the real graph with the estimator node (demo --estimator: the lockstep driver's sensors at 500 Hz):
+    the recorded estimate gives the same verdict as the simulator's ground truth, the apex within 2 cm; the same
+    recording without /sim/* is judged from the estimate alone, and `estimate` run on it offline gives the
+    recorded estimate's verdict."""
+    from efgcl_tools.analysis import judge_run, load_run
+    from efgcl_tools.ros_harness import run_demo
+
+    from efgcl_interface.artifact import load_artifact
+
+    bag = tmp_path / "est.mcap"
+    proc = run_demo(bag, "jump", "--estimator", "--driver", driver, timeout=400)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "[demo] onboard estimate:" in proc.stdout and "(the same verdict)" in proc.stdout, proc.stdout[-1500:]
+    iface = load_artifact(str(ROOT / "policies" / "jump_student.pt")).interface
+    run = load_run(str(bag))
+    assert run.estimate is not None and len(run.estimate) > 1000  # recorded by the node, at the sensor rate
+    m = judge_run(run, iface.success_test(), 0.25, iface.episode_length_s)
+    assert m["verdicts_agree"] and abs(m["estimate"]["apex_m"] - m["apex_m"]) <= 0.02, m
+    # the recording as a real robot's: /sim/* and the estimate stripped; then estimated offline
+    stripped, estimated = tmp_path / "robot.mcap", tmp_path / "robot_estimated.mcap"
+    _strip(bag, stripped, lambda t: t.startswith("/sim/") or t.startswith("/estimate/") or t == "/odom")
+    real = judge_run(load_run(str(stripped)), iface.success_test(), 0.25, iface.episode_length_s)
+    assert real["source"] == "onboard estimate" and real["success"] == m["success"]
+    done = subprocess.run(
+        [executable("efgcl_estimator", "estimate"), str(stripped), "--out", str(estimated)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    check_recording(estimated)  # rosbag2 jazzy's rules take the copy
+    again = judge_run(load_run(str(estimated)), iface.success_test(), 0.25, iface.episode_length_s)
+    assert again["estimate"]["estimate_recorded"] and again["success"] == m["success"]
+    assert abs(again["apex_m"] - real["apex_m"]) < 1e-9  # offline: the node's code, the same numbers
+
+
+def _strip(src, dst, drop):
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    with open(src, "rb") as f, open(dst, "wb") as out:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        writer = Writer(out)
+        writer.start(profile=reader.get_header().profile)
+        schemas = {k: writer.register_schema(v.name, v.encoding, v.data) for k, v in summary.schemas.items()}
+        channels = {
+            k: writer.register_channel(v.topic, v.message_encoding, schemas.get(v.schema_id, 0), v.metadata)
+            for k, v in summary.channels.items()
+            if not drop(v.topic)
+        }
+        for _, channel, message in reader.iter_messages():
+            if channel.id in channels:
+                writer.add_message(channels[channel.id], message.log_time, message.data, message.publish_time)
+        writer.finish()

@@ -20,8 +20,10 @@
   <arg name="bag" default="demo.mcap"/>
   <arg name="overwrite" default="false" description="true: the recorder replaces an existing bag"/>
   <arg name="auto_start" default="true"/>
-  <arg name="estimator" default="true"
-       description="the onboard state estimator beside the policy (odom, contacts, flight, rotation, CoM; TF stays the simulator's world -> base); in lockstep the driver then sends its sensors at every publish period, as a robot's does"/>
+  <arg name="estimator" default="false"
+       description="the onboard state estimator node beside the policy (odom, contacts, flight, rotation, CoM; TF stays the simulator's world -> base). Off by default in the simulated graph: in lockstep it cost 4x in speed on a 2-core machine (3.65x -> 0.85x real time); the tools judge from the estimator run over the recording instead"/>
+  <arg name="sensors_between_ticks" default="$(var estimator)"
+       description="lockstep: the driver sends its sensors at every publish period (500 Hz), as a robot's driver does, not only at the ticks (an estimate's accuracy needs them)"/>
   <arg name="max_tilt_running" default="-1.0" description="rad; below 0: the student's task's limit (none for a flip, which turns the base over)"/>
   <arg name="sensor_timeout_periods" default="2.0"/>
   <arg name="sim_prefix" default="nice -n 5"
@@ -42,7 +44,7 @@
       <param name="pd_rate_hz" value="$(var pd_rate)"/>
       <param name="lockstep" value="$(var lockstep)"/>
       <param name="wait_for_recorder" value="$(var record)"/>
-      <param name="sensors_between_ticks" value="$(var estimator)"/>
+      <param name="sensors_between_ticks" value="$(var sensors_between_ticks)"/>
       <remap from="/clock" to="clock"/>
       <remap from="/diagnostics" to="diagnostics"/>
       <remap from="/tf" to="tf"/>

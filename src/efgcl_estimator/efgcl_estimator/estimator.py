@@ -1,13 +1,14 @@
 """The robot's state from what it measures (joint encoders and an IMU), without a simulator or ROS.
 
 A linear Kalman filter in the manner of legged_control's and the MIT Cheetah 3 software's: the IMU's specific
-force, turned into the world by the IMU's own orientation, predicts the base position and velocity (constant
+force, turned into the world by the IMU's own orientation, predicts the base position and velocity (the mean
 acceleration over a sample); while a foot is on the ground the legs' kinematics correct them: the base height
-above the ground plane (the lowest foot on it) and the base velocity (the stance feet do not move). In flight,
-prediction alone: ballistic. Chosen over an EKF with leg kinematics (Bloesch et al. 2013) or the contact-aided
-invariant EKF (Hartley et al. 2020) because the IMU already gives the orientation (its AHRS), so what is left is
-linear, a few scalar updates a sample (p99 far below 0.2 ms in Python), and the verdicts need the height, the
-flight phase and the rotation, which drift only as long as a flip lasts.
+above the ground plane (the stance feet on it), its horizontal place (each stance foot stays where it touched
+down) and its velocity (the stance feet do not move). In flight, prediction alone: ballistic. A body at rest
+with no foot on the ground (a fall onto the belly) gets a zero-velocity update. Chosen over an EKF with leg
+kinematics (Bloesch et al. 2013) or the contact-aided invariant EKF (Hartley et al. 2020) because the IMU already
+gives the orientation (its AHRS), so what is left is linear, a few scalar updates a sample, and the verdicts
+need the height, the flight phase and the rotation, which drift only as long as a flip lasts.
 
 What it estimates, at each joint-state + IMU pair (the drivers stamp them alike):
 - base orientation (the IMU's, with the mounting tilt calibrated away) and angular rate (gyro less its bias);
@@ -34,6 +35,7 @@ import numpy as np
 from kleiyn_description import kinematics, robot
 
 GRAVITY = 9.81
+CALIBRATION_STRIDE = 5  # a still stand's samples the calibration looks at: every 5th (its means move slowly)
 
 
 @dataclass
@@ -49,13 +51,14 @@ class EstimatorConfig:
     height_noise: float = 0.003  # m, the legs' height measurement
     velocity_noise: float = 0.1  # m/s, the legs' velocity measurement
     velocity_gate: float = 4.0  # standard deviations beyond which a stance foot's velocity is not taken
+    foot_position_noise: float = 0.005  # m: a stance foot's place, from the legs (0.005 rad encoder noise)
     # standing still: the body's rate (less the bias) and the joints' RMS speed below these (rad/s; the encoders'
     # and gyro's noise of a campaign, 0.1 and 0.02 rad/s, stay below them)
     still_rate: float = 0.1
     still_joint_speed: float = 0.3
     still_accel: float = 0.5  # m/s^2 from g: the body's specific force while at rest
     still_samples: int = 10  # samples in a row of a body at rest before its velocity is taken as zero
-    still_velocity_noise: float = 0.02  # m/s
+    still_velocity_noise: float = 0.005  # m/s: firm, so that a minute of standing drifts millimetres
     calibration_s: float = 1.0  # s of standing still a calibration averages over
     calibration_min_height: float = 0.25  # m: the base at least this high on its legs (standing, not lying)
     calibration_flatness: float = 0.005  # m: the four feet this close to one plane (flat ground)
@@ -125,6 +128,8 @@ class StateEstimator:
         self._last_rate = None
         self._last_acc = None
         self._still = 0
+        self._samples = 0
+        self.anchors = [None] * len(robot.FOOT_NAMES)  # world x, y of each stance foot since it touched down
         self.flight = False
         self.started = False
         if not hasattr(self, "bias"):
@@ -137,7 +142,8 @@ class StateEstimator:
 
     @property
     def calibrated(self) -> bool:
-        return self._still_n * 0.002 >= 0.5 * self.cfg.calibration_s  # half a window of stillness at 500 Hz
+        # half a window of stillness at 500 Hz, every CALIBRATION_STRIDE-th sample counted
+        return self._still_n * 0.002 * CALIBRATION_STRIDE >= 0.5 * self.cfg.calibration_s
 
     def step(self, stamp_ns: int, q, dq, quat_wxyz, gyro, accel) -> Estimate:
         """One joint-state + IMU pair (the joints in ``joint_names`` order); returns the estimate at its stamp."""
@@ -191,18 +197,36 @@ class StateEstimator:
             and abs(math.sqrt(float(np.dot(accel, accel))) - GRAVITY) < cfg.still_accel
         )
         self._still = self._still + 1 if still else 0
-        if self._still >= cfg.still_samples:
+        if self._still >= cfg.still_samples and not contacts.any():  # at rest on something other than its feet
             for k in range(3):
                 self._update(k, 1, 0.0, cfg.still_velocity_noise**2)
+        feet_w = feet @ r_wb.T  # each foot relative to the base, in the world
         if contacts.any():
             idx = np.nonzero(contacts)[0]
             # the base height above the ground plane: the stance feet on it
-            self._update(2, 0, float(depth[idx].mean()) + self.foot_radius, cfg.height_noise**2)
+            self._update(2, 0, float(depth[idx].sum()) / len(idx) + self.foot_radius, cfg.height_noise**2)
+            # and its horizontal place: each stance foot stays where it touched down (a base that creeps over
+            # planted feet is seen; a base at rest does not drift)
+            anchored = [i for i in idx if self.anchors[i] is not None]
+            if anchored:
+                for k in range(2):
+                    value = sum(self.anchors[i][k] - float(feet_w[i, k]) for i in anchored) / len(anchored)
+                    self._update(k, 0, value, cfg.foot_position_noise**2)
             # the stance feet stand still: the base moves as -(w x p + dp/dt) of them, in the world
-            v_meas = -rel_v[idx].mean(axis=0)
+            v_meas = rel_v[idx].sum(axis=0) * (-1.0 / len(idx))
             for k in range(3):
                 self._update(k, 1, float(v_meas[k]), cfg.velocity_noise**2, gate=cfg.velocity_gate)
-        if contacts.all() and float(depth.max()) + self.foot_radius > cfg.calibration_min_height:
+        for i in range(len(feet)):  # touch-down: the foot's place in the world; lift-off: none
+            if not contacts[i]:
+                self.anchors[i] = None
+            elif self.anchors[i] is None:
+                self.anchors[i] = (self.x[0] + feet_w[i, 0], self.x[1] + feet_w[i, 1])
+        self._samples += 1
+        if (
+            self._samples % CALIBRATION_STRIDE == 0
+            and contacts.all()
+            and float(depth.max()) + self.foot_radius > cfg.calibration_min_height
+        ):
             self._calibrate(gyro, r_wi, feet, dq)
         com = self.x + r_wb @ np.asarray(com_b)
         com_v = self.v + r_wb @ (_cross(rate, np.asarray(com_b)) + np.asarray(com_vb))
@@ -271,7 +295,7 @@ class StateEstimator:
         if normal[2] < 0:
             normal = -normal
         up_imu = r_wi[2]  # world z in the IMU frame
-        alpha = 1.0 / max(1.0, min(self._still_n + 1, self.cfg.calibration_s / 0.002))
+        alpha = 1.0 / max(1.0, min(self._still_n + 1, self.cfg.calibration_s / (0.002 * CALIBRATION_STRIDE)))
         if self._still_gyro is None:
             self._still_gyro, self._still_up_imu, self._still_up_base = gyro.copy(), up_imu.copy(), normal.copy()
         else:
@@ -279,7 +303,7 @@ class StateEstimator:
             self._still_up_imu += alpha * (up_imu - self._still_up_imu)
             self._still_up_base += alpha * (normal - self._still_up_base)
         self._still_n += 1
-        if self.calibrated and self._still_n % 25 == 0:  # the means move slowly: taken over every 50 ms
+        if self.calibrated and self._still_n % 5 == 0:  # the means move slowly: taken over every 50 ms
             self.bias = self._still_gyro.copy()
             self.mount = _rotation_between(
                 self._still_up_imu / np.linalg.norm(self._still_up_imu),

@@ -321,9 +321,14 @@ class Judge:
             run = load_run(str(bag), after_restart=True)
             m = judge_run(run, self.test, self.command, self.iface.episode_length_s)
             record.update(metrics=m, success=bool(m["success"]), recording_failed="judgement_error" in m)
-            if "estimate" in m:  # the onboard verdict beside the ground truth's
+            if "estimate" in m:  # the onboard verdict beside the ground truth's, and how far its figures are
                 record["estimate_success"] = bool(m["estimate"]["success"])
                 record["verdicts_agree"] = bool(m.get("verdicts_agree", True))
+                record["estimate_errors"] = {
+                    k: m["estimate"][k] - m[k]
+                    for k in ("apex_m", "rotation_rad", "landing_height_error_m", "tilt_at_end_rad")
+                    if k in m and k in m["estimate"]
+                }
             line = describe_metrics(m)
             if "estimate" in m and not m.get("verdicts_agree", True):
                 line += f" | onboard estimate DISAGREES: {describe_metrics(m['estimate'])}"
@@ -420,7 +425,15 @@ def run(args) -> int:
     judge = Judge(iface, command, args.trial_timeout)
     # the graph of sim.launch.xml without its recorder (each trial has its own)
     arguments = launch_arguments(
-        args.task, policy, command, lockstep, record=False, driver=args.driver, pd_rate=args.pd_rate
+        args.task,
+        policy,
+        command,
+        lockstep,
+        record=False,
+        driver=args.driver,
+        pd_rate=args.pd_rate,
+        estimator=args.estimator,
+        sensors_between_ticks=args.estimator or args.sensors_between_ticks,
     )
     procs: Dict = {}
     records: List[Dict] = []
@@ -586,6 +599,14 @@ def main(argv=None) -> int:
     parser.add_argument("--record", action="store_true", help="keep each trial's recording (DIR/bags/)")
     parser.add_argument("--paced", action="store_true", help="bridge on the wall clock instead of lockstep")
     parser.add_argument("--driver", default="mujoco", choices=DRIVERS, help="the simulated driver's engine")
+    parser.add_argument(
+        "--estimator", action="store_true", help="the onboard state estimator node in the graph (its topics recorded)"
+    )
+    parser.add_argument(
+        "--sensors-between-ticks",
+        action="store_true",
+        help="lockstep: the driver's sensors at every publish period (500 Hz, for the estimate), not only at ticks",
+    )
     parser.add_argument("--pd-rate", type=float, default=PHYSICS_RATE_HZ, help="Hz of the driver's PD loop")
     parser.add_argument("--min-success", type=float, default=0.0)
     parser.add_argument("--trial-timeout", type=float, default=120.0, help="wall s for one trial")

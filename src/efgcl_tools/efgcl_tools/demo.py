@@ -61,6 +61,12 @@ def main(argv=None) -> int:
     )
     mode.add_argument("--paced", dest="lockstep", action="store_false", help="the bridge follows the wall clock")
     parser.add_argument("--driver", default="mujoco", choices=DRIVERS, help="the simulated driver's engine")
+    parser.add_argument("--estimator", action="store_true", help="the onboard state estimator node in the graph")
+    parser.add_argument(
+        "--sensors-between-ticks",
+        action="store_true",
+        help="lockstep: the driver's sensors at every publish period (the estimate's rate), not only at the ticks",
+    )
     parser.add_argument("--pd-rate", type=float, default=PHYSICS_RATE_HZ, help="Hz of the driver's PD loop")
     parser.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "17")))
     parser.add_argument("--namespace", default="", help="put the whole graph under this namespace (several robots)")
@@ -136,6 +142,8 @@ def main(argv=None) -> int:
         realtime=not args.lockstep,
         driver=args.driver,
         pd_rate=args.pd_rate,
+        estimator=args.estimator,
+        sensors_between_ticks=args.estimator or args.sensors_between_ticks,
     )
     procs: Dict[str, subprocess.Popen] = {}
     watcher = GraphWatcher(args.domain, args.namespace)

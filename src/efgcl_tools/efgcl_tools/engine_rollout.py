@@ -22,6 +22,15 @@ from kleiyn_description import robot
 from .analysis import Run, motion_metrics
 
 PHYSICS_DT = 0.001
+# the sensor side of config/campaign/default.yaml at its edges: the IMU mounted 0.02 rad off, a gyro bias, noise
+SENSOR_GAP = RealityGap(
+    imu_tilt=(0.02, -0.015),
+    gyro_bias=(0.02, -0.02, 0.01),
+    gyro_noise=0.02,
+    joint_pos_noise=0.005,
+    joint_vel_noise=0.1,
+    accel_noise=0.05,
+)
 TRUTH_DT = 0.01  # the campaign's ground-truth rate (lockstep bridge: ground_truth_rate 100 Hz)
 
 
@@ -92,3 +101,35 @@ def rollout(
     metrics = motion_metrics(run, iface.success_test(), command, iface.episode_length_s)
     metrics["states"] = states
     return metrics
+
+
+def sensor_rollout(policy: str, driver: str, gap: RealityGap = RealityGap(), seed: int = 0, after: float = 1.0):
+    """A student's motion on an engine with its sensors sampled at 500 Hz, as a driver sends them: (samples,
+    truth, policy start), samples (stamp ns, q, dq, IMU quaternion, gyro, accelerometer) and truth (t, base
+    position, base orientation, base angular velocity, CoM) at each; ``after`` s past the episode."""
+    artifact = load_artifact(str(policy))
+    iface = artifact.interface
+    ctl = Controller(artifact, ControllerConfig(command=sum(iface.command_range) / 2, auto_start=True))
+    ctl.gains_verified = True
+    sim = engine_class(driver)(PHYSICS_DT, gap, iface.kp, iface.kd, 1.0, seed, 1000.0)
+    steps, every = round(iface.control_dt / PHYSICS_DT), round(0.002 / PHYSICS_DT)
+    samples, truth, start, zero = [], [], None, np.zeros(robot.NUM_JOINTS)
+    while sim.time < 12.0:
+        now = sim.time
+        q, dq, _ = sim.joint_state()
+        quat, gyro, _ = sim.imu()
+        ctl.on_joint_state(list(robot.JOINT_NAMES), q, dq, now)
+        ctl.on_imu(quat, gyro, now)
+        cmd = ctl.tick(now)
+        start = now if cmd.state == State.RUNNING and start is None else start
+        sim.set_damping() if cmd.position is None else sim.command(MotorCommand(np.asarray(cmd.position), zero, zero))
+        for _ in range(steps):
+            sim.step(1)
+            if sim.step_count % every == 0:
+                q, dq, _ = sim.joint_state()
+                samples.append((sim.time_ns, q, dq, *sim.imu()))
+                pos, rot, _, ang, com = sim.ground_truth()
+                truth.append((sim.time, pos.copy(), rot.copy(), ang.copy(), com.copy()))
+        if start is not None and now > start + iface.episode_length_s + after:
+            break
+    return samples, truth, start

@@ -87,6 +87,8 @@ def launch_arguments(
     realtime: bool = False,
     driver: str = "mujoco",
     pd_rate: float = 1000.0,
+    estimator: bool = False,
+    sensors_between_ticks: Optional[bool] = None,
 ) -> Dict[str, str]:
     """sim.launch.xml's arguments for a run (what `ros2 launch efgcl_bringup sim.launch.xml ...` would get).
     ``realtime``: the policy node at SCHED_FIFO 50 and the bridge under ``chrt -f 45``, as on a robot (paced
@@ -102,6 +104,8 @@ def launch_arguments(
         "overwrite": str(overwrite).lower(),
         "driver": driver,
         "pd_rate": repr(float(pd_rate)),
+        "estimator": str(estimator).lower(),
+        "sensors_between_ticks": str(estimator if sensors_between_ticks is None else sensors_between_ticks).lower(),
     }
     if realtime:
         out.update(thread_priority=str(REALTIME_PRIORITY), bridge_prefix=" ".join(BRIDGE_REALTIME_PREFIX))
