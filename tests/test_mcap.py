@@ -314,3 +314,27 @@ def test_shipped_bags_decode_under_rosbag2_jazzy_rules(name):
         "/tf_static",
         "/robot_description",
     } <= topics
+
+
+def test_compare_judges_a_recording_without_sim_topics_from_the_onboard_estimate(tmp_path):
+    """The round-three scenario: a real robot's recording holds no /sim/*. compare judged only the simulated run
+    and printed "task success sim/real: True"; now both runs are judged from the same source, the estimate
+    (the estimator run over each recording's joint states and IMU), and the report names it."""
+    from efgcl_tools.compare import compare
+    from test_e2e_jump import _strip
+
+    root = Path(__file__).resolve().parents[1]
+    real = tmp_path / "backflip_robot.mcap"
+    _strip(root / "bags" / "backflip_gap.mcap", real, lambda t: t.startswith("/sim/"))
+    report = compare(
+        str(root / "bags" / "backflip_nominal.mcap"),
+        str(real),
+        str(tmp_path / "report"),
+        policy=str(root / "policies" / "backflip_student.pt"),
+    )
+    assert "task success sim/real (onboard estimate): True/True" in report["verdict"], report["verdict"]
+    assert "ground truth" not in report["verdict"]  # one run has none: both are judged from the estimate
+    for run in ("sim_task", "real_task"):
+        assert report[run]["source"] == "onboard estimate" and abs(report[run]["rotation_rad"] - 2 * np.pi) < 0.3
+    md = (tmp_path / "report" / "report.md").read_text()
+    assert "real, onboard estimate:" in md
