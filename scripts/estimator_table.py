@@ -20,7 +20,11 @@ KEYS = (
 
 
 def main(pattern: str) -> int:
-    print("| campaign | trials | successes GT / estimate | verdicts agree | " + " | ".join(f"p95 error: {t}" for _, t in KEYS) + " |")
+    print(
+        "| campaign | trials | successes GT / estimate | verdicts agree | "
+        + " | ".join(f"p95 error: {t}" for _, t in KEYS)
+        + " |"
+    )
     print("|---|---|---|---|" + "---|" * len(KEYS))
     for path in sorted(glob.glob(pattern)):
         s = json.loads(Path(path).read_text())
