@@ -78,7 +78,9 @@ class EstimatorNode(Node):
         self.estimator = StateEstimator()
         self.pairs = SensorPairs(self.estimator)
         self.messages = EstimateMessages(odom_frame, robot.BASE_LINK)
-        qos = topics.qos_profile(topics.DEFAULT_QOS if reliable else topics.SENSOR_QOS, depth=100)
+        # deep: a node that falls behind (a loaded machine, a lockstep graph running ahead of real time) must take
+        # every sample late rather than skip some (with 100, gaps of tens of ms made a Jump's apex 0.83 m)
+        qos = topics.qos_profile(topics.DEFAULT_QOS if reliable else topics.SENSOR_QOS, depth=4000)
         self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state, qos)
         self.create_subscription(Imu, topics.IMU, self.on_imu, qos)
         out = topics.qos_profile(topics.DEFAULT_QOS, depth=100)
