@@ -74,9 +74,11 @@ def test_bad_samples_are_refused_in_one_line_and_make_no_estimate(tmp_path):
                 pub_imu.publish(m)
             tn.spin_for(0.003)
 
-        for _ in range(50):
+        deadline = time.monotonic() + 60  # best effort: sent until the node's reader has matched and estimates
+        while len(odom) < 40 and time.monotonic() < deadline:
             send()
-        tn.spin_until(lambda: len(odom) >= 40, 30, "estimates of good samples")
+        assert len(odom) >= 40, "no estimates of good samples"
+        tn.spin_for(0.1)  # a measurement window: the estimates of what was sent are in
         n = len(odom)
         for _ in range(20):
             send(quat=(math.nan, 0.0, 0.0, 0.0))
