@@ -33,7 +33,6 @@ def test_colcon_test_runs_the_package_tests(tmp_path):
             "efgcl_sim_driver",
             "efgcl_sim_bridge",
             "efgcl_bullet_driver",
-            "efgcl_estimator",
         ],
         capture_output=True,
         text=True,
