@@ -33,6 +33,7 @@ def test_colcon_test_runs_the_package_tests(tmp_path):
             "efgcl_sim_driver",
             "efgcl_sim_bridge",
             "efgcl_bullet_driver",
+            "efgcl_estimator",
         ],
         capture_output=True,
         text=True,
@@ -44,7 +45,7 @@ def test_colcon_test_runs_the_package_tests(tmp_path):
         ["colcon", "test-result", "--test-result-base", str(build), "--all"], capture_output=True, text=True, timeout=60
     )
     assert result.returncode == 0, result.stdout  # colcon test exits 0 on failures; test-result does not
-    summary = result.stdout.strip().splitlines()[-1]
+    summary = next(line for line in result.stdout.splitlines() if line.startswith("Summary:"))
     tests = int(summary.split()[1])
     assert tests >= 6 and "0 errors, 0 failures" in summary, summary
 

@@ -10,6 +10,7 @@ from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain
 from nav_msgs.msg import Odometry
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
+from std_srvs.srv import Trigger
 
 from efgcl_interface import topics
 from efgcl_interface.timebase import fill_stamp, stamp_ns
@@ -29,12 +30,31 @@ def test_the_node_follows_the_simulated_robot_from_its_sensors(tmp_path):
         tn.node.create_subscription(
             Odometry, "/sim/ground_truth", lambda m: truth.__setitem__(stamp_ns(m.header.stamp), m), 1000
         )
-        # the bridge starts at the standing keyframe, damping: the robot sinks onto its belly over half a second
-        tn.spin_until(lambda: len(set(odom) & set(truth)) >= 1000, 120, "2 s of estimates beside the ground truth")
+        # the bridge starts at the standing keyframe, damping, and the robot sinks onto its belly in half a
+        # second: under load that can be over before every reader has matched. So once estimates and ground
+        # truth both arrive (and 3 s of simulated time have gone), the bridge is reset to the keyframe: its
+        # clock starts again at 0 and the robot sinks again, now watched from its first sample.
+        tn.spin_until(
+            lambda: len(set(odom) & set(truth)) >= 1 and max(truth) > 3_000_000_000, 120, "estimates beside the truth"
+        )
+        reset = tn.node.create_client(Trigger, topics.SIM_RESET)
+        tn.spin_until(reset.service_is_ready, 60, "the bridge's reset service")
+        odom.clear()
+        truth.clear()
+        future = reset.call_async(Trigger.Request())
+        tn.spin_until(future.done, 60, "the reset")
+        assert future.result().success
+        window = 2_500_000_000  # stamps after the reset; what was in flight before it is later than 3 s
+        tn.spin_until(
+            lambda: len({s for s in set(odom) & set(truth) if s < window}) >= 1000,
+            120,
+            "2 s of estimates beside the ground truth after the reset",
+        )
     finally:
         node.stop()
         bridge.stop()
         tn.close()
+    odom = {s: m for s, m in odom.items() if s < window}
     common = sorted(set(odom) & set(truth))
     err = np.array([odom[s].pose.pose.position.z - truth[s].pose.pose.position.z for s in common])
     heights = np.array([truth[s].pose.pose.position.z for s in common])
