@@ -32,9 +32,13 @@ from typing import List, Optional, Sequence
 
 import numpy as np
 
-from kleiyn_description import kinematics, robot
+from kleiyn_description import kinematics, robot, spec
 
 GRAVITY = 9.81
+# the trunk as one box in the base frame: the URDF's two halves with the waist straight (an approximation: a bent
+# waist moves the rear half's far corner; standing, the feet reach ~0.3 m below the base, lying ~0.05 m)
+TRUNK_CENTRE = np.array([-spec.HALF_LENGTH / 2, 0.0, 0.0])
+TRUNK_HALF_EXTENTS = np.array([spec.HALF_LENGTH, spec.BODY_WIDTH / 2, spec.BODY_HEIGHT / 2])
 CALIBRATION_STRIDE = 5  # a still stand's samples the calibration looks at: every 5th (its means move slowly)
 
 
@@ -62,6 +66,7 @@ class EstimatorConfig:
     calibration_s: float = 1.0  # s of standing still a calibration averages over
     calibration_min_height: float = 0.25  # m: the base at least this high on its legs (standing, not lying)
     calibration_flatness: float = 0.005  # m: the four feet this close to one plane (flat ground)
+    rest_margin: float = 0.01  # m: the feet this much below the trunk's lowest corner carry a body at rest
     max_pair_age_s: float = 0.05  # a pair further from the last than this restarts the filter (a gap, a reset)
 
 
@@ -92,10 +97,10 @@ def _quat_matrix(w, x, y, z) -> np.ndarray:
 
 
 def _cross(w, p: np.ndarray) -> np.ndarray:
-    """w x p for a 3-vector w and a 3-vector or (n, 3) rows p (np.cross costs ~40 us a call on small arrays)."""
+    """w x p for a 3-vector w and a 3-vector or (n, 3) rows p: p times the transposed cross-product matrix (np.cross
+    costs ~40 us a call on small arrays, and stacking the three components ~8 us)."""
     w0, w1, w2 = float(w[0]), float(w[1]), float(w[2])
-    x, y, z = p[..., 0], p[..., 1], p[..., 2]
-    return np.stack([w1 * z - w2 * y, w2 * x - w0 * z, w0 * y - w1 * x], axis=-1)
+    return p @ np.array(((0.0, w2, -w1), (-w2, 0.0, w0), (w1, -w0, 0.0)))
 
 
 def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -121,9 +126,10 @@ class StateEstimator:
     def reset(self) -> None:
         """Forget the state (a driver reset, a long gap); the calibration is kept: it belongs to the robot."""
         self.t_ns: Optional[int] = None
-        self.x = np.zeros(3)  # base position
-        self.v = np.zeros(3)
-        self.P = [np.diag([1.0, 1.0]) for _ in range(3)]  # per axis: (position, velocity) covariance
+        # the filter's state in plain floats (a numpy scalar costs ~10x a float's arithmetic at this size)
+        self.x = [0.0, 0.0, 0.0]  # base position
+        self.v = [0.0, 0.0, 0.0]
+        self.P = [[1.0, 0.0, 1.0] for _ in range(3)]  # per axis: (position, velocity) covariance as p00, p01, p11
         self.rotation = np.zeros(3)
         self._last_rate = None
         self._last_acc = None
@@ -170,8 +176,8 @@ class StateEstimator:
             # the first pair (a start, a reset, a gap): the lowest foot on the ground and at rest, whatever the
             # body does (a node started beside a robot already moving began at 0 m/s while it fell at 1 m/s)
             low = int(np.argmax(depth))
-            self.x[:] = (0.0, 0.0, float(depth[low]) + self.foot_radius)
-            self.v[:] = -rel_v[low]
+            self.x = [0.0, 0.0, float(depth[low]) + self.foot_radius]
+            self.v = [-float(c) for c in rel_v[low]]
             self.started = True
         elif dt > 0:
             # the acceleration over the sample: the mean of its two ends (the current one alone lagged the
@@ -180,14 +186,14 @@ class StateEstimator:
         self._last_acc = acc
         # a foot is on the ground where the prediction puts it on the ground plane and at rest
         height = self.x[2] - depth - self.foot_radius
-        speed = np.linalg.norm(self.v + rel_v, axis=1)
+        foot_v = rel_v + self.v
+        speed = np.sqrt(np.einsum("ij,ij->i", foot_v, foot_v))
         supported = math.sqrt(accel[0] ** 2 + accel[1] ** 2 + accel[2] ** 2) > cfg.free_fall_accel
         at_rest = speed < cfg.contact_speed
         # a foot the prediction puts below the ground plane is on it, whatever its speed (no foot goes through)
         contacts = (at_rest & ((height < cfg.contact_height) | (supported & (height < cfg.contact_recover)))) | (
             height < -cfg.contact_height
         )
-        self.flight = not contacts.any()
         # the body at rest (gyro still, specific force g): the velocity is zero, whatever rests on the ground (a
         # belly after a fall). An impact that the 500 Hz accelerometer samples only in part leaves a velocity
         # error that nothing else would take out when no foot is on the ground (seen: a damped robot's collapse
@@ -197,11 +203,21 @@ class StateEstimator:
             and abs(math.sqrt(float(np.dot(accel, accel))) - GRAVITY) < cfg.still_accel
         )
         self._still = self._still + 1 if still else 0
-        if self._still >= cfg.still_samples and not contacts.any():  # at rest on something other than its feet
+        if self._still >= cfg.still_samples and not contacts.any():  # at rest, and on no foot the filter sees
             for k in range(3):
                 self._update(k, 1, 0.0, cfg.still_velocity_noise**2)
-        feet_w = feet @ r_wb.T  # each foot relative to the base, in the world
-        if contacts.any():
+            # a body at rest lies on its lowest points: where the legs reach below the trunk's lowest corner it
+            # stands on its lowest feet. After a flip's landing impact the velocity can be off by more than a
+            # stance foot may move (PyBullet Backflip: 0.8 m/s), so no foot was found again, and the still body's
+            # zero velocity alone held a base 0.2 m too high: that landing read as a failure
+            trunk = TRUNK_HALF_EXTENTS @ np.abs(r_wb[2]) - TRUNK_CENTRE @ r_wb[2]  # its lowest corner's depth
+            lowest = float(depth.max())
+            if lowest + self.foot_radius > trunk + cfg.rest_margin:
+                contacts = depth > lowest - cfg.contact_height
+        self.flight = not contacts.any()
+        feet_w = (feet @ r_wb.T).tolist()  # each foot relative to the base, in the world
+        in_contact = contacts.tolist()
+        if any(in_contact):
             idx = np.nonzero(contacts)[0]
             # the base height above the ground plane: the stance feet on it
             self._update(2, 0, float(depth[idx].sum()) / len(idx) + self.foot_radius, cfg.height_noise**2)
@@ -210,17 +226,17 @@ class StateEstimator:
             anchored = [i for i in idx if self.anchors[i] is not None]
             if anchored:
                 for k in range(2):
-                    value = sum(self.anchors[i][k] - float(feet_w[i, k]) for i in anchored) / len(anchored)
+                    value = sum(self.anchors[i][k] - feet_w[i][k] for i in anchored) / len(anchored)
                     self._update(k, 0, value, cfg.foot_position_noise**2)
             # the stance feet stand still: the base moves as -(w x p + dp/dt) of them, in the world
             v_meas = rel_v[idx].sum(axis=0) * (-1.0 / len(idx))
             for k in range(3):
                 self._update(k, 1, float(v_meas[k]), cfg.velocity_noise**2, gate=cfg.velocity_gate)
-        for i in range(len(feet)):  # touch-down: the foot's place in the world; lift-off: none
-            if not contacts[i]:
+        for i, touching in enumerate(in_contact):  # touch-down: the foot's place in the world; lift-off: none
+            if not touching:
                 self.anchors[i] = None
             elif self.anchors[i] is None:
-                self.anchors[i] = (self.x[0] + feet_w[i, 0], self.x[1] + feet_w[i, 1])
+                self.anchors[i] = (self.x[0] + feet_w[i][0], self.x[1] + feet_w[i][1])
         self._samples += 1
         if (
             self._samples % CALIBRATION_STRIDE == 0
@@ -228,25 +244,27 @@ class StateEstimator:
             and float(depth.max()) + self.foot_radius > cfg.calibration_min_height
         ):
             self._calibrate(gyro, r_wi, feet, dq)
-        com = self.x + r_wb @ np.asarray(com_b)
-        com_v = self.v + r_wb @ (_cross(rate, np.asarray(com_b)) + np.asarray(com_vb))
+        position, velocity = np.array(self.x), np.array(self.v)
+        com_b = np.asarray(com_b)
+        com = position + r_wb @ com_b
+        com_v = velocity + r_wb @ (_cross(rate, com_b) + np.asarray(com_vb))
         w, x, y, z = kinematics.rotation_to_quat(r_wb)
         return Estimate(
             stamp_ns=stamp_ns,
-            position=self.x.copy(),
-            velocity=self.v.copy(),
+            position=position,
+            velocity=velocity,
             orientation=np.array([w, x, y, z]),
             angular_velocity=rate,
             rotation=self.rotation.copy(),
-            contacts=[bool(c) for c in contacts],
+            contacts=in_contact,
             flight=self.flight,
             com=com,
             com_velocity=com_v,
-            position_variance=np.array([p[0, 0] for p in self.P]),
-            velocity_variance=np.array([p[1, 1] for p in self.P]),
+            position_variance=np.array([p[0] for p in self.P]),
+            velocity_variance=np.array([p[2] for p in self.P]),
             calibrated=self.calibrated,
             orientation_matrix=r_wb,
-            foot_heights=self.x[2] - depth - self.foot_radius,
+            foot_heights=position[2] - depth - self.foot_radius,
             foot_speeds=speed,
             gyro_bias=self.bias.copy(),
             mount_tilt=float(math.acos(min(1.0, max(-1.0, self.mount[2, 2])))),
@@ -255,31 +273,32 @@ class StateEstimator:
     def _predict(self, acc: np.ndarray, dt: float) -> None:
         q_acc = self.cfg.accel_noise**2
         g0, g1 = 0.5 * dt * dt, dt
+        x, v = self.x, self.v
         for k in range(3):
-            self.x[k] += self.v[k] * dt + acc[k] * g0
-            self.v[k] += acc[k] * dt
-            p = self.P[k]
-            p00, p01, p11 = p[0, 0], p[0, 1], p[1, 1]
-            n00 = p00 + dt * (2 * p01 + dt * p11) + q_acc * g0 * g0
-            n01 = p01 + dt * p11 + q_acc * g0 * g1
-            n11 = p11 + q_acc * g1 * g1
-            p[0, 0], p[0, 1], p[1, 0], p[1, 1] = n00, n01, n01, n11
+            a = float(acc[k])
+            x[k] += v[k] * dt + a * g0
+            v[k] += a * dt
+            p00, p01, p11 = self.P[k]
+            self.P[k] = [
+                p00 + dt * (2 * p01 + dt * p11) + q_acc * g0 * g0,
+                p01 + dt * p11 + q_acc * g0 * g1,
+                p11 + q_acc * g1 * g1,
+            ]
 
     def _update(self, axis: int, which: int, value: float, variance: float, gate: float = 0.0) -> None:
         """A scalar measurement of the position (which 0) or velocity (1) along one axis; with ``gate``, one more
         than that many standard deviations from the prediction is not taken (a foot that began to move)."""
-        p = self.P[axis]
-        s = p[which, which] + variance
-        state = (self.x, self.v)
-        innovation = value - state[which][axis]
+        p00, p01, p11 = self.P[axis]
+        # the covariance's column of the measured state (it is symmetric: also its row)
+        c0, c1 = (p00, p01) if which == 0 else (p01, p11)
+        s = (p00 if which == 0 else p11) + variance
+        innovation = value - (self.x if which == 0 else self.v)[axis]
         if gate and innovation * innovation > gate * gate * s:
             return
-        k0, k1 = p[0, which] / s, p[1, which] / s
+        k0, k1 = c0 / s, c1 / s
         self.x[axis] += k0 * innovation
         self.v[axis] += k1 * innovation
-        row = p[which].copy()
-        p[0] -= k0 * row
-        p[1] -= k1 * row
+        self.P[axis] = [p00 - k0 * c0, p01 - k0 * c1, p11 - k1 * c1]
 
     def _calibrate(self, gyro: np.ndarray, r_wi: np.ndarray, feet: np.ndarray, dq) -> None:
         """Standing still on four feet: the gyro bias and the mounting tilt, as running means."""

@@ -27,11 +27,11 @@ def crouch(s):
     return q
 
 
-def stand(est, n, q=None, t0=0, quat=(1.0, 0, 0, 0), gyro=(0, 0, 0)):
+def stand(est, n, q=None, t0=0, quat=(1.0, 0, 0, 0), gyro=(0, 0, 0), accel=(0.0, 0.0, G)):
     q = robot.DEFAULT_POSE if q is None else q
     out = []
     for k in range(n):
-        out.append(est.step(t0 + k * DT_NS, q, np.zeros(13), quat, gyro, (0.0, 0.0, G)))
+        out.append(est.step(t0 + k * DT_NS, q, np.zeros(13), quat, gyro, accel))
     return out
 
 
@@ -46,6 +46,34 @@ def test_a_stance_at_a_known_height_holds_it_and_calibrates_the_gyro():
     assert all(e.contacts) and not e.flight
     assert e.calibrated and np.allclose(e.gyro_bias, bias, atol=1e-6) and e.mount_tilt < 1e-7
     assert np.abs(e.rotation).max() < 0.02  # the bias integrated only until it was measured
+
+
+def test_a_body_at_rest_that_the_filter_puts_in_the_air_stands_on_its_feet_again():
+    """A landing impact that the 500 Hz accelerometer samples in part can leave the filter a velocity error larger
+    than a stance foot may move, so that no foot is found on the ground again (PyBullet Backflip: 0.8 m/s, the
+    base 0.2 m high at the end). A body at rest whose legs reach below its trunk stands on its lowest feet; one
+    whose feet do not (upside down) only gets its velocity zeroed."""
+    from efgcl_estimator.estimator import EstimatorConfig
+
+    finals = {}
+    for name, cfg in (("rule", EstimatorConfig()), ("without the rule", EstimatorConfig(rest_margin=10.0))):
+        est = StateEstimator(cfg=cfg)
+        stand(est, 100)
+        est.x[2] += 0.2  # what the impact left: too high, rising, and uncertain after a flight's prediction
+        est.v[2] = 0.8
+        est.P[2] = [0.05, 0.0, 0.25]
+        finals[name] = stand(est, 100, t0=100 * DT_NS)[-1]
+    e = finals["rule"]
+    assert e.position[2] == pytest.approx(height(robot.DEFAULT_POSE), abs=0.005) and all(e.contacts)
+    assert abs(e.velocity[2]) < 0.01
+    assert finals["without the rule"].position[2] > height(robot.DEFAULT_POSE) + 0.1  # what the rule mends
+    assert not any(finals["without the rule"].contacts)
+    est = StateEstimator()
+    flipped = (0.0, 1.0, 0.0, 0.0)  # pi about x: the feet above the base
+    stand(est, 100)
+    est.v[2] = 0.8
+    e = stand(est, 100, t0=100 * DT_NS, quat=flipped, accel=(0.0, 0.0, -G))[-1]
+    assert not any(e.contacts) and abs(e.velocity[2]) < 0.01
 
 
 def test_a_ballistic_flight_is_followed_by_the_imu_and_landed_on_by_the_legs():

@@ -290,7 +290,8 @@ class Campaign:
             rec.wait(30)
             record = {"trial": trial, "gap": gap, "states": list(dict.fromkeys(states)), "restarts": restarts}
             line = judge(record, states, bag)
-            if keep_bag or not record["success"]:  # a failed trial's recording is always kept, to re-judge
+            disagree = record.get("estimate_success", record["success"]) != record["success"]
+            if keep_bag or not record["success"] or disagree:  # kept to re-judge: a failure, or two verdicts
                 record["bag"] = str(bag)
             else:
                 bag.unlink(missing_ok=True)
