@@ -1,6 +1,7 @@
 """Soak run (printed and written to results/, never asserted): the sim bridge at 1 kHz physics / 500 Hz
 sensors on the wall clock, the policy node cycling PASSIVE -> STAND_UP -> READY -> RUNNING -> HOLD (a
-/policy/reset after each motion) with the Jump student, and the recorder, for --minutes (default 10). A FAULT
+/policy/reset after each motion) with the Jump student, the state estimator (placing the base in TF, as in
+sim.launch.xml with estimator:=true) and the recorder, for --minutes (default 10). A FAULT
 (a stall past the stale-sensor limit, a fall) is counted with its reason from the policy node's log, and
 followed by /sim/reset and /policy/reset: a fallen robot is stood up again.
 
@@ -100,7 +101,15 @@ def run_soak(minutes: float, policy_nice: int, json_path: Path, load: int = 0, r
     procs = {
         "mcap_recorder": Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}),
         "sim_bridge": Proc(
-            "efgcl_sim_bridge", "sim_bridge", domain, prefix=list(BRIDGE_REALTIME_PREFIX) if realtime else None
+            "efgcl_sim_bridge",
+            "sim_bridge",
+            domain,
+            {"publish_base_tf": False},
+            prefix=list(BRIDGE_REALTIME_PREFIX) if realtime else None,
+        ),
+        # on the robot's computer beside the policy: real-time like the driver stand-in where the settings are on
+        "state_estimator": Proc(
+            "efgcl_estimator", "state_estimator", domain, prefix=list(BRIDGE_REALTIME_PREFIX) if realtime else None
         ),
         "policy_node": Proc(
             "efgcl_policy_node",
@@ -157,7 +166,7 @@ def run_soak(minutes: float, policy_nice: int, json_path: Path, load: int = 0, r
                 future = client.call_async(Trigger.Request())
                 tn.spin_until(future.done, 10, what)
     processes.stop(loads, sig=signal.SIGKILL, timeout=5)
-    for name in ("policy_node", "sim_bridge", "mcap_recorder"):
+    for name in ("policy_node", "state_estimator", "sim_bridge", "mcap_recorder"):
         procs[name].stop(timeout=60)
     tn.close()
     # the policy node says at exit how many commands it published
@@ -165,12 +174,14 @@ def run_soak(minutes: float, policy_nice: int, json_path: Path, load: int = 0, r
     said = re.findall(r"policy_node: (\d+) commands published", policy_log)
     commands_published = int(said[-1]) if said else -1
     fault_reasons = re.findall(r"state FAULT: (.*?) \(node time", policy_log)
+    # the estimator says each time its input stops for stale_after (0.1 s of wall clock)
+    estimator_stale = len(re.findall(r"no joint_states \+ imu/data pair for", procs["state_estimator"].output()))
 
     stamps = {}
     with open(bag, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         for _, channel, _, msg in reader.iter_decoded_messages(
-            topics=["/joint_states", "/imu/data", "/joint_commands"]
+            topics=["/joint_states", "/imu/data", "/joint_commands", "/odom"]
         ):
             st = msg.header.stamp
             stamps.setdefault(channel.topic, []).append(st.sec * 10**9 + st.nanosec)
@@ -217,6 +228,13 @@ def run_soak(minutes: float, policy_nice: int, json_path: Path, load: int = 0, r
     result["recorder_rss_thirds_mb"] = thirds
     result["recorder_rss_growth_pct"] = 100 * (thirds[2] / thirds[1] - 1.0) if thirds else float("nan")
     result["stale_faults"] = sum("stale" in r for r in fault_reasons)
+    # every sensor pair estimated: the odometry recorded against the joint states recorded (both best effort)
+    result["estimator"] = {
+        "stale_said": estimator_stale,
+        "odom_recorded": len(stamps.get("/odom", [])),
+        "joint_states_recorded": len(stamps["/joint_states"]),
+        "odom_without_joint_state": len(set(stamps.get("/odom", [])) - set(stamps["/joint_states"])),
+    }
     result["falls"] = sum("orientation" in r for r in fault_reasons)
     json_path.write_text(json.dumps(result, indent=2))
     bag.unlink(missing_ok=True)
@@ -260,6 +278,14 @@ def print_results(result: dict, suffix: str) -> None:
     print(f"RESULT soak_falls{x}={result['falls']}")
     print(f"RESULT soak_reliable_lost{x}={result['topics']['/joint_commands']['lost']}")
     print(f"RESULT soak_recorder_rss_growth_pct{x}={result['recorder_rss_growth_pct']:.2f}")
+    e = result["estimator"]
+    print(
+        f"  estimator: stale {e['stale_said']} times; odom recorded {e['odom_recorded']} of {e['joint_states_recorded']} joint states"
+    )
+    print(f"RESULT soak_estimator_stale{x}={e['stale_said']}")
+    print(
+        f"RESULT soak_estimator_odom_per_joint_state{x}={e['odom_recorded'] / max(1, e['joint_states_recorded']):.4f}"
+    )
 
 
 if __name__ == "__main__":

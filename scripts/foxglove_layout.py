@@ -4,8 +4,10 @@
 
 Built with Foxglove's own SDK (foxglove.layouts), so the file is the JSON Foxglove's "Import layout from
 file" reads. Panels: the 3D robot (URDF from /robot_description, the TF tree from /tf and /tf_static, in
-the world frame, following the base), measured vs commanded position of the front-left leg and the waist
-(/joint_states vs /joint_commands), the centre-of-mass height (/sim/com) and the policy state
+the odom frame, following the base: placed by the onboard estimate where the estimator ran, a real robot's
+recording included, else by the simulator's ground truth, whose world is odom at the start), measured vs
+commanded position of the front-left leg and the waist (/joint_states vs /joint_commands), the
+centre-of-mass height (the estimate's /estimate/com beside the simulator's /sim/com) and the policy state
 (/policy/state). Joint indices come from the joint order of the topic contract.
 """
 
@@ -16,6 +18,7 @@ from pathlib import Path
 
 import foxglove.layouts as fl
 
+from efgcl_interface import topics
 from kleiyn_description import robot
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,7 +57,7 @@ def layout() -> fl.Layout:
     three_d = fl.ThreeDeePanel(
         title="KLEIYN",
         config=fl.ThreeDeeConfig(
-            fixed_frame="world",
+            fixed_frame=topics.ODOM_FRAME,
             follow_tf=robot.BASE_LINK,
             follow_mode="follow-position",
             topics={"/robot_description": fl.BaseRendererUrdfTopicSettings(visible=True)},
@@ -65,8 +68,16 @@ def layout() -> fl.Layout:
         config=fl.PlotConfig(
             paths=[
                 fl.PlotSeries(
-                    value="/sim/com.point.z", label="CoM z (sim ground truth)", timestamp_method="headerStamp"
-                )
+                    value=f"/{topics.ESTIMATE_COM}.point.z",
+                    label="CoM z (onboard estimate)",
+                    timestamp_method="headerStamp",
+                ),
+                fl.PlotSeries(
+                    value="/sim/com.point.z",
+                    label="CoM z (sim ground truth)",
+                    line_style="dashed",
+                    timestamp_method="headerStamp",
+                ),
             ],
             y_axis_label="m",
         ),

@@ -210,8 +210,8 @@ def test_the_onboard_estimate_judges_a_fresh_run_as_ground_truth_does(tmp_path, 
     """Through the real graph (demo --sensors-between-ticks: the lockstep driver's sensors at 500 Hz, as campaigns
     judge): the estimate gives the same verdict as the simulator's ground truth, the apex within 2 cm; the same
     recording without /sim/* is judged from the estimate alone, and `estimate` run on it offline gives the same
-    numbers. (The node in the lockstep graph is 4x slower and falls behind on this machine: results/estimator.md;
-    its own DDS test is src/efgcl_estimator/test/test_estimator_node.py.)"""
+    numbers. (The node in the lockstep graph: the next test; its own DDS test is
+    src/efgcl_estimator/test/test_estimator_node.py.)"""
     from efgcl_tools.analysis import judge_run, load_run
     from efgcl_tools.ros_harness import run_demo
 
@@ -242,6 +242,38 @@ def test_the_onboard_estimate_judges_a_fresh_run_as_ground_truth_does(tmp_path, 
     again = judge_run(load_run(str(estimated)), iface.success_test(), 0.25, iface.episode_length_s)
     assert again["estimate"]["estimate_recorded"] and again["success"] == m["success"]
     assert abs(again["apex_m"] - real["apex_m"]) < 1e-9  # offline: the node's code, the same numbers
+
+
+def test_the_estimator_node_in_the_lockstep_graph_judges_as_ground_truth_does_and_places_the_base(tmp_path):
+    """sim.launch.xml with estimator:=true (demo --estimator): the node's own recorded estimate gives ground truth's
+    verdict with the apex within 2 cm, however the wall clock ran (a reset on wall-clock staleness once lost a
+    Backflip's rotation), and it owns the base's TF: odom -> trunk_front, the driver's world -> trunk_front off,
+    world -> odom static, every frame with one parent."""
+    from efgcl_tools.analysis import judge_run, load_run
+    from efgcl_tools.ros_harness import run_demo
+    from rosbags.highlevel import AnyReader
+
+    from efgcl_interface import topics
+    from efgcl_interface.artifact import load_artifact
+    from kleiyn_description import robot
+
+    bag = tmp_path / "node.mcap"
+    proc = run_demo(bag, "jump", "--estimator", timeout=400)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "(the same verdict)" in proc.stdout, proc.stdout[-1500:]
+    iface = load_artifact(str(ROOT / "policies" / "jump_student.pt")).interface
+    m = judge_run(load_run(str(bag)), iface.success_test(), 0.25, iface.episode_length_s)
+    assert m["estimate"]["estimate_recorded"], m  # the node's estimate, not one made afterwards
+    assert m["verdicts_agree"] and abs(m["estimate"]["apex_m"] - m["apex_m"]) <= 0.02, m
+    parents = {}
+    with AnyReader([bag]) as reader:
+        wanted = [c for c in reader.connections if c.topic in (topics.TF, topics.TF_STATIC)]
+        for conn, _, raw in reader.messages(connections=wanted):
+            for t in reader.deserialize(raw, conn.msgtype).transforms:
+                parents.setdefault(t.child_frame_id, set()).add(t.header.frame_id)
+    assert parents[robot.BASE_LINK] == {topics.ODOM_FRAME}, parents
+    assert parents[topics.ODOM_FRAME] == {topics.WORLD_FRAME}
+    assert all(len(p) == 1 for p in parents.values()), parents
 
 
 def _strip(src, dst, drop):

@@ -171,17 +171,39 @@ def test_the_shipped_foxglove_layout_is_current_and_reads_the_shipped_bags(tmp_p
                 walk(v)
 
     walk(layout)
-    assert len(paths) == 10, paths
+    assert len(paths) == 11, paths
+    three_d = layout["content"]["items"][0]["content"]["config"]
+    assert (three_d["fixedFrame"], three_d["followTf"]) == (topics.ODOM_FRAME, robot.BASE_LINK)
     first = {}
-    with AnyReader([root / "bags" / "backflip_nominal.mcap"]) as reader:
-        topics_in_bag = {c.topic for c in reader.connections}
-        assert {"/robot_description", "/tf", "/tf_static"} <= topics_in_bag
-        for conn, _, raw in reader.messages():
-            if conn.topic not in first:
-                first[conn.topic] = reader.deserialize(raw, conn.msgtype)
+    for bag in sorted((root / "bags").glob("*.mcap")):
+        with AnyReader([bag]) as reader:
+            topics_in_bag = {c.topic for c in reader.connections}
+            assert {"/robot_description", "/tf", "/tf_static"} <= topics_in_bag
+            parents = {}
+            for conn, _, raw in reader.messages():
+                tf = conn.topic in ("/tf", "/tf_static")
+                if conn.topic in first and not tf:
+                    continue
+                msg = reader.deserialize(raw, conn.msgtype)
+                first.setdefault(conn.topic, msg)
+                if tf:
+                    for t in msg.transforms:
+                        parents.setdefault(t.child_frame_id, set()).add(t.header.frame_id)
+        # one tree that holds the fixed frame and the followed base, each frame with one parent
+        assert all(len(p) == 1 for p in parents.values()), (bag.name, parents)
+
+        def root_of(frame):
+            while frame in parents:
+                frame = next(iter(parents[frame]))
+            return frame
+
+        assert root_of(topics.ODOM_FRAME) == root_of(robot.BASE_LINK), bag.name
+        estimated = "/" + topics.ODOM in topics_in_bag
+        # where the estimator ran, it places the base; else the simulator's ground truth does
+        assert next(iter(parents[robot.BASE_LINK])) == (topics.ODOM_FRAME if estimated else topics.WORLD_FRAME)
     for path in paths:
         topic, _, rest = path.partition(".")
-        assert topic in first, f"{path}: {topic} is not in the recording"
+        assert topic in first, f"{path}: {topic} is in no shipped recording"
         value = _field(first[topic], "." + rest)
         assert isinstance(value, (float, int, str)), (path, value)
 

@@ -21,7 +21,7 @@
   <arg name="overwrite" default="false" description="true: the recorder replaces an existing bag"/>
   <arg name="auto_start" default="true"/>
   <arg name="estimator" default="false"
-       description="the onboard state estimator node beside the policy (odom, contacts, flight, rotation, CoM; TF stays the simulator's world -> base). Off by default in the simulated graph: in lockstep it cost 4x in speed on a 2-core machine (3.65x -> 0.85x real time); the tools judge from the estimator run over the recording instead"/>
+       description="the onboard state estimator node beside the policy (odom, contacts, flight, rotation, CoM), which then places the base in TF (odom -> base; the simulator's ground truth stays on sim/ground_truth). Off by default in the simulated graph: in lockstep it cost 4x in speed on a 2-core machine (3.65x -> 0.85x real time); the tools judge from the estimator run over the recording instead"/>
   <arg name="sensors_between_ticks" default="$(var estimator)"
        description="lockstep: the driver sends its sensors at every publish period (500 Hz), as a robot's driver does, not only at the ticks (an estimate's accuracy needs them)"/>
   <arg name="max_tilt_running" default="-1.0" description="rad; below 0: the student's task's limit (none for a flip, which turns the base over)"/>
@@ -45,6 +45,8 @@
       <param name="lockstep" value="$(var lockstep)"/>
       <param name="wait_for_recorder" value="$(var record)"/>
       <param name="sensors_between_ticks" value="$(var sensors_between_ticks)"/>
+      <!-- one parent for the base frame: the estimator's odom -> base where it runs, else world -> base -->
+      <param name="publish_base_tf" value="$(if $(var estimator) false true)"/>
       <remap from="/clock" to="clock"/>
       <remap from="/diagnostics" to="diagnostics"/>
       <remap from="/tf" to="tf"/>
@@ -66,10 +68,9 @@
     </node>
     <node pkg="efgcl_estimator" exec="state_estimator" name="state_estimator" output="screen" if="$(var estimator)"
           launch-prefix="$(var sim_prefix)">
-      <!-- the simulator places the base in the world from ground truth: one parent for the base frame -->
-      <param name="publish_tf" value="false"/>
       <param name="sensor_reliable" value="$(var lockstep)"/>
       <remap from="/diagnostics" to="diagnostics"/>
+      <remap from="/tf" to="tf"/>
     </node>
     <node pkg="efgcl_policy_node" exec="mcap_recorder" name="mcap_recorder" output="screen" if="$(var record)">
       <param name="output" value="$(var bag)"/>

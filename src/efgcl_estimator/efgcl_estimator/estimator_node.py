@@ -1,7 +1,7 @@
 """ROS 2 node: the robot's state estimate from its encoders and IMU (efgcl_estimator.estimator), at their rate.
 
     ros2 run efgcl_estimator state_estimator
-    ros2 run efgcl_estimator state_estimator --ros-args -p publish_tf:=false   # beside a simulator's world TF
+    ros2 run efgcl_estimator state_estimator --ros-args -p publish_tf:=false   # beside a driver that places the base
 
 Subscribes joint_states and imu/data; publishes odom (nav_msgs/Odometry, frame odom, child the base, REP 105,
 covariances filled), estimate/com, estimate/rotation, estimate/contacts (topics.ESTIMATED) and TF
@@ -9,7 +9,8 @@ odom -> base link, each stamped like the sensor pair it comes from; /diagnostics
 calibration, the samples refused). No MuJoCo: the kinematics come from the URDF (urdf_file, refused at start
 when its joints are not the robot's). A bad sample (NaN, a non-unit quaternion, joint names that are not the
 robot's, a stamp before zero) is refused, counted and named, and makes no estimate; sensors that stop (no
-pair for stale_after s) are said once, and the estimate starts again from the legs when they resume.
+pair for stale_after wall s) are said once; the estimate starts again from the legs when the stamps show a gap
+(over max_pair_age_s of driver time) or go back (a driver reset), never on the wall clock alone.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from tf2_msgs.msg import TFMessage
 from efgcl_interface import topics
 from efgcl_interface.node_main import run_node
 from efgcl_interface.params import declare
+from efgcl_interface.throttle import KindThrottle, kind_of
 from efgcl_interface.timebase import stamp_ns
 from kleiyn_description import kinematics, robot
 
@@ -66,8 +68,10 @@ class EstimatorNode(Node):
 
         urdf = p("urdf_file", str(robot.urdf_path()), "the robot's URDF (its kinematics and masses)")
         check_urdf(urdf)
-        self.publish_tf = p("publish_tf", True, "publish TF odom -> base (off beside a simulator's world TF)")
-        odom_frame = p("odom_frame", "odom", "frame_id of odom (REP 105)")
+        self.publish_tf = p(
+            "publish_tf", True, "publish TF odom -> base (off beside a simulator that publishes world -> base)"
+        )
+        odom_frame = p("odom_frame", topics.ODOM_FRAME, "frame_id of odom (REP 105)")
         self.stale_after = p(
             "stale_after",
             0.1,
@@ -95,14 +99,8 @@ class EstimatorNode(Node):
         self.update_s = []  # wall s of each step, for /diagnostics
         self._last_pair_wall = None
         self._stopped_said = False
-        self._last_warn = {}
+        self._throttle = KindThrottle()
         self.get_logger().info(f"state estimator: {Path(urdf).name}, TF {'on' if self.publish_tf else 'off'}")
-
-    def _warn(self, key: str, text: str) -> None:
-        now = time.monotonic()
-        if now - self._last_warn.get(key, -1e9) > 1.0:
-            self._last_warn[key] = now
-            self.get_logger().warn(text)
 
     def on_joint_state(self, msg: JointState) -> None:
         t0 = time.perf_counter()
@@ -119,10 +117,8 @@ class EstimatorNode(Node):
 
     def _after(self, estimate, why, kind: str, t0: float) -> None:
         if why:  # throttled per kind of reason: every kind is said, a stream of one kind cannot flood the log
-            self._warn(
-                kind + "".join(c for c in why[:40] if c.isalpha()),
-                f"ignored {why} ({self.pairs.rejected[kind]} so far)",
-            )
+            if self._throttle.due(kind + kind_of(why)):
+                self.get_logger().warn(f"ignored {why} ({self.pairs.rejected[kind]} so far)")
             return
         if estimate is None:
             return
@@ -146,11 +142,12 @@ class EstimatorNode(Node):
             return
         if time.monotonic() - self._last_pair_wall > self.stale_after:
             self._stopped_said = True
+            # said, not acted on: the wall clock is no measure of the sensors' time (a lockstep graph pauses for
+            # its slowest node; a reset here on a loaded machine lost a Backflip's rotation mid-run). The
+            # estimator starts again from the legs when the stamps themselves show a gap or go back.
             self.get_logger().warn(
-                f"no joint_states + imu/data pair for {self.stale_after} s: no estimate until they resume "
-                "(then from the legs again)"
+                f"no joint_states + imu/data pair for {self.stale_after} s (wall clock): no estimate until they resume"
             )
-            self.estimator.reset()
 
     def publish_diagnostics(self) -> None:
         import numpy as np

@@ -11,7 +11,7 @@ from kleiyn_description import kinematics, robot
 
 DT_NS = 2_000_000  # 500 Hz
 G = 9.81
-LEGS = kinematics.LegKinematics(robot.JOINT_NAMES, robot.FOOT_NAMES, robot.BASE_LINK)
+LEGS = kinematics.BodyKinematics(robot.JOINT_NAMES, robot.FOOT_NAMES, robot.BASE_LINK)
 
 
 def height(q):

@@ -141,3 +141,57 @@ def test_a_urdf_that_does_not_match_is_one_line(tmp_path):
     )
     lines = done.stderr.strip().splitlines()
     assert done.returncode == 2 and len(lines) == 1 and "spine_joint" in lines[0] and topics.ODOM, done.stderr
+
+
+def test_a_pause_of_the_wall_clock_is_no_gap_in_the_sensors(tmp_path):
+    """A lockstep graph pauses for its slowest node; stamps that go on one sample period apart after 0.5 s of wall
+    clock are one motion (a reset on the wall clock once lost a Backflip's 2 pi mid-run). The pause is said."""
+    from geometry_msgs.msg import Vector3Stamped
+
+    domain = next_domain()
+    node = Proc("efgcl_estimator", "state_estimator", domain, {"publish_tf": False}, tmp_path)
+    tn = RosTestNode(domain)
+    rotation = {}
+    try:
+        tn.node.create_subscription(
+            Vector3Stamped,
+            "/" + topics.ESTIMATE_ROTATION,
+            lambda m: rotation.__setitem__(stamp_ns(m.header.stamp), m.vector.z),
+            1000,
+        )
+        pub_js = tn.node.create_publisher(JointState, "/joint_states", 1000)
+        pub_imu = tn.node.create_publisher(Imu, "/imu/data", 1000)
+        tn.spin_until(lambda: tn.node.count_subscribers("/imu/data") > 0, 60, "the estimator")
+        tn.spin_until(lambda: tn.node.count_publishers("/" + topics.ESTIMATE_ROTATION) > 0, 60, "its rotation")
+        t = [1_000_000_000]
+
+        def send():  # turning at 1 rad/s about z (the gyro's rate is what the rotation integrates)
+            t[0] += 2_000_000
+            js = JointState(name=list(robot.JOINT_NAMES), position=robot.DEFAULT_POSE.tolist())
+            js.velocity = [0.0] * robot.NUM_JOINTS
+            fill_stamp(js.header.stamp, t[0])
+            m = Imu()
+            fill_stamp(m.header.stamp, t[0])
+            m.orientation.w = 1.0
+            m.angular_velocity.z = 1.0
+            m.linear_acceleration.z = 9.81
+            pub_js.publish(js)
+            pub_imu.publish(m)
+            tn.spin_for(0.003)
+
+        deadline = time.monotonic() + 60  # until the node's readers have matched and it estimates
+        while len(rotation) < 10 and time.monotonic() < deadline:
+            send()
+        first = min(rotation)
+        for _ in range(50):
+            send()
+        tn.spin_until(lambda: max(rotation) == t[0], 30, "the estimates before the pause")
+        tn.spin_until(lambda: "(wall clock)" in node.output(), 30, "the pause said")
+        for _ in range(50):
+            send()
+        tn.spin_until(lambda: max(rotation) == t[0], 30, "the estimates after the pause")
+    finally:
+        node.stop()
+        tn.close()
+    # one motion: the rotation accumulated from the first estimate to the last, at 1 rad/s of stamp time
+    assert rotation[t[0]] - rotation[first] == pytest.approx((t[0] - first) * 1e-9, abs=1e-3)

@@ -28,8 +28,13 @@ OPERATOR_HEARTBEAT = "operator/heartbeat"  # std_msgs/Empty, from an operator co
 JOY = "joy"  # sensor_msgs/Joy, from a gamepad node (joy_node): buttons and axes as in joy_mapping.yaml
 # what ROS viewers (Foxglove's 3D panel, RViz) need to show the robot: tf2_ros's topics, global like
 # /clock; the URDF as robot_state_publisher offers it (relative: a robot per namespace)
-TF = "/tf"  # tf2_msgs/TFMessage: world -> base link (simulator), parent -> child link of every moving joint
-TF_STATIC = "/tf_static"  # tf2_msgs/TFMessage, latched: the fixed joints (feet, IMU)
+TF = "/tf"  # tf2_msgs/TFMessage: odom -> base link (estimator) or world -> base link (simulator's ground truth),
+# parent -> child link of every moving joint
+TF_STATIC = "/tf_static"  # tf2_msgs/TFMessage, latched: the fixed joints (feet, IMU); a simulator's world -> odom
+# the frames (REP 105): odom, where the onboard estimate places the base (x, y 0 where it started, z 0 on the
+# ground), and a simulator's world, which it names identical to odom at each start (a reset starts both again)
+ODOM_FRAME = "odom"
+WORLD_FRAME = "world"
 ROBOT_DESCRIPTION = "robot_description"  # std_msgs/String, latched: the URDF
 # the onboard estimate (efgcl_estimator), from joint_states and imu/data alone, at their rate
 ODOM = "odom"  # nav_msgs/Odometry: frame odom, child the base link (REP 105), covariances filled

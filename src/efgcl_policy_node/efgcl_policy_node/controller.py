@@ -132,7 +132,7 @@ class Controller:
         self._grace_until = -math.inf
         self.last_heartbeat: Optional[float] = None  # wall time of the operator's last heartbeat
         self.test = test
-        self.legs = kinematics.LegKinematics(self.names, robot.FOOT_NAMES, robot.BASE_LINK)
+        self.legs = kinematics.BodyKinematics(self.names, robot.FOOT_NAMES, robot.BASE_LINK)
         self.standing_height = self.base_height(self.default, np.array([1.0, 0.0, 0.0, 0.0]))
         self.posture_refused: Optional[str] = None  # why this controller will not stand the robot up
 

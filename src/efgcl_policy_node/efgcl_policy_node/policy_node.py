@@ -58,6 +58,7 @@ from efgcl_interface.gains import (
 )
 from efgcl_interface.node_main import EXECUTORS, run_node
 from efgcl_interface.params import declare
+from efgcl_interface.throttle import KindThrottle
 from efgcl_interface.timebase import NS_PER_S, fill_stamp, ns_to_seconds, seconds_to_ns, stamp_ns
 from kleiyn_description import robot
 
@@ -246,7 +247,7 @@ class PolicyNode(Node):
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self._last_state = None
         self._posture_said = False
-        self._last_warn = {}
+        self._throttle = KindThrottle()
         self.latency, self.compute, self.period = (deque(maxlen=1000) for _ in range(3))
         self._last_tick = None
         self.param_client = None
@@ -377,10 +378,8 @@ class PolicyNode(Node):
         return reason is None
 
     def _warn(self, key: str, text: str) -> None:
-        t = time.monotonic()  # throttled on the wall clock: a driver clock that jumps must not silence it
-        if t - self._last_warn.get(key, -1e9) > 1.0:
+        if self._throttle.due(key):
             self.get_logger().warn(text)
-            self._last_warn[key] = t
 
     # ------------------------------------------------------------ gains
     def verify_gains(self) -> None:

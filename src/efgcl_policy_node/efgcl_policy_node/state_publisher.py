@@ -14,7 +14,6 @@ equivalent. The floating base (world -> trunk_front) needs an estimator, which n
 from __future__ import annotations
 
 import math
-import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -27,6 +26,7 @@ from efgcl_interface import topics
 from efgcl_interface.node_main import run_node
 from efgcl_interface.params import declare
 from efgcl_interface.tf import stamp_all, tf_message
+from efgcl_interface.throttle import KindThrottle, kind_of
 from efgcl_interface.timebase import stamp_ns
 from kleiyn_description import kinematics, robot
 
@@ -52,7 +52,7 @@ class StatePublisher(Node):
         )
         self.published = 0
         self.refused = 0
-        self._last_warn = {}  # per kind of reason: each is said, none floods the log
+        self._throttle = KindThrottle()  # per kind of reason: each is said, none floods the log
         moving = sum(j.type != "fixed" for j in self.joints)
         self.get_logger().info(f"{path.name}: {moving} moving and {len(self.joints) - moving} fixed joints")
 
@@ -75,9 +75,7 @@ class StatePublisher(Node):
 
     def _refuse(self, why: str) -> None:
         self.refused += 1
-        now, kind = time.monotonic(), "".join(c for c in why[:16] if c.isalpha())
-        if now - self._last_warn.get(kind, -math.inf) > 1.0:
-            self._last_warn[kind] = now
+        if self._throttle.due(kind_of(why, 16)):
             self.get_logger().warn(f"ignored {topics.JOINT_STATES} ({self.refused} so far): {why}")
 
 

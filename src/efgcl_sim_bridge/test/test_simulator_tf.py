@@ -1,5 +1,6 @@
 """The simulator's TF tree (Simulator.link_transforms) against the URDF's kinematics."""
 
+import mujoco
 import numpy as np
 
 from efgcl_sim_bridge.simulator import MotorCommand, Simulator
@@ -22,10 +23,11 @@ def test_urdf_kinematics_from_joint_positions_equal_mujocos_link_poses():
         assert min(np.abs(from_urdf[child][2] - quat).max(), np.abs(from_urdf[child][2] + quat).max()) < 1e-9
 
 
-def test_leg_kinematics_from_the_urdf_put_the_feet_where_mujoco_has_them():
-    """The robot side's foot positions (encoders + URDF, no simulator) equal MuJoCo's foot geoms."""
+def test_body_kinematics_from_the_urdf_put_the_feet_and_the_com_where_mujoco_has_them():
+    """The robot side's foot positions and centre of mass (encoders + URDF, no simulator) equal MuJoCo's foot
+    geoms and whole-body centre of mass."""
     sim = Simulator()
-    legs = kinematics.LegKinematics(robot.JOINT_NAMES, robot.FOOT_NAMES, robot.BASE_LINK)
+    legs = kinematics.BodyKinematics(robot.JOINT_NAMES, robot.FOOT_NAMES, robot.BASE_LINK)
     rng = np.random.default_rng(3)
     for _ in range(3):
         target = np.clip(
@@ -36,5 +38,10 @@ def test_leg_kinematics_from_the_urdf_put_the_feet_where_mujoco_has_them():
         q, _, _ = sim.joint_state()
         pos, rot, *_ = sim.ground_truth()
         world = sim.foot_positions()
-        in_base = (world - pos) @ kinematics.quat_to_rotation(rot)  # R^T (p - p_base), row by row
+        mujoco.mj_comPos(sim.model, sim.data)  # of the current positions (a step's own is a step old)
+        com = sim.data.subtree_com[sim.base]
+        r = kinematics.quat_to_rotation(rot)
+        in_base = (world - pos) @ r  # R^T (p - p_base), row by row
         np.testing.assert_allclose(legs.foot_positions(q), in_base, atol=1e-9)
+        _, _, com_base, _ = legs.evaluate(q, np.zeros(robot.NUM_JOINTS))
+        np.testing.assert_allclose(com_base, (np.asarray(com) - pos) @ r, atol=1e-6)

@@ -8,8 +8,8 @@ efgcl_bullet_driver. Each of those packages' executable is this node with its en
 Publishes joint_states and imu/data (sensor-data QoS, publish_rate Hz), /clock,
 sim/ground_truth and sim/com; subscribes joint_commands; serves sim/reset. For
 viewers (Foxglove, RViz) it publishes robot_description (the URDF, latched),
-/tf_static (the fixed feet and IMU frames, latched) and /tf (world -> trunk_front
-and every moving joint's parent -> child link, from the simulated link poses,
+/tf_static (the fixed feet and IMU frames, and world -> odom; latched) and /tf (world -> trunk_front,
+unless publish_base_tf is false, and every moving joint's parent -> child link, from the simulated link poses,
 stamped and sent with each ground-truth sample). All names are relative to the
 node's namespace except /clock, /tf and /tf_static (global, as tf2_ros has them;
 sim.launch.xml remaps them into a robot's namespace). A real-robot driver
@@ -70,6 +70,7 @@ from efgcl_interface.joints import JointOrder
 from efgcl_interface.node_main import run_node
 from efgcl_interface.params import declare
 from efgcl_interface.tf import stamp_all, tf_message
+from efgcl_interface.throttle import KindThrottle
 from efgcl_interface.timebase import fill_stamp, ns_to_seconds, period_ns, stamp_ns
 from kleiyn_description import kinematics, robot
 
@@ -99,8 +100,11 @@ def fill_joint_state(js: JointState, sim: Engine, order, stamp, rng=None) -> Joi
 
 
 def static_transforms() -> TFMessage:
-    """/tf_static: the URDF's fixed joints (feet, IMU), as robot_state_publisher sends them."""
-    return tf_message(kinematics.fixed_transforms())
+    """/tf_static: the URDF's fixed joints (feet, IMU), as robot_state_publisher sends them, and world -> odom,
+    identity: the estimator's odom starts where the simulated robot starts (x, y 0 at the base, z 0 on the
+    ground), so a viewer's fixed frame odom holds both the estimate and the ground truth."""
+    odom = (topics.WORLD_FRAME, topics.ODOM_FRAME, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
+    return tf_message(list(kinematics.fixed_transforms()) + [odom])
 
 
 def imu_message(sim: Engine, stamp, frame: str, imu: Imu = None, rng=None) -> Imu:
@@ -219,6 +223,12 @@ class SimDriver(Node):
             "recorder_node", "mcap_recorder", "the recorder that wait_for_recorder waits for", read_only=False
         )
         self.publish_clock = p("publish_clock", True, "publish simulated time on /clock")
+        # one parent for the base frame: with a state estimator in the graph it places the base (odom -> base)
+        self.publish_base_tf = p(
+            "publish_base_tf",
+            True,
+            "publish TF world -> base from ground truth (false where a state estimator publishes odom -> base)",
+        )
         self.frame_imu = p("imu_frame", "imu_link", "frame_id of imu/data")
         self.seed = check_seed(
             p("seed", 0, "seed of the sensor noise and the drawn gap terms (at the next sim/reset)", read_only=False)
@@ -308,7 +318,7 @@ class SimDriver(Node):
         truths_per_tick = self.publishes_per_tick // self.publishes_per_truth
         self.gt_buf = [Odometry() for _ in range(truths_per_tick)]
         self.com_buf = [PointStamped() for _ in range(truths_per_tick)]
-        frames = self.sim.link_transforms()
+        frames = self.link_transforms()
         self.tf_buf = [tf_message(frames, frames_only=True) for _ in range(truths_per_tick)]
         for gt, com in zip(self.gt_buf, self.com_buf):
             gt.header.frame_id = com.header.frame_id = "world"
@@ -321,7 +331,7 @@ class SimDriver(Node):
         self.first_tick_pending = False  # lockstep: a reset's first tick waits for the recorder
         self.misses = 0
         self.ignored = 0  # lockstep: valid commands whose stamp was not the current tick's
-        self._last_reject_log = {}
+        self._refusal_throttle = KindThrottle()
         self._rate_start = (time.monotonic(), 0.0)  # (wall, sim) at the last first command
         self.wall_start = time.monotonic()
         self.sim_start = self.sim.time
@@ -509,9 +519,15 @@ class SimDriver(Node):
         if self.publish_clock:
             self.pub_clock.publish(self.clock)
 
+    def link_transforms(self):
+        """The engine's transforms (world -> base first, then the moving joints'), less world -> base when
+        the base's pose is the estimator's to publish."""
+        frames = self.sim.link_transforms()
+        return frames if self.publish_base_tf else frames[1:]
+
     def sample_truth(self, gt: Odometry, com_msg: PointStamped, tf: TFMessage) -> None:
         """Ground truth, centre of mass and the TF tree of the true state, all with the same stamp."""
-        tf_message(self.sim.link_transforms(), msg=tf)
+        tf_message(self.link_transforms(), msg=tf)
         stamp_all(tf, self.sim.time_ns)
         pos, rot, lin, ang, com = self.sim.ground_truth()
         fill_stamp(gt.header.stamp, self.sim.time_ns)
@@ -541,11 +557,7 @@ class SimDriver(Node):
             self.refresh_commanders()  # a publisher the graph had not named when last looked at
             admitted, node = self.commanders.admit(gid)
         if admitted is False:
-            self._log_refusal(
-                "commander" + node,
-                f"refused {topics.JOINT_COMMANDS} ({self.commanders.refused_total} so far): "
-                f"{self.commanders.why_refused(node)}; only {self.commanders.commander} commands the motors",
-            )
+            self._log_foreign(node)
         return admitted
 
     def retry_unidentified(self) -> None:
@@ -570,18 +582,20 @@ class SimDriver(Node):
                 f"not in the ROS graph after {UNIDENTIFIED_WAIT_S} s",
             )
         else:
-            self._log_refusal(
-                "commander" + node,
-                f"refused {topics.JOINT_COMMANDS} ({self.commanders.refused_total} so far): "
-                f"{self.commanders.why_refused(node)}; only {self.commanders.commander} commands the motors",
-            )
+            self._log_foreign(node)
+
+    def _log_foreign(self, node: str) -> None:
+        """A command of a node that is not the one commander, refused (counted by the filter)."""
+        self._log_refusal(
+            "commander" + node,
+            f"refused {topics.JOINT_COMMANDS} ({self.commanders.refused_total} so far): "
+            f"{self.commanders.why_refused(node)}; only {self.commanders.commander} commands the motors",
+        )
 
     def _log_refusal(self, kind: str, text: str) -> None:
-        # throttled per kind (rclpy's throttle is per call site): every kind is reported, a bad stream cannot
-        # flood the log, and the texts themselves are of bounded length
-        now = time.monotonic()
-        if now - self._last_reject_log.get(kind, -1e9) > 1.0:
-            self._last_reject_log[kind] = now
+        # throttled per kind: every kind is reported, a bad stream cannot flood the log, and the texts
+        # themselves are of bounded length
+        if self._refusal_throttle.due(kind):
             self.get_logger().error(text)
 
     def publish_diagnostics(self) -> None:

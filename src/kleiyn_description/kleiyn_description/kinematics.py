@@ -143,20 +143,6 @@ def moving_transforms(positions: Dict[str, float], joints: Optional[List[UrdfJoi
     return [joint_transform(j, positions[j.name]) for j in joints if j.type != "fixed" and j.name in positions]
 
 
-def _axis_rotation(axis, angle: float) -> np.ndarray:
-    """Rotation matrix of ``angle`` about a unit ``axis`` (Rodrigues)."""
-    x, y, z = axis
-    c, s = math.cos(angle), math.sin(angle)
-    t = 1.0 - c
-    return np.array(
-        [
-            [c + x * x * t, x * y * t - z * s, x * z * t + y * s],
-            [y * x * t + z * s, c + y * y * t, y * z * t - x * s],
-            [z * x * t - y * s, z * y * t + x * s, c + z * z * t],
-        ]
-    )
-
-
 def quat_to_rotation(q) -> np.ndarray:
     """Rotation matrix of a w-x-y-z quaternion."""
     w, x, y, z = (float(v) for v in q)
@@ -167,61 +153,6 @@ def quat_to_rotation(q) -> np.ndarray:
             [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
         ]
     )
-
-
-class LegKinematics:
-    """The feet's forward kinematics from the URDF: foot-sphere centres in the base frame from the joint
-    positions alone, what a robot with encoders knows of where its feet are (no simulator, no ROS).
-
-    ``joint_names``: the order of the ``q`` arrays given (the policy's). The tree is read once; each call is a
-    walk of the URDF's joints parent-first with 3x3 rotations."""
-
-    def __init__(self, joint_names: Sequence[str], feet: Sequence[str], base: str, urdf: Optional[str] = None):
-        joints = urdf_joints(urdf)
-        by_child = {j.child: j for j in joints}
-        index = {name: i for i, name in enumerate(joint_names)}
-        needed: List[UrdfJoint] = []
-        for foot in feet:  # each foot's chain up to the base, collected once, parents first
-            chain, link = [], foot
-            while link != base:
-                if link not in by_child:
-                    raise ValueError(f"URDF: no joint chain from {foot!r} up to the base {base!r}")
-                chain.append(by_child[link])
-                link = by_child[link].parent
-            for j in reversed(chain):
-                if j not in needed:
-                    needed.append(j)
-        self.feet = list(feet)
-        self.base = base
-        self._steps = []  # (parent, child, origin xyz, origin rotation, axis, index of q or None)
-        for j in needed:
-            moving = j.type in ("revolute", "continuous")
-            if moving and j.name not in index:
-                raise ValueError(f"URDF joint {j.name!r} is not among the joint names given")
-            if j.type == "prismatic":
-                raise ValueError(f"URDF joint {j.name!r}: prismatic legs are not supported")
-            axis = np.asarray(j.axis, dtype=float)
-            self._steps.append(
-                (
-                    j.parent,
-                    j.child,
-                    np.asarray(j.xyz, dtype=float),
-                    quat_to_rotation(quat_from_rpy(j.rpy)),
-                    tuple(axis / np.linalg.norm(axis)),
-                    index[j.name] if moving else None,
-                )
-            )
-
-    def foot_positions(self, q) -> np.ndarray:
-        """(n_feet, 3): each foot-sphere centre in the base frame at joint positions ``q``."""
-        poses = {self.base: (np.eye(3), np.zeros(3))}
-        for parent, child, xyz, rot, axis, i in self._steps:
-            r_p, p_p = poses[parent]
-            r = r_p @ rot
-            if i is not None:
-                r = r @ _axis_rotation(axis, float(q[i]))
-            poses[child] = (r, p_p + r_p @ xyz)
-        return np.array([poses[f][1] for f in self.feet])
 
 
 def urdf_inertials(urdf: Optional[str] = None) -> Dict[str, Tuple[float, Tuple[float, float, float]]]:
@@ -244,7 +175,7 @@ class BodyKinematics:
     """Every link's frame, the feet and the whole-body centre of mass in the base frame, with their velocities,
     from joint positions and velocities: the URDF's tree in plain floats (no numpy per joint), fast enough for a
     500 Hz estimator. It takes the trees KLEIYN's URDF has: joint origins without rotation and joint axes
-    along x, y or z (anything else is refused; LegKinematics takes any tree)."""
+    along x, y or z (anything else is refused)."""
 
     def __init__(self, joint_names: Sequence[str], feet: Sequence[str], base: str, urdf: Optional[str] = None) -> None:
         joints = urdf_joints(urdf)
@@ -279,6 +210,11 @@ class BodyKinematics:
         inertials = urdf_inertials(urdf)
         self._masses = [(link, m, c) for link, (m, c) in inertials.items() if link in reached]
         self.mass = sum(m for _, m, _ in self._masses)
+
+    def foot_positions(self, q) -> np.ndarray:
+        """(n_feet, 3): each foot-sphere centre in the base frame at joint positions ``q`` (in the order of the
+        joint names given): what a robot with encoders knows of where its feet are."""
+        return np.asarray(self.evaluate(q, [0.0] * len(q))[0])
 
     def evaluate(self, q, dq):
         """(feet (n, 3), feet velocities (n, 3), centre of mass (3,), its velocity (3,)), base frame, relative to
