@@ -331,10 +331,13 @@ def _processes_on_domain(domain: int):
 
 @pytest.mark.ros
 @pytest.mark.slow
-def test_fault_campaign_stopped_mid_trial_leaves_no_process(tmp_path):
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_fault_campaign_stopped_mid_trial_leaves_no_process(tmp_path, jobs):
     """SIGTERM while a trial runs (its recorder, the bridge and the policy node up): the campaign stops
-    every process it started before it exits."""
+    every process it started before it exits; with --jobs 2 every job's graph, on both domains."""
     domain = next_domain()
+    domains = [domain] + [next_domain() for _ in range(jobs - 1)]
+    assert domains == list(range(domain, domain + jobs))  # the jobs' domains are --domain, --domain + 1
     out = tmp_path / "killed"
     proc = subprocess.Popen(
         [
@@ -350,27 +353,30 @@ def test_fault_campaign_stopped_mid_trial_leaves_no_process(tmp_path):
             "--record",
             "--domain",
             str(domain),
+            "--jobs",
+            str(jobs),
         ],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
     )
+
+    def recording():  # every job's trial recorder is up: each job's trial is running
+        return all(any("mcap_recorder_trial" in c for _, c in _processes_on_domain(d)) for d in domains)
+
     try:
-        deadline = time.monotonic() + 120
-        # a trial's recorder is up: the trial is running
-        while time.monotonic() < deadline and not any(
-            "mcap_recorder_trial" in c for _, c in _processes_on_domain(domain)
-        ):
+        deadline = time.monotonic() + 180
+        while time.monotonic() < deadline and not recording():
             assert proc.poll() is None, proc.stdout.read()
             time.sleep(0.2)
-        assert any("mcap_recorder_trial" in c for _, c in _processes_on_domain(domain)), "no trial started"
+        assert recording(), "no trial started"
         time.sleep(1.0)
         proc.send_signal(signal.SIGTERM)
-        proc.wait(60)
+        proc.wait(90)
     finally:
         if proc.poll() is None:
             proc.kill()
-    left = _processes_on_domain(domain)
+    left = [p for d in domains for p in _processes_on_domain(d)]
     for pid, _ in left:
         os.kill(pid, signal.SIGKILL)
     assert not left, left

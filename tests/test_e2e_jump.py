@@ -130,26 +130,16 @@ def test_students_succeed_through_the_lockstep_bridge(tmp_path, task):
         assert np.allclose(base, [p.x, p.y, p.z], atol=1e-9)
 
 
+CAMPAIGN_OF_TWO = ["--task", "jump", "--trials", "2", "--gaps", str(ROOT / "config" / "campaign" / "default.yaml")]
+CAMPAIGN_OF_TWO += ["--seed", "3", "--record"]
+
+
 def test_campaign_runs_trials_through_the_nodes(tmp_path):
-    """Two short lockstep trials under gaps drawn from the default file: summary, report, plots."""
+    """Two short lockstep trials under gaps drawn from the default file: summary, report, plots; then the same
+    campaign with --jobs 2 (two graphs at once, each on its own domain) gives the same trials, trial by trial."""
     out = tmp_path / "campaign"
     proc = subprocess.run(
-        [
-            executable("efgcl_tools", "campaign"),
-            "--task",
-            "jump",
-            "--trials",
-            "2",
-            "--gaps",
-            str(ROOT / "config" / "campaign" / "default.yaml"),
-            "--seed",
-            "3",
-            "--out",
-            str(out),
-            "--record",
-            "--domain",
-            str(next_domain()),
-        ],
+        [executable("efgcl_tools", "campaign"), *CAMPAIGN_OF_TWO, "--out", str(out), "--domain", str(next_domain())],
         capture_output=True,
         text=True,
         timeout=400,
@@ -168,6 +158,24 @@ def test_campaign_runs_trials_through_the_nodes(tmp_path):
     assert (out / "report.md").read_text().count("| yes |") + (out / "report.md").read_text().count("| no |") == 2
     assert (out / "success_vs_gap.png").stat().st_size > 1000 and (out / "apex_m_distribution.png").exists()
     assert proc.stdout.count("[campaign] trial") == 2
+    domain = next_domain()
+    next_domain()  # the second job's
+    parallel = tmp_path / "parallel"
+    proc = subprocess.run(
+        [executable("efgcl_tools", "campaign"), *CAMPAIGN_OF_TWO, "--out", str(parallel), "--domain", str(domain)]
+        + ["--jobs", "2"],
+        capture_output=True,
+        text=True,
+        timeout=400,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert f"on ROS domain {domain + 1}" in proc.stdout
+    both = json.loads((parallel / "summary.json").read_text())
+    assert both["complete"] and both["jobs"] == 2 and [r["trial"] for r in both["records"]] == [0, 1]
+    for a, b in zip(summary["records"], both["records"]):
+        assert a["gap"] == b["gap"] and a["success"] == b["success"]  # the same gap and seed: the same trial
+        assert a["metrics"]["apex_m"] == pytest.approx(b["metrics"]["apex_m"], abs=1e-9)
+        assert Path(b["bag"]).parent == parallel / "bags" and Path(b["bag"]).exists()
 
 
 def test_a_campaign_through_the_pybullet_driver_names_the_terms_it_does_not_model(tmp_path):

@@ -278,12 +278,15 @@ def test_estop_mid_motion_then_reset_starts_only_a_robot_standing_upright(domain
     from efgcl_interface import topics
 
     student = Path(__file__).resolve().parents[1] / "policies" / f"{task}_student.pt"
-    procs.append(Proc("efgcl_sim_bridge", "sim_bridge", domain, {}, tmp_path))
+    # paced, as on a robot (a /policy/reset without a driver reset: in lockstep the node waits for the driver's
+    # clock to restart), but on the simulated clock at half speed: a loaded machine slows the run, it does not
+    # starve the policy's ticks (on the wall clock, beside a campaign, the flip did not come off)
+    procs.append(Proc("efgcl_sim_bridge", "sim_bridge", domain, {"real_time_factor": 0.5}, tmp_path))
     policy = Proc(
         "efgcl_policy_node",
         "policy_node",
         domain,
-        {"policy": str(student), "command": command, "auto_start": True, "ready_duration": 0.5},
+        {"policy": str(student), "command": command, "auto_start": True, "ready_duration": 0.5, "use_sim_time": True},
         tmp_path,
     )
     procs.append(policy)

@@ -33,6 +33,7 @@ import json
 import math
 import os
 import signal
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -178,6 +179,14 @@ def check_arguments(args, iface) -> float:
         raise ValueError(f"--trial-timeout {args.trial_timeout}: a positive number of seconds")
     if not 0 <= args.domain <= 232:
         raise ValueError(f"--domain {args.domain}: a ROS domain id in [0, 232]")
+    if args.jobs < 1:
+        raise ValueError(f"--jobs {args.jobs}: at least 1 graph")
+    if args.domain + args.jobs - 1 > 232:
+        raise ValueError(f"--jobs {args.jobs}: domains {args.domain}..{args.domain + args.jobs - 1} pass 232")
+    if args.trial_indices is not None:
+        bad = [i for i in trial_indices(args) if not 0 <= i < args.trials]
+        if bad:
+            raise ValueError(f"--trial-indices: {bad} not among the {args.trials} trials")
     check_pd_rate(args.pd_rate)
     return command
 
@@ -372,7 +381,7 @@ def summarize(
     n, k = len(records), sum(r["success"] for r in records)
     return {
         # a campaign stopped early (a signal, a node that died) keeps what it measured, marked so
-        "complete": n == args.trials,
+        "complete": n == len(trial_indices(args)),
         "trials_planned": args.trials,
         "task": args.task,
         "driver": args.driver,
@@ -418,9 +427,13 @@ def run(args) -> int:
             f"{' or '.join(lacking)} (it models {', '.join(sorted(supported_gaps(args.driver)))})"
         )
     ranges = dict(load_gaps(args.gaps), **overrides)
+    # every trial's gap is drawn in one sequence, whichever trials this process runs (--jobs: the same gaps and
+    # seeds trial by trial as a serial campaign)
     rng = np.random.default_rng(args.seed)
     gaps = [draw_gap(ranges, rng) for _ in range(args.trials)]
     out, logs = prepare_output(args.out, args.force)
+    if args.jobs > 1:
+        return run_jobs(args, policy, iface, command, ranges, out, logs)
     env = ros_env(args.domain)
     lockstep = not args.paced
     judge = Judge(iface, command, args.trial_timeout)
@@ -454,8 +467,8 @@ def run(args) -> int:
         not_modelled = sorted(set(ranges) - set(supported))
         if not_modelled:
             print(f"[campaign] the {args.driver} driver does not model {not_modelled}: not drawn", flush=True)
-        for i, gap in enumerate(gaps):
-            gap = {k: v for k, v in gap.items() if k in supported}
+        for i in trial_indices(args):
+            gap = {k: v for k, v in gaps[i].items() if k in supported}
             gap = dict(gap, seed=args.seed * 1000 + i)  # the sensor noise of each trial differs, reproducibly
             bag = out / "bags" / f"trial_{i:03d}.mcap"
             record, line = camp.run_trial(i, gap, bag, judge, args.record, procs)
@@ -482,6 +495,100 @@ def run(args) -> int:
                 f"{out / 'summary.json'} holds them (complete: false)",
                 flush=True,
             )
+    print(
+        f"[campaign] {args.task}: {summary['successes']}/{summary['trials']} = {summary['success_rate']:.1%} "
+        f"(95 % CI {summary['ci95'][0]:.1%}-{summary['ci95'][1]:.1%}); {out / 'summary.json'}"
+    )
+    return 0 if summary["success_rate"] >= args.min_success else 1
+
+
+def trial_indices(args) -> List[int]:
+    """The trials this process runs: all, or a job's share of a --jobs campaign (--trial-indices)."""
+    if args.trial_indices is None:
+        return list(range(args.trials))
+    return [int(i) for i in args.trial_indices.split(",") if i]
+
+
+def run_jobs(args, policy: Path, iface, command: float, ranges: Dict, out: Path, logs: Path) -> int:
+    """--jobs N: N campaigns at once, each its own graph on its own ROS domain (--domain + job), trial i in job
+    i mod N with the gap and seed of the serial campaign's trial i. Their records are merged in trial order into
+    DIR/summary.json as they come (a stop keeps what was measured); every job is stopped on every path out."""
+    jobs = [list(range(k, args.trials, args.jobs)) for k in range(args.jobs)]
+    jobs = [j for j in jobs if j]
+    # each job is this campaign's flags, its own output, domain and trials
+    passed = ["--task", args.task, "--trials", str(args.trials), "--gaps", args.gaps, "--seed", str(args.seed)]
+    passed += [f"--gap-set={item}" for item in args.gap_set]
+    passed += ["--policy", str(policy), "--command", repr(command), "--driver", args.driver]
+    passed += ["--pd-rate", repr(args.pd_rate), "--trial-timeout", repr(args.trial_timeout)]
+    flags = {"--record": args.record, "--paced": args.paced, "--estimator": args.estimator}
+    flags["--sensors-between-ticks"] = args.sensors_between_ticks
+    passed += [flag for flag, on in flags.items() if on]
+    children, t_start = [], time.monotonic()
+    job_dirs = [out / "jobs" / f"job_{k}" for k in range(len(jobs))]
+    seen = set()
+
+    def merged() -> List[Dict]:
+        records = []
+        for d in job_dirs:
+            try:
+                records += json.loads((d / "summary.json").read_text())["records"]
+            except (OSError, ValueError, KeyError):
+                continue  # not written yet, or being replaced: the next look takes it
+        return sorted(records, key=lambda r: r["trial"])
+
+    def results(records) -> Dict:
+        summary = summarize(
+            args, policy, iface, command, ranges, not args.paced, records, time.monotonic() - t_start, []
+        )
+        summary["jobs"] = len(jobs)
+        summary["terms_not_modelled"] = sorted(set(ranges) - supported_gaps(args.driver))
+        return summary
+
+    records: List[Dict] = []
+    job_logs = []
+    try:
+        for k, trials in enumerate(jobs):
+            log = open(logs / f"job_{k}.log", "w")
+            job_logs.append(log)
+            cmd = [sys.executable, "-m", "efgcl_tools.campaign", *passed, "--out", str(job_dirs[k]), "--force"]
+            cmd += ["--domain", str(args.domain + k), "--trial-indices", ",".join(map(str, trials))]
+            children.append(processes.start(cmd, stdout=log, stderr=subprocess.STDOUT, env=ros_env(args.domain + k)))
+            print(f"[campaign] job {k}: trials {[t + 1 for t in trials]} on ROS domain {args.domain + k}", flush=True)
+        while True:
+            alive = [c.poll() is None for c in children]
+            records = merged()
+            new = [r for r in records if r["trial"] not in seen]
+            for r in new:
+                if r["trial"] not in seen:
+                    seen.add(r["trial"])
+                    verdict = "SUCCESS" if r["success"] else "FAILURE"
+                    print(
+                        f"[campaign] trial {r['trial'] + 1}/{args.trials} ({time.monotonic() - t_start:.0f} s): "
+                        f"{verdict} | {sum(x['success'] for x in records)}/{len(records)} so far",
+                        flush=True,
+                    )
+            if new:  # the report's figures are drawn again only for new trials
+                write_results(results(records), out)
+            if not any(alive):
+                break
+            failed = [k for k, c in enumerate(children) if c.poll() not in (None, 0, 1)]
+            if failed:
+                raise RuntimeError(
+                    f"job {failed[0]} exited {children[failed[0]].returncode}; see {logs}/job_{failed[0]}.log"
+                )
+            time.sleep(1.0)
+    finally:
+        processes.stop(children, timeout=60)
+        for log in job_logs:
+            log.close()
+        records = merged()
+        for r in records:  # the kept recordings beside the merged summary, as a serial campaign keeps them
+            if "bag" in r and Path(r["bag"]).exists():
+                target = out / "bags" / Path(r["bag"]).name
+                os.replace(r["bag"], target)
+                r["bag"] = str(target)
+        summary = results(records)
+        write_results(summary, out)
     print(
         f"[campaign] {args.task}: {summary['successes']}/{summary['trials']} = {summary['success_rate']:.1%} "
         f"(95 % CI {summary['ci95'][0]:.1%}-{summary['ci95'][1]:.1%}); {out / 'summary.json'}"
@@ -612,6 +719,10 @@ def main(argv=None) -> int:
     parser.add_argument("--min-success", type=float, default=0.0)
     parser.add_argument("--trial-timeout", type=float, default=120.0, help="wall s for one trial")
     parser.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "18")))
+    parser.add_argument(
+        "--jobs", type=int, default=1, help="graphs at once, each on its own ROS domain (--domain, --domain + 1, ...)"
+    )
+    parser.add_argument("--trial-indices", default=None, help=argparse.SUPPRESS)  # a job's share of --jobs
     args = parser.parse_args(argv)
     try:
         return run(args)
