@@ -50,21 +50,15 @@ def test_export_student_writes_every_format(untrained_artifact, tmp_path):
     assert parity(a, b, obs) <= 1e-5 and b.act(obs[:1]).shape == (1, 13)
 
 
+@pytest.mark.parametrize(
+    "suffix, says", [(".pt2", "not a readable torch.export program"), (".onnx", "not a readable ONNX model")]
+)
 @pytest.mark.parametrize("damage", ["truncate", "garbage"])
-def test_corrupt_pt2_gives_a_clear_error(untrained_artifact, tmp_path, damage):
-    data = untrained_artifact.with_suffix(".pt2").read_bytes()
-    bad = tmp_path / "corrupt.pt2"
-    bad.write_bytes(data[: len(data) // 2] if damage == "truncate" else b"\x00not pt2" * 100)
-    with pytest.raises(ArtifactError, match="not a readable torch.export program"):
-        load_artifact(str(bad))
-
-
-@pytest.mark.parametrize("damage", ["truncate", "garbage"])
-def test_corrupt_onnx_gives_a_clear_error(untrained_artifact, tmp_path, damage):
-    data = untrained_artifact.with_suffix(".onnx").read_bytes()
-    bad = tmp_path / "corrupt.onnx"
-    bad.write_bytes(data[: len(data) // 2] if damage == "truncate" else b"\x00not onnx" * 100)
-    with pytest.raises(ArtifactError, match="not a readable ONNX model"):
+def test_a_corrupt_twin_student_gives_a_clear_error(untrained_artifact, tmp_path, suffix, says, damage):
+    data = untrained_artifact.with_suffix(suffix).read_bytes()
+    bad = tmp_path / f"corrupt{suffix}"
+    bad.write_bytes(data[: len(data) // 2] if damage == "truncate" else b"\x00not a model" * 100)
+    with pytest.raises(ArtifactError, match=says):
         load_artifact(str(bad))
 
 

@@ -32,6 +32,7 @@ from typing import List, Optional, Sequence
 
 import numpy as np
 
+from efgcl_interface.pairing import StampPairs
 from kleiyn_description import kinematics, robot, spec
 
 GRAVITY = 9.81
@@ -343,7 +344,7 @@ class SensorPairs:
 
         self.estimator = estimator
         self.order = JointOrder(estimator.joint_names)
-        self.pending = {"js": {}, "imu": {}}
+        self.pairs = StampPairs(self.PENDING)
         self.rejected = {"js": 0, "imu": 0}
         self.last_stamp: Optional[int] = None
 
@@ -384,17 +385,10 @@ class SensorPairs:
         return None, f"imu/data: {reason}"
 
     def _arrived(self, kind: str, data, stamp_ns: int) -> Optional[Estimate]:
-        mine, other = self.pending[kind], self.pending["imu" if kind == "js" else "js"]
-        if stamp_ns not in other:
-            mine[stamp_ns] = data
-            if len(mine) > self.PENDING:
-                del mine[min(mine)]
+        pair = self.pairs.add(kind, data, stamp_ns)
+        if pair is None:
             return None
-        pair = other.pop(stamp_ns)
-        js, imu = (data, pair) if kind == "js" else (pair, data)
-        for buf in self.pending.values():  # nothing older can pair any more
-            for old in [k for k in buf if k < stamp_ns]:
-                del buf[old]
+        js, imu = pair
         if self.last_stamp is not None and stamp_ns <= self.last_stamp:
             self.estimator.reset()  # the driver's clock restarted (a reset): from the legs again
         self.last_stamp = stamp_ns

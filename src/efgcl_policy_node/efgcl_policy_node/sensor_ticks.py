@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any, Callable, Dict, Optional
+from typing import Any, Callable, Optional
+
+from efgcl_interface.pairing import StampPairs
 
 CLOCK_OUTLIERS_ADOPTED = 50  # consecutive sensor pairs on a jumped driver clock before it is taken as the clock
 PENDING_LIMIT = 2000  # half pairs kept per topic: a driver whose two topics never share a stamp keeps the newest
@@ -47,7 +49,7 @@ class SensorTicks:
         self.max_clock_step_ns = int(max_clock_step_ns)
         self.outliers_adopted = outliers_adopted
         self.wall = wall
-        self.pending: Dict[str, Dict[int, Any]] = {"js": {}, "imu": {}}  # messages by stamp awaiting their pair
+        self.pairs = StampPairs(PENDING_LIMIT)  # messages by stamp awaiting their pair
         self.last_tick_stamp: Optional[int] = None
         self.next_tick_index: Optional[int] = None
         self.last_tick_wall: Optional[float] = None
@@ -57,7 +59,7 @@ class SensorTicks:
 
     def drop_pending(self) -> None:
         """A fresh episode: half pairs of the old clock would pair up as a jump."""
-        self.pending = {"js": {}, "imu": {}}
+        self.pairs.clear()
 
     def expect_restart(self) -> None:
         """After the node's reset: keep ticking on the old clock (damping) until the driver's clock restarts."""
@@ -77,17 +79,10 @@ class SensorTicks:
     def arrived(self, kind: str, msg, stamp: int, running: bool) -> Optional[Decision]:
         """A sensor message (``kind`` 'js' or 'imu') stamped ``stamp`` ns; ``running``: the node has left
         PASSIVE (a jump of the driver's clock is a fault only then). None: nothing to do yet."""
-        pending = self.pending[kind]
-        pending[stamp] = msg
-        if len(pending) > PENDING_LIMIT:
-            del pending[min(pending)]
-        other = self.pending["js" if kind == "imu" else "imu"]
-        if stamp not in other:
+        pair = self.pairs.add(kind, msg, stamp)
+        if pair is None:
             return None
-        js, imu = self.pending["js"].pop(stamp), self.pending["imu"].pop(stamp)
-        for buf in self.pending.values():  # anything older can no longer complete a newer tick
-            for old in [k for k in buf if k < stamp]:
-                del buf[old]
+        js, imu = pair
         self.latest_pair = (js, imu, stamp)
         if self.last_tick_stamp is not None:
             # a simulated driver's reset restarts its clock at 0: announced by the node's own reset (a campaign

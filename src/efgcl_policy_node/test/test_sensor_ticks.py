@@ -42,14 +42,14 @@ def test_pairs_by_stamp_in_either_order_and_ticks_once_a_period():
     assert ticks.arrived("imu", "i44", 44 * MS, True) is None
     assert ticks.arrived("js", "j40", 40 * MS, True) is None
     assert ticks.arrived("js", "j44", 44 * MS, True).action == TICK
-    assert ticks.pending == {"js": {}, "imu": {}}
+    assert ticks.pairs.pending == {"js": {}, "imu": {}}
 
 
 def test_a_driver_whose_topics_never_pair_keeps_a_bounded_number_of_halves():
     ticks = SensorTicks(PERIOD, 60 * MS)
     for k in range(5000):
         assert ticks.arrived("js", k, 2 * k + 1, True) is None
-    assert len(ticks.pending["js"]) == 2000
+    assert len(ticks.pairs.pending["js"]) == 2000
 
 
 def test_the_old_clock_and_a_restart_after_reset():
