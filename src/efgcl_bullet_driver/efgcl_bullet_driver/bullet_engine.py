@@ -236,6 +236,12 @@ class BulletEngine(Engine):
         _, w = pb.getBaseVelocity(self.body, physicsClientId=self.client)
         return quat, R.T @ np.asarray(w), R.T @ self._specific_force
 
+    def true_base_rate(self) -> np.ndarray:
+        # the rate alone: ground_truth() also reads every link's state (the centre of mass), each physics step
+        _, xyzw = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        _, w = pb.getBaseVelocity(self.body, physicsClientId=self.client)
+        return _matrix(xyzw).T @ np.asarray(w)
+
     def ground_truth(self):
         pos, quat, R = self._base()
         _, w = pb.getBaseVelocity(self.body, physicsClientId=self.client)

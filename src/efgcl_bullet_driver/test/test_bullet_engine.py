@@ -89,3 +89,21 @@ def test_rotor_inertia_is_a_term_bullet_does_not_model():
     assert "rotor_inertia_scale" not in BulletEngine.SUPPORTED_GAPS
     with pytest.raises(ValueError, match="PyBullet does not model"):
         BulletEngine(gap=RealityGap(rotor_inertia_scale=2.0))
+
+
+def test_the_ground_truth_rotation_is_the_turn_of_a_spinning_body():
+    """sim/rotation on PyBullet: the robot thrown spinning about its base y axis turns as far as the integral at
+    the physics rate says, in the pose itself (past pi)."""
+    import pybullet as pb
+
+    sim = BulletEngine()
+    pb.resetBasePositionAndOrientation(sim.body, [0.0, 0.0, 30.0], [0.0, 0.0, 0.0, 1.0], physicsClientId=sim.client)
+    pb.resetBaseVelocity(sim.body, [0.0, 0.0, 0.0], [0.0, 2.0, 0.0], physicsClientId=sim.client)
+    sim.base_rotation[:] = 0.0
+    sim._last_rate = sim.true_base_rate()
+    sim.step(2000)
+    _, quat, *_ = sim.ground_truth()
+    w, x, y, z = quat
+    assert abs(x) < 1e-3 and abs(z) < 1e-3
+    assert sim.base_rotation[1] > np.pi
+    assert sim.base_rotation[1] == pytest.approx(2.0 * np.arctan2(y, w), abs=1e-3)

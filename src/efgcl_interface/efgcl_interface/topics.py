@@ -16,6 +16,10 @@ JOINT_COMMANDS = "joint_commands"  # sensor_msgs/JointState, policy -> driver
 CLOCK = "/clock"  # rosgraph_msgs/Clock, simulator time
 GROUND_TRUTH = "sim/ground_truth"  # nav_msgs/Odometry, simulator only
 COM = "sim/com"  # geometry_msgs/PointStamped, simulator only: whole-robot centre of mass
+# geometry_msgs/Vector3Stamped, simulator only: rad the base turned about its own x, y, z since the driver's
+# (re)start, integrated at the physics rate (a flip's rotation; integrating the sampled ground truth afterwards is
+# off by the impacts between samples)
+ROTATION = "sim/rotation"
 POLICY_STATE = "policy/state"  # std_msgs/String, latched
 DIAGNOSTICS = "/diagnostics"  # diagnostic_msgs/DiagnosticArray
 SIM_RESET = "sim/reset"  # std_srvs/Trigger
@@ -54,6 +58,7 @@ RECORDED = (
     DIAGNOSTICS,
     GROUND_TRUTH,
     COM,
+    ROTATION,
     CLOCK,
     TF,
     TF_STATIC,
@@ -67,6 +72,7 @@ JUDGED = (
     IMU,
     GROUND_TRUTH,
     COM,
+    ROTATION,
     JOINT_COMMANDS,
     POLICY_STATE,
     DIAGNOSTICS,

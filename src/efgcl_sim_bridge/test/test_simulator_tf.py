@@ -2,6 +2,7 @@
 
 import mujoco
 import numpy as np
+import pytest
 
 from efgcl_sim_bridge.simulator import MotorCommand, Simulator
 from kleiyn_description import kinematics, robot
@@ -45,3 +46,23 @@ def test_body_kinematics_from_the_urdf_put_the_feet_and_the_com_where_mujoco_has
         np.testing.assert_allclose(legs.foot_positions(q), in_base, atol=1e-9)
         _, _, com_base, _ = legs.evaluate(q, np.zeros(robot.NUM_JOINTS))
         np.testing.assert_allclose(com_base, (np.asarray(com) - pos) @ r, atol=1e-6)
+
+
+def test_the_ground_truth_rotation_is_the_turn_of_a_spinning_body():
+    """sim/rotation (Engine.base_rotation, integrated at the physics rate): the robot thrown spinning about its
+    base y axis (a principal axis: the robot is left-right symmetric) turns as far as the integral says, in the
+    pose itself: 2 s at 2 rad/s, past pi (no wrap)."""
+    sim = Simulator()
+    sim.data.qpos[2] = 30.0  # high above the ground: no contact in 2 s of falling
+    sim.data.qvel[:] = 0.0
+    sim.data.qvel[4] = 2.0  # rad/s about the base's y axis (a free joint's angular velocity is in the body frame)
+    mujoco.mj_forward(sim.model, sim.data)
+    sim.base_rotation[:] = 0.0
+    sim._last_rate = sim.true_base_rate()
+    sim.step(2000)
+    _, quat, *_ = sim.ground_truth()
+    w, x, y, z = quat
+    pitch = 2.0 * np.arctan2(y, w)  # the turn about y that the orientation holds, in (-2 pi, 2 pi]
+    assert abs(x) < 1e-3 and abs(z) < 1e-3
+    assert sim.base_rotation[1] > np.pi  # past pi: ~2 rad/s for 2 s (the damped legs fold, the rate changes a little)
+    assert sim.base_rotation[1] == pytest.approx(pitch, abs=1e-3)

@@ -6,7 +6,8 @@ efgcl_bullet_driver. Each of those packages' executable is this node with its en
     ros2 run efgcl_bullet_driver bullet_driver --ros-args -p lockstep:=true -p pd_rate_hz:=500.0
 
 Publishes joint_states and imu/data (sensor-data QoS, publish_rate Hz), /clock,
-sim/ground_truth and sim/com; subscribes joint_commands; serves sim/reset. For
+sim/ground_truth, sim/com and sim/rotation (the base's rotation so far, integrated at the physics rate);
+subscribes joint_commands; serves sim/reset. For
 viewers (Foxglove, RViz) it publishes robot_description (the URDF, latched),
 /tf_static (the fixed feet and IMU frames, and world -> odom; latched) and /tf (world -> trunk_front,
 unless publish_base_tf is false, and every moving joint's parent -> child link, from the simulated link poses,
@@ -46,7 +47,7 @@ from __future__ import annotations
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PointStamped
+from geometry_msgs.msg import PointStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -270,6 +271,7 @@ class SimDriver(Node):
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, other_qos)
         self.pub_gt = self.create_publisher(Odometry, topics.GROUND_TRUTH, other_qos)
         self.pub_com = self.create_publisher(PointStamped, topics.COM, other_qos)
+        self.pub_rotation = self.create_publisher(Vector3Stamped, topics.ROTATION, other_qos)
         # what a viewer needs to show the robot: the URDF and static frames (latched), and the link poses
         latched = topics.qos_profile(topics.LATCHED_QOS)
         self.pub_tf = self.create_publisher(
@@ -284,6 +286,7 @@ class SimDriver(Node):
             self.pub_clock,
             self.pub_gt,
             self.pub_com,
+            self.pub_rotation,
             self.pub_tf,
             self.pub_tf_static,
             self.pub_description,
@@ -316,14 +319,15 @@ class SimDriver(Node):
         self.js = JointState(name=self.joint_names)
         self.imu = Imu()
         truths_per_tick = self.publishes_per_tick // self.publishes_per_truth
-        self.gt_buf = [Odometry() for _ in range(truths_per_tick)]
-        self.com_buf = [PointStamped() for _ in range(truths_per_tick)]
+        # a ground-truth sample: (ground truth, centre of mass, rotation, TF), built once and refilled
         frames = self.link_transforms()
-        self.tf_buf = [tf_message(frames, frames_only=True) for _ in range(truths_per_tick)]
-        for gt, com in zip(self.gt_buf, self.com_buf):
-            gt.header.frame_id = com.header.frame_id = "world"
-            gt.child_frame_id = robot.BASE_LINK
-        self.gt, self.com, self.tf = self.gt_buf[0], self.com_buf[0], self.tf_buf[0]
+        self.truth_buf = [
+            (Odometry(), PointStamped(), Vector3Stamped(), tf_message(frames, frames_only=True))
+            for _ in range(truths_per_tick)
+        ]
+        for gt, com, rotation, _ in self.truth_buf:
+            gt.header.frame_id = com.header.frame_id = topics.WORLD_FRAME
+            gt.child_frame_id = rotation.header.frame_id = robot.BASE_LINK
         self.clock = Clock()
         # lockstep bookkeeping
         self.tick_satisfied = False
@@ -450,7 +454,7 @@ class SimDriver(Node):
             self.sim.step(self.steps_per_publish)
             self.check_command_timeout()
             if (k + 1) % self.publishes_per_truth == 0:
-                self.sample_truth(self.gt_buf[sampled], self.com_buf[sampled], self.tf_buf[sampled])
+                self.sample_truth(self.truth_buf[sampled])
                 sampled += 1
             if self.sensors_between_ticks and k + 1 < self.publishes_per_tick:
                 self.sample_sensors(self.sim.between_rng)  # the tick's own sample below draws as before
@@ -458,10 +462,8 @@ class SimDriver(Node):
                 self.pub_imu.publish(self.imu)
         self.sample_sensors()
         self.publish_sensors()
-        for gt, com, tf in zip(self.gt_buf[:sampled], self.com_buf[:sampled], self.tf_buf[:sampled]):
-            self.pub_gt.publish(gt)
-            self.pub_com.publish(com)
-            self.pub_tf.publish(tf)
+        for sample in self.truth_buf[:sampled]:
+            self.publish_truth(sample)
 
     def controller_present(self) -> bool:
         """A node that publishes joint_commands and subscribes to both sensor topics (the policy, not a recorder)."""
@@ -501,11 +503,9 @@ class SimDriver(Node):
     def publish_state(self) -> None:
         """Sample sensors and ground truth into the pre-built messages, then publish them."""
         self.sample_sensors()
-        self.sample_truth(self.gt, self.com, self.tf)
+        self.sample_truth(self.truth_buf[0])
         self.publish_sensors()
-        self.pub_gt.publish(self.gt)
-        self.pub_com.publish(self.com)
-        self.pub_tf.publish(self.tf)
+        self.publish_truth(self.truth_buf[0])
 
     def sample_sensors(self, rng=None) -> None:
         stamp = fill_stamp(self.js.header.stamp, self.sim.time_ns)
@@ -525,8 +525,16 @@ class SimDriver(Node):
         frames = self.sim.link_transforms()
         return frames if self.publish_base_tf else frames[1:]
 
-    def sample_truth(self, gt: Odometry, com_msg: PointStamped, tf: TFMessage) -> None:
-        """Ground truth, centre of mass and the TF tree of the true state, all with the same stamp."""
+    def publish_truth(self, sample) -> None:
+        gt, com, rotation, tf = sample
+        self.pub_gt.publish(gt)
+        self.pub_com.publish(com)
+        self.pub_rotation.publish(rotation)
+        self.pub_tf.publish(tf)
+
+    def sample_truth(self, sample) -> None:
+        """Ground truth, centre of mass, the rotation so far and the TF tree of the true state, one stamp."""
+        gt, com_msg, rotation, tf = sample
         tf_message(self.link_transforms(), msg=tf)
         stamp_all(tf, self.sim.time_ns)
         pos, rot, lin, ang, com = self.sim.ground_truth()
@@ -538,6 +546,8 @@ class SimDriver(Node):
         gt.twist.twist.angular.x, gt.twist.twist.angular.y, gt.twist.twist.angular.z = (float(v) for v in ang)
         fill_stamp(com_msg.header.stamp, self.sim.time_ns)
         com_msg.point.x, com_msg.point.y, com_msg.point.z = (float(v) for v in com)
+        fill_stamp(rotation.header.stamp, self.sim.time_ns)
+        rotation.vector.x, rotation.vector.y, rotation.vector.z = (float(v) for v in self.sim.base_rotation)
 
     # ------------------------------------------------------------ callbacks
     def refresh_commanders(self) -> None:

@@ -129,6 +129,7 @@ class Engine:
         self.physics_dt_ns = seconds_to_ns(physics_dt)
         self.pd_decimation = pd_decimation(physics_dt, pd_rate)
         self.step_count = 0
+        self._clear_rotation()
         self.kp = np.asarray(kp if kp is not None else robot.KP, dtype=np.float64)
         self.kd = np.asarray(kd if kd is not None else robot.KD, dtype=np.float64)
         self.damping_kd = damping_kd
@@ -213,6 +214,7 @@ class Engine:
             offset = self.rng.uniform(-a, a, robot.NUM_JOINTS)
         self.reset_physics(offset)
         self.step_count = 0
+        self._clear_rotation()
         self._pending.clear()
         self.active = MotorCommand(None, np.zeros(robot.NUM_JOINTS), np.zeros(robot.NUM_JOINTS))
 
@@ -248,6 +250,19 @@ class Engine:
             self.apply_torque(self.last_torque)
             self.physics_step()
             self.step_count += 1
+            # ground truth of a flip: the base's rate integrated at the physics rate (trapezoid; the 100 Hz ground
+            # truth sampled and integrated afterwards was 0.03 rad off it on PyBullet's impacts, p95)
+            rate = self.true_base_rate()
+            self.base_rotation += (0.5 * self._physics_dt) * (rate + self._last_rate)
+            self._last_rate = rate
+
+    def _clear_rotation(self) -> None:
+        self.base_rotation = np.zeros(3)  # rad the base turned about its own x, y, z since the (re)start
+        self._last_rate = np.zeros(3)  # the standing keyframe is at rest
+
+    def true_base_rate(self) -> np.ndarray:
+        """The base's angular velocity in its own frame (ground truth)."""
+        return self.ground_truth()[3]
 
     def joint_state(self, rng=None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, dq, effort) as the encoders read them; ``rng``: the noise stream (default: the engine's)."""

@@ -43,6 +43,8 @@ class Run:
     t_gt: np.ndarray = field(default_factory=lambda: np.zeros(0))
     gt_quat: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     gt_ang_vel: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # base frame
+    t_rot: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rotation: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # sim/rotation: rad about base x, y, z
     estimate: Optional["EstimatedRun"] = None  # the onboard estimate's topics, where recorded (efgcl_estimator)
     states: List = field(default_factory=list)  # (t, state)
     run_start: Optional[float] = None  # policy start on the driver clock, from /diagnostics
@@ -81,7 +83,7 @@ def load_run(path: str, after_restart: bool = False) -> Run:
     except ValueError as exc:
         raise RecordingError(str(exc)) from None
     run = Run(str(p))
-    js, cmd, imu, com, gt, clock = [], [], [], [], [], []
+    js, cmd, imu, com, gt, rot, clock = [], [], [], [], [], [], []
     est = {name: [] for name in topics.ESTIMATED}  # (stamp, values) in recorded order, per estimated topic
     try:
         for _, channel, message, msg in _decoded(files):
@@ -99,6 +101,8 @@ def load_run(path: str, after_restart: bool = False) -> Run:
             elif topic == topics.GROUND_TRUTH:
                 o, w = msg.pose.pose.orientation, msg.twist.twist.angular
                 gt.append((stamp_ns(msg.header.stamp), [o.w, o.x, o.y, o.z], [w.x, w.y, w.z]))
+            elif topic == topics.ROTATION:
+                rot.append((stamp_ns(msg.header.stamp), [msg.vector.x, msg.vector.y, msg.vector.z]))
             elif topic == topics.CLOCK:
                 clock.append(stamp_ns(msg.clock))
             elif topic == topics.ODOM:
@@ -128,7 +132,7 @@ def load_run(path: str, after_restart: bool = False) -> Run:
     if not js:
         raise RecordingError(f"recording {p} has no {topics.JOINT_STATES}: not a driver-contract recording")
     if after_restart:
-        js, imu, com, gt = (_after_last_restart(rows) for rows in (js, imu, com, gt))
+        js, imu, com, gt, rot = (_after_last_restart(rows) for rows in (js, imu, com, gt, rot))
         clock = clock[last_restart(clock) :]
         first = js[0][4]  # unstamped rows count from the recorder's arrival time of the first joint state
         cmd = [r for r in cmd if r[0] >= first]
@@ -139,6 +143,7 @@ def load_run(path: str, after_restart: bool = False) -> Run:
         (topics.IMU, [x[0] for x in imu]),
         (topics.COM, [x[0] for x in com]),
         (topics.GROUND_TRUTH, [x[0] for x in gt]),
+        (topics.ROTATION, [x[0] for x in rot]),
         (topics.CLOCK, clock),
     ):
         try:
@@ -178,6 +183,9 @@ def load_run(path: str, after_restart: bool = False) -> Run:
         run.t_gt = ns_to_seconds(np.array([x[0] for x in gt], dtype=np.int64))
         run.gt_quat = np.array([x[1] for x in gt])
         run.gt_ang_vel = np.array([x[2] for x in gt])
+    if rot:
+        run.t_rot = ns_to_seconds(np.array([x[0] for x in rot], dtype=np.int64))
+        run.rotation = np.array([x[1] for x in rot])
     return run
 
 
@@ -332,9 +340,14 @@ def motion_metrics(run: Run, test: SuccessTest, target: float, episode_length: f
         x = float(airborne_apex(run.com[sel, 2][1:-1] - m.base_com_z, free))
         out.update({"apex_m": x, "apex_error_m": x - target})
     else:
-        g = (run.t_gt >= m.t0) & (run.t_gt <= m.t0 + episode_length)
-        t, w = run.t_gt[g], run.gt_ang_vel[g, test.axis_index]
-        x = float(test.rotation_sign * np.sum(0.5 * (w[1:] + w[:-1]) * np.diff(t)))
+        if len(run.t_rot):  # the driver's own integral at the physics rate: from the start to the episode's end
+            before, upto = run.t_rot <= m.t0, run.t_rot <= m.t0 + episode_length
+            start = run.rotation[before][-1] if before.any() else run.rotation[0]
+            x = float(test.rotation_sign * (run.rotation[upto][-1, test.axis_index] - start[test.axis_index]))
+        else:  # an older recording: the sampled base rate integrated afterwards
+            g = (run.t_gt >= m.t0) & (run.t_gt <= m.t0 + episode_length)
+            t, w = run.t_gt[g], run.gt_ang_vel[g, test.axis_index]
+            x = float(test.rotation_sign * np.sum(0.5 * (w[1:] + w[:-1]) * np.diff(t)))
         out.update({"axis": test.rotation_axis, "rotation_rad": x, "rotation_error_rad": x - target})
     out["success"] = bool(test.judge(target, x, m.h_end, m.tilt_end, flight))
     if gaps:  # lost ground-truth samples make the flight time and the rotation unreliable: no verdict of success

@@ -63,7 +63,7 @@ def rollout(
     sim = engine_class(driver)(PHYSICS_DT, gap, iface.kp, iface.kd, 1.0, seed, pd_rate)
     steps = round(iface.control_dt / PHYSICS_DT)
     truth_every = round(TRUTH_DT / PHYSICS_DT)
-    t, quat, ang_vel, com = [], [], [], []
+    t, quat, ang_vel, com, rotation = [], [], [], [], []
     run_start, states = None, []
     zero = np.zeros(robot.NUM_JOINTS)
     limit = 10.0 + iface.episode_length_s  # stand-up, READY, the motion and its aftermath
@@ -90,13 +90,15 @@ def rollout(
                 quat.append(q_base)
                 ang_vel.append(w_base)
                 com.append(c)
+                rotation.append(sim.base_rotation.copy())  # as the driver publishes it (sim/rotation)
         if cmd.state == State.FAULT or (run_start is not None and now > run_start + iface.episode_length_s + 0.6):
             break
     if run_start is None:
         return {"success": False, "error": f"the motion never started: {states}, {ctl.reason}", "states": states}
     run = Run(path=f"{driver} engine rollout")
-    run.t_com = run.t_gt = np.array(t)
+    run.t_com = run.t_gt = run.t_rot = np.array(t)
     run.com, run.gt_quat, run.gt_ang_vel = np.array(com), np.array(quat), np.array(ang_vel)
+    run.rotation = np.array(rotation)
     run.run_start = run_start
     metrics = motion_metrics(run, iface.success_test(), command, iface.episode_length_s)
     metrics["states"] = states
