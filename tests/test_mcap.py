@@ -13,6 +13,7 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
+from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosbag2_rules import check_recording
 from rosbags.highlevel import AnyReader
@@ -114,6 +115,24 @@ def test_recording_decodes_to_the_published_values(tmp_path):
         np.testing.assert_array_equal(decoded[-1].position, _js(299).position)
 
 
+def _readable_stamps(bag):
+    """The stamps (s) of the messages mcap's own streaming reader gets from a file that was never finished."""
+    decoder = DecoderFactory()
+    schemas, decode, stamps = {}, {}, []
+    with open(bag, "rb") as f:
+        try:
+            for record in StreamReader(f, validate_crcs=True).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    decode[record.id] = decoder.decoder_for(record.message_encoding, schemas[record.schema_id])
+                elif isinstance(record, Message):
+                    stamps.append(decode[record.channel_id](record.data).header.stamp.sec)
+        except (EndOfFile, McapError, RecordLengthLimitExceeded):
+            pass  # the stream ends inside the unfinished last chunk (a cut or garbage length)
+    return stamps
+
+
 def test_sigkill_loses_at_most_the_last_chunk(tmp_path):
     domain = next_domain()
     bag = tmp_path / "killed.mcap"
@@ -133,24 +152,16 @@ def test_sigkill_loses_at_most_the_last_chunk(tmp_path):
         for i in range(2000):
             pub.publish(_js(i))
             tn.executor.spin_once(timeout_sec=0.001)
-        tn.spin_until(lambda: bag.stat().st_size > 16384 * 4, 20, "chunks on disk")
+        # the events, not a size: every message is in the recorder (reliable, acknowledged), and its writer has
+        # put them on disk (the open chunk goes out every flush_period); on a loaded machine a size reached
+        # early held 1586 of them
+        assert pub.wait_for_all_acked(Duration(seconds=60)), "the recorder did not take every message"
+        tn.spin_until(lambda: len(_readable_stamps(bag)) > 2000 - 200, 60, "the messages on disk")
     finally:
         rec.stop(signal.SIGKILL)
         tn.close()
     assert bag.read_bytes()[-8:] != b"\x89MCAP0\r\n"  # never finished: no footer, no closing magic
-    decoder = DecoderFactory()
-    schemas, decode, stamps = {}, {}, []
-    with open(bag, "rb") as f:
-        try:
-            for record in StreamReader(f, validate_crcs=True).records:  # mcap's own streaming reader
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    decode[record.id] = decoder.decoder_for(record.message_encoding, schemas[record.schema_id])
-                elif isinstance(record, Message):
-                    stamps.append(decode[record.channel_id](record.data).header.stamp.sec)
-        except (EndOfFile, McapError, RecordLengthLimitExceeded):
-            pass  # the stream ends inside the unfinished last chunk (a cut or garbage length)
+    stamps = _readable_stamps(bag)
     assert len(stamps) > 2000 - 200, f"only {len(stamps)} of 2000 messages readable after SIGKILL"
     assert stamps == list(range(len(stamps)))  # every message up to the cut, in order, intact
 
