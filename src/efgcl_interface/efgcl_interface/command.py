@@ -136,6 +136,9 @@ class CommandGate:
 # parameter of the driver (relative names are in the driver's namespace); the rest is refused and counted.
 COMMANDER_PARAMETER = "commander_node"
 DEFAULT_COMMANDER = "policy_node"
+# the driver's node name in the simulated graph (either engine) and the policy node's default driver_node: the
+# node whose kp, kd and joint_names the policy node verifies
+DEFAULT_DRIVER_NODE = "sim_bridge"
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # what rmw reports for a writer whose node it has not been told of yet
 
 

@@ -48,6 +48,7 @@ from std_srvs.srv import Trigger
 
 from efgcl_interface import topics
 from efgcl_interface.artifact import ArtifactError, load_artifact
+from efgcl_interface.command import DEFAULT_DRIVER_NODE
 from efgcl_interface.gains import (
     DRIVER_PARAMETERS,
     gain_layout_problem,
@@ -161,7 +162,7 @@ class PolicyNode(Node):
         for level, line in apply_realtime(rt):
             (self.get_logger().info if level == "info" else self.get_logger().warn)(line)
         self.gc = GcPolicy(rt.gc_policy)
-        self.driver_node = p("driver_node", "sim_bridge", "the driver node whose kp/kd/joint_names are verified")
+        self.driver_node = p("driver_node", DEFAULT_DRIVER_NODE, "the driver node whose kp/kd/joint_names are verified")
         self.allow_unverified = p("allow_unverified_gains", False, "skip the PD gain check (warns)")
         self.names = list(iface.joint_names)
         self._position_msg = JointState(name=self.names)

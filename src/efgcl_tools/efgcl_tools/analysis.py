@@ -282,7 +282,9 @@ def policy_start(run: Run) -> float:
     stamp in sensor-synchronous mode) when present, else the RUNNING event mapped onto the driver clock."""
     if run.run_start is not None:
         return run.run_start
-    start = run.state_time("RUNNING")
+    from efgcl_policy_node.controller import State
+
+    start = run.state_time(State.RUNNING)
     if start is None:
         raise RecordingError(f"{run.path}: the policy never reached RUNNING (states {[s for _, s in run.states]})")
     return driver_time_at(run, start)

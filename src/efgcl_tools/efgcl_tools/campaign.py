@@ -44,6 +44,7 @@ import numpy as np
 from efgcl_interface import topics
 from efgcl_interface.gaps import beyond_training
 from efgcl_interface.outputs import check_output_dir
+from efgcl_policy_node.controller import State
 
 from . import processes
 from .graph import (
@@ -263,7 +264,7 @@ class Campaign:
             # the policy first: it then takes the bridge's restarted clock as a fresh start. Its states
             # count from its PASSIVE on: nothing of the previous trial's aftermath may end this one
             self.call(self.policy_reset, Trigger.Request())
-            if not self.watcher.spin_until(lambda: states and states[-1] == "PASSIVE", 30.0):
+            if not self.watcher.spin_until(lambda: states and states[-1] == State.PASSIVE, 30.0):
                 raise RuntimeError("the policy node did not report PASSIVE after /policy/reset")
             states.clear()
             self.call(self.sim_reset, Trigger.Request())
@@ -279,7 +280,9 @@ class Campaign:
         of the aftermath on the sim clock."""
         states = self.watcher.states
         self.watcher.spin_until(
-            lambda: "RUNNING" in states and states[-1] in ("HOLD", "FAULT") or (states and states[-1] == "FAULT"),
+            lambda: State.RUNNING in states
+            and states[-1] in (State.HOLD, State.FAULT)
+            or (states and states[-1] == State.FAULT),
             timeout,
             list(procs.values()),
         )
@@ -326,7 +329,7 @@ class Judge:
         from .analysis import RecordingError, describe_metrics, judge_run, load_run
 
         try:
-            if not states or states[-1] != "HOLD":
+            if not states or states[-1] != State.HOLD:
                 raise RecordingError(f"the motion did not complete (states {record['states']})")
             run = load_run(str(bag), after_restart=True)
             m = judge_run(run, self.test, self.command, self.iface.episode_length_s)

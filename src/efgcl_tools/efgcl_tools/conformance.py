@@ -32,7 +32,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from efgcl_interface import topics
 from efgcl_interface.artifact import load_artifact
-from efgcl_interface.command import COMMANDER_PARAMETER
+from efgcl_interface.command import COMMANDER_PARAMETER, DEFAULT_DRIVER_NODE
 from efgcl_interface.gains import (
     DRIVER_PARAMETERS,
     PD_RATE_PARAMETER,
@@ -262,7 +262,7 @@ class Checker:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="driver_conformance", description=__doc__.splitlines()[0])
-    parser.add_argument("--driver-node", default="sim_bridge", help="node name that holds kp/kd/joint_names")
+    parser.add_argument("--driver-node", default=DEFAULT_DRIVER_NODE, help="node name that holds kp/kd/joint_names")
     parser.add_argument("--timeout", type=float, default=20.0, help="seconds to wait for each topic/service")
     parser.add_argument(
         "--policy",

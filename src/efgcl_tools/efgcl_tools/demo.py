@@ -24,6 +24,8 @@ import sys
 from pathlib import Path
 from typing import Dict, List
 
+from efgcl_policy_node.controller import State
+
 from . import processes
 from .graph import (
     DRIVERS,
@@ -155,16 +157,18 @@ def main(argv=None) -> int:
             f"recording {bag} (logs in {logs})"
         )
         live = list(procs.values())
-        watcher.spin_until(lambda: watcher.states and watcher.states[-1] in ("HOLD", "FAULT"), args.timeout, live)
+        watcher.spin_until(
+            lambda: watcher.states and watcher.states[-1] in (State.HOLD, State.FAULT), args.timeout, live
+        )
         seen = list(watcher.states)
         print(f"[demo] policy states: {' -> '.join(dict.fromkeys(seen))}")
-        if seen and seen[-1] == "HOLD":  # the landing's aftermath: half a second more of simulated time
+        if seen and seen[-1] == State.HOLD:  # the landing's aftermath: half a second more of simulated time
             watcher.wait_sim_time(0.5, 30.0, live)
     finally:
         watcher.close()
         stop(procs)
         processes.stop_all()
-    if not seen or seen[-1] != "HOLD":
+    if not seen or seen[-1] != State.HOLD:
         print(f"[demo] the motion did not complete (last state {seen[-1] if seen else None}); see {logs}")
         # the reason, here: the logs folder is the next run's too
         log = logs / "policy_node.log"

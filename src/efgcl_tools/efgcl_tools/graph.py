@@ -15,6 +15,8 @@ from typing import Dict, List, Optional
 
 from ament_index_python.packages import get_package_prefix
 
+from efgcl_interface.command import DEFAULT_COMMANDER, DEFAULT_DRIVER_NODE
+
 from . import processes
 
 TASKS = ("jump", "backflip", "lateral_flip")
@@ -214,6 +216,9 @@ class GraphWatcher:
         self.context.try_shutdown()
 
 
-def stop(procs: Dict[str, subprocess.Popen], order=("policy_node", "sim_bridge", "mcap_recorder")) -> None:
+def stop(
+    procs: Dict[str, subprocess.Popen],
+    order=(DEFAULT_COMMANDER, "state_estimator", DEFAULT_DRIVER_NODE, "mcap_recorder"),
+) -> None:
     """The graph's processes, the policy first (it stops commanding), the recorder last (it finishes the file)."""
     processes.stop([procs[name] for name in order if name in procs] + [p for n, p in procs.items() if n not in order])
