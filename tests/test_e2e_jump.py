@@ -178,6 +178,27 @@ def test_campaign_runs_trials_through_the_nodes(tmp_path):
         assert Path(b["bag"]).parent == parallel / "bags" and Path(b["bag"]).exists()
 
 
+def test_a_campaign_with_the_estimator_node_judges_every_trial_from_its_recorded_estimate(tmp_path):
+    """--estimator: the state estimator node in the graph, in the lock (the driver steps a tick once the node
+    has estimated its sensors). Outside the lock it fell seconds of driver time behind a graph running ahead of
+    real time, and the second trial's recording held no estimate of its motion."""
+    out = tmp_path / "estimated"
+    proc = subprocess.run(
+        [executable("efgcl_tools", "campaign"), *CAMPAIGN_OF_TWO, "--estimator", "--out", str(out)]
+        + ["--domain", str(next_domain())],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["trials"] == 2 and summary["verdicts_compared"] == 2 and summary["verdicts_disagree"] == 0
+    for r in summary["records"]:
+        estimate = r["metrics"]["estimate"]
+        assert estimate["estimate_recorded"] and "estimate_note" not in estimate, r["metrics"]
+        assert abs(estimate["apex_m"] - r["metrics"]["apex_m"]) <= 0.03  # p95 over 50 trials: results/estimator.md
+
+
 def test_a_campaign_through_the_pybullet_driver_names_the_terms_it_does_not_model(tmp_path):
     """campaign --driver bullet --pd-rate 500: the same nodes, the second engine; a rotor-inertia term of the gap
     file is not drawn for it (PyBullet has none) and the summary and report say so (set by name with --gap-set, the

@@ -47,6 +47,8 @@
       <param name="sensors_between_ticks" value="$(var sensors_between_ticks)"/>
       <!-- one parent for the base frame: the estimator's odom -> base where it runs, else world -> base -->
       <param name="publish_base_tf" value="$(if $(var estimator) false true)"/>
+      <!-- lockstep: the estimator in the lock (outside it, it fell seconds of driver time behind) -->
+      <param name="wait_for_estimator" value="$(var estimator)"/>
       <remap from="/clock" to="clock"/>
       <remap from="/diagnostics" to="diagnostics"/>
       <remap from="/tf" to="tf"/>

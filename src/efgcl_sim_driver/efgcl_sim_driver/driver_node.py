@@ -223,6 +223,19 @@ class SimDriver(Node):
         self.recorder_node = p(
             "recorder_node", "mcap_recorder", "the recorder that wait_for_recorder waits for", read_only=False
         )
+        # lockstep: a state estimator in the graph is in the lock too. It is outside the policy's command loop,
+        # and at 500 Hz of sensors it fell seconds of driver time behind a graph running ahead of real time (a
+        # campaign's trial recorder stopped before it had estimated the trial)
+        self.wait_for_estimator = bool(
+            p(
+                "wait_for_estimator",
+                False,
+                f"lockstep: step a tick only once {topics.ODOM} is stamped with the tick's sensors (the estimator "
+                "has taken every sample up to them)",
+            )
+        )
+        self.estimated_ns = -1  # the newest odom stamp
+        self.estimate_misses = 0  # ticks stepped without their estimate (after lockstep_deadline)
         self.publish_clock = p("publish_clock", True, "publish simulated time on /clock")
         # one parent for the base frame: with a state estimator in the graph it places the base (odom -> base)
         self.publish_base_tf = p(
@@ -304,6 +317,14 @@ class SimDriver(Node):
             topics.qos_profile(topics.COMMAND_QOS, depth=COMMAND_READER_DEPTH),
         )
         publisher_identity.take_with_publisher(self.sub_cmd)  # on_command gets each command's writer GID
+        self.sub_odom = None
+        if self.wait_for_estimator:  # its stamp is all that is read: the estimate of which sample is done
+            self.sub_odom = self.create_subscription(
+                Odometry,
+                topics.ODOM,
+                lambda m: setattr(self, "estimated_ns", stamp_ns(m.header.stamp)),
+                topics.qos_profile(topics.DEFAULT_QOS, depth=100),
+            )
         self._graph_checked = -1e9
         self._unidentified = None  # (command, publisher GID, wall time) awaiting its publisher's name
         self.pub_diag = self.create_publisher(
@@ -428,12 +449,20 @@ class SimDriver(Node):
         self.tick_satisfied = False
         tick = self.sim.time_ns
         wall0 = time.monotonic()
-        while running() and not self.tick_satisfied:
+        while running() and not (self.tick_satisfied and (not self.wait_for_estimator or self.estimated_ns >= tick)):
             executor.spin_once(timeout_sec=0.002)
             self.retry_unidentified()
             if self.sim.time_ns != tick or self.first_tick_pending:  # a reset: start over from its first tick
                 return
             now = time.monotonic()
+            if self.tick_satisfied and now - wall0 > self.lockstep_deadline:  # commanded, but not estimated
+                self.estimate_misses += 1
+                self.get_logger().warn(
+                    f"lockstep: no {topics.ODOM} stamped {ns_to_seconds(tick):.3f} s within {self.lockstep_deadline} "
+                    f"s (miss {self.estimate_misses}); stepping without it",
+                    throttle_duration_sec=1.0,
+                )
+                break
             if not self.await_first_command and now - wall0 > self.lockstep_deadline:
                 self.misses += 1
                 self.get_logger().warn(
@@ -490,6 +519,15 @@ class SimDriver(Node):
             return False
         return all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in self.recorded_publishers)
 
+    def estimator_present(self) -> bool:
+        """wait_for_estimator: the estimator reads the sensors (every reader the graph shows of them matched by
+        this node's writers) and this node reads its odometry."""
+        if not self.wait_for_estimator:
+            return True
+        sensors = (self.pub_js, self.pub_imu)
+        matched = all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in sensors)
+        return matched and self.sub_odom.get_publisher_count() > 0
+
     def wait_for_controller(self, executor, running) -> None:
         """Lockstep start: publish the first tick only once the policy can receive it (and the recorder, if
         one is named, records all of the run: at 5x real time a late subscription misses its start)."""
@@ -497,7 +535,7 @@ class SimDriver(Node):
             "lockstep: waiting for a node that publishes joint_commands and reads the sensors"
             + (f", and for '{self.recorder_node}' to subscribe" if self.wait_for_recorder else "")
         )
-        while running() and not (self.controller_present() and self.recorder_present()):
+        while running() and not (self.controller_present() and self.recorder_present() and self.estimator_present()):
             executor.spin_once(timeout_sec=0.05)
 
     def publish_state(self) -> None:
@@ -662,6 +700,7 @@ class SimDriver(Node):
 
     def on_reset(self, request, response):
         self._build_sim()  # picks up changed reality-gap parameters
+        self.estimated_ns = -1  # the estimate of the old clock does not count on the new one
         self.gate.reset()
         self.wall_start = time.monotonic()
         self.sim_start = self.sim.time
@@ -710,6 +749,7 @@ def report_exit(node: SimDriver) -> None:
         rate = (node.sim.time - sim0) / max(time.monotonic() - wall0, 1e-9)
         print(
             f"{node.get_name()}: lockstep ended at {node.sim.time:.3f} s simulated, {node.misses} missed ticks, "
+            f"{node.estimate_misses} without their estimate, "
             f"{rate:.2f}x real time since the last start; commands: {node.gate.accepted} accepted, "
             f"{node.gate.rejected} rejected, {node.ignored} ignored (stamped for another tick), "
             f"{node.commanders.refused_total} from others than {node.commanders.commander or 'any'} refused",

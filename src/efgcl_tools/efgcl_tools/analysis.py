@@ -245,11 +245,31 @@ def judge_run(run: Run, test: SuccessTest, target: float, episode_length: float)
     gt = est = None
     if len(run.t_gt) and len(run.t_com):
         gt = motion_metrics(run, test, target, episode_length)
-    estimate = run.estimate if run.estimate is not None else estimate_from_sensors(run)
+    t0 = policy_start(run)
+    estimate, note = run.estimate, None
+    if estimate is not None and estimate.t[-1] < min(t0 + episode_length, run.t_js[-1]):
+        # the node's estimate was recorded only in part (a node behind a lockstep graph when its recorder
+        # stopped): the estimator's own code over the recorded sensors instead, and said
+        note = (
+            f"the recorded estimate ends at {estimate.t[-1]:.3f} s, before the motion's end: estimated from the "
+            "recorded sensors"
+        )
+        estimate = None
+    recorded = estimate is not None
+    if estimate is None:
+        estimate = estimate_from_sensors(run)
     if estimate is not None:
-        est = estimated_metrics(estimate, test, target, policy_start(run), episode_length)
-        est["estimate_recorded"] = run.estimate is not None
+        try:
+            est = estimated_metrics(estimate, test, target, t0, episode_length)
+        except ValueError as exc:  # no estimate of the motion: no onboard verdict, said
+            out["estimate_error"] = str(exc)
+        else:
+            est["estimate_recorded"] = recorded
+            if note:
+                est["estimate_note"] = note
     if gt is None and est is None:
+        if "estimate_error" in out:
+            raise RecordingError(f"{run.path}: {out['estimate_error']}")
         raise RecordingError(
             f"{run.path} has neither ground truth ({topics.GROUND_TRUTH}, {topics.COM}) nor the sensors to "
             f"estimate from ({topics.JOINT_STATES}, {topics.IMU})"

@@ -196,11 +196,12 @@ class Campaign:
     """The campaign's side of the graph: the bridge's and policy node's services, its view of the graph, and
     one trial at a time (its recorder, the two resets, the wait for the motion, the judgement)."""
 
-    def __init__(self, domain: int, env: Dict, logs: Path, lockstep: bool):
+    def __init__(self, domain: int, env: Dict, logs: Path, lockstep: bool, estimator: bool = False):
         from rcl_interfaces.srv import SetParameters
         from std_srvs.srv import Trigger
 
         self.watcher = GraphWatcher(domain)
+        self.estimator = estimator  # the state estimator node in the graph: its estimate waited for
         node = self.watcher.node
         self.set_params = node.create_client(SetParameters, "/sim_bridge/set_parameters")
         self.sim_reset = node.create_client(Trigger, "/" + topics.SIM_RESET)
@@ -288,6 +289,8 @@ class Campaign:
         )
         seen = list(states)
         self.watcher.wait_sim_time(0.5, 30.0)
+        if self.estimator and not self.watcher.wait_for_estimate(60.0, list(procs.values())):
+            print("[campaign] the state estimator did not catch up with the driver within 60 s", flush=True)
         return seen
 
     def run_trial(self, trial: int, gap: Dict, bag: Path, judge, keep_bag: bool, procs) -> Tuple[Dict, str]:
@@ -465,7 +468,7 @@ def run(args) -> int:
 
     try:
         procs = start_graph(share / "launch" / "sim.launch.xml", arguments, env, logs)
-        camp = Campaign(args.domain, env, logs, lockstep)
+        camp = Campaign(args.domain, env, logs, lockstep, args.estimator)
         supported = camp.supported_gaps()
         not_modelled = sorted(set(ranges) - set(supported))
         if not_modelled:

@@ -164,6 +164,8 @@ def main(argv=None) -> int:
         print(f"[demo] policy states: {' -> '.join(dict.fromkeys(seen))}")
         if seen and seen[-1] == State.HOLD:  # the landing's aftermath: half a second more of simulated time
             watcher.wait_sim_time(0.5, 30.0, live)
+            if args.estimator and not watcher.wait_for_estimate(60.0, live):
+                print("[demo] the state estimator did not catch up with the driver within 60 s")
     finally:
         watcher.close()
         stop(procs)

@@ -200,6 +200,32 @@ class GraphWatcher:
         self.watch_clock(False)
         return ok
 
+    def wait_for_estimate(self, timeout: float, procs=()) -> bool:
+        """The state estimator has estimated up to the driver's time now: it is outside a lockstep graph's lock
+        and falls behind it on a loaded machine, so a recorder stopped at once lost the estimate of a motion's
+        end (seen: the recorded estimate ended 2.6 s of driver time early)."""
+        from nav_msgs.msg import Odometry
+
+        from efgcl_interface import topics
+        from efgcl_interface.timebase import stamp_ns
+
+        latest = [-1]
+        sub = self.node.create_subscription(
+            Odometry,
+            topics.ODOM,
+            lambda m: latest.__setitem__(0, stamp_ns(m.header.stamp)),
+            topics.qos_profile(topics.DEFAULT_QOS, depth=100),
+        )
+        self.watch_clock(True)
+        try:
+            if not self.spin_until(lambda: self.clock_ns is not None, timeout, procs):
+                return False
+            target = self.clock_ns
+            return self.spin_until(lambda: latest[0] >= target, timeout, procs)
+        finally:
+            self.watch_clock(False)
+            self.node.destroy_subscription(sub)
+
     def spin_until(self, condition, timeout: float, procs=()) -> bool:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
