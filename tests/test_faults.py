@@ -100,7 +100,13 @@ def test_fault_sensor_stamps_before_zero_far_ahead_or_stuck_are_bad_samples(
     tn = RosTestNode(domain, "sim_bridge")
     try:
         driver = StampedDriver(tn)
-        params = {"tick_on_sensors": True, "sensor_watchdog_timeout": 1.0} if tick_on_sensors else {}
+        # timer mode: the stale-sensor limit at 0.5 s, not 40 ms, so that this test's own driver starved on a loaded
+        # machine is not what faults the node (the bad samples are; a stream of them still goes stale)
+        params = (
+            {"tick_on_sensors": True, "sensor_watchdog_timeout": 1.0}
+            if tick_on_sensors
+            else {"sensor_timeout_periods": 25.0}
+        )
         node = start_policy(domain, tmp_path, untrained_artifact, **params)
         procs.append(node)
         _until_state(tn, driver, "READY")
