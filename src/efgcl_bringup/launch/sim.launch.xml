@@ -21,7 +21,7 @@
   <arg name="overwrite" default="false" description="true: the recorder replaces an existing bag"/>
   <arg name="auto_start" default="true"/>
   <arg name="estimator" default="false"
-       description="the onboard state estimator node beside the policy (odom, contacts, flight, rotation, CoM), which then places the base in TF (odom -> base; the simulator's ground truth stays on sim/ground_truth). Off by default in the simulated graph: in lockstep it cost 4x in speed on a 2-core machine (3.65x -> 0.85x real time); the tools judge from the estimator run over the recording instead"/>
+       description="the onboard state estimator node beside the policy (odom, contacts, flight, rotation, CoM), which then places the base in TF (odom -> base; the simulator's ground truth stays on sim/ground_truth). Off by default in the simulated graph: in lockstep, with the driver waiting for its estimate of each tick, it cost 4.5x in speed on a 2-core machine (Jump demo 3.5-3.7x -> 0.77-0.82x real time, 2026-12-20); the tools judge from the estimator run over the recording instead"/>
   <arg name="sensors_between_ticks" default="$(var estimator)"
        description="lockstep: the driver sends its sensors at every publish period (500 Hz), as a robot's driver does, not only at the ticks (an estimate's accuracy needs them)"/>
   <arg name="max_tilt_running" default="-1.0" description="rad; below 0: the student's task's limit (none for a flip, which turns the base over)"/>
