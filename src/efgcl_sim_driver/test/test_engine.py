@@ -36,6 +36,9 @@ class Joints(Engine):
         self.dq = self.dq + self.tau * self.physics_dt
         self.q = self.q + self.dq * self.physics_dt
 
+    def true_base_rate(self):
+        return np.zeros(3)  # no floating base: nothing turns
+
 
 def test_the_pd_loop_runs_at_its_rate_and_holds_its_torque_between_ticks():
     sim = Joints(physics_dt=0.001, pd_rate=200.0)
