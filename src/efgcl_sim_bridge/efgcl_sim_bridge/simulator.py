@@ -107,6 +107,10 @@ class Simulator(Engine):
         # base frame == IMU site frame; the accelerometer is the last step's forward pass
         return site, self.data.qvel[3:6].copy(), self.data.sensordata[self.s_acc : self.s_acc + 3].copy()
 
+    def true_base_rate(self) -> np.ndarray:
+        # the rate alone, each physics step (ground_truth() copies the pose and the centre of mass too)
+        return self.data.qvel[3:6].copy()
+
     def ground_truth(self):
         """Base position, orientation (w-x-y-z), world linear velocity, base-frame angular velocity, CoM."""
         d = self.data  # a free joint's linear velocity is in the world frame, its angular one in the body's
