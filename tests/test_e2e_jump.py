@@ -18,6 +18,7 @@ from rosbag2_rules import check_recording
 from rosbags.highlevel import AnyReader
 from test_tf import tf_chains
 
+from efgcl_policy_node.mcap_io import copy_recording, without_sim
 from kleiyn_description import kinematics, robot
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
@@ -257,7 +258,7 @@ def test_the_onboard_estimate_judges_a_fresh_run_as_ground_truth_does(tmp_path, 
     assert m["verdicts_agree"] and abs(m["estimate"]["apex_m"] - m["apex_m"]) <= 0.02, m
     # the recording as a real robot's: /sim/* and the estimate stripped; then estimated offline
     stripped, estimated = tmp_path / "robot.mcap", tmp_path / "robot_estimated.mcap"
-    _strip(bag, stripped, lambda t: t.startswith("/sim/"))
+    copy_recording(str(bag), str(stripped), without_sim)
     real = judge_run(load_run(str(stripped)), iface.success_test(), 0.25, iface.episode_length_s)
     assert real["source"] == "onboard estimate" and real["success"] == m["success"]
     done = subprocess.run(
@@ -303,24 +304,3 @@ def test_the_estimator_node_in_the_lockstep_graph_judges_as_ground_truth_does_an
     assert parents[robot.BASE_LINK] == {topics.ODOM_FRAME}, parents
     assert parents[topics.ODOM_FRAME] == {topics.WORLD_FRAME}
     assert all(len(p) == 1 for p in parents.values()), parents
-
-
-def _strip(src, dst, drop):
-    from mcap.reader import make_reader
-    from mcap.writer import Writer
-
-    with open(src, "rb") as f, open(dst, "wb") as out:
-        reader = make_reader(f)
-        summary = reader.get_summary()
-        writer = Writer(out)
-        writer.start(profile=reader.get_header().profile)
-        schemas = {k: writer.register_schema(v.name, v.encoding, v.data) for k, v in summary.schemas.items()}
-        channels = {
-            k: writer.register_channel(v.topic, v.message_encoding, schemas.get(v.schema_id, 0), v.metadata)
-            for k, v in summary.channels.items()
-            if not drop(v.topic)
-        }
-        for _, channel, message in reader.iter_messages():
-            if channel.id in channels:
-                writer.add_message(channels[channel.id], message.log_time, message.data, message.publish_time)
-        writer.finish()

@@ -332,11 +332,12 @@ def test_compare_judges_a_recording_without_sim_topics_from_the_onboard_estimate
     and printed "task success sim/real: True"; now both runs are judged from the same source, the estimate
     (the estimator run over each recording's joint states and IMU), and the report names it."""
     from efgcl_tools.compare import compare
-    from test_e2e_jump import _strip
+
+    from efgcl_policy_node.mcap_io import copy_recording, without_sim
 
     root = Path(__file__).resolve().parents[1]
     real = tmp_path / "backflip_robot.mcap"
-    _strip(root / "bags" / "backflip_gap.mcap", real, lambda t: t.startswith("/sim/"))
+    copy_recording(str(root / "bags" / "backflip_gap.mcap"), str(real), without_sim)
     report = compare(
         str(root / "bags" / "backflip_nominal.mcap"),
         str(real),

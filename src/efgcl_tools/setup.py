@@ -24,6 +24,8 @@ setup(
             "compare = efgcl_tools.compare:main",
             "driver_conformance = efgcl_tools.conformance:main",
             "driver_requirements = efgcl_tools.driver_requirements:main",
+            "identify = efgcl_tools.identify:main",
+            "replay_gate = efgcl_tools.replay_gate:main",
         ],
     },
 )

@@ -180,3 +180,41 @@ def bag_files(path: str) -> List[Path]:
         return [p / rel for rel in info["relative_file_paths"]]
     except (yaml.YAMLError, KeyError, TypeError) as exc:
         raise ValueError(f"{meta}: unreadable rosbag2 metadata ({type(exc).__name__})") from None
+
+
+def copy_recording(src: str, dst: str, keep_topic=lambda topic: True, keep_time=lambda log_time_ns: True) -> int:
+    """A copy of an MCAP file with only the channels whose topic ``keep_topic`` accepts and the messages logged at
+    times ``keep_time`` accepts (schemas and metadata records as they were; rosbag2's metadata record is dropped,
+    its counts would be wrong). For example a simulated recording without ``/sim/*`` (``without_sim``), what a
+    real robot's recording holds. Returns the messages written."""
+    from mcap.reader import make_reader
+    from mcap.writer import CompressionType, Writer
+
+    written = 0
+    with open(src, "rb") as f, open(dst, "wb") as sink:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        writer = Writer(sink, compression=CompressionType.ZSTD)
+        writer.start(profile=reader.get_header().profile, library="efgcl copy_recording")
+        schemas = {k: writer.register_schema(v.name, v.encoding, v.data) for k, v in summary.schemas.items()}
+        channels = {
+            k: writer.register_channel(v.topic, v.message_encoding, schemas.get(v.schema_id, 0), v.metadata)
+            for k, v in summary.channels.items()
+            if keep_topic(v.topic)
+        }
+        for _, channel, message in reader.iter_messages(log_time_order=True):
+            if channel.id in channels and keep_time(message.log_time):
+                writer.add_message(
+                    channels[channel.id], message.log_time, message.data, message.publish_time, message.sequence
+                )
+                written += 1
+        for md in reader.iter_metadata():
+            if md.name != "rosbag2":
+                writer.add_metadata(md.name, md.metadata)
+        writer.finish()
+    return written
+
+
+def without_sim(topic: str) -> bool:
+    """copy_recording's filter for what a real robot records: every topic but the simulator's ``sim/*``."""
+    return "/sim/" not in "/" + topic.lstrip("/")

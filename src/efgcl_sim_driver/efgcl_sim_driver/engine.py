@@ -228,18 +228,18 @@ class Engine:
 
     def pd_torque(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         c = self.active
-        if c.position is None:  # damping is passive: a velocity target cannot drive the joints
-            tau = -self.damping_kd * dq
-        else:
-            tau = self.kp * (c.position - q) + self.kd * (c.velocity - dq) + c.effort
-        limit = self.torque_limit
-        if self.gap.motor_no_load_speed > 0:
-            # a motor's driving torque falls linearly with speed (back-EMF at a fixed bus voltage); braking
-            # (torque against the motion) keeps the full limit
-            driving = np.sign(tau) == np.sign(dq)
-            speed_share = np.clip(1.0 - np.abs(dq) / self.gap.motor_no_load_speed, 0.0, 1.0)
-            limit = np.where(driving, limit * speed_share, limit)
-        return np.clip(tau, -limit, limit)
+        return motor_torque(
+            q,
+            dq,
+            c.position,
+            c.velocity,
+            c.effort,
+            self.kp,
+            self.kd,
+            self.damping_kd,
+            self.torque_limit,
+            self.gap.motor_no_load_speed,
+        )
 
     def step(self, n: int = 1) -> None:
         for _ in range(n):
@@ -287,6 +287,27 @@ class Engine:
         if self.gap.accel_noise:
             acc += rng.normal(0.0, self.gap.accel_noise, 3)
         return quat, gyro, acc
+
+
+def motor_torque(q, dq, position, velocity, effort, kp, kd, damping_kd, torque_limit, no_load_speed: float):
+    """The motor driver's torque (the module docstring's equations): one sample ((13,) arrays) or many ((n, 13),
+    with ``position`` NaN in a damping sample's row). ``position`` None: damping, kp = 0 and no velocity target.
+    The one definition the engines' PD loop and identification's motor model both evaluate."""
+    if position is None:  # damping is passive: a velocity target cannot drive the joints
+        tau = -damping_kd * dq
+    else:
+        tau = kp * (position - q) + kd * (velocity - dq) + effort
+        damping = np.isnan(position)
+        if np.any(damping):
+            tau = np.where(damping, -damping_kd * dq, tau)
+    limit = torque_limit
+    if no_load_speed > 0:
+        # a motor's driving torque falls linearly with speed (back-EMF at a fixed bus voltage); braking
+        # (torque against the motion) keeps the full limit
+        driving = np.sign(tau) == np.sign(dq)
+        speed_share = np.clip(1.0 - np.abs(dq) / no_load_speed, 0.0, 1.0)
+        limit = np.where(driving, limit * speed_share, limit)
+    return np.clip(tau, -limit, limit)
 
 
 def pd_decimation(physics_dt: float, pd_rate: Optional[float]) -> int:

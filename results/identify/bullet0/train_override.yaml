@@ -1,0 +1,20 @@
+# identify: the training randomisation around the identified values (train --set env.randomization.*)
+env:
+  randomization:
+    latency_steps:
+    - 0
+    - 1
+    mass:
+    - 1.023609840854593
+    - 1.0602718378665479
+    motor_strength:
+    - 1.149592437001045
+    - 1.1621255945187203
+not_randomised_in_training_yet:
+- motor_no_load_speed
+- rotor_inertia_scale
+- friction_scale
+set:
+- env.randomization.mass=[1.023609840854593, 1.0602718378665479]
+- env.randomization.motor_strength=[1.149592437001045, 1.1621255945187203]
+- env.randomization.latency_steps=[0, 1]

@@ -1,0 +1,670 @@
+"""Learn the reality gap from a robot's own recordings: the driver model's gap terms fitted to what a real robot
+records, by MuJoCo's system identification toolbox (``mujoco.sysid``).
+
+    ros2 run efgcl_tools identify BAG... --out DIR [--terms a,b] [--policy STUDENT.pt] [--force]
+
+Reads ``joint_states`` (with the effort a driver reports), ``imu/data``, ``joint_commands`` and ``policy/state``
+(efgcl_tools.identify_replay); nothing under ``sim/``. Two stages, each one ``mujoco.sysid.optimize`` over
+``mujoco.sysid.Parameter``s, with the 95 % intervals of ``mujoco.sysid.calculate_intervals``:
+
+1. **The motors** (command latency, motor strength, the torque-speed line), from the effort the driver reports:
+   the driver model's torque equation (efgcl_sim_driver.engine.motor_torque) on the recorded joint states and
+   commands. The latency is a whole number of physics steps in the driver model, which a finite-difference
+   Jacobian cannot see, so it is scanned (every step up to MAX_LATENCY_S) and its interval is the set of
+   latencies whose cost stays within the 95 % F-bound of the best. Without a recorded effort these terms join
+   stage 2.
+2. **The body** (total mass, rotor inertia, joint dry friction), by replaying the recorded commands through the
+   MuJoCo driver (efgcl_sim_driver.engine on efgcl_sim_bridge.simulator) from the recorded start and matching
+   joint positions, velocities, efforts and the gyro, over each recording's window (identify_replay.fit_window).
+
+Where the toolbox does not fit: its rollout (``sysid_rollout``) drives MuJoCo actuators with the recorded
+controls and its parameters modify an ``MjSpec``; this driver model is a PD loop at its own rate behind a
+latency queue and a torque-speed line, in Python, so the residual here is our own replay and the parameters are
+gap-vocabulary values. ``calculate_intervals`` assumes independent residuals; a replay's are correlated in time,
+so each interval is widened by sqrt(n / n_eff), n_eff from the residuals' lag-1 autocorrelation.
+
+Writes DIR/identified.json (terms with value and 95 % interval; the terms the recordings cannot tell apart),
+DIR/gaps.yaml (a campaign gap file centred on the values), DIR/train_override.yaml (the training
+randomisation), DIR/report.md with its plots.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from efgcl_interface.gaps import GAPS
+from kleiyn_description import robot
+
+from . import identify_replay as ir
+
+MAX_LATENCY_S = 0.05
+# a term whose 95 % interval is wider than this share of its value is not told apart by the recordings
+UNIDENTIFIED_SPREAD = 0.5
+UNIDENTIFIED_HALF_WIDTH = {"payload_mass": 0.5}  # kg
+# The model error of a replay fit, as a share of each value (95 % half-width), added in quadrature to the toolbox's
+# statistical interval: that interval assumes the model is right and the residual is noise, and on the calibration
+# draws (config/identify/draws.yaml, seed 34, five draws; not the recovery draws of seed 33) it was 10-100 times
+# narrower than the errors. Each share: the largest relative error of the term over those draws x 1.5 (at least
+# 0.5 %). Measured errors, largest of five: motor strength 0.1 %, no-load speed 2.6 %, rotor inertia 10.7 %, foot
+# friction 3.6 %, joint friction 84 % (a 0.05 Nm friction in torques of 10-25 Nm), the robot's mass scale 4.8 %
+# and the payload 1.0 kg (they trade against each other), their sum 1.1 %.
+MODEL_ERROR = {
+    "motor_strength": 0.005,
+    "motor_no_load_speed": 0.039,
+    "mass_scale": 0.072,
+    "total_mass": 0.017,
+    "rotor_inertia_scale": 0.16,
+    "friction_scale": 0.054,
+    "joint_friction_scale": 1.26,
+}
+MODEL_ERROR_KG = 1.5  # payload_mass: 1.0 kg x 1.5
+F95_1 = 3.84  # the 95 % bound of a chi-square with one degree of freedom (the latency's profile)
+
+
+@dataclass(frozen=True)
+class Fitted:
+    """A gap term identify fits: the optimizer's variable, its bounds, and how it maps to the term's value."""
+
+    term: str
+    stage: str  # "motor" or "body"
+    start: float
+    low: float
+    high: float
+    inverse: bool = False  # the variable is 1 / value (the torque-speed line: no line is 0, not infinity)
+
+    def value(self, x: float) -> float:
+        if not self.inverse:
+            return float(x)
+        return 1.0 / x if x > 1e-9 else 0.0
+
+
+FITTED: Tuple[Fitted, ...] = (
+    Fitted("motor_strength", "motor", 1.0, 0.3, 3.0),
+    # variable: 1 / no-load speed (s/rad), 0 = no line; a line at 5 rad/s is the slowest allowed
+    Fitted("motor_no_load_speed", "motor", 0.01, 0.0, 0.2, inverse=True),
+    Fitted("mass_scale", "body", 1.0, 0.5, 2.0),
+    # a payload on the front trunk (kg, at the base origin): the legs' share of the mass is what tells it from a
+    # heavier robot, and only partly (their sum is the number to trust: total_mass_kg)
+    Fitted("payload_mass", "body", 0.2, 0.0, 10.0),
+    Fitted("rotor_inertia_scale", "body", 1.0, 0.05, 10.0),
+    # foot friction: a flip's push-off slips on a slippery floor (at 0.66 x, the Backflip's replay cost was
+    # lowest at a 2.5 % lighter robot until the friction was fitted too)
+    Fitted("friction_scale", "body", 1.0, 0.2, 3.0),
+    Fitted("joint_friction_scale", "body", 1.0, 0.0, 20.0),
+)
+LATENCY = "command_latency"
+IDENTIFIABLE = tuple(f.term for f in FITTED) + (LATENCY,)
+
+
+class IdentifyError(ValueError):
+    """Bad input to identify; the message is one line."""
+
+
+def check_terms(text: Optional[str]) -> List[str]:
+    if not text:
+        return list(IDENTIFIABLE)
+    out = []
+    for name in (t.strip() for t in text.split(",")):
+        if name not in GAPS:
+            raise IdentifyError(f"--terms: {name!r} is not a gap term (the vocabulary: {', '.join(sorted(GAPS))})")
+        if name not in IDENTIFIABLE:
+            raise IdentifyError(
+                f"--terms: identify does not fit {name} (it fits {', '.join(IDENTIFIABLE)}; sensor noise, bias and "
+                "mounting are the estimator's to calibrate)"
+            )
+        out.append(name)
+    return out
+
+
+# ------------------------------------------------------------------ residuals, in worker processes
+_RECS: List[ir.Recording] = []
+_WINDOWS: List[int] = []
+_SETTINGS: Dict = {}
+
+
+def _init_worker(recs, windows, settings) -> None:
+    global _RECS, _WINDOWS, _SETTINGS
+    _RECS, _WINDOWS, _SETTINGS = recs, windows, settings
+
+
+def _replay_residual(task) -> np.ndarray:
+    """One recording's windowed replay residual under (values, latency)."""
+    k, values, latency = task
+    rec, n = _RECS[k], _WINDOWS[k]
+    rep = ir.replay(rec, ir.gap_of(values, latency), "mujoco", _SETTINGS["kp"], _SETTINGS["kd"], _SETTINGS["pd_rate"])
+    return ir.residual(ir.window(rec, n), ir.window_replay(rep, rec, n), _SETTINGS["use_effort"])
+
+
+class Problem:
+    """The recordings, their windows, and the pool that replays them (one replay per task, all cores)."""
+
+    def __init__(self, recs, kp, kd, pd_rate, jobs: int):
+        self.recs = recs
+        self.windows = [ir.fit_window(r) for r in recs]
+        self.settings = {"kp": kp, "kd": kd, "pd_rate": pd_rate, "use_effort": True}
+        _init_worker(recs, self.windows, self.settings)
+        self.pool = None
+        if jobs > 1:
+            import multiprocessing
+
+            self.pool = ProcessPoolExecutor(
+                jobs,
+                mp_context=multiprocessing.get_context("fork"),
+                initializer=_init_worker,
+                initargs=(recs, self.windows, self.settings),
+            )
+        self.evaluations = 0
+
+    def stretches(self) -> List[int]:
+        """The time series a residual of all recordings lays end to end (identify_replay.stretches)."""
+        out = []
+        for rec, n in zip(self.recs, self.windows):
+            m = int(np.searchsorted(rec.t_imu_ns, rec.t_ns[n - 1], side="right"))
+            q_like = 3 if (self.settings["use_effort"] and rec.effort is not None) else 2
+            out += [n] * (robot.NUM_JOINTS * q_like) + ([m] * 3 if m else [])
+        return out
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
+
+    def replay_residuals(self, points: Sequence[Tuple[Dict, float]]) -> List[np.ndarray]:
+        """The concatenated residual of every recording for each (values, latency) point."""
+        tasks = [(k, v, lat) for v, lat in points for k in range(len(self.recs))]
+        self.evaluations += len(tasks)
+        parts = list(self.pool.map(_replay_residual, tasks)) if self.pool else [_replay_residual(t) for t in tasks]
+        n = len(self.recs)
+        return [np.concatenate(parts[i * n : (i + 1) * n]) for i in range(len(points))]
+
+
+def _correlation_time(r: np.ndarray, lengths: Sequence[int], max_lag: int = 1000) -> float:
+    """The integrated autocorrelation time (samples) of a residual made of time series laid end to end: 1 + 2 x
+    the sum of the autocorrelations up to their first negative one (the initial positive sequence), averaged over
+    the series weighted by their sums of squares. A replay's errors last as long as the motion that causes them,
+    so its residual holds far fewer independent samples than it has entries."""
+    taus, weights, start = [], [], 0
+    for n in lengths:
+        x = r[start : start + n] - r[start : start + n].mean()
+        start += n
+        ss = float(x @ x)
+        if n < 8 or ss <= 0:
+            continue
+        m = 1 << int(np.ceil(np.log2(2 * n)))
+        f = np.fft.rfft(x, m)
+        acf = np.fft.irfft(f * np.conj(f), m)[: min(n, max_lag)] / ss
+        negative = np.nonzero(acf[1:] < 0)[0]
+        stop = int(negative[0]) + 1 if negative.size else len(acf)
+        taus.append(1.0 + 2.0 * float(np.sum(acf[1:stop])))
+        weights.append(ss)
+    return float(np.average(taus, weights=weights)) if taus else 1.0
+
+
+def _intervals(sysid, residual: np.ndarray, jac: np.ndarray, lengths: Sequence[int]):
+    """95 % half-widths of the toolbox, widened for the residuals' correlation in time (by sqrt of the
+    correlation time, the number of entries per independent one); that time; the covariance, widened alike."""
+    sigma, half = sysid.calculate_intervals([residual], jac)
+    tau = _correlation_time(residual, lengths)
+    return np.asarray(half) * math.sqrt(tau), tau, np.asarray(sigma) * tau
+
+
+def _jacobian(fn, x: np.ndarray, r0: np.ndarray, lo: np.ndarray, hi: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """Forward differences of ``fn`` (all columns in one call, so a pool replays them at once), each variable
+    stepped by ``steps`` (inward at a bound): the finite-difference Jacobian of mujoco.minimize.jacobian_fd,
+    with per-variable steps large enough to step over a contact solver's noise."""
+    cols = []
+    X = np.repeat(x[:, None], len(x), axis=1)
+    signs = np.where(x + steps > hi, -1.0, 1.0)
+    X[np.arange(len(x)), np.arange(len(x))] += signs * steps
+    R = fn(X)
+    for j in range(len(x)):
+        cols.append((R[:, j] - r0) / (signs[j] * steps[j]))
+    return np.stack(cols, axis=1)
+
+
+# ------------------------------------------------------------------ stage 1: the motors, from the effort
+def _motor_residual(recs, windows, kp, kd, pd_rate, latency, strength, no_load) -> np.ndarray:
+    parts = []
+    for rec, n in zip(recs, windows):
+        e = ir.motor_model_effort(rec, latency, strength, no_load, kp, kd, pd_rate)
+        parts.append(((e - rec.effort) / ir.SIGNAL_SCALE["effort"])[:n])
+    return ir.flat(parts)
+
+
+def fit_motors(recs, windows, kp, kd, pd_rate, terms, log) -> Dict:
+    from mujoco import sysid
+
+    fits = [f for f in FITTED if f.stage == "motor" and f.term in terms]
+    params = sysid.ParameterDict()
+    for f in fits:
+        params.add(sysid.Parameter(f.term, f.start, f.low, f.high))
+    names = [f.term for f in fits]
+
+    def values_of(x):
+        v = {"motor_strength": 1.0, "motor_no_load_speed": 0.0}
+        v.update({f.term: f.value(xi) for f, xi in zip(fits, x)})
+        return v
+
+    def res(latency, x):
+        v = values_of(x)
+        return _motor_residual(recs, windows, kp, kd, pd_rate, latency, v["motor_strength"], v["motor_no_load_speed"])
+
+    step = ir.PHYSICS_DT
+    latencies = np.arange(0.0, MAX_LATENCY_S + step / 2, step) if LATENCY in terms else np.array([0.0])
+    x0 = params.as_vector()
+    history: List[float] = []
+
+    def fit_at(latency):
+        def rfn(x, _params):
+            X = x.reshape(len(x), -1)
+            R = np.stack([res(latency, X[:, j]) for j in range(X.shape[1])], axis=1)
+            return [R if x.ndim > 1 else R[:, 0]], None, None
+
+        if not fits:
+            return x0, res(latency, x0)
+        opt, _ = sysid.optimize(params, rfn, optimizer="mujoco", verbose=False, max_iters=50, x_scale="jac")
+        x = opt.as_vector()
+        return x, res(latency, x)
+
+    # the latency's profile at the start values, then a fit at the best few
+    profile = np.array([float(np.sum(res(lat, x0) ** 2)) for lat in latencies])
+    candidates = latencies[np.argsort(profile)[:3]] if len(latencies) > 1 else latencies
+    best = None
+    for lat in candidates:
+        x, r = fit_at(lat)
+        cost = float(r @ r)
+        history.append(cost)
+        if best is None or cost < best[2]:
+            best = (lat, x, cost, r)
+    latency, x, cost, r = best
+    # the profile again at the fitted motor values: its 95 % set is the latency's interval
+    profile = np.array([float(np.sum(res(lat, x) ** 2)) for lat in latencies])
+    lengths = [n for n in windows for _ in range(robot.NUM_JOINTS)]
+    n_eff = r.size / _correlation_time(r, lengths)
+    inside = latencies[profile <= profile.min() * (1.0 + F95_1 / max(n_eff - len(x), 1.0))]
+    # the effort is sampled at whole physics steps: latencies between two scanned ones give the same cost as the
+    # upper one, so the best set reaches one step below its smallest member (exclusive)
+    plateau = latencies[profile == profile.min()]
+    latency = float((plateau.min() - step + plateau.max()) / 2) if plateau.min() >= step else 0.0
+    low = max(float(inside.min()) - step, 0.0)
+    out = {"latency": latency, "latency_interval": (low, float(inside.max())), "values": {}}
+    out["latency_profile"] = (latencies.tolist(), profile.tolist())
+    if fits:
+        steps = np.maximum(np.abs(x) * 1e-3, 1e-5)
+        lo, hi = (np.array([getattr(f, a) for f in fits]) for a in ("low", "high"))
+        J = _jacobian(
+            lambda X: np.stack([res(latency, X[:, j]) for j in range(X.shape[1])], axis=1), x, r, lo, hi, steps
+        )
+        half, out["correlation_time"], _ = _intervals(sysid, r, J, lengths)
+        for f, xi, h in zip(fits, x, half):
+            out["values"][f.term] = (xi, h)
+    out["cost"] = cost
+    log(f"motors: latency {latency * 1e3:.0f} ms, " + ", ".join(f"{n} {values_of(x)[n]:.4g}" for n in names))
+    return out
+
+
+# ------------------------------------------------------------------ stage 2: the body, by replay
+def fit_body(problem: Problem, motor_values: Dict[str, float], latency: float, terms, log) -> Dict:
+    from mujoco import sysid
+
+    fits = [f for f in FITTED if f.stage == "body" and f.term in terms]
+    fits += [f for f in FITTED if f.stage == "motor" and f.term in terms and f.term not in motor_values]
+    params = sysid.ParameterDict()
+    for f in fits:
+        params.add(sysid.Parameter(f.term, f.start, f.low, f.high))
+
+    def values_of(x):
+        v = dict(motor_values)
+        v.update({f.term: f.value(xi) for f, xi in zip(fits, x)})
+        return v
+
+    def batch(X):
+        return np.stack(problem.replay_residuals([(values_of(X[:, j]), latency) for j in range(X.shape[1])]), axis=1)
+
+    objective: List[float] = []
+
+    def rfn(x, _params):
+        R = batch(x.reshape(len(x), -1))
+        if x.ndim == 1:
+            objective.append(float(R[:, 0] @ R[:, 0]))
+        return [R if x.ndim > 1 else R[:, 0]], None, None
+
+    x0 = params.as_vector()
+    r0 = batch(x0[:, None])[:, 0]
+    if not fits:
+        return {"values": {}, "cost_before": float(r0 @ r0), "cost": float(r0 @ r0), "objective": []}
+    # the toolbox's optimizers are local and stall on this cost (see _scan_search): scans find the basin, then
+    # mujoco.sysid.optimize polishes from there
+    start = _scan_search(fits, batch, x0, log)
+    for f, xi in zip(fits, start):
+        params[f.term].update_from_vector(np.array([xi]))
+    opt, _ = sysid.optimize(params, rfn, optimizer="mujoco", verbose=False, max_iters=8, eps=1e-2)
+    x = opt.as_vector()
+    r = batch(x[:, None])[:, 0]
+    r_start = batch(start[:, None])[:, 0]
+    if float(r_start @ r_start) < float(r @ r):
+        x, r = start, r_start
+    log(f"body: scans to {np.round(start, 4).tolist()}, optimize to {np.round(x, 4).tolist()}, cost {float(r @ r):.5g}")
+    lo, hi = (np.array([getattr(f, a) for f in fits]) for a in ("low", "high"))
+    J = _jacobian(batch, x, r, lo, hi, np.maximum(np.abs(x) * 0.02, 1e-3))
+    half, tau, sigma = _intervals(sysid, r, J, problem.stretches())
+    names = [f.term for f in fits]
+    total_mass = None
+    if "mass_scale" in names:  # the robot's mass and the payload: their sum, with its own interval
+        g = np.zeros(len(fits))
+        g[names.index("mass_scale")] = robot.TOTAL_MASS
+        payload = 0.0
+        if "payload_mass" in names:
+            g[names.index("payload_mass")] = 1.0
+            payload = float(x[names.index("payload_mass")])
+        value = robot.TOTAL_MASS * float(x[names.index("mass_scale")]) + payload
+        total_mass = (value, 1.96 * math.sqrt(max(float(g @ sigma @ g), 0.0)))
+    log(f"body: residual correlation time {tau:.0f} samples")
+    log(f"body: {problem.evaluations} replays, " + ", ".join(f"{f.term} {f.value(xi):.4g}" for f, xi in zip(fits, x)))
+    return {
+        "values": {f.term: (xi, h) for f, xi, h in zip(fits, x, half)},
+        "cost_before": float(r0 @ r0),
+        "cost": float(r @ r),
+        "objective": objective,
+        "correlation": _correlation(J),
+        "names": names,
+        "correlation_time": tau,
+        "total_mass": total_mass,
+    }
+
+
+# Where the toolbox does not fit: its optimizers (mujoco.minimize's Levenberg-Marquardt, scipy's trust region) are
+# local and take finite differences, and a replay through contacts is rough at the 1 % scale. Measured on the
+# identification draws: from the nominal values the mujoco backend stopped at 1.06 x the rotor inertia of a robot at
+# 0.73 x ("insufficient reduction", its regulariser at 1e5); with 3 % steps scipy's stopped after 13 evaluations,
+# 1.4 % lower in cost. So a search by scans goes first: the mass (the stand fixes it), the foot friction, a grid of
+# rotor inertia x joint friction, then passes over each term on narrowing factors; the toolbox polishes the end
+# (and its end is kept only if it is lower).
+START_GRID = {"rotor_inertia_scale": (0.35, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8), "joint_friction_scale": (0.5, 1.0, 2.0, 4.0)}
+SCAN_FACTORS = ((0.7, 0.8, 0.9, 1.0, 1.1, 1.25, 1.43), (0.9, 0.95, 0.98, 1.0, 1.02, 1.05, 1.1))
+PAYLOAD_STEPS = ((-0.8, -0.4, -0.2, 0.0, 0.2, 0.4, 0.8), (-0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2))  # kg
+
+
+def _scan(x: np.ndarray, k: int, values, batch, lo: float, hi: float) -> np.ndarray:
+    """x with its k-th variable moved to the best of ``values`` (clipped to its bounds)."""
+    values = np.unique(np.clip(np.asarray(values, dtype=float), lo, hi))
+    X = np.repeat(x[:, None], len(values), axis=1)
+    X[k] = values
+    R = batch(X)
+    out = x.copy()
+    out[k] = values[int(np.argmin(np.sum(R * R, axis=0)))]
+    return out
+
+
+def _scan_search(fits, batch, x0: np.ndarray, log) -> np.ndarray:
+    import itertools
+
+    names = [f.term for f in fits]
+    x = x0.copy()
+    if "mass_scale" in names:
+        k = names.index("mass_scale")
+        x = _scan(x, k, np.linspace(0.7, 1.3, 61), batch, fits[k].low, fits[k].high)
+    if "friction_scale" in names:
+        k = names.index("friction_scale")
+        x = _scan(x, k, (0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.15, 1.3, 1.5), batch, fits[k].low, fits[k].high)
+    grid = [(names.index(n), values) for n, values in START_GRID.items() if n in names]
+    if grid:
+        points = list(itertools.product(*[v for _, v in grid]))
+        X = np.repeat(x[:, None], len(points), axis=1)
+        for j, p in enumerate(points):
+            for (k, _), v in zip(grid, p):
+                X[k, j] = v
+        R = batch(X)
+        x = X[:, int(np.argmin(np.sum(R * R, axis=0)))]
+    for factors, steps in zip(SCAN_FACTORS, PAYLOAD_STEPS):
+        for k, f in enumerate(fits):
+            values = x[k] + np.array(steps) if f.term == "payload_mass" else x[k] * np.array(factors)
+            if f.inverse and x[k] <= 1e-9:
+                continue
+            x = _scan(x, k, values, batch, f.low, f.high)
+        log("body: scans at " + ", ".join(f"{n} {v:.4g}" for n, v in zip(names, x)))
+    return x
+
+
+def _correlation(J: np.ndarray) -> np.ndarray:
+    H = J.T @ J
+    try:
+        C = np.linalg.inv(H)
+    except np.linalg.LinAlgError:
+        return np.full(H.shape, np.nan)
+    d = np.sqrt(np.abs(np.diag(C)))
+    return C / np.outer(d, d)
+
+
+# ------------------------------------------------------------------ results
+def term_entry(f: Fitted, x: float, half: float) -> Tuple[Optional[Dict], Optional[str]]:
+    """The identified.json entry of a fitted variable (value and 95 % interval in the term's unit), or why the
+    recordings do not tell it."""
+    if not math.isfinite(half):
+        return None, "the recordings do not constrain it (an infinite interval)"
+    lo_x, hi_x = max(x - half, f.low), min(x + half, f.high)
+    if f.inverse:  # 1 / speed: no line inside the interval means no upper end
+        value = f.value(x)
+        if lo_x <= 1e-9:
+            return None, (
+                "no torque-speed line shows below the joint speeds these recordings reach "
+                f"(1/speed {x:.4g} +- {half:.2g} s/rad includes 0)"
+            )
+        low, high = 1.0 / hi_x, 1.0 / lo_x
+    else:
+        value, low, high = f.value(x), lo_x, hi_x
+    if f.term in UNIDENTIFIED_HALF_WIDTH:  # a term whose nominal is 0: an absolute bound
+        if (high - low) / 2 > UNIDENTIFIED_HALF_WIDTH[f.term]:
+            bound = UNIDENTIFIED_HALF_WIDTH[f.term]
+            return None, f"its 95 % interval [{low:.3g}, {high:.3g}] is wider than +-{bound:g}"
+    elif value <= 0 or (high - low) / 2 > UNIDENTIFIED_SPREAD * abs(value):
+        return (
+            None,
+            f"its 95 % interval [{low:.3g}, {high:.3g}] is wider than +-{UNIDENTIFIED_SPREAD:.0%} of {value:.3g}",
+        )
+    return {"value": value, "low": low, "high": high}, None
+
+
+def mass_terms(terms: Dict[str, Dict], total_mass: Optional[Dict]) -> Dict[str, Dict]:
+    """The terms a gap file and training draw: with the payload not told apart from the robot's own mass, the total
+    mass as a mass scale (its interval is the narrow one) and no payload."""
+    out = dict(terms)
+    if total_mass and "payload_mass" not in terms:
+        out["mass_scale"] = {k: v / robot.TOTAL_MASS for k, v in total_mass.items()}
+    return out
+
+
+def gap_file(terms: Dict[str, Dict]) -> Dict:
+    """A campaign gap file: each identified term drawn over its 95 % interval (held to the vocabulary's ranges)."""
+    from efgcl_interface.gaps import check_gap_spec
+
+    out = {}
+    for name, t in terms.items():
+        lo, hi = max(t["low"], GAPS[name].low), min(t["high"], GAPS[name].high)
+        check_gap_spec(name, [lo, hi])
+        out[name] = [float(lo), float(hi)]
+    return {"sim_bridge": out}
+
+
+def train_override(terms: Dict[str, Dict], control_dt: float) -> Dict:
+    """The training randomisation (efgcl_train.env.Randomization) around the identified values, for the terms the
+    training env randomises today; the others are listed for the actuator-aware env (the next issue)."""
+    r, missing = {}, []
+    if "mass_scale" in terms:
+        r["mass"] = [terms["mass_scale"]["low"], terms["mass_scale"]["high"]]
+    if "motor_strength" in terms:
+        r["motor_strength"] = [terms["motor_strength"]["low"], terms["motor_strength"]["high"]]
+    if LATENCY in terms:
+        r["latency_steps"] = [
+            int(math.floor(terms[LATENCY]["low"] / control_dt + 1e-9)),
+            int(math.ceil(terms[LATENCY]["high"] / control_dt - 1e-9)),
+        ]
+    missing = [n for n in terms if n not in ("mass_scale", "motor_strength", LATENCY)]
+    sets = [f"env.randomization.{k}={json.dumps(v)}" for k, v in r.items()]  # train --set, one each
+    return {"env": {"randomization": r}, "set": sets, "not_randomised_in_training_yet": missing}
+
+
+def identify(recs: Sequence[ir.Recording], out: Path, terms, kp, kd, pd_rate: float, jobs: int, log=print) -> Dict:
+    """Fit ``terms`` to the recordings; write DIR's files; the results as identified.json holds them."""
+    t_start = time.monotonic()
+    problem = Problem(recs, kp, kd, pd_rate, jobs)
+    try:
+        with_effort = all(r.effort is not None for r in recs)
+        motor_terms = [t for t in terms if t in ("motor_strength", "motor_no_load_speed", LATENCY)]
+        motors = None
+        motor_values: Dict[str, float] = {}
+        latency = 0.0
+        if with_effort and motor_terms:
+            motors = fit_motors(recs, problem.windows, kp, kd, pd_rate, terms, log)
+            latency = motors["latency"]
+            motor_values = {n: Fitted_by(n).value(x) for n, (x, _) in motors["values"].items()}
+        elif LATENCY in terms:
+            raise IdentifyError(
+                "the recordings carry no joint effort: the command latency is identified from the effort a driver "
+                f"reports (drop {LATENCY} from --terms, or record a driver that fills joint_states.effort)"
+            )
+        nominal = {"motor_strength": 1.0, "motor_no_load_speed": 0.0}
+        for n in ("motor_strength", "motor_no_load_speed"):
+            motor_values.setdefault(n, nominal[n]) if n not in terms else None
+        body = fit_body(problem, motor_values, latency, terms, log)
+        results = _collect(motors, body)
+        before = [ir.replay(r, ir.gap_of({}, 0.0), "mujoco", kp, kd, pd_rate) for r in recs]
+        values = {n: t["value"] for n, t in results["terms"].items() if n != LATENCY}
+        values.update({n: v for n, v in _fitted_values(motors, body).items() if n not in values})
+        after = [ir.replay(r, ir.gap_of(values, latency), "mujoco", kp, kd, pd_rate) for r in recs]
+    finally:
+        problem.close()
+    results["fitted_values"] = dict(values, command_latency=latency)
+    results["total_mass_kg"] = _total_mass(body)
+    results["recordings"] = [
+        {
+            "path": r.path,
+            "duration_s": r.duration,
+            "window_s": ir.ns_to_seconds(int(r.t_ns[n - 1] - r.t_ns[0])),
+            "joint_rmse_nominal_rad": ir.joint_rmse(ir.window(r, n), ir.window_replay(b, r, n)).tolist(),
+            "joint_rmse_identified_rad": ir.joint_rmse(ir.window(r, n), ir.window_replay(a, r, n)).tolist(),
+        }
+        for r, n, b, a in zip(recs, problem.windows, before, after)
+    ]
+    results["signals"] = ["joint_states position", "joint_states velocity", "imu/data angular_velocity"] + (
+        ["joint_states effort"] if with_effort else []
+    )
+    results["replays"] = problem.evaluations
+    results["wall_s"] = time.monotonic() - t_start
+    from .identify_report import write_outputs
+
+    write_outputs(out, results, recs, problem.windows, before, after, motors, body)
+    return results
+
+
+def Fitted_by(name: str) -> Fitted:
+    return next(f for f in FITTED if f.term == name)
+
+
+def _fitted_values(motors, body) -> Dict[str, float]:
+    out = {}
+    for stage in (motors, body):
+        for n, (x, _) in (stage or {}).get("values", {}).items():
+            out[n] = Fitted_by(n).value(x)
+    return out
+
+
+def with_model_error(name: str, x: float, half: float) -> float:
+    """A fitted variable's 95 % half-width with the model-error floor of MODEL_ERROR added (in quadrature)."""
+    # a share of 1/speed is, to first order, the same share of the speed
+    floor = MODEL_ERROR_KG if name == "payload_mass" else MODEL_ERROR.get(name, 0.0) * abs(x)
+    return math.sqrt(half * half + floor * floor)
+
+
+def _collect(motors, body) -> Dict:
+    terms, unknown = {}, []
+    for stage in (motors, body):
+        for n, (x, h) in (stage or {}).get("values", {}).items():
+            entry, why = term_entry(Fitted_by(n), x, with_model_error(n, x, h))
+            if entry:
+                terms[n] = {k: float(v) for k, v in entry.items()}
+            else:
+                unknown.append({"term": n, "why": why})
+    if motors is not None:
+        lo, hi = motors["latency_interval"]
+        terms[LATENCY] = {"value": motors["latency"], "low": lo, "high": hi}
+    # pairs the fit could not separate (|correlation| > 0.95 at the optimum)
+    if body and body.get("names"):
+        C, names = body["correlation"], body["names"]
+        for i in range(len(names)):
+            for j in range(i + 1, len(names)):
+                if abs(C[i, j]) > 0.95:
+                    unknown.append({"term": f"{names[i]} / {names[j]}", "why": f"correlated {C[i, j]:+.2f} in the fit"})
+    return {"terms": terms, "not_identified": unknown}
+
+
+def _total_mass(body) -> Optional[Dict]:
+    if not body or not body.get("total_mass"):
+        return None
+    value, half = body["total_mass"]
+    half = math.sqrt(half * half + (MODEL_ERROR["total_mass"] * value) ** 2)
+    return {"value": value, "low": value - half, "high": value + half}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="identify", description=__doc__.splitlines()[0])
+    parser.add_argument("bags", nargs="+", help="recordings (.mcap or a split bag's folder), /sim/* not needed")
+    parser.add_argument(
+        "--out", required=True, help="folder for identified.json, gaps.yaml, train_override.yaml, report.md"
+    )
+    parser.add_argument("--terms", default="", help=f"comma-separated subset of {', '.join(IDENTIFIABLE)}")
+    parser.add_argument(
+        "--policy", default="", help="student artifact whose PD gains the driver ran (default: the contract's)"
+    )
+    parser.add_argument("--pd-rate", type=float, default=1000.0, help="Hz of the driver's PD loop")
+    parser.add_argument("--jobs", type=int, default=2, help="replays at once (processes)")
+    parser.add_argument("--force", action="store_true", help="replace earlier results in --out")
+    args = parser.parse_args(argv)
+    from efgcl_interface.outputs import OutputRefused, check_output_dir
+
+    try:
+        terms = check_terms(args.terms)
+        out = check_output_dir(args.out, args.force)
+        if args.jobs < 1:
+            raise IdentifyError(f"--jobs {args.jobs}: needs at least 1")
+        kp, kd = robot.KP, robot.KD
+        if args.policy:
+            from efgcl_interface.artifact import load_artifact
+
+            iface = load_artifact(args.policy).interface
+            kp, kd = np.asarray(iface.kp, dtype=float), np.asarray(iface.kd, dtype=float)
+        from efgcl_sim_driver.engine import pd_decimation
+
+        pd_decimation(ir.PHYSICS_DT, args.pd_rate)
+        recs = [ir.load_recording(p) for p in args.bags]  # every refusal before any fitting starts
+    except (IdentifyError, ir.RecordingError, OutputRefused, ValueError, OSError) as exc:
+        print(f"identify: {exc}", file=sys.stderr)
+        return 2
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        results = identify(recs, out, terms, kp, kd, args.pd_rate, args.jobs, log=lambda m: print(f"[identify] {m}"))
+    except IdentifyError as exc:
+        print(f"identify: {exc}", file=sys.stderr)
+        return 2
+    for name, t in results["terms"].items():
+        print(f"[identify] {name}: {t['value']:.4g} [{t['low']:.4g}, {t['high']:.4g}]")
+    for u in results["not_identified"]:
+        print(f"[identify] not identified: {u['term']}: {u['why']}")
+    print(
+        f"[identify] wrote {out}/identified.json, gaps.yaml, train_override.yaml, report.md ({results['wall_s']:.0f} s)"
+    )
+    print(f"RESULT identify_wall_s={results['wall_s']:.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,100 @@
+"""identify's files: identified.json, gaps.yaml, train_override.yaml, and report.md with its plots."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Dict, List
+
+import numpy as np
+import yaml
+
+from kleiyn_description import robot
+
+from . import identify_replay as ir
+
+
+def _plots(out: Path, results: Dict, motors, body) -> List[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = []
+    recs = results["recordings"]
+    fig, axes = plt.subplots(len(recs), 1, figsize=(10, 2.6 * len(recs)), squeeze=False)
+    x = np.arange(robot.NUM_JOINTS)
+    for ax, r in zip(axes[:, 0], recs):
+        ax.bar(x - 0.2, np.array(r["joint_rmse_nominal_rad"]) * 1e3, 0.4, label="nominal model")
+        ax.bar(x + 0.2, np.array(r["joint_rmse_identified_rad"]) * 1e3, 0.4, label="identified")
+        ax.set_xticks(x, robot.JOINT_NAMES, rotation=45, ha="right", fontsize=7)
+        ax.set_ylabel("joint RMSE (mrad)")
+        ax.set_title(Path(r["path"]).name, fontsize=9)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "residuals_per_joint.png", dpi=90)
+    plt.close(fig)
+    names.append("residuals_per_joint.png")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.2))
+    if body and body.get("objective"):
+        axes[0].semilogy(body["objective"], marker=".")
+        axes[0].set_xlabel("residual evaluation at an iterate")
+        axes[0].set_ylabel("cost (sum of squares)")
+        axes[0].set_title("body fit (replay)", fontsize=9)
+    if motors:
+        lat, cost = motors["latency_profile"]
+        axes[1].semilogy(np.array(lat) * 1e3, cost, marker=".")
+        axes[1].axvspan(motors["latency_interval"][0] * 1e3, motors["latency_interval"][1] * 1e3, alpha=0.2)
+        axes[1].set_xlabel("command latency (ms)")
+        axes[1].set_ylabel("effort cost")
+        axes[1].set_title("latency profile at the fitted motor (95 % set shaded)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "convergence.png", dpi=90)
+    plt.close(fig)
+    names.append("convergence.png")
+    return names
+
+
+def write_outputs(out: Path, results: Dict, recs, windows, before, after, motors, body) -> None:
+    from .identify import gap_file, mass_terms, train_override
+
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "identified.json").write_text(json.dumps(results, indent=2, default=float) + "\n")
+    drawn = mass_terms(results["terms"], results.get("total_mass_kg"))
+    gaps = gap_file(drawn)
+    (out / "gaps.yaml").write_text(
+        "# identify: a campaign gap file over the identified terms' 95 % intervals (campaign --gaps)\n"
+        + yaml.safe_dump(gaps, sort_keys=True)
+    )
+    override = train_override(drawn, robot.CONTROL_DT)
+    (out / "train_override.yaml").write_text(
+        "# identify: the training randomisation around the identified values (train --set env.randomization.*)\n"
+        + yaml.safe_dump(override, sort_keys=True)
+    )
+    plots = _plots(out, results, motors, body)
+    lines = ["# Identification report", ""]
+    lines += [f"{len(recs)} recording(s), {results['replays']} replays, {results['wall_s']:.0f} s wall.", ""]
+    lines += ["Signals: " + ", ".join(results["signals"]) + ". Nothing under `sim/` was read.", ""]
+    lines += ["| term | value | 95 % low | 95 % high |", "|---|---|---|---|"]
+    for name, t in results["terms"].items():
+        lines.append(f"| {name} | {t['value']:.4g} | {t['low']:.4g} | {t['high']:.4g} |")
+    if results.get("total_mass_kg"):
+        m = results["total_mass_kg"]
+        lines.append(f"| total mass (kg) | {m['value']:.3f} | {m['low']:.3f} | {m['high']:.3f} |")
+    lines += ["", "Not identified:", ""]
+    lines += [f"- {u['term']}: {u['why']}" for u in results["not_identified"]]
+    lines += [
+        "",
+        "| recording | window (s) | mean joint RMSE nominal (mrad) | identified (mrad) |",
+        "|---|---|---|---|",
+    ]
+    for r in results["recordings"]:
+        lines.append(
+            f"| {Path(r['path']).name} | {r['window_s']:.2f} of {r['duration_s']:.2f} | "
+            f"{np.mean(r['joint_rmse_nominal_rad']) * 1e3:.1f} | {np.mean(r['joint_rmse_identified_rad']) * 1e3:.1f} |"
+        )
+    lines += [""] + [f"![{p}]({p})" for p in plots] + [""]
+    (out / "report.md").write_text("\n".join(lines))
+
+
+__all__ = ["write_outputs", "ir"]
