@@ -31,7 +31,6 @@ randomisation), DIR/report.md with its plots.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -102,7 +101,7 @@ FITTED: Tuple[Fitted, ...] = (
     Fitted("friction_scale", "body", 1.0, 0.2, 3.0),
     Fitted("joint_friction_scale", "body", 1.0, 0.0, 20.0),
 )
-LATENCY = "command_latency"
+LATENCY = ir.LATENCY
 IDENTIFIABLE = tuple(f.term for f in FITTED) + (LATENCY,)
 
 
@@ -472,45 +471,6 @@ def term_entry(f: Fitted, x: float, half: float) -> Tuple[Optional[Dict], Option
             f"its 95 % interval [{low:.3g}, {high:.3g}] is wider than +-{UNIDENTIFIED_SPREAD:.0%} of {value:.3g}",
         )
     return {"value": value, "low": low, "high": high}, None
-
-
-def mass_terms(terms: Dict[str, Dict], total_mass: Optional[Dict]) -> Dict[str, Dict]:
-    """The terms a gap file and training draw: with the payload not told apart from the robot's own mass, the total
-    mass as a mass scale (its interval is the narrow one) and no payload."""
-    out = dict(terms)
-    if total_mass and "payload_mass" not in terms:
-        out["mass_scale"] = {k: v / robot.TOTAL_MASS for k, v in total_mass.items()}
-    return out
-
-
-def gap_file(terms: Dict[str, Dict]) -> Dict:
-    """A campaign gap file: each identified term drawn over its 95 % interval (held to the vocabulary's ranges)."""
-    from efgcl_interface.gaps import check_gap_spec
-
-    out = {}
-    for name, t in terms.items():
-        lo, hi = max(t["low"], GAPS[name].low), min(t["high"], GAPS[name].high)
-        check_gap_spec(name, [lo, hi])
-        out[name] = [float(lo), float(hi)]
-    return {"sim_bridge": out}
-
-
-def train_override(terms: Dict[str, Dict], control_dt: float) -> Dict:
-    """The training randomisation (efgcl_train.env.Randomization) around the identified values, for the terms the
-    training env randomises today; the others are listed for the actuator-aware env (the next issue)."""
-    r, missing = {}, []
-    if "mass_scale" in terms:
-        r["mass"] = [terms["mass_scale"]["low"], terms["mass_scale"]["high"]]
-    if "motor_strength" in terms:
-        r["motor_strength"] = [terms["motor_strength"]["low"], terms["motor_strength"]["high"]]
-    if LATENCY in terms:
-        r["latency_steps"] = [
-            int(math.floor(terms[LATENCY]["low"] / control_dt + 1e-9)),
-            int(math.ceil(terms[LATENCY]["high"] / control_dt - 1e-9)),
-        ]
-    missing = [n for n in terms if n not in ("mass_scale", "motor_strength", LATENCY)]
-    sets = [f"env.randomization.{k}={json.dumps(v)}" for k, v in r.items()]  # train --set, one each
-    return {"env": {"randomization": r}, "set": sets, "not_randomised_in_training_yet": missing}
 
 
 def identify(recs: Sequence[ir.Recording], out: Path, terms, kp, kd, pd_rate: float, jobs: int, log=print) -> Dict:

@@ -26,6 +26,7 @@ from efgcl_interface.timebase import last_restart, ns_to_seconds, stamp_ns
 from kleiyn_description import robot
 
 PHYSICS_DT = 0.001  # the simulated drivers' physics step (config/nodes/sim_bridge.yaml)
+LATENCY = "command_latency"  # the gap term of the command latency
 NEEDED = (topics.JOINT_STATES, topics.IMU, topics.JOINT_COMMANDS)
 MIN_DURATION_S = 1.0  # shorter than this, a recording holds no motion to identify anything from
 # what a residual is divided by: about the size of a well-fitting replay's error in each signal (the sensor

@@ -3,15 +3,56 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
-from typing import Dict, List
+from typing import Dict, List, Optional
 
 import numpy as np
 import yaml
 
+from efgcl_interface.gaps import GAPS
 from kleiyn_description import robot
 
 from . import identify_replay as ir
+
+LATENCY = ir.LATENCY
+
+
+def mass_terms(terms: Dict[str, Dict], total_mass: Optional[Dict]) -> Dict[str, Dict]:
+    """The terms a gap file and training draw: with the payload not told apart from the robot's own mass, the total
+    mass as a mass scale (its interval is the narrow one) and no payload."""
+    out = dict(terms)
+    if total_mass and "payload_mass" not in terms:
+        out["mass_scale"] = {k: v / robot.TOTAL_MASS for k, v in total_mass.items()}
+    return out
+
+
+def gap_file(terms: Dict[str, Dict]) -> Dict:
+    """A campaign gap file: each identified term drawn over its 95 % interval (held to the vocabulary's ranges)."""
+    from efgcl_interface.gaps import check_gap_spec
+
+    out = {}
+    for name, t in terms.items():
+        lo, hi = max(t["low"], GAPS[name].low), min(t["high"], GAPS[name].high)
+        check_gap_spec(name, [lo, hi])
+        out[name] = [float(lo), float(hi)]
+    return {"sim_bridge": out}
+
+
+def train_override(terms: Dict[str, Dict], control_dt: float) -> Dict:
+    """The training randomisation (efgcl_train.env.Randomization) around the identified values, for the terms the
+    training env randomises today; the others are listed for the actuator-aware env (the next issue)."""
+    from efgcl_interface.gaps import TRAINING_RANGES  # training field -> gap term: the one table of that fact
+
+    r = {field: [terms[gap]["low"], terms[gap]["high"]] for field, gap in TRAINING_RANGES.items() if gap in terms}
+    if LATENCY in terms:
+        r["latency_steps"] = [
+            int(math.floor(terms[LATENCY]["low"] / control_dt + 1e-9)),
+            int(math.ceil(terms[LATENCY]["high"] / control_dt - 1e-9)),
+        ]
+    missing = [n for n in terms if n not in TRAINING_RANGES.values() and n != LATENCY]
+    sets = [f"env.randomization.{k}={json.dumps(v)}" for k, v in r.items()]  # train --set, one each
+    return {"env": {"randomization": r}, "set": sets, "not_randomised_in_training_yet": missing}
 
 
 def _plots(out: Path, results: Dict, motors, body) -> List[str]:
@@ -56,8 +97,6 @@ def _plots(out: Path, results: Dict, motors, body) -> List[str]:
 
 
 def write_outputs(out: Path, results: Dict, recs, windows, before, after, motors, body) -> None:
-    from .identify import gap_file, mass_terms, train_override
-
     out.mkdir(parents=True, exist_ok=True)
     (out / "identified.json").write_text(json.dumps(results, indent=2, default=float) + "\n")
     drawn = mass_terms(results["terms"], results.get("total_mass_kg"))
@@ -95,6 +134,3 @@ def write_outputs(out: Path, results: Dict, recs, windows, before, after, motors
         )
     lines += [""] + [f"![{p}]({p})" for p in plots] + [""]
     (out / "report.md").write_text("\n".join(lines))
-
-
-__all__ = ["write_outputs", "ir"]
