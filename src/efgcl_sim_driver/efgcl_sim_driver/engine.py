@@ -290,16 +290,13 @@ class Engine:
 
 
 def motor_torque(q, dq, position, velocity, effort, kp, kd, damping_kd, torque_limit, no_load_speed: float):
-    """The motor driver's torque (the module docstring's equations): one sample ((13,) arrays) or many ((n, 13),
-    with ``position`` NaN in a damping sample's row). ``position`` None: damping, kp = 0 and no velocity target.
-    The one definition the engines' PD loop and identification's motor model both evaluate."""
+    """The motor driver's torque (the module docstring's equations): one sample ((13,) arrays) or many ((n, 13)).
+    ``position`` None: damping, kp = 0 and no velocity target. The one definition the engines' PD loop and
+    identification's motor model both evaluate."""
     if position is None:  # damping is passive: a velocity target cannot drive the joints
         tau = -damping_kd * dq
     else:
         tau = kp * (position - q) + kd * (velocity - dq) + effort
-        damping = np.isnan(position)
-        if np.any(damping):
-            tau = np.where(damping, -damping_kd * dq, tau)
     limit = torque_limit
     if no_load_speed > 0:
         # a motor's driving torque falls linearly with speed (back-EMF at a fixed bus voltage); braking

@@ -59,7 +59,30 @@ def _after_last_restart(rows):
     return rows[last_restart([r[0] for r in rows]) :]
 
 
-def _decoded(files):
+def recording_files(path: str):
+    """(path, its MCAP files) of a recording, a file or a split bag's folder; RecordingError if it is neither."""
+    from efgcl_policy_node.mcap_io import bag_files
+
+    p = Path(path)
+    if not p.exists():
+        raise RecordingError(f"recording {p} does not exist")
+    try:
+        return p, bag_files(str(p))
+    except ValueError as exc:
+        raise RecordingError(str(exc)) from None
+
+
+def corrupt(p: Path, exc: Exception) -> RecordingError:
+    """The one-line refusal of a recording whose reading raised ``exc`` (the mcap reader raises many kinds on a
+    corrupt chunk: zstd, struct, CRC, ...)."""
+    first = (str(exc).strip().splitlines() or [""])[0][:160]
+    return RecordingError(
+        f"recording {p} is corrupt or truncated: {type(exc).__name__}: {first}"
+        f" (a recording whose recorder was killed can be repaired: mcap_repair {p})"
+    )
+
+
+def decoded(files):
     """(schema, channel, message, decoded) of every file in turn."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
@@ -73,20 +96,12 @@ def load_run(path: str, after_restart: bool = False) -> Run:
     """Read a recording; refuses one whose sensor or /clock stamps do not strictly increase.
     ``after_restart``: a recording that spans a driver reset (a campaign trial) is read from the
     driver's last clock restart on, and must strictly increase from there."""
-    from efgcl_policy_node.mcap_io import bag_files
-
-    p = Path(path)
-    if not p.exists():
-        raise RecordingError(f"recording {p} does not exist")
-    try:
-        files = bag_files(str(p))  # a file, or a split bag's folder
-    except ValueError as exc:
-        raise RecordingError(str(exc)) from None
+    p, files = recording_files(path)
     run = Run(str(p))
     js, cmd, imu, com, gt, rot, clock = [], [], [], [], [], [], []
     est = {name: [] for name in topics.ESTIMATED}  # (stamp, values) in recorded order, per estimated topic
     try:
-        for _, channel, message, msg in _decoded(files):
+        for _, channel, message, msg in decoded(files):
             topic = topics.base_name(channel.topic)
             log_t = message.log_time * 1e-9
             if topic == topics.JOINT_STATES:
@@ -123,12 +138,8 @@ def load_run(path: str, after_restart: bool = False) -> Run:
                             if run.run_start is None:
                                 run.run_start = float(kv.value)
                             run.run_start_last = float(kv.value)
-    except Exception as exc:  # the mcap reader raises many kinds on a corrupt chunk (zstd, struct, CRC, ...)
-        first = (str(exc).strip().splitlines() or [""])[0][:160]
-        raise RecordingError(
-            f"recording {p} is corrupt or truncated: {type(exc).__name__}: {first}"
-            f" (a recording whose recorder was killed can be repaired: mcap_repair {p})"
-        ) from None
+    except Exception as exc:  # the mcap reader raises many kinds on a corrupt chunk
+        raise corrupt(p, exc) from None
     if not js:
         raise RecordingError(f"recording {p} has no {topics.JOINT_STATES}: not a driver-contract recording")
     if after_restart:

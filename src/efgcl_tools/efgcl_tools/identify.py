@@ -13,15 +13,18 @@ Reads ``joint_states`` (with the effort a driver reports), ``imu/data``, ``joint
    Jacobian cannot see, so it is scanned (every step up to MAX_LATENCY_S) and its interval is the set of
    latencies whose cost stays within the 95 % F-bound of the best. Without a recorded effort these terms join
    stage 2.
-2. **The body** (total mass, rotor inertia, joint dry friction), by replaying the recorded commands through the
-   MuJoCo driver (efgcl_sim_driver.engine on efgcl_sim_bridge.simulator) from the recorded start and matching
-   joint positions, velocities, efforts and the gyro, over each recording's window (identify_replay.fit_window).
+2. **The body** (the robot's mass scale and a payload, rotor inertia, foot friction, joint dry friction), by
+   replaying the recorded commands through the MuJoCo driver (efgcl_sim_driver.engine on
+   efgcl_sim_bridge.simulator) from the recorded start and matching joint positions, velocities, efforts and the
+   gyro, over each recording's window (identify_replay.fit_window). A search by scans finds the basin first and
+   the toolbox's optimizer polishes it (why: above START_GRID).
 
 Where the toolbox does not fit: its rollout (``sysid_rollout``) drives MuJoCo actuators with the recorded
 controls and its parameters modify an ``MjSpec``; this driver model is a PD loop at its own rate behind a
 latency queue and a torque-speed line, in Python, so the residual here is our own replay and the parameters are
-gap-vocabulary values. ``calculate_intervals`` assumes independent residuals; a replay's are correlated in time,
-so each interval is widened by sqrt(n / n_eff), n_eff from the residuals' lag-1 autocorrelation.
+gap-vocabulary values. ``calculate_intervals`` assumes independent residuals and a right model; a replay's
+residuals are correlated in time, so each interval is widened by the square root of their correlation time, and
+a model-error floor (MODEL_ERROR) is added in quadrature.
 
 Writes DIR/identified.json (terms with value and 95 % interval; the terms the recordings cannot tell apart),
 DIR/gaps.yaml (a campaign gap file centred on the values), DIR/train_override.yaml (the training
@@ -41,7 +44,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from efgcl_interface.gaps import GAPS
+from efgcl_interface.gaps import GAPS, NOMINAL
 from kleiyn_description import robot
 
 from . import identify_replay as ir
@@ -166,12 +169,10 @@ class Problem:
 
     def stretches(self) -> List[int]:
         """The time series a residual of all recordings lays end to end (identify_replay.stretches)."""
-        out = []
-        for rec, n in zip(self.recs, self.windows):
-            m = int(np.searchsorted(rec.t_imu_ns, rec.t_ns[n - 1], side="right"))
-            q_like = 3 if (self.settings["use_effort"] and rec.effort is not None) else 2
-            out += [n] * (robot.NUM_JOINTS * q_like) + ([m] * 3 if m else [])
-        return out
+        use_effort = self.settings["use_effort"]
+        return [
+            k for rec, n in zip(self.recs, self.windows) for k in ir.residual_stretches(ir.window(rec, n), use_effort)
+        ]
 
     def close(self) -> None:
         if self.pool is not None:
@@ -218,8 +219,8 @@ def _intervals(sysid, residual: np.ndarray, jac: np.ndarray, lengths: Sequence[i
 
 def _jacobian(fn, x: np.ndarray, r0: np.ndarray, lo: np.ndarray, hi: np.ndarray, steps: np.ndarray) -> np.ndarray:
     """Forward differences of ``fn`` (all columns in one call, so a pool replays them at once), each variable
-    stepped by ``steps`` (inward at a bound): the finite-difference Jacobian of mujoco.minimize.jacobian_fd,
-    with per-variable steps large enough to step over a contact solver's noise."""
+    stepped by its own ``steps`` (inward at a bound), large enough to step over a contact solver's noise
+    (mujoco.minimize.jacobian_fd takes one step for all variables)."""
     cols = []
     X = np.repeat(x[:, None], len(x), axis=1)
     signs = np.where(x + steps > hi, -1.0, 1.0)
@@ -260,7 +261,6 @@ def fit_motors(recs, windows, kp, kd, pd_rate, terms, log) -> Dict:
     step = ir.PHYSICS_DT
     latencies = np.arange(0.0, MAX_LATENCY_S + step / 2, step) if LATENCY in terms else np.array([0.0])
     x0 = params.as_vector()
-    history: List[float] = []
 
     def fit_at(latency):
         def rfn(x, _params):
@@ -281,13 +281,12 @@ def fit_motors(recs, windows, kp, kd, pd_rate, terms, log) -> Dict:
     for lat in candidates:
         x, r = fit_at(lat)
         cost = float(r @ r)
-        history.append(cost)
         if best is None or cost < best[2]:
             best = (lat, x, cost, r)
     latency, x, cost, r = best
     # the profile again at the fitted motor values: its 95 % set is the latency's interval
     profile = np.array([float(np.sum(res(lat, x) ** 2)) for lat in latencies])
-    lengths = [n for n in windows for _ in range(robot.NUM_JOINTS)]
+    lengths = ir.stretches([np.empty((n, robot.NUM_JOINTS)) for n in windows])  # _motor_residual's layout
     n_eff = r.size / _correlation_time(r, lengths)
     inside = latencies[profile <= profile.min() * (1.0 + F95_1 / max(n_eff - len(x), 1.0))]
     # the effort is sampled at whole physics steps: latencies between two scanned ones give the same cost as the
@@ -303,7 +302,7 @@ def fit_motors(recs, windows, kp, kd, pd_rate, terms, log) -> Dict:
         J = _jacobian(
             lambda X: np.stack([res(latency, X[:, j]) for j in range(X.shape[1])], axis=1), x, r, lo, hi, steps
         )
-        half, out["correlation_time"], _ = _intervals(sysid, r, J, lengths)
+        half, _, _ = _intervals(sysid, r, J, lengths)
         for f, xi, h in zip(fits, x, half):
             out["values"][f.term] = (xi, h)
     out["cost"] = cost
@@ -337,10 +336,9 @@ def fit_body(problem: Problem, motor_values: Dict[str, float], latency: float, t
             objective.append(float(R[:, 0] @ R[:, 0]))
         return [R if x.ndim > 1 else R[:, 0]], None, None
 
-    x0 = params.as_vector()
-    r0 = batch(x0[:, None])[:, 0]
     if not fits:
-        return {"values": {}, "cost_before": float(r0 @ r0), "cost": float(r0 @ r0), "objective": []}
+        return {"values": {}, "objective": []}
+    x0 = params.as_vector()
     # the toolbox's optimizers are local and stall on this cost (see _scan_search): scans find the basin, then
     # mujoco.sysid.optimize polishes from there
     start = _scan_search(fits, batch, x0, log)
@@ -356,6 +354,8 @@ def fit_body(problem: Problem, motor_values: Dict[str, float], latency: float, t
     lo, hi = (np.array([getattr(f, a) for f in fits]) for a in ("low", "high"))
     J = _jacobian(batch, x, r, lo, hi, np.maximum(np.abs(x) * 0.02, 1e-3))
     half, tau, sigma = _intervals(sysid, r, J, problem.stretches())
+    d = np.sqrt(np.abs(np.diag(sigma)))
+    correlation = sigma / np.outer(d, d)
     names = [f.term for f in fits]
     total_mass = None
     if "mass_scale" in names:  # the robot's mass and the payload: their sum, with its own interval
@@ -371,12 +371,9 @@ def fit_body(problem: Problem, motor_values: Dict[str, float], latency: float, t
     log(f"body: {problem.evaluations} replays, " + ", ".join(f"{f.term} {f.value(xi):.4g}" for f, xi in zip(fits, x)))
     return {
         "values": {f.term: (xi, h) for f, xi, h in zip(fits, x, half)},
-        "cost_before": float(r0 @ r0),
-        "cost": float(r @ r),
         "objective": objective,
-        "correlation": _correlation(J),
+        "correlation": correlation,
         "names": names,
-        "correlation_time": tau,
         "total_mass": total_mass,
     }
 
@@ -434,16 +431,6 @@ def _scan_search(fits, batch, x0: np.ndarray, log) -> np.ndarray:
     return x
 
 
-def _correlation(J: np.ndarray) -> np.ndarray:
-    H = J.T @ J
-    try:
-        C = np.linalg.inv(H)
-    except np.linalg.LinAlgError:
-        return np.full(H.shape, np.nan)
-    d = np.sqrt(np.abs(np.diag(C)))
-    return C / np.outer(d, d)
-
-
 # ------------------------------------------------------------------ results
 def term_entry(f: Fitted, x: float, half: float) -> Tuple[Optional[Dict], Optional[str]]:
     """The identified.json entry of a fitted variable (value and 95 % interval in the term's unit), or why the
@@ -492,14 +479,13 @@ def identify(recs: Sequence[ir.Recording], out: Path, terms, kp, kd, pd_rate: fl
                 "the recordings carry no joint effort: the command latency is identified from the effort a driver "
                 f"reports (drop {LATENCY} from --terms, or record a driver that fills joint_states.effort)"
             )
-        nominal = {"motor_strength": 1.0, "motor_no_load_speed": 0.0}
-        for n in ("motor_strength", "motor_no_load_speed"):
-            motor_values.setdefault(n, nominal[n]) if n not in terms else None
+        for n in ("motor_strength", "motor_no_load_speed"):  # not asked for: held nominal
+            if n not in terms:
+                motor_values.setdefault(n, NOMINAL.get(n, 0.0))
         body = fit_body(problem, motor_values, latency, terms, log)
         results = _collect(motors, body)
         before = [ir.replay(r, ir.gap_of({}, 0.0), "mujoco", kp, kd, pd_rate) for r in recs]
-        values = {n: t["value"] for n, t in results["terms"].items() if n != LATENCY}
-        values.update({n: v for n, v in _fitted_values(motors, body).items() if n not in values})
+        values = _fitted_values(motors, body)  # the replay's values, identified or not (json terms: the same values)
         after = [ir.replay(r, ir.gap_of(values, latency), "mujoco", kp, kd, pd_rate) for r in recs]
     finally:
         problem.close()
@@ -522,7 +508,7 @@ def identify(recs: Sequence[ir.Recording], out: Path, terms, kp, kd, pd_rate: fl
     results["wall_s"] = time.monotonic() - t_start
     from .identify_report import write_outputs
 
-    write_outputs(out, results, recs, problem.windows, before, after, motors, body)
+    write_outputs(out, results, motors, body)
     return results
 
 
@@ -609,7 +595,6 @@ def main(argv=None) -> int:
     except (IdentifyError, ir.RecordingError, OutputRefused, ValueError, OSError) as exc:
         print(f"identify: {exc}", file=sys.stderr)
         return 2
-    out.mkdir(parents=True, exist_ok=True)
     try:
         results = identify(recs, out, terms, kp, kd, args.pd_rate, args.jobs, log=lambda m: print(f"[identify] {m}"))
     except IdentifyError as exc:

@@ -25,17 +25,15 @@ from efgcl_interface.joints import JointOrder
 from efgcl_interface.timebase import last_restart, ns_to_seconds, stamp_ns
 from kleiyn_description import robot
 
-PHYSICS_DT = 0.001  # the simulated drivers' physics step (config/nodes/sim_bridge.yaml)
+from .analysis import RecordingError, corrupt, decoded, recording_files
+from .engine_rollout import PHYSICS_DT, engine_class
+
 LATENCY = "command_latency"  # the gap term of the command latency
 NEEDED = (topics.JOINT_STATES, topics.IMU, topics.JOINT_COMMANDS)
 MIN_DURATION_S = 1.0  # shorter than this, a recording holds no motion to identify anything from
 # what a residual is divided by: about the size of a well-fitting replay's error in each signal (the sensor
 # noise of config/campaign/default.yaml, a few times over), so that the signals weigh alike
 SIGNAL_SCALE = {"q": 0.01, "dq": 0.3, "effort": 1.0, "gyro": 0.1}
-
-
-class RecordingError(ValueError):
-    """A recording that cannot be identified from; the message is one line."""
 
 
 @dataclass
@@ -73,41 +71,24 @@ def _reorder(order: JointOrder, names: Sequence[str], values: Sequence[float], w
 
 def load_recording(path: str) -> Recording:
     """The robot-side topics of one recording (a file or a split bag's folder), from its driver's last restart."""
-    from pathlib import Path
-
-    from mcap.reader import make_reader
-    from mcap_ros2.decoder import DecoderFactory
-
-    from efgcl_policy_node.mcap_io import bag_files
-
-    p = Path(path)
-    if not p.exists():
-        raise RecordingError(f"recording {p} does not exist")
-    try:
-        files = bag_files(str(p))
-    except ValueError as exc:
-        raise RecordingError(str(exc)) from None
+    p, files = recording_files(path)
     js, imu, cmd, states = [], [], [], []
     present = set()
     try:
-        for file in files:
-            with open(file, "rb") as f:
-                reader = make_reader(f, decoder_factories=[DecoderFactory()])
-                for _, channel, message, msg in reader.iter_decoded_messages(log_time_order=True):
-                    topic = topics.base_name(channel.topic)
-                    present.add(topic)
-                    if topic == topics.JOINT_STATES:
-                        js.append((stamp_ns(msg.header.stamp), list(msg.name), msg.position, msg.velocity, msg.effort))
-                    elif topic == topics.IMU:
-                        o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
-                        imu.append((stamp_ns(msg.header.stamp), (w.x, w.y, w.z), (a.x, a.y, a.z), (o.w, o.x, o.y, o.z)))
-                    elif topic == topics.JOINT_COMMANDS:
-                        cmd.append((stamp_ns(msg.header.stamp), list(msg.name), msg.position))
-                    elif topic == topics.POLICY_STATE:
-                        states.append((message.log_time * 1e-9, msg.data))
+        for _, channel, message, msg in decoded(files):
+            topic = topics.base_name(channel.topic)
+            present.add(topic)
+            if topic == topics.JOINT_STATES:
+                js.append((stamp_ns(msg.header.stamp), list(msg.name), msg.position, msg.velocity, msg.effort))
+            elif topic == topics.IMU:
+                o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+                imu.append((stamp_ns(msg.header.stamp), (w.x, w.y, w.z), (a.x, a.y, a.z), (o.w, o.x, o.y, o.z)))
+            elif topic == topics.JOINT_COMMANDS:
+                cmd.append((stamp_ns(msg.header.stamp), list(msg.name), msg.position))
+            elif topic == topics.POLICY_STATE:
+                states.append((message.log_time * 1e-9, msg.data))
     except Exception as exc:  # the mcap reader raises many kinds on a corrupt chunk
-        first = (str(exc).strip().splitlines() or [""])[0][:160]
-        raise RecordingError(f"recording {p} is corrupt or truncated: {type(exc).__name__}: {first}") from None
+        raise corrupt(p, exc) from None
     missing = [t for t in NEEDED if t not in present]
     if missing:
         raise RecordingError(
@@ -181,8 +162,6 @@ def replay(
     """The recording's commands through an engine under ``gap``, sampled at the recording's stamps."""
     from efgcl_interface.command import MotorCommand
 
-    from .engine_rollout import engine_class
-
     sim = engine_class(engine)(physics_dt, gap, kp, kd, 1.0, 0, pd_rate)
     keyframe_q = sim.true_joints()[0].copy()
     sim.reset_physics(rec.q[0] - keyframe_q)  # the recorded start: the keyframe at the recorded joint angles
@@ -232,6 +211,13 @@ def flat(parts: Sequence[np.ndarray]) -> np.ndarray:
 def stretches(parts: Sequence[np.ndarray]) -> List[int]:
     """The lengths of the time series ``flat`` lays end to end."""
     return [p.shape[0] for p in parts for _ in range(p.shape[1])]
+
+
+def residual_stretches(rec: Recording, use_effort: bool = True) -> List[int]:
+    """The stretches of ``residual(rec, rep)`` for any replay ``rep`` of ``rec`` (residual_parts' layout, read off
+    the recording replayed as itself)."""
+    effort = rec.effort if rec.effort is not None else np.zeros_like(rec.q)
+    return stretches(residual_parts(rec, Replay(rec.q, rec.dq, effort, rec.gyro), use_effort))
 
 
 def residual(rec: Recording, rep: Replay, use_effort: bool = True) -> np.ndarray:
@@ -290,10 +276,12 @@ def motor_model_effort(
     back = ns_to_seconds(1) * (rec.t_ns - tick)[:, None]
     q, dq = rec.q - rec.dq * back, rec.dq
     idx = active_commands(rec, seconds_to_ns(latency_s), tick)
-    targets = np.array([c if c is not None else np.full(robot.NUM_JOINTS, np.nan) for c in rec.cmd])
-    position = np.where((idx >= 0)[:, None], targets[np.maximum(idx, 0)], np.nan)
+    targets = np.array([c if c is not None else robot.DEFAULT_POSE for c in rec.cmd])  # a damping row: unused
     zero = np.zeros_like(q)
-    return motor_torque(q, dq, position, zero, zero, kp, kd, 1.0, robot.TORQUE_LIMITS * motor_strength, no_load_speed)
+    limit = robot.TORQUE_LIMITS * motor_strength
+    driven = motor_torque(q, dq, targets[np.maximum(idx, 0)], zero, zero, kp, kd, 1.0, limit, no_load_speed)
+    damped = motor_torque(q, dq, None, zero, zero, kp, kd, 1.0, limit, no_load_speed)
+    return np.where((idx >= 0)[:, None], driven, damped)  # -1: damping (active_commands)
 
 
 def fit_window(rec: Recording) -> int:

@@ -96,7 +96,7 @@ def _plots(out: Path, results: Dict, motors, body) -> List[str]:
     return names
 
 
-def write_outputs(out: Path, results: Dict, recs, windows, before, after, motors, body) -> None:
+def write_outputs(out: Path, results: Dict, motors, body) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / "identified.json").write_text(json.dumps(results, indent=2, default=float) + "\n")
     drawn = mass_terms(results["terms"], results.get("total_mass_kg"))
@@ -112,7 +112,10 @@ def write_outputs(out: Path, results: Dict, recs, windows, before, after, motors
     )
     plots = _plots(out, results, motors, body)
     lines = ["# Identification report", ""]
-    lines += [f"{len(recs)} recording(s), {results['replays']} replays, {results['wall_s']:.0f} s wall.", ""]
+    lines += [
+        f"{len(results['recordings'])} recording(s), {results['replays']} replays, {results['wall_s']:.0f} s wall.",
+        "",
+    ]
     lines += ["Signals: " + ", ".join(results["signals"]) + ". Nothing under `sim/` was read.", ""]
     lines += ["| term | value | 95 % low | 95 % high |", "|---|---|---|---|"]
     for name, t in results["terms"].items():

@@ -36,6 +36,7 @@ from efgcl_interface.gaps import GAPS
 from kleiyn_description import robot
 
 from . import identify_replay as ir
+from .engine_rollout import engine_class
 
 MAX_RMSE = 0.015
 MAX_SATURATION_DIFFERENCE = 0.05
@@ -69,8 +70,6 @@ def gate(recs: Sequence[ir.Recording], identified: Dict, engines: Sequence[str],
         win = ir.window(rec, n)
         timing = _timing(rec, robot.CONTROL_DT)
         for engine in engines:
-            from .engine_rollout import engine_class
-
             supported = engine_class(engine).SUPPORTED_GAPS
             used = {k: v for k, v in values.items() if k in supported}
             rep = ir.window_replay(ir.replay(rec, ir.gap_of(used, latency), engine, kp, kd), rec, n)
