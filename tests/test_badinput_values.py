@@ -312,6 +312,19 @@ def test_badinput_demo_namespace_and_domain():
     one_line_refusal(proc, "--domain 300")
 
 
+def _ray_processes():
+    """(pid, command) of every Ray process on this machine (GCS, raylet, agents, workers)."""
+    found = []
+    for pid in os.listdir("/proc"):
+        try:
+            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if pid.isdigit() and (cmd.startswith("ray::") or "raylet" in cmd or "gcs_server" in cmd):
+            found.append((int(pid), cmd))
+    return found
+
+
 def _processes_on_domain(domain: int):
     found = []
     for pid in os.listdir("/proc"):
@@ -331,14 +344,16 @@ def _processes_on_domain(domain: int):
 
 @pytest.mark.ros
 @pytest.mark.slow
-@pytest.mark.parametrize("jobs", [1, 2])
-def test_fault_campaign_stopped_mid_trial_leaves_no_process(tmp_path, jobs):
+@pytest.mark.parametrize("jobs,runner", [(1, "processes"), (2, "processes"), (2, "ray")])
+def test_fault_campaign_stopped_mid_trial_leaves_no_process(tmp_path, jobs, runner):
     """SIGTERM while a trial runs (its recorder, the bridge and the policy node up): the campaign stops
-    every process it started before it exits; with --jobs 2 every job's graph, on both domains."""
+    every process it started before it exits; with --jobs 2 every job's graph, on both domains, also when the
+    jobs are Ray tasks (cancelled: each task stops its job)."""
     domain = next_domain()
     domains = [domain] + [next_domain() for _ in range(jobs - 1)]
     assert domains == list(range(domain, domain + jobs))  # the jobs' domains are --domain, --domain + 1
     out = tmp_path / "killed"
+    ray_before = _ray_processes()
     proc = subprocess.Popen(
         [
             executable("efgcl_tools", "campaign"),
@@ -355,6 +370,8 @@ def test_fault_campaign_stopped_mid_trial_leaves_no_process(tmp_path, jobs):
             str(domain),
             "--jobs",
             str(jobs),
+            "--runner",
+            runner,
         ],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
@@ -377,6 +394,7 @@ def test_fault_campaign_stopped_mid_trial_leaves_no_process(tmp_path, jobs):
         if proc.poll() is None:
             proc.kill()
     left = [p for d in domains for p in _processes_on_domain(d)]
+    left += [p for p in _ray_processes() if p not in ray_before]  # the local Ray instance's, with --runner ray
     for pid, _ in left:
         os.kill(pid, signal.SIGKILL)
     assert not left, left

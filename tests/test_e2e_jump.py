@@ -177,6 +177,28 @@ def test_campaign_runs_trials_through_the_nodes(tmp_path):
         assert a["gap"] == b["gap"] and a["success"] == b["success"]  # the same gap and seed: the same trial
         assert a["metrics"]["apex_m"] == pytest.approx(b["metrics"]["apex_m"], abs=1e-9)
         assert Path(b["bag"]).parent == parallel / "bags" and Path(b["bag"]).exists()
+    # and as Ray tasks (a local instance): the same trials again, and no process of theirs left afterwards
+    domain = next_domain()
+    next_domain()
+    on_ray = tmp_path / "ray"
+    proc = subprocess.run(
+        [executable("efgcl_tools", "campaign"), *CAMPAIGN_OF_TWO, "--out", str(on_ray), "--domain", str(domain)]
+        + ["--jobs", "2", "--runner", "ray"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "(ray)" in proc.stdout
+    tasks = json.loads((on_ray / "summary.json").read_text())
+    assert tasks["complete"] and tasks["runner"] == "ray" and [r["trial"] for r in tasks["records"]] == [0, 1]
+    for a, b in zip(summary["records"], tasks["records"]):
+        assert a["gap"] == b["gap"] and a["success"] == b["success"]
+        assert a["metrics"]["apex_m"] == pytest.approx(b["metrics"]["apex_m"], abs=1e-9)
+    from test_badinput_values import _processes_on_domain
+
+    left = _processes_on_domain(domain) + _processes_on_domain(domain + 1)
+    assert not left, f"processes of the Ray jobs still running: {left}"
 
 
 def test_a_campaign_with_the_estimator_node_judges_every_trial_from_its_recorded_estimate(tmp_path):

@@ -113,7 +113,7 @@ def test_fault_sensor_stamps_before_zero_far_ahead_or_stuck_are_bad_samples(
         driver.stamp_sec = stamp_sec  # one bad pair, then the driver's clock again
         tn.spin_until(lambda: expected in node.output(), 10.0, f"log line '{expected}'")
         driver.stamp_sec = None
-        tn.spin_for(0.3)  # a measurement window: the node must still be READY, having used no bad sample
+        driver.wait_ticks(15, "15 ticks after the bad pair")  # still READY, having used no bad sample
         assert node.popen.poll() is None and driver.states[-1] == "READY", driver.states
         driver.stamp_sec = stamp_sec  # and for good: a FAULT
         _until_state(tn, driver, "FAULT", 10.0)
@@ -132,7 +132,7 @@ def test_fault_a_driver_with_12_gains_faults_the_node_which_stays_alive(procs, t
         procs.append(node)
         _until_state(tn, driver, "FAULT")
         tn.spin_until(lambda: "13 joint_names but 12 kp" in node.output(), 10.0, "the reason")
-        tn.spin_for(0.5)
+        driver.wait_ticks(25, "25 damping ticks in FAULT")
         assert node.popen.poll() is None, "the policy node died"
         assert "Traceback" not in node.output()
     finally:
@@ -156,11 +156,9 @@ def _q(msg):
     return np.array([msg.position[list(msg.name).index(n)] for n in robot.JOINT_NAMES])
 
 
-def test_fault_velocity_targets_beyond_the_limit_and_active_damping_are_rejected(procs, tmp_path):
-    """Case 3: velocity 1e6 rad/s is rejected like a position outside the range; a damping command
-    (no positions) with a velocity target cannot drive the joints. In lockstep, with this test commanding each
-    tick of the bridge's clock: the outcome does not depend on how fast this process runs (as a paced operator
-    it paused past command_timeout on a loaded machine, and the damped robot sagged 1.2 rad)."""
+def lockstep_commander(procs, tmp_path):
+    """A lockstep MuJoCo bridge that obeys this test's node (once it publishes joint_commands): (the bridge, the
+    test node, the joint states of control ticks as they arrive, the sensors' reader)."""
     domain = next_domain()
     bridge = Proc(
         "efgcl_sim_bridge", "sim_bridge", domain, {"lockstep": True, "commander_node": "efgcl_test"}, tmp_path
@@ -170,13 +168,22 @@ def test_fault_velocity_targets_beyond_the_limit_and_active_damping_are_rejected
     period = int(robot.CONTROL_DT * NS_PER_S)
     ticks = []  # the joint states of control ticks (stamps on multiples of the control period)
     reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-    tn.node.create_subscription(
+    sensors = tn.node.create_subscription(
         JointState,
         "/joint_states",
         lambda m: ticks.append(m) if stamp_ns(m.header.stamp) % period == 0 else None,
         reliable,
     )
     tn.node.create_subscription(Imu, "/imu/data", lambda m: None, reliable)  # the bridge waits for a controller
+    return bridge, tn, ticks, sensors
+
+
+def test_fault_velocity_targets_beyond_the_limit_and_active_damping_are_rejected(procs, tmp_path):
+    """Case 3: velocity 1e6 rad/s is rejected like a position outside the range; a damping command
+    (no positions) with a velocity target cannot drive the joints. In lockstep, with this test commanding each
+    tick of the bridge's clock: the outcome does not depend on how fast this process runs (as a paced operator
+    it paused past command_timeout on a loaded machine, and the damped robot sagged 1.2 rad)."""
+    bridge, tn, ticks, _ = lockstep_commander(procs, tmp_path)
     pub = tn.node.create_publisher(
         JointState, "/joint_commands", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     )
@@ -376,7 +383,7 @@ def test_fault_a_stall_of_the_node_is_not_taken_for_a_silent_driver(procs, tmp_p
             node.popen.send_signal(signal.SIGSTOP)
             tn.spin_for(0.3)
             node.popen.send_signal(signal.SIGCONT)
-            tn.spin_for(0.5)
+            driver.wait_ticks(25, "25 ticks after the stall")
         assert "FAULT" not in driver.states, node.output()[-2000:]
         n = len(driver.commands)
         tn.spin_until(lambda: len(driver.commands) > n + 5, 10, "commands after the stalls")

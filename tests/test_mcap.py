@@ -75,7 +75,8 @@ def test_recording_decodes_to_the_published_values(tmp_path):
     rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
     try:
         _publish_until_recorded(tn, pubs, rec, 300)
-        tn.spin_for(1.0)  # let the last messages land before the stop
+        # every message acknowledged by the recorder's reliable readers before the stop
+        assert all(p.wait_for_all_acked(Duration(seconds=30)) for p in pubs)
     finally:
         assert rec.stop(signal.SIGTERM) == 0
         tn.close()

@@ -100,6 +100,11 @@ def _stamp(msg):
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
+def _since(driver, t):
+    """The policy node's commands stamped at or after ``t``."""
+    return [m for m in driver.commands if _stamp(m) >= t]
+
+
 @pytest.mark.ros
 def test_estop_during_motion_damps_at_the_next_tick_and_only_reset_undoes_it(
     domain, procs, tmp_path, untrained_artifact
@@ -114,12 +119,12 @@ def test_estop_during_motion_damps_at_the_next_tick_and_only_reset_undoes_it(
         t_answer = time.time()  # the node latched ESTOP before it answered
         assert answer.success
         _until_state(tn, driver, "ESTOP", 10.0)
-        tn.spin_for(0.3)
-        after = [m for m in driver.commands if _stamp(m) >= t_answer]
-        assert len(after) >= 5 and all(len(m.position) == 0 for m in after), [len(m.position) for m in after]
+        tn.spin_until(lambda: len(_since(driver, t_answer)) >= 5, 10, "5 ticks after the e-stop")
+        after = _since(driver, t_answer)
+        assert all(len(m.position) == 0 for m in after), [len(m.position) for m in after]
         start = tn.node.create_client(Trigger, "/policy/start")
         assert not _call(tn, start).success  # nothing but the reset leaves ESTOP
-        tn.spin_for(0.3)
+        driver.wait_ticks(15, "15 ticks after /policy/start")
         assert driver.states[-1] == "ESTOP"
         reset = tn.node.create_client(Trigger, "/policy/reset")
         assert _call(tn, reset).success
@@ -155,18 +160,19 @@ def test_deadman_and_gamepad_through_dds(domain, procs, tmp_path, untrained_arti
         beat = tn.node.create_publisher(Empty, "/operator/heartbeat", 10)
         tn.node.create_timer(0.05, lambda: beating["on"] and beat.publish(Empty()))
         _until_state(tn, driver, "PASSIVE")
-        tn.spin_for(1.5)  # fresh sensors, verified gains, but no operator: it does not stand up
+        # fresh sensors, verified gains (it commands damping), but no operator: 1.5 s of ticks, and it does not
+        # stand up
+        driver.wait_ticks(75, "75 damping ticks in PASSIVE")
         assert set(driver.states) == {"PASSIVE"}, driver.states
         beating["on"] = True
         _until_state(tn, driver, "READY")
         beating["on"] = False  # the operator lets go
         t_lost = time.time()
         _until_state(tn, driver, "ESTOP", 10.0)
-        tn.spin_for(0.3)
-        damped = [m for m in driver.commands if _stamp(m) >= t_lost + 0.3 + 0.05]
-        assert damped and all(len(m.position) == 0 for m in damped)
+        tn.spin_until(lambda: len(_since(driver, t_lost + 0.3 + 0.05)) >= 5, 10, "5 ticks after the timeout")
+        assert all(len(m.position) == 0 for m in _since(driver, t_lost + 0.3 + 0.05))
         beating["on"] = True  # heartbeats again: still ESTOP
-        tn.spin_for(0.5)
+        driver.wait_ticks(25, "25 ticks with heartbeats")
         assert driver.states[-1] == "ESTOP"
         # the gamepad: reset (BACK) leaves ESTOP; LB held is the heartbeat; START runs; B damps
         beating["on"] = False

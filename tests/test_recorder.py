@@ -7,6 +7,7 @@ import pytest
 import yaml
 from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain
 from mcap.reader import make_reader
+from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from rosbag2_rules import Rosbag2Error, check_recording, decode_bag_metadata, read_mcap_metadata
@@ -206,7 +207,7 @@ def test_recorder_include_exclude_and_split_through_dds(tmp_path):
             for pub in pubs.values():
                 pub.publish(JointState(name=["j"], position=[float(i)]))
             tn.spin_for(0.01)
-        tn.spin_for(0.5)
+        assert pubs["/a/x"].wait_for_all_acked(Duration(seconds=30))  # the recorder has every /a/x message
         assert tn.node.count_subscribers("/a/y") == 0 and tn.node.count_subscribers("/b/x") == 0
     finally:
         assert rec.stop(signal.SIGINT) == 0, rec.output()

@@ -52,7 +52,8 @@ class FakeDriver:
     """The test side plays the robot driver: parameters kp/kd/joint_names and sensor topics."""
 
     def __init__(self, tn: RosTestNode, kp=None, pd_rate_hz=1000.0):
-        node = self.node = tn.node
+        self.tn, node = tn, tn.node
+        self.node = node
         node.declare_parameter("joint_names", list(robot.JOINT_NAMES))
         node.declare_parameter("kp", list(kp if kp is not None else robot.KP))
         node.declare_parameter("kd", robot.KD.tolist())
@@ -67,6 +68,12 @@ class FakeDriver:
         node.create_subscription(String, "/policy/state", lambda m: self.states.append(m.data), STATE_QOS)
         node.create_subscription(JointState, "/joint_commands", self.commands.append, 10)
         node.create_timer(0.004, self.publish)
+
+    def wait_ticks(self, n: int, what: str) -> None:
+        """``n`` more of the policy node's control ticks (its commands): a negative check's window, counted in
+        the node's own ticks, not in wall time that a loaded machine can spend without the node running."""
+        n0 = len(self.commands)
+        self.tn.spin_until(lambda: len(self.commands) >= n0 + n, 30, what)
 
     def publish(self):
         # stamped by this node's clock, as the contract wants (a policy node refuses stamps that do not advance)

@@ -203,3 +203,69 @@ def test_two_robots_in_two_namespaces_share_a_domain_without_crosstalk(tmp_path)
             names = {c.topic for c in reader.connections}
         assert f"/{ns}/joint_states" in names and f"/{ns}/clock" in names
         assert not any(t.startswith("/r1" if ns == "r2" else "/r2") for t in names), names
+
+
+@pytest.mark.ros
+def test_a_lockstep_reset_sends_its_first_tick_once_and_takes_no_command_sent_before_it(procs, tmp_path):
+    """A /sim/reset restarts the clock at 0 s. Its first tick's sensors go out once, from the loop: a reset while
+    the driver still waited for its controller sent tick 0 twice (the reset's sample, then the start's), which
+    drew the sensor noise once more and shifted every draw of the trial after it. And the tick's command must be
+    sent after those sensors (the DDS source timestamp): the old clock's first tick was at 0 s too, so an answer
+    to it carries the new tick's stamp. Here a far target sent while the reset's first tick waits for a
+    recorder is ignored, and the first period after the reset, under the hold sent after its sensors, moves the
+    joints exactly as the same hold moved them from the same keyframe before."""
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from std_srvs.srv import Trigger
+    from test_faults import lockstep_commander
+
+    from kleiyn_description import robot
+
+    bridge, tn, ticks, sensors = lockstep_commander(procs, tmp_path)
+    period = int(robot.CONTROL_DT * NS_PER_S)
+    hold = JointState(name=list(robot.JOINT_NAMES), position=robot.DEFAULT_POSE.tolist())
+    far = JointState(name=list(robot.JOINT_NAMES), position=(robot.DEFAULT_POSE + 0.5).tolist())
+
+    def call(client, request):
+        tn.spin_until(client.service_is_ready, 30, client.srv_name)
+        future = client.call_async(request)
+        tn.spin_until(future.done, 30, f"{client.srv_name} to answer")
+        return future.result()
+
+    def answer_tick_zero(seen: int):
+        """The hold for the tick at 0 s (the first after ``seen`` ticks), then the joints at the next tick."""
+        tn.spin_until(lambda: len(ticks) > seen, 30, "the tick at 0 s")
+        assert stamp_ns(ticks[seen].header.stamp) == 0
+        fill_stamp(hold.header.stamp, 0)
+        pub.publish(hold)
+        tn.spin_until(lambda: stamp_ns(ticks[-1].header.stamp) == period, 30, "the tick after it")
+        return np.array(ticks[-1].position)
+
+    reset = tn.node.create_client(Trigger, "/sim/reset")
+    try:
+        # the driver waits for a controller (this node, once it publishes commands): reset it meanwhile, its
+        # sensor writer already matched to this reader
+        tn.spin_until(lambda: sensors.get_publisher_count() > 0, 30, "the driver's joint_states")
+        assert call(reset, Trigger.Request()).success
+        pub = tn.node.create_publisher(
+            JointState, "/joint_commands", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        )
+        before = answer_tick_zero(0)
+        assert [stamp_ns(m.header.stamp) for m in ticks] == [0, period]  # tick 0 once
+
+        setter = tn.node.create_client(SetParameters, "/sim_bridge/set_parameters")
+        wait = [Parameter("wait_for_recorder", value=True), Parameter("recorder_node", value="no_such_recorder")]
+        request = SetParameters.Request(parameters=[p.to_parameter_msg() for p in wait])
+        assert all(r.successful for r in call(setter, request).results)
+        seen = len(ticks)
+        assert call(reset, Trigger.Request()).success
+        fill_stamp(far.header.stamp, 0)  # the new first tick's stamp, sent while that tick waits for the recorder
+        pub.publish(far)
+        tn.spin_until(lambda: "(sent before its sensors)" in bridge.output(), 30, "the far target ignored")
+        after = answer_tick_zero(seen)
+        assert np.array_equal(after, before), np.max(np.abs(after - before))
+        assert len(ticks) == seen + 2
+    finally:
+        tn.close()

@@ -13,6 +13,7 @@
   <exec_depend>efgcl_sim_bridge</exec_depend>
   <exec_depend>efgcl_bullet_driver</exec_depend>
   <exec_depend>efgcl_bringup</exec_depend>
+  <exec_depend>efgcl_train</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>

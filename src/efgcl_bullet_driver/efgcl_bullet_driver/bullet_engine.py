@@ -30,9 +30,10 @@ import xml.etree.ElementTree as ET
 from typing import List, Tuple
 
 import numpy as np
-from efgcl_sim_driver.engine import GAP_PARAMETERS, Engine, RealityGap, payload_inertia, quat_to_matrix
+from efgcl_sim_driver.engine import Engine, RealityGap, payload_inertia, quat_to_matrix
 
 from efgcl_interface.command import MotorCommand
+from efgcl_interface.gaps import GAPS
 from kleiyn_description import kinematics, robot, spec
 from kleiyn_description.kinematics import quat_conjugate, quat_multiply
 
@@ -112,7 +113,7 @@ def gap_urdf(gap: RealityGap, rng: np.random.Generator) -> str:
 
 class BulletEngine(Engine):
     NAME = "PyBullet"
-    SUPPORTED_GAPS = frozenset(GAP_PARAMETERS) - {"rotor_inertia_scale"}
+    SUPPORTED_GAPS = frozenset(GAPS) - {"rotor_inertia_scale"}
 
     def build(self) -> None:
         gap = self.gap

@@ -75,7 +75,7 @@ def test_the_pd_driver_stands_the_robot_and_the_imu_reads_gravity_at_rest():
 
 
 def test_damping_lets_the_robot_sink_and_a_latency_delays_the_command():
-    sim = BulletEngine(gap=RealityGap(command_latency_s=0.02))
+    sim = BulletEngine(gap=RealityGap(command_latency=0.02))
     sim.step(500)
     assert np.abs(sim.joint_state()[0] - robot.DEFAULT_POSE).max() > 0.05  # nothing holds the pose
     sim.command(MotorCommand(robot.DEFAULT_POSE.copy(), ZERO, ZERO))

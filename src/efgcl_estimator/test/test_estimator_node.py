@@ -21,7 +21,9 @@ pytestmark = pytest.mark.ros
 
 def test_the_node_follows_the_simulated_robot_from_its_sensors(tmp_path):
     domain = next_domain()
-    bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {}, tmp_path)
+    # at half real time: the 500 Hz stream it reads best-effort (as on the robot) leaves it room beside a loaded
+    # machine's other work (at real time beside two CPU-bound loops, the wait for 2 s of estimates timed out)
+    bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {"real_time_factor": 0.5}, tmp_path)
     node = Proc("efgcl_estimator", "state_estimator", domain, {"publish_tf": False}, tmp_path)
     tn = RosTestNode(domain)
     try:

@@ -35,8 +35,11 @@ class MotorCommand:
     effort: np.ndarray
 
 
+COMMAND_TIMEOUT_S = 0.1  # s of driver time without a valid command before a driver damps (driver_contract.md)
+
+
 class CommandGate:
-    def __init__(self, timeout_s: float = 0.1, joint_names: Sequence[str] = robot.JOINT_NAMES):
+    def __init__(self, timeout_s: float = COMMAND_TIMEOUT_S, joint_names: Sequence[str] = robot.JOINT_NAMES):
         self.timeout_s = timeout_s
         self.joint_names = list(joint_names)
         self.order = JointOrder(joint_names)
@@ -139,6 +142,13 @@ DEFAULT_COMMANDER = "policy_node"
 # the driver's node name in the simulated graph (either engine) and the policy node's default driver_node: the
 # node whose kp, kd and joint_names the policy node verifies
 DEFAULT_DRIVER_NODE = "sim_bridge"
+# the simulated driver's parameters that tools read or set (config/nodes/sim_bridge.yaml has the rest)
+SUPPORTED_GAPS_PARAMETER = "supported_gaps"  # read-only: the gap terms its engine models
+WAIT_FOR_RECORDER_PARAMETER = "wait_for_recorder"  # lockstep: start only once the recorder reads every topic
+RECORDER_NODE_PARAMETER = "recorder_node"  # ... the recorder it waits for; both settable while it runs
+# rates of the simulated drivers
+PHYSICS_RATE_HZ = 1000.0  # physics, and the motor drivers' PD loop unless pd_rate_hz says less
+SENSOR_RATE_HZ = 500.0  # joint_states and imu/data (driver_conformance holds any driver to at least this)
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # what rmw reports for a writer whose node it has not been told of yet
 
 

@@ -69,6 +69,12 @@ class GapError(ValueError):
     """A gap value or gap file outside the vocabulary; the message is one line."""
 
 
+def is_nominal(name: str, value: Any) -> bool:
+    """Whether a gap term's value (a number, or a vector's components) is its nominal one: no gap."""
+    values = value if isinstance(value, (list, tuple)) else [value]
+    return all(float(v) == NOMINAL.get(name, 0.0) for v in values)
+
+
 def _short(value: Any, limit: int = 80) -> str:
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
@@ -153,8 +159,7 @@ def beyond_training(ranges: Dict[str, Any], training: Dict[str, Any], control_dt
         elif name == "command_latency" and "latency_steps" in training:
             t_lo, t_hi = (float(v) * control_dt for v in training["latency_steps"])
         else:
-            nominal = NOMINAL.get(name, 0.0)
-            if lo != nominal or hi != nominal:
+            if not is_nominal(name, (lo, hi)):
                 out[name] = "not randomised in training"
             continue
         if lo < t_lo - 1e-12 or hi > t_hi + 1e-12:

@@ -421,7 +421,8 @@ class PolicyNode(Node):
             f"driver '{self.driver_node}' PD gains match the policy's; its PD loop runs at {pd_rate:g} Hz "
             f"(the policy {why} {needed:g} Hz)"
         )
-        if self.tick_on_sensors and self.ticks.latest_pair is not None and c.state == State.PASSIVE:
+        restarting = self.ticks.expect_clock_restart  # reset: the pair held is the old clock's, its answer stale
+        if self.tick_on_sensors and self.ticks.latest_pair is not None and c.state == State.PASSIVE and not restarting:
             # a lockstep driver waits for this node's first command: tick again on the pair it sent
             self._tick_on(*self.ticks.latest_pair)
 

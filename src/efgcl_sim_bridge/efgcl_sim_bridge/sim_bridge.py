@@ -11,11 +11,13 @@ from __future__ import annotations
 
 from efgcl_sim_driver.driver_node import run_driver
 
+from efgcl_interface.command import DEFAULT_DRIVER_NODE
+
 from .simulator import Simulator
 
 
 def main(argv=None) -> int:
-    return run_driver(Simulator, "sim_bridge", "efgcl_sim_bridge", argv)
+    return run_driver(Simulator, DEFAULT_DRIVER_NODE, "efgcl_sim_bridge", argv)
 
 
 if __name__ == "__main__":

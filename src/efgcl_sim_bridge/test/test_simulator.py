@@ -48,7 +48,7 @@ def test_torques_are_clipped_at_the_motor_strength_scaled_limit():
 
 
 def test_command_latency_delays_a_command_in_simulated_time():
-    sim = Simulator(gap=RealityGap(command_latency_s=0.02))
+    sim = Simulator(gap=RealityGap(command_latency=0.02))
     hold(sim, 0.019)
     assert sim.active.position is None  # still damping 19 ms after the command
     sim.step(2)

@@ -45,6 +45,7 @@ take effect at the next sim/reset (the model is rebuilt with them).
 from __future__ import annotations
 
 import time
+from typing import Optional
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, Vector3Stamped
@@ -59,14 +60,20 @@ from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
 from efgcl_interface.command import (
+    COMMAND_TIMEOUT_S,
     COMMANDER_PARAMETER,
     DEFAULT_COMMANDER,
+    PHYSICS_RATE_HZ,
+    RECORDER_NODE_PARAMETER,
+    SENSOR_RATE_HZ,
+    SUPPORTED_GAPS_PARAMETER,
+    WAIT_FOR_RECORDER_PARAMETER,
     CommanderFilter,
     CommandGate,
     qualified_node_name,
 )
 from efgcl_interface.gains import PD_RATE_PARAMETER
-from efgcl_interface.gaps import GAPS, NOMINAL, GapError, check_gap_value, check_seed
+from efgcl_interface.gaps import GAPS, GapError, check_gap_value, check_seed, is_nominal
 from efgcl_interface.joints import JointOrder
 from efgcl_interface.node_main import run_node
 from efgcl_interface.params import declare
@@ -76,10 +83,10 @@ from efgcl_interface.timebase import fill_stamp, ns_to_seconds, period_ns, stamp
 from kleiyn_description import kinematics, robot
 
 from . import publisher_identity
-from .engine import GAP_PARAMETERS, Engine, RealityGap, pd_decimation
+from .engine import Engine, RealityGap, pd_decimation
 
-SUPPORTED_GAPS_PARAMETER = "supported_gaps"  # read-only: the gap terms this driver's engine models
-RECORDER_PARAMETERS = ("wait_for_recorder", "recorder_node")  # settable while running
+RECORDER_PARAMETERS = (WAIT_FOR_RECORDER_PARAMETER, RECORDER_NODE_PARAMETER)  # settable while running
+NOT_SENT = 2**63 - 1  # tick_sent_ns while the tick's sensors are not out: no command answers them yet
 RECORDER_WAIT_S = 10.0  # wall s a reset's first tick waits for the recorder's matching before it goes on
 # reliable publisher history in lockstep, for a lagging recorder: 8 s of the 500 Hz sensors, 40 s of the 100 Hz
 # ground truth in simulated time (Fast DDS caps a writer at 5000 samples)
@@ -120,9 +127,12 @@ def imu_message(sim: Engine, stamp, frame: str, imu: Imu = None, rng=None) -> Im
     return imu
 
 
-def is_nominal(name: str, value) -> bool:
-    values = value if isinstance(value, (list, tuple)) else [value]
-    return all(float(v) == NOMINAL.get(name, 0.0) for v in values)
+def unmodelled(engine: type, name: str, value) -> Optional[str]:
+    """Why ``engine`` cannot take gap term ``name`` at ``value`` (None: it can): a term it does not model is
+    refused, never ignored, unless it is at its nominal value (no gap to model)."""
+    if name in engine.SUPPORTED_GAPS or is_nominal(name, value):
+        return None
+    return f"gap term {name}: {engine.NAME} does not model it"
 
 
 class SimDriver(Node):
@@ -134,7 +144,7 @@ class SimDriver(Node):
             return declare(self, name, default, description, **kw)
 
         self.physics_rate = p(
-            "physics_rate", 1000.0, "Hz of physics and of the motor drivers' PD loop", value_range=RATE_RANGE
+            "physics_rate", PHYSICS_RATE_HZ, "Hz of physics and of the motor drivers' PD loop", value_range=RATE_RANGE
         )
         # the driver contract's statement of the PD loop rate (gains.PD_RATE_PARAMETER), checked by the policy
         # node against the student's requirement; the PD law runs every physics_rate / pd_rate_hz physics steps
@@ -146,7 +156,10 @@ class SimDriver(Node):
         )
         pd_decimation(1.0 / self.physics_rate, self.pd_rate)  # one line and exit 2 on a rate that does not divide
         self.publish_rate = p(
-            "publish_rate", 500.0, "Hz of joint_states/imu (paced) and of the ground truth", value_range=RATE_RANGE
+            "publish_rate",
+            SENSOR_RATE_HZ,
+            "Hz of joint_states/imu (paced) and of the ground truth",
+            value_range=RATE_RANGE,
         )
         self.real_time_factor = p(
             "real_time_factor", 1.0, "paced mode: simulated s per wall s (<= 0: as fast as it goes)"
@@ -178,7 +191,10 @@ class SimDriver(Node):
             )
         )
         timeout = p(
-            "command_timeout", 0.1, "s of driver time without a valid command before damping", value_range=(0.001, 10.0)
+            "command_timeout",
+            COMMAND_TIMEOUT_S,
+            "s of driver time without a valid command before damping",
+            value_range=(0.001, 10.0),
         )
         self.joint_names = list(p("joint_names", list(robot.JOINT_NAMES), "the joints' order of kp, kd and the topics"))
         kp = list(p("kp", robot.KP.tolist(), "PD stiffness per joint (Nm/rad), in joint_names order"))
@@ -194,9 +210,8 @@ class SimDriver(Node):
         supported = sorted(engine.SUPPORTED_GAPS)
         p(SUPPORTED_GAPS_PARAMETER, supported, f"the gap terms {engine.NAME} models (read-only)")
         defaults = RealityGap()
-        for name, attr in GAP_PARAMETERS.items():
-            value = getattr(defaults, attr)
-            term = GAPS[name]
+        for name, term in GAPS.items():
+            value = getattr(defaults, name)
             given = p(
                 name,
                 list(map(float, value)) if isinstance(value, tuple) else float(value),
@@ -205,15 +220,13 @@ class SimDriver(Node):
                 read_only=False,
             )
             check_gap_value(name, given)  # one line and exit 2 before anything starts
-            if name not in engine.SUPPORTED_GAPS and not is_nominal(name, given):
-                raise ValueError(
-                    f"gap term {name}: {engine.NAME} does not model it (supported: {', '.join(supported)})"
-                )
+            if unmodelled(engine, name, given):
+                raise ValueError(f"{unmodelled(engine, name, given)} (supported: {', '.join(supported)})")
         # lockstep: start only once the run's recorder reads every topic (a boolean, not a node name that may
         # be empty, so that a launch file switches the wait with the same argument that starts the recorder)
         self.wait_for_recorder = bool(
             p(
-                "wait_for_recorder",
+                WAIT_FOR_RECORDER_PARAMETER,
                 False,
                 "lockstep: start (and start again after sim/reset) only once the node recorder_node reads every "
                 "topic of a run",
@@ -221,7 +234,7 @@ class SimDriver(Node):
             )
         )
         self.recorder_node = p(
-            "recorder_node", "mcap_recorder", "the recorder that wait_for_recorder waits for", read_only=False
+            RECORDER_NODE_PARAMETER, "mcap_recorder", "the recorder that wait_for_recorder waits for", read_only=False
         )
         # lockstep: a state estimator in the graph is in the lock too. It is outside the policy's command loop,
         # and at 500 Hz of sensors it fell seconds of driver time behind a graph running ahead of real time (a
@@ -316,7 +329,7 @@ class SimDriver(Node):
             self.on_command,
             topics.qos_profile(topics.COMMAND_QOS, depth=COMMAND_READER_DEPTH),
         )
-        publisher_identity.take_with_publisher(self.sub_cmd)  # on_command gets each command's writer GID
+        publisher_identity.take_with_publisher(self.sub_cmd)  # on_command gets each command's writer GID, send time
         self.sub_odom = None
         if self.wait_for_estimator:  # its stamp is all that is read: the estimate of which sample is done
             self.sub_odom = self.create_subscription(
@@ -326,7 +339,7 @@ class SimDriver(Node):
                 topics.qos_profile(topics.DEFAULT_QOS, depth=100),
             )
         self._graph_checked = -1e9
-        self._unidentified = None  # (command, publisher GID, wall time) awaiting its publisher's name
+        self._unidentified = None  # (command, publisher GID, its send time, wall time) awaiting its publisher's name
         self.pub_diag = self.create_publisher(
             DiagnosticArray, topics.DIAGNOSTICS, topics.qos_profile(topics.DIAGNOSTICS_QOS)
         )
@@ -354,6 +367,10 @@ class SimDriver(Node):
         self.tick_satisfied = False
         self.await_first_command = True
         self.first_tick_pending = False  # lockstep: a reset's first tick waits for the recorder
+        # lockstep: the system clock (ns, as DDS stamps a message's sending) when the current tick's sensors went
+        # out. A command sent before that answers no sensors of this tick: after a reset, the old clock's tick at
+        # 0 s carries the same stamp as the new one: an answer to it, still in flight, is no answer to the new one
+        self.tick_sent_ns = NOT_SENT
         self.misses = 0
         self.ignored = 0  # lockstep: valid commands whose stamp was not the current tick's
         self._refusal_throttle = KindThrottle()
@@ -373,9 +390,9 @@ class SimDriver(Node):
 
     def _gap(self) -> RealityGap:
         values = {}
-        for name, attr in GAP_PARAMETERS.items():
+        for name in GAPS:
             v = self.get_parameter(name).value
-            values[attr] = tuple(float(x) for x in v) if hasattr(v, "__len__") else float(v)
+            values[name] = tuple(float(x) for x in v) if hasattr(v, "__len__") else float(v)
         return RealityGap(**values)
 
     def _build_sim(self) -> None:
@@ -394,11 +411,11 @@ class SimDriver(Node):
                     check_seed(prm.value)
                 elif prm.name in RECORDER_PARAMETERS:  # a campaign names each trial's recorder before its reset
                     recorder[prm.name] = prm.value
-                elif prm.name in GAP_PARAMETERS:
+                elif prm.name in GAPS:
                     check_gap_value(prm.name, prm.value)
-                    if prm.name not in self.engine.SUPPORTED_GAPS and not is_nominal(prm.name, prm.value):
+                    if unmodelled(self.engine, prm.name, prm.value):
                         return SetParametersResult(
-                            successful=False, reason=f"gap term {prm.name}: {self.engine.NAME} does not model it"
+                            successful=False, reason=unmodelled(self.engine, prm.name, prm.value)
                         )
                 else:
                     return SetParametersResult(
@@ -434,7 +451,7 @@ class SimDriver(Node):
 
     def lockstep_cycle(self, executor, running) -> None:
         """Lockstep: wait for the command of the current tick (or the deadline), then step one control period."""
-        if self.first_tick_pending:  # after a reset, with a recorder to wait for
+        if self.first_tick_pending:  # a start's or a reset's first tick, once the recorder (if waited for) matched
             wall0 = time.monotonic()
             while running() and not self.recorder_present():
                 executor.spin_once(timeout_sec=0.01)
@@ -552,6 +569,7 @@ class SimDriver(Node):
         fill_stamp(self.clock.clock, self.sim.time_ns)
 
     def publish_sensors(self) -> None:
+        self.tick_sent_ns = time.time_ns()  # before the writes: a command answering them is sent after
         self.pub_js.publish(self.js)
         self.pub_imu.publish(self.imu)
         if self.publish_clock:
@@ -614,14 +632,14 @@ class SimDriver(Node):
         its node is the commander, refused once UNIDENTIFIED_WAIT_S wall seconds passed without a name."""
         if self._unidentified is None or time.monotonic() - self._graph_checked < 0.005:
             return
-        msg, gid, since = self._unidentified
+        msg, gid, sent_ns, since = self._unidentified
         self.refresh_commanders()
         admitted, node = self.commanders.admit(gid)
         if admitted is None and time.monotonic() - since < UNIDENTIFIED_WAIT_S:
             return
         self._unidentified = None
         if admitted:
-            self.apply_command(msg)
+            self.apply_command(msg, sent_ns)
         elif admitted is None:
             self.commanders.refuse_unidentified()
             self._log_refusal(
@@ -668,15 +686,16 @@ class SimDriver(Node):
         fill_stamp(arr.header.stamp, self.sim.time_ns)
         self.pub_diag.publish(arr)
 
-    def on_command(self, msg: JointState, publisher_gid: bytes) -> None:
-        admitted = self.admit_commander(publisher_gid)
+    def on_command(self, msg: JointState, sender: publisher_identity.Sender) -> None:
+        admitted = self.admit_commander(sender.gid)
         if admitted is None:
-            self._unidentified = (msg, publisher_gid, time.monotonic())  # the newest waits for its name
+            self._unidentified = (msg, sender.gid, sender.sent_ns, time.monotonic())  # the newest waits for its name
         elif admitted:
-            self.apply_command(msg)
+            self.apply_command(msg, sender.sent_ns)
 
-    def apply_command(self, msg: JointState) -> None:
-        """A command of the commander: the contract's rules (CommandGate), then lockstep's stamp rule."""
+    def apply_command(self, msg: JointState, sent_ns: int) -> None:
+        """A command of the commander: the contract's rules (CommandGate), then lockstep's rule: stamped with
+        the current tick, sent after its sensors (``sent_ns``: the writer's source timestamp), the tick's first."""
         cmd, reason = self.gate.offer(self.sim.time, msg.name, msg.position, msg.velocity, msg.effort)
         if cmd is None:
             self._log_refusal(
@@ -687,10 +706,12 @@ class SimDriver(Node):
             return
         if self.lockstep:
             stamp = stamp_ns(msg.header.stamp)
-            if stamp != self.sim.time_ns or self.tick_satisfied:
+            early = sent_ns < self.tick_sent_ns
+            if stamp != self.sim.time_ns or self.tick_satisfied or early:
+                why = " (already commanded)" if self.tick_satisfied else " (sent before its sensors)" if early else ""
                 self.get_logger().warn(
                     f"lockstep: ignored a command stamped {ns_to_seconds(stamp):.3f} s while at the tick "
-                    f"{self.sim.time:.3f} s{' (already commanded)' if self.tick_satisfied else ''}",
+                    f"{self.sim.time:.3f} s{why}",
                     throttle_duration_sec=1.0,
                 )
                 self.ignored += 1
@@ -706,8 +727,11 @@ class SimDriver(Node):
         self.sim_start = self.sim.time
         self.await_first_command = True
         self.tick_satisfied = False
-        if self.lockstep and self.wait_for_recorder:
-            self.first_tick_pending = True  # the loop publishes the first tick once the recorder is matched
+        self.tick_sent_ns = NOT_SENT
+        if self.lockstep:
+            # the loop publishes the first tick (once the recorder is matched, if one is waited for): one place,
+            # once; a second sample of tick 0 drew the sensor noise once more and shifted the whole trial's draws
+            self.first_tick_pending = True
         else:
             self.publish_state()
         response.success = True
@@ -723,8 +747,7 @@ def spin_driver(node: SimDriver, executor, running) -> None:
     at 0.75x real time beside two CPU-bound processes, and the stream timed out (0.1 s without a command)."""
     if node.lockstep:
         node.wait_for_controller(executor, running)
-        if running():
-            node.publish_state()  # the first tick's sensors
+        node.first_tick_pending = True  # the first tick's sensors (the loop sends them; a reset meanwhile too)
         while running():
             node.lockstep_cycle(executor, running)
         return

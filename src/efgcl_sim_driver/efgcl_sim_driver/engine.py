@@ -23,13 +23,13 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, fields
+from dataclasses import field, fields, make_dataclass
 from typing import FrozenSet, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from efgcl_interface.command import MotorCommand
-from efgcl_interface.gaps import GAPS, NOMINAL
+from efgcl_interface.gaps import GAP_TERMS, GAPS, NOMINAL, is_nominal
 from efgcl_interface.timebase import ns_to_seconds, seconds_to_ns
 from kleiyn_description import kinematics, robot
 from kleiyn_description.kinematics import quat_multiply
@@ -49,42 +49,24 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
 
 
-@dataclass
-class RealityGap:
-    """What makes the simulated robot differ from the nominal model (defaults: none)."""
-
-    mass_scale: float = 1.0
-    friction_scale: float = 1.0
-    motor_strength: float = 1.0  # scale of the torque limits
-    command_latency_s: float = 0.0  # delay from a command's arrival to the motors
-    joint_pos_noise: float = 0.0  # rad std
-    joint_vel_noise: float = 0.0  # rad/s std
-    gyro_noise: float = 0.0  # rad/s std
-    gyro_bias: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # rad/s
-    accel_noise: float = 0.0  # m/s^2 std
-    link_mass_spread: float = 0.0  # each link's mass scaled by its own uniform(1 - s, 1 + s), drawn from the seed
-    payload_mass: float = 0.0  # kg rigidly fixed to the front trunk (the base link), e.g. a battery or a camera
-    payload_offset: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # m, payload position in the base frame
-    imu_tilt: Tuple[float, float] = (0.0, 0.0)  # rad (roll, pitch): IMU mounting error, rotates all IMU readings
-    joint_friction_scale: float = 1.0  # scale of the joints' Coulomb friction (MJCF frictionloss)
-    initial_joint_offset: float = 0.0  # rad: each reset starts the joints uniform(+-) off the keyframe (seeded)
-    rotor_inertia_scale: float = 1.0  # scale of the motors' reflected rotor inertia (MJCF armature)
-    motor_no_load_speed: float = 0.0  # rad/s where the driving torque reaches 0 (0: no torque-speed limit)
-
-    def differs_in(self) -> List[str]:
-        """The gap terms (driver parameter names) this gap sets away from their nominal value."""
-        out = []
-        for name, attr in GAP_PARAMETERS.items():
-            value = getattr(self, attr)
-            nominal = NOMINAL.get(name, 0.0)
-            if any(float(v) != nominal for v in (value if isinstance(value, tuple) else (value,))):
-                out.append(name)
-        return out
+def _differs_in(self) -> List[str]:
+    """The gap terms this gap sets away from their nominal value."""
+    return [f.name for f in fields(self) if not is_nominal(f.name, getattr(self, f.name))]
 
 
-# driver parameter name (the contract's gap vocabulary, efgcl_interface.gaps) -> RealityGap field
-GAP_PARAMETERS = {name: ("command_latency_s" if name == "command_latency" else name) for name in GAPS}
-assert sorted(GAP_PARAMETERS.values()) == sorted(f.name for f in fields(RealityGap))
+def _gap_field(term):
+    """A RealityGap field of a vocabulary term: its name, a float (or a tuple of ``size`` floats) at its nominal
+    value (scales 1, the rest 0), its unit and description as the field's metadata."""
+    nominal = NOMINAL.get(term.name, 0.0)
+    kind, default = (Tuple[(float,) * term.size], (nominal,) * term.size) if term.size else (float, nominal)
+    return term.name, kind, field(default=default, metadata={"unit": term.unit, "description": term.description})
+
+
+# What makes the simulated robot differ from the nominal model (defaults: none): one field per term of the
+# contract's gap vocabulary (efgcl_interface.gaps.GAP_TERMS), named as the term is (a driver parameter, a gap
+# file's key), built from it: the vocabulary is the one list of the terms
+RealityGap = make_dataclass("RealityGap", [_gap_field(t) for t in GAP_TERMS], namespace={"differs_in": _differs_in})
+RealityGap.__module__ = __name__  # (make_dataclass takes module= from Python 3.12): pickled across processes
 
 
 def payload_inertia(
@@ -220,7 +202,7 @@ class Engine:
 
     def command(self, cmd: MotorCommand) -> None:
         """A validated command; it reaches the motors after the configured latency."""
-        self._pending.append((self.time_ns + seconds_to_ns(self.gap.command_latency_s), cmd))
+        self._pending.append((self.time_ns + seconds_to_ns(self.gap.command_latency), cmd))
 
     def set_damping(self) -> None:
         self._pending.clear()

@@ -7,8 +7,9 @@ which returns the full ``rmw_message_info_t``; the bytes are deserialised by rcl
 the one ``Node.get_publishers_info_by_topic`` reports as ``endpoint_gid``, which names its node.
 
 ``PublisherAwareExecutor`` is rclpy's SingleThreadedExecutor whose take of such a subscription
-(``take_with_publisher(subscription)``) calls its callback as ``callback(msg, publisher_gid)``: commands are
-still delivered the moment they arrive, by the same wait set. A real-robot driver in C++ reads
+(``take_with_publisher(subscription)``) calls its callback as ``callback(msg, sender)``, a ``Sender`` with the
+writer's GID and its source timestamp (the sender's system clock when it published, ns): commands are still
+delivered the moment they arrive, by the same wait set. A real-robot driver in C++ reads
 ``rmw_message_info_t::publisher_gid`` directly.
 """
 
@@ -16,10 +17,18 @@ from __future__ import annotations
 
 import ctypes
 from ctypes import POINTER, Structure, byref, c_bool, c_char_p, c_int64, c_size_t, c_uint8, c_uint64, c_void_p
+from typing import NamedTuple
 
 GID_SIZE = 16  # RMW_GID_STORAGE_SIZE in Jazzy's rmw (24 before Iron); checked against the graph's gids
 RCL_RET_OK = 0
 RCL_RET_SUBSCRIPTION_TAKE_FAILED = 401  # nothing to take
+
+
+class Sender(NamedTuple):
+    """Who sent a message, and when: the writer's GID and its source timestamp (ns, the sender's system clock)."""
+
+    gid: bytes
+    sent_ns: int
 
 
 class _Allocator(Structure):
@@ -89,7 +98,7 @@ class IdentifiedTake:
         self._info = _MessageInfo()
 
     def __call__(self, subscription):
-        """(message, publisher GID as bytes), or None when nothing is waiting."""
+        """(message, its Sender), or None when nothing is waiting."""
         with subscription.handle:
             ret = self._take(subscription.handle.pointer, byref(self._buffer), byref(self._info), None)
         if ret == RCL_RET_SUBSCRIPTION_TAKE_FAILED:
@@ -97,7 +106,10 @@ class IdentifiedTake:
         if ret != RCL_RET_OK:
             raise RuntimeError(f"rcl_take_serialized_message failed ({ret})")
         data = ctypes.string_at(self._buffer.buffer, self._buffer.buffer_length)
-        return self._deserialize(data, self.msg_type), bytes(self._info.publisher_gid.data)
+        info = self._info
+        return self._deserialize(data, self.msg_type), Sender(
+            bytes(info.publisher_gid.data), int(info.source_timestamp)
+        )
 
 
 def take_with_publisher(subscription) -> None:

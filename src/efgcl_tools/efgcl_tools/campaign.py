@@ -22,6 +22,8 @@ keeps every recording (a failed trial's is always kept). FILE is YAML keyed by b
     sim_bridge: {mass_scale: [0.9, 1.1], command_latency: [0.0, 0.02], gyro_bias: [[-0.02, 0.02], [-0.02, 0.02], 0.0]}
 
 a [low, high] pair is drawn uniformly, a scalar is fixed, a list gives one entry per component.
+`--jobs N` runs N graphs at once, each on its own ROS domain, with the serial campaign's gaps and seeds trial by
+trial; `--runner ray` makes each job a Ray task (a local instance, or a cluster with `--address`; campaign_jobs).
 Writes DIR/summary.json (trials, successes, success_rate, ci95 (Wilson), records),
 DIR/report.md and PNGs; exits 1 when the success rate is below --min-success.
 """
@@ -33,7 +35,6 @@ import json
 import math
 import os
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -42,14 +43,22 @@ from typing import Dict, List, Tuple
 import numpy as np
 
 from efgcl_interface import topics
+from efgcl_interface.command import (
+    DEFAULT_DRIVER_NODE,
+    PHYSICS_RATE_HZ,
+    RECORDER_NODE_PARAMETER,
+    SUPPORTED_GAPS_PARAMETER,
+    WAIT_FOR_RECORDER_PARAMETER,
+)
 from efgcl_interface.gaps import beyond_training
 from efgcl_interface.outputs import check_output_dir
 from efgcl_policy_node.controller import State
+from kleiyn_description import robot
 
 from . import processes
+from .campaign_jobs import ProcessJobs, RayJobs
 from .graph import (
     DRIVERS,
-    PHYSICS_RATE_HZ,
     GraphWatcher,
     check_pd_rate,
     launch_arguments,
@@ -75,7 +84,7 @@ def wilson_interval(successes: int, n: int, z: float = 1.96):
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
-GAP_FILE_KEYS = ("sim_bridge", "beyond_training")
+GAP_FILE_KEYS = (DEFAULT_DRIVER_NODE, "beyond_training")  # a parameters file's node key, as ROS 2 writes them
 
 
 def load_gaps(path: str) -> Dict:
@@ -103,7 +112,7 @@ def load_gap_file(path: str):
         raise GapError(
             f"gap file {path}: not valid YAML{where} ({getattr(exc, 'problem', None) or type(exc).__name__})"
         ) from None
-    ranges = data.get("sim_bridge") if isinstance(data, dict) else None
+    ranges = data.get(DEFAULT_DRIVER_NODE) if isinstance(data, dict) else None
     if isinstance(data, dict) and sorted(set(data) - set(GAP_FILE_KEYS)):
         raise GapError(
             f"gap file {path}: unknown key {sorted(set(data) - set(GAP_FILE_KEYS))}; valid: {list(GAP_FILE_KEYS)}"
@@ -182,6 +191,8 @@ def check_arguments(args, iface) -> float:
         raise ValueError(f"--domain {args.domain}: a ROS domain id in [0, 232]")
     if args.jobs < 1:
         raise ValueError(f"--jobs {args.jobs}: at least 1 graph")
+    if args.address and args.runner != "ray":
+        raise ValueError("--address names a Ray cluster: it needs --runner ray")
     if args.domain + args.jobs - 1 > 232:
         raise ValueError(f"--jobs {args.jobs}: domains {args.domain}..{args.domain + args.jobs - 1} pass 232")
     if args.trial_indices is not None:
@@ -203,7 +214,7 @@ class Campaign:
         self.watcher = GraphWatcher(domain)
         self.estimator = estimator  # the state estimator node in the graph: its estimate waited for
         node = self.watcher.node
-        self.set_params = node.create_client(SetParameters, "/sim_bridge/set_parameters")
+        self.set_params = node.create_client(SetParameters, f"/{DEFAULT_DRIVER_NODE}/set_parameters")
         self.sim_reset = node.create_client(Trigger, "/" + topics.SIM_RESET)
         self.policy_reset = node.create_client(Trigger, "/" + topics.POLICY_RESET)
         self.env, self.logs, self.lockstep = env, logs, lockstep
@@ -220,8 +231,8 @@ class Campaign:
         """The gap terms the driver models, as it declares them (efgcl_sim_driver: supported_gaps)."""
         from rcl_interfaces.srv import GetParameters
 
-        client = self.watcher.node.create_client(GetParameters, "/sim_bridge/get_parameters")
-        reply = self.call(client, GetParameters.Request(names=["supported_gaps"]))
+        client = self.watcher.node.create_client(GetParameters, f"/{DEFAULT_DRIVER_NODE}/get_parameters")
+        reply = self.call(client, GetParameters.Request(names=[SUPPORTED_GAPS_PARAMETER]))
         if not reply.values or not reply.values[0].string_array_value:
             raise RuntimeError("the driver does not declare supported_gaps")
         return list(reply.values[0].string_array_value)
@@ -252,7 +263,9 @@ class Campaign:
         if not self.watcher.spin_until(lambda: topics.reads_all(self.watcher.node, recorder), 30.0):
             raise RuntimeError("the trial's recorder did not subscribe to every topic")
         if self.lockstep:
-            self.set_bridge_parameters({"recorder_node": recorder, "wait_for_recorder": True}, "the recorder")
+            self.set_bridge_parameters(
+                {RECORDER_NODE_PARAMETER: recorder, WAIT_FOR_RECORDER_PARAMETER: True}, "the recorder"
+            )
         return rec
 
     def start_motion(self, trial: int) -> int:
@@ -260,6 +273,11 @@ class Campaign:
         from std_srvs.srv import Trigger
 
         states = self.watcher.states
+        # the graph runs: the driver's clock is two ticks on. A reset while it still stood at its first tick
+        # restarts a clock at 0 s into one at 0 s, and an answer to the old tick carries the new tick's stamp
+        # (the suspect when a trial's serial and --jobs runs differed by 0.13 mm of apex in CI)
+        if not self.watcher.wait_clock_past(round(2 * robot.CONTROL_DT * 1e9), 60.0):
+            raise RuntimeError("the driver's clock did not advance past its first ticks within 60 s")
         restarts = 0
         while True:
             # the policy first: it then takes the bridge's restarted clock as a fresh start. Its states
@@ -438,7 +456,7 @@ def run(args) -> int:
     rng = np.random.default_rng(args.seed)
     gaps = [draw_gap(ranges, rng) for _ in range(args.trials)]
     out, logs = prepare_output(args.out, args.force)
-    if args.jobs > 1:
+    if args.jobs > 1 or args.runner == "ray":
         return run_jobs(args, policy, iface, command, ranges, out, logs)
     env = ros_env(args.domain)
     lockstep = not args.paced
@@ -517,8 +535,9 @@ def trial_indices(args) -> List[int]:
 
 def run_jobs(args, policy: Path, iface, command: float, ranges: Dict, out: Path, logs: Path) -> int:
     """--jobs N: N campaigns at once, each its own graph on its own ROS domain (--domain + job), trial i in job
-    i mod N with the gap and seed of the serial campaign's trial i. Their records are merged in trial order into
-    DIR/summary.json as they come (a stop keeps what was measured); every job is stopped on every path out."""
+    i mod N with the gap and seed of the serial campaign's trial i; child processes here, or Ray tasks (--runner
+    ray, campaign_jobs). Their records are merged in trial order into DIR/summary.json as they come (a stop keeps
+    what was measured); every job is stopped on every path out."""
     jobs = [list(range(k, args.trials, args.jobs)) for k in range(args.jobs)]
     jobs = [j for j in jobs if j]
     # each job is this campaign's flags, its own output, domain and trials
@@ -529,7 +548,7 @@ def run_jobs(args, policy: Path, iface, command: float, ranges: Dict, out: Path,
     flags = {"--record": args.record, "--paced": args.paced, "--estimator": args.estimator}
     flags["--sensors-between-ticks"] = args.sensors_between_ticks
     passed += [flag for flag, on in flags.items() if on]
-    children, t_start = [], time.monotonic()
+    t_start = time.monotonic()
     job_dirs = [out / "jobs" / f"job_{k}" for k in range(len(jobs))]
     seen = set()
 
@@ -546,22 +565,24 @@ def run_jobs(args, policy: Path, iface, command: float, ranges: Dict, out: Path,
         summary = summarize(
             args, policy, iface, command, ranges, not args.paced, records, time.monotonic() - t_start, []
         )
-        summary["jobs"] = len(jobs)
+        summary["jobs"], summary["runner"] = len(jobs), args.runner
         summary["terms_not_modelled"] = sorted(set(ranges) - supported_gaps(args.driver))
         return summary
 
     records: List[Dict] = []
-    job_logs = []
+    runner = None
     try:
+        runner = RayJobs(len(jobs), args.address) if args.runner == "ray" else ProcessJobs()
         for k, trials in enumerate(jobs):
-            log = open(logs / f"job_{k}.log", "w")
-            job_logs.append(log)
             cmd = [sys.executable, "-m", "efgcl_tools.campaign", *passed, "--out", str(job_dirs[k]), "--force"]
             cmd += ["--domain", str(args.domain + k), "--trial-indices", ",".join(map(str, trials))]
-            children.append(processes.start(cmd, stdout=log, stderr=subprocess.STDOUT, env=ros_env(args.domain + k)))
-            print(f"[campaign] job {k}: trials {[t + 1 for t in trials]} on ROS domain {args.domain + k}", flush=True)
+            runner.start(cmd, ros_env(args.domain + k), str(logs / f"job_{k}.log"))
+            print(
+                f"[campaign] job {k}: trials {[t + 1 for t in trials]} on ROS domain {args.domain + k} ({runner.name})",
+                flush=True,
+            )
         while True:
-            alive = [c.poll() is None for c in children]
+            codes = runner.codes()
             records = merged()
             new = [r for r in records if r["trial"] not in seen]
             for r in new:
@@ -575,18 +596,15 @@ def run_jobs(args, policy: Path, iface, command: float, ranges: Dict, out: Path,
                     )
             if new:  # the report's figures are drawn again only for new trials
                 write_results(results(records), out)
-            if not any(alive):
+            if all(c is not None for c in codes):
                 break
-            failed = [k for k, c in enumerate(children) if c.poll() not in (None, 0, 1)]
+            failed = [k for k, c in enumerate(codes) if c not in (None, 0, 1)]
             if failed:
-                raise RuntimeError(
-                    f"job {failed[0]} exited {children[failed[0]].returncode}; see {logs}/job_{failed[0]}.log"
-                )
+                raise RuntimeError(f"job {failed[0]} exited {codes[failed[0]]}; see {logs}/job_{failed[0]}.log")
             time.sleep(1.0)
     finally:
-        processes.stop(children, timeout=60)
-        for log in job_logs:
-            log.close()
+        if runner is not None:
+            runner.stop()
         records = merged()
         for r in records:  # the kept recordings beside the merged summary, as a serial campaign keeps them
             if "bag" in r and Path(r["bag"]).exists():
@@ -728,6 +746,13 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--jobs", type=int, default=1, help="graphs at once, each on its own ROS domain (--domain, --domain + 1, ...)"
     )
+    parser.add_argument(
+        "--runner",
+        choices=["processes", "ray"],
+        default="processes",
+        help="--jobs: who runs the jobs, child processes here or Ray tasks (a local instance, or --address)",
+    )
+    parser.add_argument("--address", help="--runner ray: an existing Ray cluster (default: a local instance)")
     parser.add_argument("--trial-indices", default=None, help=argparse.SUPPRESS)  # a job's share of --jobs
     args = parser.parse_args(argv)
     try:

@@ -21,12 +21,13 @@ from typing import Dict
 import numpy as np
 
 from efgcl_interface.artifact import ArtifactError, load_artifact
+from efgcl_interface.command import SENSOR_RATE_HZ
 from efgcl_interface.joints import JointOrder
 from efgcl_interface.success import tilt
 
 from .analysis import RecordingError, Run, driver_time_at, judge_run, load_run, policy_start
 
-RATE = 500.0
+RATE = SENSOR_RATE_HZ  # the comparison grid: the drivers' sensor rate
 JOINT_RMSE_LIMIT = 0.1  # rad: above this mean per-joint RMSE the runs are called different
 
 

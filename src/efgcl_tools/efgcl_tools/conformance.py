@@ -32,7 +32,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from efgcl_interface import topics
 from efgcl_interface.artifact import load_artifact
-from efgcl_interface.command import COMMANDER_PARAMETER, DEFAULT_DRIVER_NODE
+from efgcl_interface.command import COMMAND_TIMEOUT_S, COMMANDER_PARAMETER, DEFAULT_DRIVER_NODE
 from efgcl_interface.gains import (
     DRIVER_PARAMETERS,
     PD_RATE_PARAMETER,
@@ -46,6 +46,9 @@ from efgcl_interface.timebase import first_backward_step, stamp_ns, stamp_second
 from kleiyn_description import robot
 
 from .graph import share_dir, student_path
+
+STREAM_ATTEMPTS = 3  # measurements of a streamed check, while this process's own stream had a gap
+STREAM_GAP_LIMIT = 0.8  # a gap of this share of the command timeout between two of its commands voids one
 
 
 class Checker:
@@ -98,24 +101,44 @@ class Checker:
     def stamp(self, msg) -> float:
         return stamp_seconds(msg.header.stamp)
 
-    def stream(self, seconds_sim: float, position, extra=None, extra_publisher=None) -> None:
-        """Send position commands at 50 Hz (by driver stamps) for a span of driver time, and ``extra`` once half
-        a period after the first as the commander; or, with ``extra_publisher``, ``extra`` from it all along
-        (every 2 ms: a driver that obeyed it would follow it most of the time)."""
+    def stream(self, seconds_sim: float, position, extra=None, extra_publisher=None) -> float:
+        """Send position commands at 50 Hz for a span of driver time, and ``extra`` once half a period after the
+        first as the commander; or, with ``extra_publisher``, ``extra`` from it all along (every 2 ms: a driver
+        that obeyed it would follow it most of the time). Returns the longest wall time between two of the
+        commander's commands: a driver runs at most at real time, so past the command timeout this process
+        (starved on a loaded machine) let the driver damp, and the motion measured says nothing."""
         start = self.stamp(self.js[-1][1])
         next_send = next_extra = 0.0
+        last_sent, longest = None, 0.0
         while self.stamp(self.js[-1][1]) - start < seconds_sim:
             now = time.monotonic()
             if now >= next_send:
                 names = list(robot.JOINT_NAMES)
                 self.pub.publish(JointState(name=names, position=[float(v) for v in position]))
-                next_send, next_extra = now + 0.02, now + 0.01
+                longest = max(longest, now - last_sent) if last_sent is not None else longest
+                last_sent, next_send, next_extra = now, now + 0.02, now + 0.01
             if extra_publisher is not None:
                 extra_publisher.publish(extra)
             elif extra is not None and now >= next_extra:  # half a period later: commands are keep-last-1
                 self.pub.publish(extra)
                 next_extra = math.inf
             self.executor.spin_once(timeout_sec=0.002)
+        return longest
+
+    def streamed_motion(self, streams) -> float:
+        """The largest joint change over ``streams`` (calls of ``stream``), measured again (at most
+        STREAM_ATTEMPTS times) while this process let a gap of the command timeout into its own stream."""
+        for attempt in range(STREAM_ATTEMPTS):
+            q_hold = self._joint_positions()
+            longest = max(stream() for stream in streams)
+            moved = float(np.max(np.abs(self._joint_positions() - q_hold)))
+            if longest < STREAM_GAP_LIMIT * COMMAND_TIMEOUT_S or attempt + 1 == STREAM_ATTEMPTS:
+                return moved
+            print(
+                f"[conformance] this process paused {longest:.3f} s between two commands (the command timeout "
+                f"is {COMMAND_TIMEOUT_S} s): measured again",
+                flush=True,
+            )
 
     def efforts(self, seconds_sim: float) -> np.ndarray:
         """Mean |effort| per joint over the latest span of driver time."""
@@ -209,7 +232,6 @@ class Checker:
         # hold the default pose, then send malformed commands in between valid ones
         self.stream(1.5, robot.DEFAULT_POSE)
         hold = self.efforts(0.3)
-        q_hold = self._joint_positions()
         bad_target = robot.DEFAULT_POSE + np.where(np.arange(robot.NUM_JOINTS) % 3 == 1, 0.6, 0.0)
         malformed = [
             JointState(name=list(robot.JOINT_NAMES)[:-1] + ["bogus_joint"], position=bad_target.tolist()),
@@ -221,9 +243,9 @@ class Checker:
             ),
             JointState(name=list(robot.JOINT_NAMES)[:-1] + [robot.JOINT_NAMES[0]], position=bad_target.tolist()),
         ]
-        for bad in malformed:
-            self.stream(0.3, robot.DEFAULT_POSE, extra=bad)
-        moved = float(np.max(np.abs(self._joint_positions() - q_hold)))
+        moved = self.streamed_motion(
+            [lambda bad=bad: self.stream(0.3, robot.DEFAULT_POSE, extra=bad) for bad in malformed]
+        )
         self.check(
             "malformed commands rejected, last valid held",
             moved < 0.1,
@@ -232,10 +254,10 @@ class Checker:
         # valid commands from another node, in between the commander's: ignored
         foreign = self.add_node(self.node.get_name() + "_foreign", self.node.get_namespace())
         self.spin_until(lambda: foreign.get_subscription_count() > 0, self.timeout)
-        q_hold = self._joint_positions()
         foreign_target = JointState(name=list(robot.JOINT_NAMES), position=bad_target.tolist())
-        self.stream(1.0, robot.DEFAULT_POSE, extra=foreign_target, extra_publisher=foreign)
-        moved = float(np.max(np.abs(self._joint_positions() - q_hold)))
+        moved = self.streamed_motion(
+            [lambda: self.stream(1.0, robot.DEFAULT_POSE, extra=foreign_target, extra_publisher=foreign)]
+        )
         self.check(
             f"commands of another node than '{self.commander}' ignored",
             moved < 0.1,

@@ -24,12 +24,12 @@ import sys
 from pathlib import Path
 from typing import Dict, List
 
+from efgcl_interface.command import PHYSICS_RATE_HZ
 from efgcl_policy_node.controller import State
 
 from . import processes
 from .graph import (
     DRIVERS,
-    PHYSICS_RATE_HZ,
     TASKS,
     GraphWatcher,
     check_pd_rate,

@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Dict, List, Sequence, Tuple
 
 from efgcl_interface.artifact import ArtifactError, edit_metadata, load_artifact
+from efgcl_interface.command import PHYSICS_RATE_HZ
 
 # a campaign summary's fields this tool reads: their kinds (optional ones have a default in campaign_entry)
 SUMMARY_FIELDS = {
@@ -126,7 +127,7 @@ def write_all(targets: Sequence[Path], edit) -> List[Tuple[Path, Path]]:
 def campaign_entry(path: str, summary: Dict, min_success: float) -> Dict:
     return {
         "driver": summary.get("driver", "mujoco"),
-        "pd_rate_hz": float(summary.get("pd_rate_hz", 1000.0)),
+        "pd_rate_hz": float(summary.get("pd_rate_hz", PHYSICS_RATE_HZ)),
         "gaps": Path(summary["gaps"]).name,
         "gap_set": list(summary.get("gap_set", [])),
         "trials": summary["trials"],

@@ -15,13 +15,13 @@ import numpy as np
 from efgcl_sim_driver.engine import RealityGap
 
 from efgcl_interface.artifact import load_artifact
-from efgcl_interface.command import MotorCommand
+from efgcl_interface.command import PHYSICS_RATE_HZ, SENSOR_RATE_HZ, MotorCommand
 from efgcl_policy_node.controller import Controller, ControllerConfig, State
 from kleiyn_description import robot
 
 from .analysis import Run, motion_metrics
 
-PHYSICS_DT = 0.001
+PHYSICS_DT = 1.0 / PHYSICS_RATE_HZ  # the simulated drivers' physics step (training's is efgcl_train.spec's)
 # the sensor side of config/campaign/default.yaml at its edges: the IMU mounted 0.02 rad off, a gyro bias, noise
 SENSOR_GAP = RealityGap(
     imu_tilt=(0.02, -0.015),
@@ -49,7 +49,7 @@ def engine_class(driver: str):
 def rollout(
     policy: str,
     driver: str,
-    pd_rate: float = 1000.0,
+    pd_rate: float = PHYSICS_RATE_HZ,
     gap: RealityGap = RealityGap(),
     seed: int = 0,
     command: Optional[float] = None,
@@ -113,8 +113,8 @@ def sensor_rollout(policy: str, driver: str, gap: RealityGap = RealityGap(), see
     iface = artifact.interface
     ctl = Controller(artifact, ControllerConfig(command=sum(iface.command_range) / 2, auto_start=True))
     ctl.gains_verified = True
-    sim = engine_class(driver)(PHYSICS_DT, gap, iface.kp, iface.kd, 1.0, seed, 1000.0)
-    steps, every = round(iface.control_dt / PHYSICS_DT), round(0.002 / PHYSICS_DT)
+    sim = engine_class(driver)(PHYSICS_DT, gap, iface.kp, iface.kd, 1.0, seed, PHYSICS_RATE_HZ)
+    steps, every = round(iface.control_dt / PHYSICS_DT), round(1.0 / SENSOR_RATE_HZ / PHYSICS_DT)
     samples, truth, start, zero = [], [], None, np.zeros(robot.NUM_JOINTS)
     while sim.time < 12.0:
         now = sim.time

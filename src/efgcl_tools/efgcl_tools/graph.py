@@ -15,7 +15,7 @@ from typing import Dict, List, Optional
 
 from ament_index_python.packages import get_package_prefix
 
-from efgcl_interface.command import DEFAULT_COMMANDER, DEFAULT_DRIVER_NODE
+from efgcl_interface.command import DEFAULT_COMMANDER, DEFAULT_DRIVER_NODE, PHYSICS_RATE_HZ
 
 from . import processes
 
@@ -34,9 +34,6 @@ def supported_gaps(driver: str) -> frozenset:
 
     module, name = ENGINES[driver]
     return getattr(importlib.import_module(module), name).SUPPORTED_GAPS
-
-
-PHYSICS_RATE_HZ = 1000.0  # the simulated drivers' physics_rate in config/nodes/sim_bridge.yaml
 
 
 def check_pd_rate(rate: float) -> None:
@@ -199,6 +196,14 @@ class GraphWatcher:
         ok = self.spin_until(lambda: self.clock_ns >= end, timeout, procs)
         self.watch_clock(False)
         return ok
+
+    def wait_clock_past(self, ns: int, timeout: float, procs=()) -> bool:
+        """The driver's clock (by /clock) has reached ``ns``."""
+        self.watch_clock(True)
+        try:
+            return self.spin_until(lambda: self.clock_ns is not None and self.clock_ns >= ns, timeout, procs)
+        finally:
+            self.watch_clock(False)
 
     def wait_for_estimate(self, timeout: float, procs=()) -> bool:
         """The state estimator has estimated up to the driver's time now: it is outside a lockstep graph's lock

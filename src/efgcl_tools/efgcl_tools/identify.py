@@ -44,6 +44,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from efgcl_interface.command import PHYSICS_RATE_HZ
 from efgcl_interface.gaps import GAPS, NOMINAL
 from kleiyn_description import robot
 
@@ -571,7 +572,7 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--policy", default="", help="student artifact whose PD gains the driver ran (default: the contract's)"
     )
-    parser.add_argument("--pd-rate", type=float, default=1000.0, help="Hz of the driver's PD loop")
+    parser.add_argument("--pd-rate", type=float, default=PHYSICS_RATE_HZ, help="Hz of the driver's PD loop")
     parser.add_argument("--jobs", type=int, default=2, help="replays at once (processes)")
     parser.add_argument("--force", action="store_true", help="replace earlier results in --out")
     args = parser.parse_args(argv)

@@ -18,9 +18,10 @@ from dataclasses import dataclass, field, replace
 from typing import Dict, List, Optional, Sequence
 
 import numpy as np
-from efgcl_sim_driver.engine import GAP_PARAMETERS, RealityGap
+from efgcl_sim_driver.engine import RealityGap
 
 from efgcl_interface import topics
+from efgcl_interface.command import PHYSICS_RATE_HZ
 from efgcl_interface.joints import JointOrder
 from efgcl_interface.timebase import last_restart, ns_to_seconds, stamp_ns
 from kleiyn_description import robot
@@ -146,8 +147,8 @@ class Replay:
 
 def gap_of(values: Dict[str, float], latency_s: float = 0.0) -> RealityGap:
     """A RealityGap with the given terms (gap vocabulary names), everything else nominal and noise-free."""
-    kwargs = {GAP_PARAMETERS[name]: float(v) for name, v in values.items() if name != "command_latency"}
-    return replace(RealityGap(), command_latency_s=float(latency_s), **kwargs)
+    kwargs = {name: float(v) for name, v in values.items() if name != "command_latency"}
+    return replace(RealityGap(), command_latency=float(latency_s), **kwargs)
 
 
 def replay(
@@ -156,7 +157,7 @@ def replay(
     engine: str = "mujoco",
     kp: Optional[np.ndarray] = None,
     kd: Optional[np.ndarray] = None,
-    pd_rate: float = 1000.0,
+    pd_rate: float = PHYSICS_RATE_HZ,
     physics_dt: float = PHYSICS_DT,
 ) -> Replay:
     """The recording's commands through an engine under ``gap``, sampled at the recording's stamps."""
@@ -257,7 +258,7 @@ def motor_model_effort(
     no_load_speed: float,
     kp: Optional[np.ndarray] = None,
     kd: Optional[np.ndarray] = None,
-    pd_rate: float = 1000.0,
+    pd_rate: float = PHYSICS_RATE_HZ,
     physics_dt: float = PHYSICS_DT,
 ) -> np.ndarray:
     """The effort a driver reports at each joint state (the torque of its last PD tick) by the driver model's

@@ -29,6 +29,7 @@ def mass_terms(terms: Dict[str, Dict], total_mass: Optional[Dict]) -> Dict[str, 
 
 def gap_file(terms: Dict[str, Dict]) -> Dict:
     """A campaign gap file: each identified term drawn over its 95 % interval (held to the vocabulary's ranges)."""
+    from efgcl_interface.command import DEFAULT_DRIVER_NODE
     from efgcl_interface.gaps import check_gap_spec
 
     out = {}
@@ -36,7 +37,7 @@ def gap_file(terms: Dict[str, Dict]) -> Dict:
         lo, hi = max(t["low"], GAPS[name].low), min(t["high"], GAPS[name].high)
         check_gap_spec(name, [lo, hi])
         out[name] = [float(lo), float(hi)]
-    return {"sim_bridge": out}
+    return {DEFAULT_DRIVER_NODE: out}  # a gap file's section, as campaign.load_gap_file reads it
 
 
 def train_override(terms: Dict[str, Dict], control_dt: float) -> Dict:

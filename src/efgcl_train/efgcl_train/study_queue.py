@@ -152,6 +152,23 @@ def pending_runs(specs: List[Dict], only: Optional[List[str]]) -> List:
     return [(spec, run) for spec, run, _ in pending]
 
 
+def adopt_priority(nice: Optional[int], log, tool: str, job: str, instead: str) -> None:
+    """A Ray task's process at its submitter's priority ``nice`` (Ray starts its workers at nice 15) where it may
+    lower its niceness (root, CAP_SYS_NICE); ``log`` says which it got. Campaigns' Ray jobs take it too."""
+    own = os.getpriority(os.PRIO_PROCESS, 0)
+    if nice is None or nice >= own:
+        return
+    try:
+        os.setpriority(os.PRIO_PROCESS, 0, nice)  # what the task starts inherits it
+        log.write(f"[{tool}] Ray worker at nice {own}: this {job} at the {tool}'s nice {nice}\n")
+    except PermissionError:
+        log.write(
+            f"[{tool}] Ray worker at nice {own}, not allowed to run at the {tool}'s nice {nice}: this {job} "
+            f"gets a small share of a busy machine ({instead}, or Ray with CAP_SYS_NICE)\n"
+        )
+    log.flush()
+
+
 def _run_job(line: str, folder: str, nice: Optional[int] = None) -> int:
     """One job, where Ray placed it: the shell line with its log in the run folder. ``nice``: the priority to
     run it at (the study's own): Ray starts its workers at nice 15, where beside any busy process a run got a
@@ -159,17 +176,7 @@ def _run_job(line: str, folder: str, nice: Optional[int] = None) -> int:
     the log says which it got."""
     Path(folder).mkdir(parents=True, exist_ok=True)
     with open(Path(folder) / "train.log", "a") as log:
-        own = os.getpriority(os.PRIO_PROCESS, 0)
-        if nice is not None and nice < own:
-            try:
-                os.setpriority(os.PRIO_PROCESS, 0, nice)  # the job inherits it
-                log.write(f"[study] Ray worker at nice {own}: this run at the study's nice {nice}\n")
-            except PermissionError:
-                log.write(
-                    f"[study] Ray worker at nice {own}, not allowed to run at the study's nice {nice}: this run "
-                    "gets a small share of a busy machine (--runner local, or Ray with CAP_SYS_NICE)\n"
-                )
-            log.flush()
+        adopt_priority(nice, log, "study", "run", "--runner local")
         return subprocess.run(
             ["bash", "-c", line], stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ, **JOB_ENV)
         ).returncode

@@ -207,8 +207,28 @@ class BodyKinematics:
         if missing:
             raise ValueError(f"URDF: no chain from the base {base!r} to {missing}")
         self.base, self.feet = base, list(feet)
-        inertials = urdf_inertials(urdf)
-        self._masses = [(link, m, c) for link, (m, c) in inertials.items() if link in reached]
+        # a fixed joint (no rotation) moves nothing: each link is its moving ancestor's frame plus an offset, and
+        # only the moving joints are evaluated (13 of KLEIYN's 18); the feet and masses are placed from them
+        anchor = {base: (base, (0.0, 0.0, 0.0))}
+        self._moving = []  # parent first: (anchor link, child link, origin in the anchor's frame, axis, q index)
+        for parent, child, o, axis, qi in self._steps:
+            a, d = anchor[parent]
+            at = (d[0] + o[0], d[1] + o[1], d[2] + o[2])
+            if axis < 0:
+                anchor[child] = (a, at)
+            else:
+                anchor[child] = (child, (0.0, 0.0, 0.0))
+                self._moving.append((a, child, at, axis, qi))
+        self._feet = [anchor[f] for f in self.feet]
+        merged: Dict[str, List[float]] = {}  # anchor link -> [mass, mass x centre of mass in its frame]
+        for link, (m, c) in urdf_inertials(urdf).items():
+            if link in reached:
+                a, d = anchor[link]
+                acc = merged.setdefault(a, [0.0, 0.0, 0.0, 0.0])
+                acc[0] += m
+                for k in range(3):
+                    acc[k + 1] += m * (d[k] + c[k])
+        self._masses = [(a, m, (mx / m, my / m, mz / m)) for a, (m, mx, my, mz) in merged.items() if m > 0]
         self.mass = sum(m for _, m, _ in self._masses)
 
     def foot_positions(self, q) -> np.ndarray:
@@ -222,7 +242,9 @@ class BodyKinematics:
         eye = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
         zero = (0.0, 0.0, 0.0)
         frames = {self.base: (eye, zero, zero, zero)}  # rotation (row-major), origin, angular and linear velocity
-        for parent, child, (ox, oy, oz), axis, qi in self._steps:
+        q = q.tolist() if isinstance(q, np.ndarray) else q  # a float from a list: no numpy scalar per joint
+        dq = dq.tolist() if isinstance(dq, np.ndarray) else dq
+        for parent, child, (ox, oy, oz), axis, qi in self._moving:
             r, p, w, v = frames[parent]
             r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
             # origin: p + R o; its velocity: v + w x (R o)
@@ -233,9 +255,6 @@ class BodyKinematics:
                 v[1] + w[2] * ro[0] - w[0] * ro[2],
                 v[2] + w[0] * ro[1] - w[1] * ro[0],
             )
-            if axis < 0:
-                frames[child] = (r, pc, w, vc)
-                continue
             c, s = math.cos(q[qi]), math.sin(q[qi])
             rate = float(dq[qi])
             if axis == 0:  # R Rx: columns 1 and 2 turn
@@ -252,10 +271,17 @@ class BodyKinematics:
                 a = (r02, r12, r22)
             frames[child] = (rc, pc, (w[0] + a[0] * rate, w[1] + a[1] * rate, w[2] + a[2] * rate), vc)
         feet, feet_v = [], []
-        for foot in self.feet:
-            _, p, _, v = frames[foot]
-            feet.append(p)
-            feet_v.append(v)
+        for link, (x, y, z) in self._feet:  # p + R d, v + w x (R d)
+            r, p, w, v = frames[link]
+            rd = (r[0] * x + r[1] * y + r[2] * z, r[3] * x + r[4] * y + r[5] * z, r[6] * x + r[7] * y + r[8] * z)
+            feet.append((p[0] + rd[0], p[1] + rd[1], p[2] + rd[2]))
+            feet_v.append(
+                (
+                    v[0] + w[1] * rd[2] - w[2] * rd[1],
+                    v[1] + w[2] * rd[0] - w[0] * rd[2],
+                    v[2] + w[0] * rd[1] - w[1] * rd[0],
+                )
+            )
         cx = cy = cz = vx = vy = vz = 0.0
         for link, m, (x, y, z) in self._masses:
             r, p, w, v = frames[link]

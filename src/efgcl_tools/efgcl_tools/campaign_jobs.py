@@ -1,0 +1,138 @@
+"""Who runs a --jobs campaign's jobs: child processes here, or Ray tasks (``campaign --runner ray``).
+
+A job is one campaign process (``python -m efgcl_tools.campaign ... --trial-indices``) with its own graph on its
+own ROS domain and its own output folder; the parent merges their summaries as they come. Both runners take the
+same commands and environments and keep the same promise: every job, and every process a job started, is
+stopped on every path out.
+
+- ``ProcessJobs``: each job a child process of this one (processes.start: a session of its own).
+- ``RayJobs``: each job a Ray task asking for ``cpus_per_job`` CPUs, on a local Ray instance sized to the jobs or
+  an existing cluster (``--address``). The task starts the job's process where Ray placed it and stops it when
+  the task is cancelled (a stop here, an error in another job), so no graph outlives the campaign. Ray starts
+  its workers at nice 15, where beside a busy process a graph gets a few % of a core and a lockstep trial takes
+  minutes: the task runs its job at the campaign's own priority where the worker may lower its niceness (root,
+  CAP_SYS_NICE), and the job's log says which it got. On a cluster, each node needs this workspace at the same
+  path, and the output folder on a file system every node writes (the jobs write their summaries there).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from typing import Dict, List, Optional
+
+from . import processes
+
+
+class ProcessJobs:
+    """Each job a child process of this one."""
+
+    name = "processes"
+
+    def __init__(self):
+        self.children: List[subprocess.Popen] = []
+        self.logs = []
+
+    def start(self, cmd: List[str], env: Dict[str, str], log_path: str) -> None:
+        log = open(log_path, "w")
+        self.logs.append(log)
+        self.children.append(processes.start(cmd, stdout=log, stderr=subprocess.STDOUT, env=env))
+
+    def codes(self) -> List[Optional[int]]:
+        """Each job's exit code, None while it runs."""
+        return [c.poll() for c in self.children]
+
+    def stop(self) -> None:
+        processes.stop(self.children, timeout=60)
+        for log in self.logs:
+            log.close()
+
+
+def _default_signals() -> None:
+    """In the job's process, before its exec: SIGINT and SIGTERM delivered and handled by default again."""
+    stops = (signal.SIGINT, signal.SIGTERM)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, stops)
+    for sig in stops:
+        signal.signal(sig, signal.SIG_DFL)
+
+
+def run_job(cmd: List[str], env: Dict[str, str], log_path: str, nice: Optional[int] = None) -> int:
+    """One job where Ray placed it: its process, at the campaign's priority ``nice`` where allowed; stopped (with
+    everything it started) when the task ends for any reason, a cancellation included."""
+    from efgcl_train.study_queue import adopt_priority
+
+    with open(log_path, "w") as log:
+        adopt_priority(nice, log, "campaign", "job", "--runner processes")
+        # a Ray worker blocks SIGINT, and a blocked signal stays blocked across exec: the job's recorders did not
+        # stop on it (the trial recorder's stop timed out and no trial was judged)
+        child = processes.start(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, preexec_fn=_default_signals)
+        try:
+            # polled, not waited for: a cancellation reaches the task between two looks (not inside a waitpid)
+            while child.poll() is None:
+                time.sleep(0.2)
+            return child.returncode
+        finally:
+            processes.stop([child], timeout=60)
+
+
+class RayJobs:
+    """Each job a Ray task."""
+
+    name = "ray"
+
+    def __init__(self, jobs: int, address: Optional[str] = None, cpus_per_job: float = 1.0):
+        import ray
+
+        self.ray = ray
+        self.started_here = not ray.is_initialized()
+        if self.started_here:
+            if address:
+                ray.init(address=address, log_to_driver=False)
+            else:  # a local instance sized to the jobs; no dashboard on a small machine
+                ray.init(num_cpus=max(1, round(jobs * cpus_per_job)), include_dashboard=False, log_to_driver=False)
+        self.task = ray.remote(num_cpus=cpus_per_job, max_retries=0)(run_job)
+        self.refs = []
+        self.nice = os.getpriority(os.PRIO_PROCESS, 0)  # the campaign's own (Ray's workers: 15)
+
+    def start(self, cmd: List[str], env: Dict[str, str], log_path: str) -> None:
+        self.refs.append(self.task.remote(cmd, env, log_path, self.nice))
+
+    def codes(self) -> List[Optional[int]]:
+        done, _ = self.ray.wait(self.refs, num_returns=len(self.refs), timeout=0)
+        out = []
+        for ref in self.refs:
+            if ref not in done:
+                out.append(None)
+                continue
+            try:
+                out.append(self.ray.get(ref))
+            except Exception:  # the task itself failed (its worker died): a job that did not finish
+                out.append(-1)
+        return out
+
+    def stop(self) -> None:
+        """Cancel the tasks still running (their jobs are stopped by run_job's own exit), wait for them."""
+        pending = [ref for ref, code in zip(self.refs, self.codes()) if code is None]
+        for ref in pending:
+            self.ray.cancel(ref)  # a KeyboardInterrupt in the task: run_job's finally stops its process
+        for ref in pending:
+            try:
+                self.ray.get(ref, timeout=90)
+            except Exception:  # cancelled, as asked
+                pass
+        if self.started_here:
+            import psutil
+
+            # the local instance's processes (GCS, raylet, its agents, the workers), and after ray.shutdown any of
+            # them left: the raylet's agents outlived a shutdown on the SIGTERM path (seen: the dashboard and
+            # runtime-env agents still running a minute later, their parent gone)
+            local = psutil.Process().children(recursive=True)
+            self.ray.shutdown()
+            for proc in local:
+                try:
+                    proc.kill()
+                except psutil.NoSuchProcess:
+                    pass
+            psutil.wait_procs(local, timeout=10)
