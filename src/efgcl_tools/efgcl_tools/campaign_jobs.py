@@ -123,16 +123,6 @@ class RayJobs:
             except Exception:  # cancelled, as asked
                 pass
         if self.started_here:
-            import psutil
+            from efgcl_train.study_queue import shutdown_local_ray
 
-            # the local instance's processes (GCS, raylet, its agents, the workers), and after ray.shutdown any of
-            # them left: the raylet's agents outlived a shutdown on the SIGTERM path (seen: the dashboard and
-            # runtime-env agents still running a minute later, their parent gone)
-            local = psutil.Process().children(recursive=True)
-            self.ray.shutdown()
-            for proc in local:
-                try:
-                    proc.kill()
-                except psutil.NoSuchProcess:
-                    pass
-            psutil.wait_procs(local, timeout=10)
+            shutdown_local_ray(self.ray)

@@ -220,5 +220,21 @@ def run_ray(
                 print(f"[study] FAILED {folder} (exit {code}); see {folder / 'train.log'}", flush=True)
     finally:
         if started_here:
-            ray.shutdown()
+            shutdown_local_ray(ray)
     return codes
+
+
+def shutdown_local_ray(ray) -> None:
+    """ray.shutdown of the local instance this process started, then the end of any of its processes (GCS,
+    raylet, the raylet's agents, workers) still running: after a campaign's SIGTERM the dashboard and runtime-env
+    agents outlived the shutdown, their parent gone, a minute later still running."""
+    import psutil
+
+    local = psutil.Process().children(recursive=True)
+    ray.shutdown()
+    for proc in local:
+        try:
+            proc.kill()
+        except psutil.NoSuchProcess:
+            pass
+    psutil.wait_procs(local, timeout=10)
