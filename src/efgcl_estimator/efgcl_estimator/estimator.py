@@ -40,6 +40,7 @@ GRAVITY = 9.81
 # waist moves the rear half's far corner; standing, the feet reach ~0.3 m below the base, lying ~0.05 m)
 TRUNK_CENTRE = np.array([-spec.HALF_LENGTH / 2, 0.0, 0.0])
 TRUNK_HALF_EXTENTS = np.array([spec.HALF_LENGTH, spec.BODY_WIDTH / 2, spec.BODY_HEIGHT / 2])
+TRUNK_CENTRE_F, TRUNK_HALF_EXTENTS_F = tuple(TRUNK_CENTRE.tolist()), tuple(TRUNK_HALF_EXTENTS.tolist())
 CALIBRATION_STRIDE = 5  # a still stand's samples the calibration looks at: every 5th (its means move slowly)
 
 
@@ -93,8 +94,9 @@ class Estimate:
     mount_tilt: float = 0.0  # rad between the IMU's frame and the base's (calibrated)
 
 
-def _quat_matrix(w, x, y, z) -> np.ndarray:
-    return kinematics.quat_to_rotation((w, x, y, z))
+def _floats(values):
+    """A sample's numbers as Python floats (an array's tolist is the quick way)."""
+    return values.tolist() if isinstance(values, np.ndarray) else [float(v) for v in values]
 
 
 def _cross(w, p: np.ndarray) -> np.ndarray:
@@ -131,7 +133,7 @@ class StateEstimator:
         self.x = [0.0, 0.0, 0.0]  # base position
         self.v = [0.0, 0.0, 0.0]
         self.P = [[1.0, 0.0, 1.0] for _ in range(3)]  # per axis: (position, velocity) covariance as p00, p01, p11
-        self.rotation = np.zeros(3)
+        self.rotation = [0.0, 0.0, 0.0]
         self._last_rate = None
         self._last_acc = None
         self._still = 0
@@ -140,8 +142,7 @@ class StateEstimator:
         self.flight = False
         self.started = False
         if not hasattr(self, "bias"):
-            self.bias = np.zeros(3)
-            self.mount = np.eye(3)  # base-from-IMU rotation
+            self._set_calibration(np.zeros(3), np.eye(3))
             self._still_gyro = None
             self._still_up_imu = None
             self._still_up_base = None
@@ -153,75 +154,100 @@ class StateEstimator:
         return self._still_n * 0.002 * CALIBRATION_STRIDE >= 0.5 * self.cfg.calibration_s
 
     def step(self, stamp_ns: int, q, dq, quat_wxyz, gyro, accel) -> Estimate:
-        """One joint-state + IMU pair (the joints in ``joint_names`` order); returns the estimate at its stamp."""
+        """One joint-state + IMU pair (the joints in ``joint_names`` order); returns the estimate at its stamp.
+        The arithmetic is on plain floats, a foot at a time (numpy's per-call overhead on 3-vectors was most of
+        the update's time); the arrays of the estimate are made once, at the end."""
         cfg = self.cfg
         if self.t_ns is not None and not 0 < stamp_ns - self.t_ns <= cfg.max_pair_age_s * 1e9:
             self.reset()  # a gap or a clock that went back: start again from the legs
         dt = 0.0 if self.t_ns is None else (stamp_ns - self.t_ns) * 1e-9
         self.t_ns = stamp_ns
-        r_wi = _quat_matrix(*quat_wxyz)
-        r_wb = r_wi @ self.mount.T
-        gyro = np.asarray(gyro, dtype=float)
-        rate = self.mount @ (gyro - self.bias)
+        qw, qx, qy, qz = _floats(quat_wxyz)
+        # the IMU's orientation in the world (rows), and the base's: R_wi M^T (M: base-from-IMU)
+        i00, i01, i02 = 1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)
+        i10, i11, i12 = 2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)
+        i20, i21, i22 = 2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)
+        (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = self._mount_rows
+        rows = [
+            [ia * m00 + ib * m01 + ic * m02, ia * m10 + ib * m11 + ic * m12, ia * m20 + ib * m21 + ic * m22]
+            for ia, ib, ic in ((i00, i01, i02), (i10, i11, i12), (i20, i21, i22))
+        ]
+        (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = rows
+        g0, g1, g2 = _floats(gyro)
+        a0, a1, a2 = _floats(accel)
+        o0, o1, o2 = g0 - self._bias[0], g1 - self._bias[1], g2 - self._bias[2]
+        w0 = m00 * o0 + m01 * o1 + m02 * o2  # the base's rate: the gyro less its bias, turned into the base frame
+        w1 = m10 * o0 + m11 * o1 + m12 * o2
+        w2 = m20 * o0 + m21 * o1 + m22 * o2
+        rot = self.rotation
         if self._last_rate is not None and dt > 0:
-            self.rotation += 0.5 * (rate + self._last_rate) * dt
-        self._last_rate = rate
+            lw = self._last_rate
+            rot[0] += 0.5 * (w0 + lw[0]) * dt
+            rot[1] += 0.5 * (w1 + lw[1]) * dt
+            rot[2] += 0.5 * (w2 + lw[2]) * dt
+        self._last_rate = (w0, w1, w2)
         feet, feet_v, com_b, com_vb = self.body.evaluate(q, dq)
-        feet = np.asarray(feet)
         # prediction: the specific force in the world, plus gravity (the base's own acceleration, whatever the
         # legs do: in flight the base is no free body, its IMU reads the legs' swing)
-        acc = r_wi @ np.asarray(accel, dtype=float) - np.array([0.0, 0.0, GRAVITY])
-        depth = -(feet @ r_wb[2])  # each foot's depth below the base along gravity
-        rel_v = (_cross(rate, feet) + np.asarray(feet_v)) @ r_wb.T  # each foot's velocity relative to the base
+        acc = (i00 * a0 + i01 * a1 + i02 * a2, i10 * a0 + i11 * a1 + i12 * a2, i20 * a0 + i21 * a1 + i22 * a2 - GRAVITY)
+        depth, rel_v, feet_w = [], [], []
+        for (px, py, pz), (vx, vy, vz) in zip(feet, feet_v):
+            depth.append(-(px * b20 + py * b21 + pz * b22))  # the foot's depth below the base along gravity
+            feet_w.append((b00 * px + b01 * py + b02 * pz, b10 * px + b11 * py + b12 * pz))  # x, y in the world
+            # its velocity relative to the base, in the world: R (w x p + dp/dt)
+            ux, uy, uz = w1 * pz - w2 * py + vx, w2 * px - w0 * pz + vy, w0 * py - w1 * px + vz
+            rel_v.append(
+                (b00 * ux + b01 * uy + b02 * uz, b10 * ux + b11 * uy + b12 * uz, b20 * ux + b21 * uy + b22 * uz)
+            )
+        n_feet = len(depth)
         if not self.started:
             # the first pair (a start, a reset, a gap): the lowest foot on the ground and at rest, whatever the
             # body does (a node started beside a robot already moving began at 0 m/s while it fell at 1 m/s)
-            low = int(np.argmax(depth))
-            self.x = [0.0, 0.0, float(depth[low]) + self.foot_radius]
-            self.v = [-float(c) for c in rel_v[low]]
+            low = max(range(n_feet), key=depth.__getitem__)
+            self.x = [0.0, 0.0, depth[low] + self.foot_radius]
+            self.v = [-c for c in rel_v[low]]
             self.started = True
         elif dt > 0:
             # the acceleration over the sample: the mean of its two ends (the current one alone lagged the
             # velocity by dt a / 2, 0.015 m/s at a jump's push-off)
-            self._predict(acc if self._last_acc is None else 0.5 * (acc + self._last_acc), dt)
+            last = self._last_acc
+            self._predict(acc if last is None else [0.5 * (acc[k] + last[k]) for k in range(3)], dt)
         self._last_acc = acc
         # a foot is on the ground where the prediction puts it on the ground plane and at rest
-        height = self.x[2] - depth - self.foot_radius
-        foot_v = rel_v + self.v
-        speed = np.sqrt(np.einsum("ij,ij->i", foot_v, foot_v))
-        supported = math.sqrt(accel[0] ** 2 + accel[1] ** 2 + accel[2] ** 2) > cfg.free_fall_accel
-        at_rest = speed < cfg.contact_speed
+        x, v = self.x, self.v
+        height = [x[2] - d - self.foot_radius for d in depth]
+        speed = [math.sqrt((rv[0] + v[0]) ** 2 + (rv[1] + v[1]) ** 2 + (rv[2] + v[2]) ** 2) for rv in rel_v]
+        accel_norm = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+        supported = accel_norm > cfg.free_fall_accel
         # a foot the prediction puts below the ground plane is on it, whatever its speed (no foot goes through)
-        contacts = (at_rest & ((height < cfg.contact_height) | (supported & (height < cfg.contact_recover)))) | (
-            height < -cfg.contact_height
-        )
+        contacts = [
+            (sp < cfg.contact_speed and (h < cfg.contact_height or (supported and h < cfg.contact_recover)))
+            or h < -cfg.contact_height
+            for h, sp in zip(height, speed)
+        ]
         # the body at rest (gyro still, specific force g): the velocity is zero, whatever rests on the ground (a
         # belly after a fall). An impact that the 500 Hz accelerometer samples only in part leaves a velocity
         # error that nothing else would take out when no foot is on the ground (seen: a damped robot's collapse
         # left 0.8 m/s, and the estimate rose 1.7 m in 2 s)
-        still = (
-            float(np.dot(rate, rate)) < cfg.still_rate**2
-            and abs(math.sqrt(float(np.dot(accel, accel))) - GRAVITY) < cfg.still_accel
-        )
+        still = w0 * w0 + w1 * w1 + w2 * w2 < cfg.still_rate**2 and abs(accel_norm - GRAVITY) < cfg.still_accel
         self._still = self._still + 1 if still else 0
-        if self._still >= cfg.still_samples and not contacts.any():  # at rest, and on no foot the filter sees
+        if self._still >= cfg.still_samples and not any(contacts):  # at rest, and on no foot the filter sees
             for k in range(3):
                 self._update(k, 1, 0.0, cfg.still_velocity_noise**2)
             # a body at rest lies on its lowest points: where the legs reach below the trunk's lowest corner it
             # stands on its lowest feet. After a flip's landing impact the velocity can be off by more than a
             # stance foot may move (PyBullet Backflip: 0.8 m/s), so no foot was found again, and the still body's
             # zero velocity alone held a base 0.2 m too high: that landing read as a failure
-            trunk = TRUNK_HALF_EXTENTS @ np.abs(r_wb[2]) - TRUNK_CENTRE @ r_wb[2]  # its lowest corner's depth
-            lowest = float(depth.max())
+            (hx, hy, hz), (cx, cy, cz) = TRUNK_HALF_EXTENTS_F, TRUNK_CENTRE_F
+            trunk = hx * abs(b20) + hy * abs(b21) + hz * abs(b22) - (cx * b20 + cy * b21 + cz * b22)  # lowest corner
+            lowest = max(depth)
             if lowest + self.foot_radius > trunk + cfg.rest_margin:
-                contacts = depth > lowest - cfg.contact_height
-        self.flight = not contacts.any()
-        feet_w = (feet @ r_wb.T).tolist()  # each foot relative to the base, in the world
-        in_contact = contacts.tolist()
-        if any(in_contact):
-            idx = np.nonzero(contacts)[0]
+                contacts = [d > lowest - cfg.contact_height for d in depth]
+        self.flight = not any(contacts)
+        idx = [i for i in range(n_feet) if contacts[i]]
+        if idx:
             # the base height above the ground plane: the stance feet on it
-            self._update(2, 0, float(depth[idx].sum()) / len(idx) + self.foot_radius, cfg.height_noise**2)
+            self._update(2, 0, sum(depth[i] for i in idx) / len(idx) + self.foot_radius, cfg.height_noise**2)
             # and its horizontal place: each stance foot stays where it touched down (a base that creeps over
             # planted feet is seen; a base at rest does not drift)
             anchored = [i for i in idx if self.anchors[i] is not None]
@@ -230,10 +256,10 @@ class StateEstimator:
                     value = sum(self.anchors[i][k] - feet_w[i][k] for i in anchored) / len(anchored)
                     self._update(k, 0, value, cfg.foot_position_noise**2)
             # the stance feet stand still: the base moves as -(w x p + dp/dt) of them, in the world
-            v_meas = rel_v[idx].sum(axis=0) * (-1.0 / len(idx))
             for k in range(3):
-                self._update(k, 1, float(v_meas[k]), cfg.velocity_noise**2, gate=cfg.velocity_gate)
-        for i, touching in enumerate(in_contact):  # touch-down: the foot's place in the world; lift-off: none
+                v_meas = sum(rel_v[i][k] for i in idx) * (-1.0 / len(idx))
+                self._update(k, 1, v_meas, cfg.velocity_noise**2, gate=cfg.velocity_gate)
+        for i, touching in enumerate(contacts):  # touch-down: the foot's place in the world; lift-off: none
             if not touching:
                 self.anchors[i] = None
             elif self.anchors[i] is None:
@@ -241,34 +267,36 @@ class StateEstimator:
         self._samples += 1
         if (
             self._samples % CALIBRATION_STRIDE == 0
-            and contacts.all()
-            and float(depth.max()) + self.foot_radius > cfg.calibration_min_height
+            and len(idx) == n_feet
+            and max(depth) + self.foot_radius > cfg.calibration_min_height
         ):
-            self._calibrate(gyro, r_wi, feet, dq)
-        position, velocity = np.array(self.x), np.array(self.v)
-        com_b = np.asarray(com_b)
-        com = position + r_wb @ com_b
-        com_v = velocity + r_wb @ (_cross(rate, com_b) + np.asarray(com_vb))
-        w, x, y, z = kinematics.rotation_to_quat(r_wb)
+            self._calibrate(np.array((g0, g1, g2)), (i20, i21, i22), np.asarray(feet), dq)
+        x, v = self.x, self.v
+        cbx, cby, cbz = com_b
+        cvx, cvy, cvz = com_vb
+        ux, uy, uz = w1 * cbz - w2 * cby + cvx, w2 * cbx - w0 * cbz + cvy, w0 * cby - w1 * cbx + cvz
+        com = [x[k] + rows[k][0] * cbx + rows[k][1] * cby + rows[k][2] * cbz for k in range(3)]
+        com_v = [v[k] + rows[k][0] * ux + rows[k][1] * uy + rows[k][2] * uz for k in range(3)]
+        position = np.array(x)
         return Estimate(
             stamp_ns=stamp_ns,
             position=position,
-            velocity=velocity,
-            orientation=np.array([w, x, y, z]),
-            angular_velocity=rate,
-            rotation=self.rotation.copy(),
-            contacts=in_contact,
+            velocity=np.array(v),
+            orientation=np.array(kinematics.rotation_to_quat(rows)),
+            angular_velocity=np.array((w0, w1, w2)),
+            rotation=np.array(rot),
+            contacts=contacts,
             flight=self.flight,
-            com=com,
-            com_velocity=com_v,
+            com=np.array(com),
+            com_velocity=np.array(com_v),
             position_variance=np.array([p[0] for p in self.P]),
             velocity_variance=np.array([p[2] for p in self.P]),
             calibrated=self.calibrated,
-            orientation_matrix=r_wb,
-            foot_heights=position[2] - depth - self.foot_radius,
-            foot_speeds=speed,
+            orientation_matrix=np.array(rows),
+            foot_heights=np.array([x[2] - d - self.foot_radius for d in depth]),
+            foot_speeds=np.array(speed),
             gyro_bias=self.bias.copy(),
-            mount_tilt=float(math.acos(min(1.0, max(-1.0, self.mount[2, 2])))),
+            mount_tilt=float(math.acos(min(1.0, max(-1.0, self._mount_rows[2][2])))),
         )
 
     def _predict(self, acc: np.ndarray, dt: float) -> None:
@@ -301,8 +329,9 @@ class StateEstimator:
         self.v[axis] += k1 * innovation
         self.P[axis] = [p00 - k0 * c0, p01 - k0 * c1, p11 - k1 * c1]
 
-    def _calibrate(self, gyro: np.ndarray, r_wi: np.ndarray, feet: np.ndarray, dq) -> None:
-        """Standing still on four feet: the gyro bias and the mounting tilt, as running means."""
+    def _calibrate(self, gyro: np.ndarray, up_imu, feet: np.ndarray, dq) -> None:
+        """Standing still on four feet: the gyro bias and the mounting tilt, as running means (``up_imu``: world z
+        in the IMU frame, the last row of the IMU's orientation)."""
         joint_speed = math.sqrt(float(np.dot(dq, dq)) / len(dq))
         off = gyro - self.bias
         if joint_speed > self.cfg.still_joint_speed or math.sqrt(float(np.dot(off, off))) > self.cfg.still_rate:
@@ -314,7 +343,7 @@ class StateEstimator:
             return  # the four feet on no one plane: not standing on flat ground
         if normal[2] < 0:
             normal = -normal
-        up_imu = r_wi[2]  # world z in the IMU frame
+        up_imu = np.array(up_imu)
         alpha = 1.0 / max(1.0, min(self._still_n + 1, self.cfg.calibration_s / (0.002 * CALIBRATION_STRIDE)))
         if self._still_gyro is None:
             self._still_gyro, self._still_up_imu, self._still_up_base = gyro.copy(), up_imu.copy(), normal.copy()
@@ -324,11 +353,18 @@ class StateEstimator:
             self._still_up_base += alpha * (normal - self._still_up_base)
         self._still_n += 1
         if self.calibrated and self._still_n % 5 == 0:  # the means move slowly: taken over every 50 ms
-            self.bias = self._still_gyro.copy()
-            self.mount = _rotation_between(
-                self._still_up_imu / np.linalg.norm(self._still_up_imu),
-                self._still_up_base / np.linalg.norm(self._still_up_base),
+            self._set_calibration(
+                self._still_gyro.copy(),
+                _rotation_between(
+                    self._still_up_imu / np.linalg.norm(self._still_up_imu),
+                    self._still_up_base / np.linalg.norm(self._still_up_base),
+                ),
             )
+
+    def _set_calibration(self, bias: np.ndarray, mount: np.ndarray) -> None:
+        """The gyro bias and the base-from-IMU rotation (``mount``), and their plain-float copies for step."""
+        self.bias, self.mount = bias, mount
+        self._bias, self._mount_rows = bias.tolist(), mount.tolist()
 
 
 class SensorPairs:
