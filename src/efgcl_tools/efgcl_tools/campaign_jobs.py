@@ -91,7 +91,9 @@ class RayJobs:
             if address:
                 ray.init(address=address, log_to_driver=False)
             else:  # a local instance sized to the jobs; no dashboard on a small machine
-                ray.init(num_cpus=max(1, round(jobs * cpus_per_job)), include_dashboard=False, log_to_driver=False)
+                from efgcl_train.study_queue import start_local_ray
+
+                start_local_ray(ray, max(1, round(jobs * cpus_per_job)))
         self.task = ray.remote(num_cpus=cpus_per_job, max_retries=0)(run_job)
         self.refs = []
         self.nice = os.getpriority(os.PRIO_PROCESS, 0)  # the campaign's own (Ray's workers: 15)

@@ -200,7 +200,7 @@ def run_ray(
         if address:
             ray.init(address=address, log_to_driver=False)
         else:  # a local instance sized to the jobs; no dashboard on a small machine
-            ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
+            start_local_ray(ray, jobs)
     task = ray.remote(num_cpus=1, num_gpus=gpus_per_run, max_retries=0)(_run_job)
     refs = {}
     nice = os.getpriority(os.PRIO_PROCESS, 0)  # the study's own priority, for its runs (Ray's workers: 15)
@@ -224,17 +224,30 @@ def run_ray(
     return codes
 
 
+RAY_OWNER_ENV = "EFGCL_RAY_OWNER"  # marks every process of a local Ray instance with the instance's owner
+
+
+def start_local_ray(ray, num_cpus: int) -> None:
+    """A local Ray instance sized to the jobs, no dashboard; its processes (GCS, raylet, the raylet's agents,
+    workers) inherit RAY_OWNER_ENV, by which shutdown_local_ray finds them."""
+    os.environ[RAY_OWNER_ENV] = f"{os.getpid()}-{time.time_ns()}"
+    ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False)
+
+
 def shutdown_local_ray(ray) -> None:
-    """ray.shutdown of the local instance this process started, then the end of any of its processes (GCS,
-    raylet, the raylet's agents, workers) still running: after a campaign's SIGTERM the dashboard and runtime-env
-    agents outlived the shutdown, their parent gone, a minute later still running."""
+    """ray.shutdown of the instance start_local_ray began, then the end of any of its processes still running:
+    after a campaign's SIGTERM the raylet's dashboard and runtime-env agents outlived the shutdown (their parent
+    gone, a minute later still running; one started after a list of this process's children was taken)."""
     import psutil
 
-    local = psutil.Process().children(recursive=True)
+    owner = os.environ.get(RAY_OWNER_ENV)
     ray.shutdown()
-    for proc in local:
+    left = []
+    for proc in psutil.process_iter():
         try:
-            proc.kill()
-        except psutil.NoSuchProcess:
-            pass
-    psutil.wait_procs(local, timeout=10)
+            if proc.pid != os.getpid() and owner and proc.environ().get(RAY_OWNER_ENV) == owner:
+                proc.kill()
+                left.append(proc)
+        except (psutil.NoSuchProcess, psutil.AccessDenied, psutil.ZombieProcess):
+            continue
+    psutil.wait_procs(left, timeout=10)
