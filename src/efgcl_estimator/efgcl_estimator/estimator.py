@@ -38,9 +38,8 @@ from kleiyn_description import kinematics, robot, spec
 GRAVITY = 9.81
 # the trunk as one box in the base frame: the URDF's two halves with the waist straight (an approximation: a bent
 # waist moves the rear half's far corner; standing, the feet reach ~0.3 m below the base, lying ~0.05 m)
-TRUNK_CENTRE = np.array([-spec.HALF_LENGTH / 2, 0.0, 0.0])
-TRUNK_HALF_EXTENTS = np.array([spec.HALF_LENGTH, spec.BODY_WIDTH / 2, spec.BODY_HEIGHT / 2])
-TRUNK_CENTRE_F, TRUNK_HALF_EXTENTS_F = tuple(TRUNK_CENTRE.tolist()), tuple(TRUNK_HALF_EXTENTS.tolist())
+TRUNK_CENTRE = (-spec.HALF_LENGTH / 2, 0.0, 0.0)
+TRUNK_HALF_EXTENTS = (spec.HALF_LENGTH, spec.BODY_WIDTH / 2, spec.BODY_HEIGHT / 2)
 CALIBRATION_STRIDE = 5  # a still stand's samples the calibration looks at: every 5th (its means move slowly)
 
 
@@ -238,7 +237,7 @@ class StateEstimator:
             # stands on its lowest feet. After a flip's landing impact the velocity can be off by more than a
             # stance foot may move (PyBullet Backflip: 0.8 m/s), so no foot was found again, and the still body's
             # zero velocity alone held a base 0.2 m too high: that landing read as a failure
-            (hx, hy, hz), (cx, cy, cz) = TRUNK_HALF_EXTENTS_F, TRUNK_CENTRE_F
+            (hx, hy, hz), (cx, cy, cz) = TRUNK_HALF_EXTENTS, TRUNK_CENTRE
             trunk = hx * abs(b20) + hy * abs(b21) + hz * abs(b22) - (cx * b20 + cy * b21 + cz * b22)  # lowest corner
             lowest = max(depth)
             if lowest + self.foot_radius > trunk + cfg.rest_margin:

@@ -220,8 +220,9 @@ class SimDriver(Node):
                 read_only=False,
             )
             check_gap_value(name, given)  # one line and exit 2 before anything starts
-            if unmodelled(engine, name, given):
-                raise ValueError(f"{unmodelled(engine, name, given)} (supported: {', '.join(supported)})")
+            refused = unmodelled(engine, name, given)
+            if refused:
+                raise ValueError(f"{refused} (supported: {', '.join(supported)})")
         # lockstep: start only once the run's recorder reads every topic (a boolean, not a node name that may
         # be empty, so that a launch file switches the wait with the same argument that starts the recorder)
         self.wait_for_recorder = bool(
@@ -413,10 +414,9 @@ class SimDriver(Node):
                     recorder[prm.name] = prm.value
                 elif prm.name in GAPS:
                     check_gap_value(prm.name, prm.value)
-                    if unmodelled(self.engine, prm.name, prm.value):
-                        return SetParametersResult(
-                            successful=False, reason=unmodelled(self.engine, prm.name, prm.value)
-                        )
+                    refused = unmodelled(self.engine, prm.name, prm.value)
+                    if refused:
+                        return SetParametersResult(successful=False, reason=refused)
                 else:
                     return SetParametersResult(
                         successful=False,
