@@ -9,7 +9,6 @@ from efgcl_tools.ros_harness import Proc, RosTestNode
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
-from test_operator_safety import _call
 from test_ros_nodes import STATE_QOS
 
 from efgcl_interface.command import CommanderFilter, qualified_node_name
@@ -73,8 +72,9 @@ def test_a_foreign_publisher_cannot_drive_the_robot_while_the_policy_node_is_est
                     diag.update({kv.key: kv.value for kv in status.values})
 
         tn.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 100)
-        tn.spin_until(lambda: states and states[-1] == "READY", 240, f"READY (seen {states})")
-        assert _call(tn, tn.node.create_client(Trigger, "/policy/estop")).success
+        # READY is latched (transient local) and may reach us before our /joint_states reader matched: both
+        tn.spin_until(lambda: states and states[-1] == "READY" and joints, 240, f"READY and joints (seen {states})")
+        assert tn.call(tn.node.create_client(Trigger, "/policy/estop"), Trigger.Request()).success
         tn.spin_until(lambda: states[-1] == "ESTOP", 10, "ESTOP")
         # the foreign target, at 50 Hz: the standing pose, which the robot holds if the driver obeys it
         target = robot.DEFAULT_POSE.copy()

@@ -89,13 +89,6 @@ def test_deadman_waits_for_the_operator_and_a_lost_heartbeat_latches_estop(untra
         assert c.tick(t_stop, wall(t_stop)).state == State.ESTOP
 
 
-def _call(tn, client, timeout=30):
-    tn.spin_until(client.service_is_ready, timeout, client.srv_name)
-    future = client.call_async(Trigger.Request())
-    tn.spin_until(future.done, timeout, f"{client.srv_name} to answer")
-    return future.result()
-
-
 def _stamp(msg):
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
@@ -115,7 +108,7 @@ def test_estop_during_motion_damps_at_the_next_tick_and_only_reset_undoes_it(
         procs.append(start_policy(domain, tmp_path, untrained_artifact, auto_start=True, ready_duration=0.2))
         _until_state(tn, driver, "RUNNING")
         estop = tn.node.create_client(Trigger, "/policy/estop")
-        answer = _call(tn, estop)
+        answer = tn.call(estop, Trigger.Request())
         t_answer = time.time()  # the node latched ESTOP before it answered
         assert answer.success
         _until_state(tn, driver, "ESTOP", 10.0)
@@ -123,11 +116,11 @@ def test_estop_during_motion_damps_at_the_next_tick_and_only_reset_undoes_it(
         after = _since(driver, t_answer)
         assert all(len(m.position) == 0 for m in after), [len(m.position) for m in after]
         start = tn.node.create_client(Trigger, "/policy/start")
-        assert not _call(tn, start).success  # nothing but the reset leaves ESTOP
+        assert not tn.call(start, Trigger.Request()).success  # nothing but the reset leaves ESTOP
         driver.wait_ticks(15, "15 ticks after /policy/start")
         assert driver.states[-1] == "ESTOP"
         reset = tn.node.create_client(Trigger, "/policy/reset")
-        assert _call(tn, reset).success
+        assert tn.call(reset, Trigger.Request()).success
         _until_state(tn, driver, "STAND_UP", 20.0)  # fresh: it stands up again
         # the e-stop topic too (a hardware button's driver)
         pub = tn.node.create_publisher(Bool, "/estop", 10)
@@ -308,14 +301,14 @@ def test_estop_mid_motion_then_reset_starts_only_a_robot_standing_upright(domain
             tn.spin_until(lambda: _truth_tilt_height(truth[-1])[1] > standing + 0.1, 30, "the jump's flight")
         else:
             tn.spin_until(lambda: _truth_tilt_height(truth[-1])[0] > 1.2, 30, "the flip half way over")
-        assert _call(tn, clients["estop"]).success  # mid-air
+        assert tn.call(clients["estop"], Trigger.Request()).success  # mid-air
         tn.spin_until(lambda: states[-1][0] == "ESTOP", 10, "ESTOP")
         t_estop = truth[-1].header.stamp.sec
         tn.spin_until(lambda: truth[-1].header.stamp.sec >= t_estop + 2, 30, "2 s of the collapse")
         fallen_tilt, fallen_height = _truth_tilt_height(truth[-1])
         assert fallen_height < 0.2, fallen_height  # damped: it is down
         mark = len(states)
-        assert _call(tn, clients["reset"]).success
+        assert tn.call(clients["reset"], Trigger.Request()).success
         t_reset = truth[-1].header.stamp.sec
         tn.spin_until(lambda: truth[-1].header.stamp.sec >= t_reset + 4, 30, "4 s after the reset")
         after = [s for s, _ in states[mark:]]
@@ -329,7 +322,7 @@ def test_estop_mid_motion_then_reset_starts_only_a_robot_standing_upright(domain
             if state in ("READY", "RUNNING"):
                 tilt, height = _truth_tilt_height(sample[0])
                 assert tilt < 0.2 and abs(height - robot.STANDING_BASE_HEIGHT) < 0.1, (tilt, height)
-        answer = _call(tn, clients["start"])
+        answer = tn.call(clients["start"], Trigger.Request())
         if answer.success:  # accepted only standing upright at its height
             tilt, height = _truth_tilt_height(truth[-1])
             assert tilt < 0.2 and abs(height - robot.STANDING_BASE_HEIGHT) < 0.1, (tilt, height, after)

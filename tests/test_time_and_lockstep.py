@@ -228,12 +228,6 @@ def test_a_lockstep_reset_sends_its_first_tick_once_and_takes_no_command_sent_be
     hold = JointState(name=list(robot.JOINT_NAMES), position=robot.DEFAULT_POSE.tolist())
     far = JointState(name=list(robot.JOINT_NAMES), position=(robot.DEFAULT_POSE + 0.5).tolist())
 
-    def call(client, request):
-        tn.spin_until(client.service_is_ready, 30, client.srv_name)
-        future = client.call_async(request)
-        tn.spin_until(future.done, 30, f"{client.srv_name} to answer")
-        return future.result()
-
     def answer_tick_zero(seen: int):
         """The hold for the tick at 0 s (the first after ``seen`` ticks), then the joints at the next tick."""
         tn.spin_until(lambda: len(ticks) > seen, 30, "the tick at 0 s")
@@ -248,7 +242,8 @@ def test_a_lockstep_reset_sends_its_first_tick_once_and_takes_no_command_sent_be
         # the driver waits for a controller (this node, once it publishes commands): reset it meanwhile, its
         # sensor writer already matched to this reader
         tn.spin_until(lambda: sensors.get_publisher_count() > 0, 30, "the driver's joint_states")
-        assert call(reset, Trigger.Request()).success
+        # a second reset while it waits changes nothing (the point): sent again if the answer to one was lost
+        assert tn.call(reset, Trigger.Request(), resend_after=10).success
         pub = tn.node.create_publisher(
             JointState, "/joint_commands", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         )
@@ -258,9 +253,9 @@ def test_a_lockstep_reset_sends_its_first_tick_once_and_takes_no_command_sent_be
         setter = tn.node.create_client(SetParameters, "/sim_bridge/set_parameters")
         wait = [Parameter("wait_for_recorder", value=True), Parameter("recorder_node", value="no_such_recorder")]
         request = SetParameters.Request(parameters=[p.to_parameter_msg() for p in wait])
-        assert all(r.successful for r in call(setter, request).results)
+        assert all(r.successful for r in tn.call(setter, request).results)
         seen = len(ticks)
-        assert call(reset, Trigger.Request()).success
+        assert tn.call(reset, Trigger.Request()).success
         fill_stamp(far.header.stamp, 0)  # the new first tick's stamp, sent while that tick waits for the recorder
         pub.publish(far)
         tn.spin_until(lambda: "(sent before its sensors)" in bridge.output(), 30, "the far target ignored")

@@ -104,6 +104,22 @@ class RosTestNode:
             self.executor.spin_once(timeout_sec=0.01)
         raise TimeoutError(f"timed out after {timeout} s waiting for {what}")
 
+    def call(self, client, request, timeout: float = 30.0, resend_after: Optional[float] = None):
+        """The service's answer to ``request``. ``resend_after`` (for a request that may be repeated): send it
+        again once if no answer came within that many seconds. ``service_is_ready`` sees only the request path
+        matched; a server whose response writer has not matched the client's reader within rmw_fastrtps's
+        100 ms drops the answer, which on a loaded machine, just after the server came up, happens."""
+        self.spin_until(client.service_is_ready, timeout, client.srv_name)
+        future = client.call_async(request)
+        deadline = time.monotonic() + timeout
+        if resend_after is not None:
+            try:
+                self.spin_until(future.done, resend_after, f"{client.srv_name} to answer")
+            except TimeoutError:
+                future = client.call_async(request)
+        self.spin_until(future.done, max(0.0, deadline - time.monotonic()), f"{client.srv_name} to answer")
+        return future.result()
+
     def spin_for(self, seconds: float) -> None:
         """Process callbacks for a span of time (a measurement window, not a discovery wait)."""
         deadline = time.monotonic() + seconds

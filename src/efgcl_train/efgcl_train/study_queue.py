@@ -198,7 +198,7 @@ def run_ray(
     started_here = not ray.is_initialized()
     if started_here:
         if address:
-            ray.init(address=address, log_to_driver=False)
+            init_ray(ray, address=address, log_to_driver=False)
         else:  # a local instance sized to the jobs; no dashboard on a small machine
             start_local_ray(ray, jobs)
     task = ray.remote(num_cpus=1, num_gpus=gpus_per_run, max_retries=0)(_run_job)
@@ -227,11 +227,24 @@ def run_ray(
 RAY_OWNER_ENV = "EFGCL_RAY_OWNER"  # marks every process of a local Ray instance with the instance's owner
 
 
+def init_ray(ray, **init_kwargs) -> None:
+    """ray.init, keeping this process's own SIGINT and SIGTERM handlers: Ray's driver installs a failure
+    handler that on SIGTERM prints a stack and aborts (exit 134), so a campaign's finally, which stops its
+    jobs and Ray, never ran, and the jobs' graphs outlived it."""
+    import signal
+
+    kept = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    ray.init(**init_kwargs)
+    for sig, handler in kept.items():
+        if handler is not None:  # (None: a handler not installed from Python; nothing to put back)
+            signal.signal(sig, handler)
+
+
 def start_local_ray(ray, num_cpus: int) -> None:
     """A local Ray instance sized to the jobs, no dashboard; its processes (GCS, raylet, the raylet's agents,
     workers) inherit RAY_OWNER_ENV, by which shutdown_local_ray finds them."""
     os.environ[RAY_OWNER_ENV] = f"{os.getpid()}-{time.time_ns()}"
-    ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False)
+    init_ray(ray, num_cpus=num_cpus, include_dashboard=False, log_to_driver=False)
 
 
 def shutdown_local_ray(ray) -> None:
