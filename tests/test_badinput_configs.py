@@ -34,6 +34,12 @@ ROOT = Path(__file__).resolve().parents[1]
         ("env.randomization.gyro_bias=.nan", "gap gyro_bias: nan is not finite"),
         ("env.randomization.latency_steps=[0,80]", "<= 50"),
         ("env.randomization.kp=[0.0,1.0]", "a gain scale must be > 0"),
+        # the actuators (efgcl_interface.actuator): what only the driver model has is refused on the servos
+        ("env.actuator=dc_motor", "env.actuator must be one of ['position', 'driver']"),
+        ("env.randomization.motor_no_load_speed=[30.0,50.0]", "motor_no_load_speed needs env.actuator: driver"),
+        ("env.pd_rate_hz=100.0", "env.pd_rate_hz needs env.actuator: driver"),
+        ("env.physics_rate_hz=333.0", "must be a whole number of physics steps"),
+        ("env.randomization.motor_no_load_speed=[-5.0,50.0]", "gap motor_no_load_speed: -5 rad/s is outside"),
     ],
 )
 def test_badinput_train_overrides(tmp_path, override, words):
@@ -45,6 +51,39 @@ def test_badinput_train_overrides(tmp_path, override, words):
     )
     assert proc.returncode == 2 and words in proc.stderr and "Traceback" not in proc.stderr, proc.stderr[-800:]
     assert not (tmp_path / "run").exists()
+
+
+def test_train_gaps_maps_a_gap_file_through_the_vocabulary(tmp_path):
+    """train --gaps: the randomisation of a gap file's ranges (identify's, a campaign's), refused in one line
+    where the file is not one, or where it draws a motor term the config's servos cannot model."""
+    from efgcl_interface.gaps import load_gap_file, training_randomization
+    from kleiyn_description import robot
+
+    fields, missing = training_randomization(load_gap_file(str(ROOT / "config/campaign/default.yaml"))[0], 0.02)
+    assert fields["mass"] == [0.92, 1.08] and fields["latency_steps"] == [0, 1] and fields["gyro_bias"] == 0.02
+    # what training does not randomise is what the file itself names as beyond training
+    assert set(missing) == set(load_gap_file(str(ROOT / "config/campaign/default.yaml"))[1])
+    line = tmp_path / "line.yaml"
+    line.write_text("sim_bridge:\n  motor_no_load_speed: [30.0, 60.0]\n  motor_strength: [0.8, 1.0]\n")
+    train = [executable("efgcl_train", "train"), "--task", "jump", "--log-dir", str(tmp_path / "run")]
+    for extra, words in (
+        (["--gaps", str(line)], "motor_no_load_speed needs env.actuator: driver"),
+        (["--gaps", str(tmp_path / "none.yaml")], "none.yaml"),
+        (["--gaps", str(ROOT / "config/train/jump.yaml")], "unknown key"),
+    ):
+        proc = subprocess.run(train + extra, capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 2 and words in proc.stderr and "Traceback" not in proc.stderr, proc.stderr[-800:]
+        assert not (tmp_path / "run").exists()
+    # with the driver actuators the file's ranges are the config's
+    cfg = load_config("jump")
+    from efgcl_train.cli import gap_randomization
+    from efgcl_train.config import check_config
+
+    cfg["env"]["randomization"] = {**cfg["env"].get("randomization", {}), **gap_randomization(str(line))}
+    for item in ("env.actuator=driver", f"env.physics_rate_hz={1.0 / robot.PHYSICS_DT * 5}"):
+        set_override(cfg, item)
+    checked = check_config(cfg)
+    assert checked["env"]["randomization"]["motor_no_load_speed"] == [30.0, 60.0]
 
 
 def test_badinput_config_files(tmp_path):

@@ -121,3 +121,30 @@ def test_one_ppo_iteration_on_the_warp_backend(tmp_path):
     assert list(tmp_path.glob("model_*.pt")), sorted(p.name for p in tmp_path.iterdir())
     rows = (tmp_path / "metrics.csv").read_text().strip().splitlines()
     assert len(rows) == 2 and np.isfinite([float(x) for x in rows[1].split(",")[1:3]]).all()
+
+
+def test_driver_actuators_on_warp_match_cpu_from_the_same_states():
+    """The driver actuators' torques (efgcl_interface.actuator on torch tensors on warp's device), a
+    torque-speed line drawn per env: the same motion as on the CPU backend from the same states."""
+    from efgcl_train.env import Randomization
+
+    rand = Randomization(motor_no_load_speed=(10.0, 30.0))
+    envs = {
+        b: KleiynEnv(
+            EnvConfig(task="jump", num_envs=3, seed=5, backend=b, actuator="driver", randomization=rand,
+                      truncate_first_episode=False)
+        )
+        for b in ("cpu", "warp")
+    }  # fmt: skip
+    envs["warp"].restore(envs["cpu"].snapshot())
+    assert np.ptp(envs["cpu"]._no_load_speed) > 1.0  # drawn per env
+    torch.manual_seed(1)
+    err = 0.0
+    for _ in range(40):
+        a = 0.5 * torch.randn(3, 13)
+        for env in envs.values():
+            env.step(a)
+        err = max(err, float(np.abs(to_host(envs["warp"].qpos) - envs["cpu"].qpos).max()))
+    torque = {b: to_host(env.motor_torques(env.q_stand)) for b, env in envs.items()}
+    assert err < QPOS_TOL, err
+    np.testing.assert_allclose(torque["warp"], torque["cpu"], atol=0.05)

@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Dict, Tuple, Union
+from pathlib import Path
+from typing import Any, Dict, List, Tuple, Union
+
+from .command import DEFAULT_DRIVER_NODE
 
 Value = Union[float, Tuple[float, ...]]
 
@@ -126,7 +129,10 @@ TRAINING_RANGES: Dict[str, str] = {
     "friction": "friction_scale",
     "mass": "mass_scale",
     "motor_strength": "motor_strength",
+    "motor_no_load_speed": "motor_no_load_speed",  # the env's driver actuators only (efgcl_train.env)
 }
+# the terms only the training env's driver actuators model (EnvConfig.actuator: driver)
+DRIVER_ACTUATOR_FIELDS = ("motor_no_load_speed",)
 TRAINING_SPREADS: Dict[str, str] = {
     "joint_pos_noise": "joint_pos_noise",
     "joint_vel_noise": "joint_vel_noise",
@@ -209,3 +215,65 @@ def check_gap_spec(name: str, spec: Any) -> None:
         lo, hi = (_component(term, v) for v in part)
         if lo > hi:
             raise GapError(f"gap {name}: range {_short(part)} has low > high")
+
+
+# a gap file: a ROS 2 parameters file's node key (the simulated driver's), and the terms drawn beyond training
+GAP_FILE_KEYS = (DEFAULT_DRIVER_NODE, "beyond_training")
+
+
+def load_gap_file(path: str):
+    """A gap file's ``sim_bridge:`` ranges, every entry checked against the vocabulary before any process starts,
+    and the terms its optional ``beyond_training:`` names (drawn knowingly beyond the students' training
+    randomisation): (ranges, named)."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except OSError as exc:
+        raise GapError(f"gap file {path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise GapError(f"gap file {path}: not UTF-8 text (byte {exc.start})") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise GapError(
+            f"gap file {path}: not valid YAML{where} ({getattr(exc, 'problem', None) or type(exc).__name__})"
+        ) from None
+    ranges = data.get(DEFAULT_DRIVER_NODE) if isinstance(data, dict) else None
+    if isinstance(data, dict) and sorted(set(data) - set(GAP_FILE_KEYS)):
+        raise GapError(
+            f"gap file {path}: unknown key {sorted(set(data) - set(GAP_FILE_KEYS))}; valid: {list(GAP_FILE_KEYS)}"
+        )
+    if not isinstance(ranges, dict):
+        raise GapError(f"gap file {path}: needs a 'sim_bridge:' mapping of bridge parameter -> value or [low, high]")
+    for name, spec in ranges.items():
+        try:
+            check_gap_spec(name, spec)
+        except GapError as exc:
+            raise GapError(f"gap file {path}: {exc}") from None
+    named = data.get("beyond_training") or []
+    if not isinstance(named, list) or not all(isinstance(n, str) and n in ranges for n in named):
+        raise GapError(f"gap file {path}: beyond_training must list terms of its sim_bridge: mapping")
+    return ranges, named
+
+
+def training_randomization(ranges: Dict[str, Any], control_dt: float) -> Tuple[Dict[str, Any], List[str]]:
+    """The training randomisation (efgcl_train.env.Randomization fields) that covers a gap file's ``ranges``
+    (checked): each TRAINING_RANGES term as its [low, high], each spread as the largest magnitude it draws,
+    command_latency as whole control periods around it; and the terms training does not randomise (drawn away
+    from nominal by a campaign only)."""
+    ranges_of = {gap: f for f, gap in TRAINING_RANGES.items()}
+    spreads_of = {gap: f for f, gap in TRAINING_SPREADS.items()}
+    out: Dict[str, Any] = {}
+    missing: List[str] = []
+    for name, spec in ranges.items():
+        lo, hi = _extent(_term(name), spec)
+        if name in ranges_of:
+            out[ranges_of[name]] = [lo, hi]
+        elif name in spreads_of:
+            out[spreads_of[name]] = max(abs(lo), abs(hi))
+        elif name == "command_latency":
+            out["latency_steps"] = [int(math.floor(lo / control_dt + 1e-9)), int(math.ceil(hi / control_dt - 1e-9))]
+        elif not is_nominal(name, (lo, hi)):
+            missing.append(name)
+    return out, missing

@@ -23,7 +23,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import asdict, dataclass, field
-from typing import Dict, List, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -292,9 +292,12 @@ class PolicyInterface:
         return xp.clip(a["default_pose"] + self.action_scale * clipped, a["lower"], a["upper"])
 
 
-def conventions(command_meaning: str, pd_rate_hz: float, nominal_randomization: Dict) -> Dict:
-    """The conventions an independent runner needs (they were read from source before schema 2)."""
-    return {
+def conventions(
+    command_meaning: str, pd_rate_hz: float, nominal_randomization: Dict, actuator: Optional[Dict] = None
+) -> Dict:
+    """The conventions an independent runner needs (they were read from source before schema 2). ``actuator``:
+    the actuator model the student was trained with (efgcl_interface.actuator: model, physics_rate_hz)."""
+    out = {
         "joint_pos": "q - default_pose (rad), joints in joint_names order",
         "joint_vel": "dq (rad/s) times its obs_layout scale",
         "gravity": "unit vector of world -z (gravity direction) expressed in the base frame, R(q)^T (0, 0, -1), "
@@ -313,6 +316,14 @@ def conventions(command_meaning: str, pd_rate_hz: float, nominal_randomization: 
         "then run the policy from t = 0 at a control tick; after episode_length_s hold default_pose",
         "nominal_evaluation": nominal_randomization,
     }
+    if actuator is not None:
+        out["actuator"] = dict(actuator)
+        if actuator.get("model") == "driver":
+            out["pd_law"] = (
+                "tau = kp (q* - q) + kd (0 - dq), clipped at torque_limits and, with motor_no_load_speed, at the "
+                "torque-speed line while driving (efgcl_interface.actuator), in the motor driver at pd_rate_hz"
+            )
+    return out
 
 
 def interface_for(

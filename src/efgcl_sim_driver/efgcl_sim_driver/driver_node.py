@@ -59,6 +59,7 @@ from std_srvs.srv import Trigger
 from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
+from efgcl_interface.actuator import pd_decimation
 from efgcl_interface.command import (
     COMMAND_TIMEOUT_S,
     COMMANDER_PARAMETER,
@@ -83,7 +84,7 @@ from efgcl_interface.timebase import fill_stamp, ns_to_seconds, period_ns, stamp
 from kleiyn_description import kinematics, robot
 
 from . import publisher_identity
-from .engine import Engine, RealityGap, pd_decimation
+from .engine import Engine, RealityGap
 
 RECORDER_PARAMETERS = (WAIT_FOR_RECORDER_PARAMETER, RECORDER_NODE_PARAMETER)  # settable while running
 NOT_SENT = 2**63 - 1  # tick_sent_ns while the tick's sensors are not out: no command answers them yet

@@ -5,6 +5,8 @@ rate; between its ticks the torque is held, as a real driver's loop holds it):
     tau = kp (q* - q) + kd (dq* - dq) + tau_ff, clipped at the torque limit
     (and, with motor_no_load_speed, at the motor's torque-speed line while it drives the joint).
 A damping command (no position targets) sets kp = 0 and ignores any velocity target: damping is passive.
+The equations are the contract's (efgcl_interface.actuator), which the training env's driver actuators
+evaluate too.
 The gains are the driver's own (parameters), like on a real robot; the policy node checks that they equal
 the ones its artifact was trained with.
 
@@ -21,13 +23,13 @@ others (one line) instead of ignoring them.
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from dataclasses import field, fields, make_dataclass
 from typing import FrozenSet, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from efgcl_interface.actuator import motor_torque, pd_decimation
 from efgcl_interface.command import MotorCommand
 from efgcl_interface.gaps import GAP_TERMS, GAPS, NOMINAL, is_nominal
 from efgcl_interface.timebase import ns_to_seconds, seconds_to_ns
@@ -269,35 +271,3 @@ class Engine:
         if self.gap.accel_noise:
             acc += rng.normal(0.0, self.gap.accel_noise, 3)
         return quat, gyro, acc
-
-
-def motor_torque(q, dq, position, velocity, effort, kp, kd, damping_kd, torque_limit, no_load_speed: float):
-    """The motor driver's torque (the module docstring's equations): one sample ((13,) arrays) or many ((n, 13)).
-    ``position`` None: damping, kp = 0 and no velocity target. The one definition the engines' PD loop and
-    identification's motor model both evaluate."""
-    if position is None:  # damping is passive: a velocity target cannot drive the joints
-        tau = -damping_kd * dq
-    else:
-        tau = kp * (position - q) + kd * (velocity - dq) + effort
-    limit = torque_limit
-    if no_load_speed > 0:
-        # a motor's driving torque falls linearly with speed (back-EMF at a fixed bus voltage); braking
-        # (torque against the motion) keeps the full limit
-        driving = np.sign(tau) == np.sign(dq)
-        speed_share = np.clip(1.0 - np.abs(dq) / no_load_speed, 0.0, 1.0)
-        limit = np.where(driving, limit * speed_share, limit)
-    return np.clip(tau, -limit, limit)
-
-
-def pd_decimation(physics_dt: float, pd_rate: Optional[float]) -> int:
-    """Physics steps per PD tick: the PD period must be a whole number of physics steps."""
-    if pd_rate is None:
-        return 1
-    physics_ns = seconds_to_ns(physics_dt)
-    pd_ns = seconds_to_ns(1.0 / pd_rate) if pd_rate > 0 and math.isfinite(pd_rate) else 0
-    if pd_ns <= 0 or pd_ns % physics_ns:
-        raise ValueError(
-            f"PD rate {pd_rate:g} Hz: its period must be a whole number of physics steps of {physics_ns} ns "
-            f"(a divisor of the physics rate {1e9 / physics_ns:g} Hz)"
-        )
-    return pd_ns // physics_ns

@@ -3,8 +3,9 @@ Engine base class, to hold the PD loop rate, the torque-speed line, the gap chec
 
 import numpy as np
 import pytest
-from efgcl_sim_driver.engine import Engine, RealityGap, payload_inertia, pd_decimation, quat_to_matrix
+from efgcl_sim_driver.engine import Engine, RealityGap, payload_inertia, quat_to_matrix
 
+from efgcl_interface.actuator import pd_decimation
 from efgcl_interface.command import MotorCommand
 from kleiyn_description import robot
 from kleiyn_description.kinematics import quat_from_axis_angle, quat_rotate

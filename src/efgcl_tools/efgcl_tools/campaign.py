@@ -50,7 +50,7 @@ from efgcl_interface.command import (
     SUPPORTED_GAPS_PARAMETER,
     WAIT_FOR_RECORDER_PARAMETER,
 )
-from efgcl_interface.gaps import beyond_training
+from efgcl_interface.gaps import beyond_training, load_gap_file
 from efgcl_interface.outputs import check_output_dir
 from efgcl_policy_node.controller import State
 from kleiyn_description import robot
@@ -84,50 +84,10 @@ def wilson_interval(successes: int, n: int, z: float = 1.96):
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
-GAP_FILE_KEYS = (DEFAULT_DRIVER_NODE, "beyond_training")  # a parameters file's node key, as ROS 2 writes them
-
-
 def load_gaps(path: str) -> Dict:
     """A gap file's ``sim_bridge:`` ranges, every entry checked against the contract's vocabulary
-    (efgcl_interface.gaps, the bridge's own check) before any process starts. ``beyond_training:`` (optional)
-    lists the terms the file knowingly draws beyond the students' training randomisation."""
+    (efgcl_interface.gaps.load_gap_file) before any process starts."""
     return load_gap_file(path)[0]
-
-
-def load_gap_file(path: str):
-    """(ranges, the terms the file names as beyond training)."""
-    import yaml
-
-    from efgcl_interface.gaps import GapError, check_gap_spec
-
-    try:
-        data = yaml.safe_load(Path(path).read_text())
-    except OSError as exc:
-        raise GapError(f"gap file {path}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError as exc:
-        raise GapError(f"gap file {path}: not UTF-8 text (byte {exc.start})") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise GapError(
-            f"gap file {path}: not valid YAML{where} ({getattr(exc, 'problem', None) or type(exc).__name__})"
-        ) from None
-    ranges = data.get(DEFAULT_DRIVER_NODE) if isinstance(data, dict) else None
-    if isinstance(data, dict) and sorted(set(data) - set(GAP_FILE_KEYS)):
-        raise GapError(
-            f"gap file {path}: unknown key {sorted(set(data) - set(GAP_FILE_KEYS))}; valid: {list(GAP_FILE_KEYS)}"
-        )
-    if not isinstance(ranges, dict):
-        raise GapError(f"gap file {path}: needs a 'sim_bridge:' mapping of bridge parameter -> value or [low, high]")
-    for name, spec in ranges.items():
-        try:
-            check_gap_spec(name, spec)
-        except GapError as exc:
-            raise GapError(f"gap file {path}: {exc}") from None
-    named = data.get("beyond_training") or []
-    if not isinstance(named, list) or not all(isinstance(n, str) and n in ranges for n in named):
-        raise GapError(f"gap file {path}: beyond_training must list terms of its sim_bridge: mapping")
-    return ranges, named
 
 
 def gap_overrides(items: List[str]) -> Dict:

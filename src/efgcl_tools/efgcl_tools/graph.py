@@ -38,7 +38,7 @@ def supported_gaps(driver: str) -> frozenset:
 
 def check_pd_rate(rate: float) -> None:
     """--pd-rate against the drivers' own rule (a whole fraction of the physics rate), before anything starts."""
-    from efgcl_sim_driver.engine import pd_decimation
+    from efgcl_interface.actuator import pd_decimation
 
     try:
         pd_decimation(1.0 / PHYSICS_RATE_HZ, rate)

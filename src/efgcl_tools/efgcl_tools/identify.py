@@ -8,7 +8,7 @@ Reads ``joint_states`` (with the effort a driver reports), ``imu/data``, ``joint
 ``mujoco.sysid.Parameter``s, with the 95 % intervals of ``mujoco.sysid.calculate_intervals``:
 
 1. **The motors** (command latency, motor strength, the torque-speed line), from the effort the driver reports:
-   the driver model's torque equation (efgcl_sim_driver.engine.motor_torque) on the recorded joint states and
+   the driver model's torque equation (efgcl_interface.actuator.motor_torque) on the recorded joint states and
    commands. The latency is a whole number of physics steps in the driver model, which a finite-difference
    Jacobian cannot see, so it is scanned (every step up to MAX_LATENCY_S) and its interval is the set of
    latencies whose cost stays within the 95 % F-bound of the best. Without a recorded effort these terms join
@@ -589,7 +589,7 @@ def main(argv=None) -> int:
 
             iface = load_artifact(args.policy).interface
             kp, kd = np.asarray(iface.kp, dtype=float), np.asarray(iface.kd, dtype=float)
-        from efgcl_sim_driver.engine import pd_decimation
+        from efgcl_interface.actuator import pd_decimation
 
         pd_decimation(ir.PHYSICS_DT, args.pd_rate)
         recs = [ir.load_recording(p) for p in args.bags]  # every refusal before any fitting starts

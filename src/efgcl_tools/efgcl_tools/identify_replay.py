@@ -262,11 +262,10 @@ def motor_model_effort(
     physics_dt: float = PHYSICS_DT,
 ) -> np.ndarray:
     """The effort a driver reports at each joint state (the torque of its last PD tick) by the driver model's
-    equations (efgcl_sim_driver.engine.motor_torque), evaluated on the recorded joint states and commands: the
+    equations (efgcl_interface.actuator.motor_torque), evaluated on the recorded joint states and commands: the
     motor side of the gap, without the rigid-body dynamics. The state at the PD tick is the recorded one moved
     back along its velocity."""
-    from efgcl_sim_driver.engine import motor_torque
-
+    from efgcl_interface.actuator import motor_torque
     from efgcl_interface.timebase import seconds_to_ns
 
     kp = robot.KP if kp is None else kp

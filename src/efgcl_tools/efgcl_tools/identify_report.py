@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Dict, List, Optional
 
@@ -41,19 +40,20 @@ def gap_file(terms: Dict[str, Dict]) -> Dict:
 
 
 def train_override(terms: Dict[str, Dict], control_dt: float) -> Dict:
-    """The training randomisation (efgcl_train.env.Randomization) around the identified values, for the terms the
-    training env randomises today; the others are listed for the actuator-aware env (the next issue)."""
-    from efgcl_interface.gaps import TRAINING_RANGES  # training field -> gap term: the one table of that fact
+    """The training randomisation (efgcl_train.env.Randomization) around the identified values, through the
+    vocabulary's one mapping (efgcl_interface.gaps.training_randomization); a motor term only the env's driver
+    actuators model sets them too (at the drivers' physics rate). The terms training does not randomise are
+    listed."""
+    from efgcl_interface.command import PHYSICS_RATE_HZ
+    from efgcl_interface.gaps import DRIVER_ACTUATOR_FIELDS, training_randomization
 
-    r = {field: [terms[gap]["low"], terms[gap]["high"]] for field, gap in TRAINING_RANGES.items() if gap in terms}
-    if LATENCY in terms:
-        r["latency_steps"] = [
-            int(math.floor(terms[LATENCY]["low"] / control_dt + 1e-9)),
-            int(math.ceil(terms[LATENCY]["high"] / control_dt - 1e-9)),
-        ]
-    missing = [n for n in terms if n not in TRAINING_RANGES.values() and n != LATENCY]
-    sets = [f"env.randomization.{k}={json.dumps(v)}" for k, v in r.items()]  # train --set, one each
-    return {"env": {"randomization": r}, "set": sets, "not_randomised_in_training_yet": missing}
+    r, missing = training_randomization({n: [t["low"], t["high"]] for n, t in terms.items()}, control_dt)
+    env: Dict = {"randomization": r}
+    if any(f in r for f in DRIVER_ACTUATOR_FIELDS):
+        env.update(actuator="driver", physics_rate_hz=PHYSICS_RATE_HZ)
+    sets = [f"env.{k}={json.dumps(v)}" for k, v in env.items() if k != "randomization"]
+    sets += [f"env.randomization.{k}={json.dumps(v)}" for k, v in r.items()]  # train --set, one each
+    return {"env": env, "set": sets, "not_randomised_in_training": missing}
 
 
 def _plots(out: Path, results: Dict, motors, body) -> List[str]:

@@ -20,6 +20,23 @@ def positive_int(text: str) -> int:
     return value
 
 
+GAPS_HELP = (
+    "a gap file (campaign --gaps, identify's gaps.yaml): the randomisation covers its ranges, through the gap "
+    "vocabulary (efgcl_interface.gaps.training_randomization); the terms training does not model are listed"
+)
+
+
+def gap_randomization(path: str) -> dict:
+    """The Randomization fields a gap file's ranges map to; says which, and which terms training leaves out."""
+    from efgcl_interface.gaps import load_gap_file, training_randomization
+    from kleiyn_description import robot
+
+    fields, missing = training_randomization(load_gap_file(path)[0], robot.CONTROL_DT)
+    shown = ", ".join(f"{k}={v}" for k, v in fields.items())
+    print(f"randomisation from {path}: {shown}; not randomised in training: {missing or 'none'}", flush=True)
+    return fields
+
+
 def train_main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="train", description="Train an EFGCL (or baseline) PPO teacher.")
     parser.add_argument("--task", default="jump", help="task name or path to a YAML config (config/train/TASK.yaml)")
@@ -32,14 +49,20 @@ def train_main(argv=None) -> int:
     parser.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="config override, e.g. env.num_envs=256"
     )
+    parser.add_argument("--gaps", metavar="FILE", help=GAPS_HELP)
     args = parser.parse_args(argv)
-    from .config import load_config, set_override
+    import copy
+
+    from .config import check_config, load_config, set_override
     from .train import train
 
     try:
         cfg = load_config(args.task)
+        if args.gaps:  # first: a --set may still change what the gap file set
+            cfg["env"]["randomization"] = {**(cfg["env"].get("randomization") or {}), **gap_randomization(args.gaps)}
         for item in args.set:
             set_override(cfg, item)
+        check_config(copy.deepcopy(cfg))
     except (ValueError, FileNotFoundError) as exc:
         parser.error(str(exc))
     if args.method:
@@ -135,12 +158,23 @@ def distill_main(argv=None) -> int:
         parser.add_argument(flag, dest=field, type=int, default=None, help=f"DistillConfig.{field}")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--work-dir", default=None, help="logs and intermediate student (default runs/distill_TASK)")
+    parser.add_argument(
+        "--gaps", metavar="FILE", help=GAPS_HELP.replace("the randomisation", "the DAgger randomisation")
+    )
     args = parser.parse_args(argv)
+    import dataclasses
+
     import yaml
 
-    from .distill import distill_and_export, distill_config_from
+    from .distill import distill_and_export, distill_config_from, transfer_randomization
 
     values = yaml.safe_load(open(args.config)) if args.config else {}
+    if args.gaps:  # over the config's randomisation (default: transfer_randomization); --set still wins
+        try:
+            base = values.get("randomization") or dataclasses.asdict(transfer_randomization())
+            values["randomization"] = {**base, **gap_randomization(args.gaps)}
+        except ValueError as exc:
+            parser.error(str(exc))
     for field in ("iterations", "history", "num_envs", "seed", "final_episodes"):
         if getattr(args, field) is not None:
             values[field] = getattr(args, field)
@@ -155,10 +189,16 @@ def distill_main(argv=None) -> int:
         parser.error(str(exc))
     from efgcl_interface.outputs import OutputRefused, check_output
 
+    from .config import check_config
     from .evaluate import CheckpointError, read_checkpoint
 
     try:
-        task = read_checkpoint(args.teacher)["config"]["task"]
+        teacher_cfg = read_checkpoint(args.teacher)["config"]
+        task = teacher_cfg["task"]
+        # the DAgger env is the teacher's with this randomisation: its actuators must model what it draws
+        check_config(
+            {**teacher_cfg, "env": {**teacher_cfg["env"], "randomization": dataclasses.asdict(cfg.randomization)}}
+        )
         out = Path(args.out or f"policies/{task}_student.pt")
         if out.suffix != ".pt":
             raise OutputRefused(f"--out {out}: a TorchScript student's file name ends in .pt")
@@ -171,7 +211,7 @@ def distill_main(argv=None) -> int:
             out.with_suffix(".pairs.npz"),
         ):
             check_output(path, [args.teacher], args.force)
-    except (CheckpointError, OutputRefused) as exc:
+    except (CheckpointError, OutputRefused, ValueError) as exc:
         print(f"distill: {exc}", file=sys.stderr)
         return 2
     distill_and_export(args.teacher, str(out), cfg, args.work_dir, args.threads)

@@ -57,7 +57,10 @@ class EarlyStopSection:
 
 
 # the EnvConfig fields a training config sets (task, seed, threads and the assist switch come from the top level)
-ENV_KEYS = ("num_envs", "action_scale", "action_clip", "backend", "backend_device", "randomization", "reward")
+ENV_KEYS = (
+    "num_envs", "action_scale", "action_clip", "backend", "backend_device", "randomization", "reward",
+    "actuator", "physics_rate_hz", "pd_rate_hz",
+)  # fmt: skip
 SECTIONS = ("env", "curriculum", "runner", "assist", "early_stop")
 # keys rsl_rl writes into the runner section itself (so a saved run's config carries them)
 RSL_RL_RUNNER_KEYS = ("multi_gpu",)
@@ -231,6 +234,20 @@ def _check_tree(where: str, value: Any, schema: Any) -> None:
             raise ValueError(f"config {name}={value!r}: outside {'(' if key == 'learning_rate' else '['}{lo}, {hi}]")
 
 
+def _check_actuators(env: Dict) -> None:
+    """env.actuator, its rates and the terms only the driver actuators model, before an env is built."""
+    from kleiyn_description import robot
+
+    from .env import check_actuators
+
+    rate = env["physics_rate_hz"] or 1.0 / robot.PHYSICS_DT
+    if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
+        raise ValueError(f"config env.physics_rate_hz={env['physics_rate_hz']!r}: a rate in Hz (0: the model's)")
+    rand = {k: tuple(v) if isinstance(v, list) else v for k, v in (env.get("randomization") or {}).items()}
+    cfg = EnvConfig(actuator=env["actuator"], pd_rate_hz=env["pd_rate_hz"], randomization=Randomization(**rand))
+    check_actuators(cfg, 1.0 / rate, int(round(robot.CONTROL_DT * rate)))
+
+
 def check_config(cfg: Dict) -> Dict:
     """Refuse unknown keys (listing the valid ones) and fill each section's defaults; returns cfg."""
     top = {f.name for f in dataclasses.fields(TopLevel)}
@@ -251,6 +268,7 @@ def check_config(cfg: Dict) -> Dict:
     if env.get("randomization"):
         _unknown("env.randomization.", env["randomization"], [f.name for f in dataclasses.fields(Randomization)])
         _check_randomization(env["randomization"])
+    _check_actuators(env)
     if env.get("reward"):
         _unknown("env.reward.", env["reward"], [f.name for f in dataclasses.fields(RewardWeights)])
         _check_values("env.reward.", env["reward"], dataclasses.asdict(RewardWeights()))

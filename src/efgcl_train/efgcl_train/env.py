@@ -10,9 +10,11 @@ the array API: numpy arrays with the CPU backend, torch tensors on the warp
 device (views of warp's own memory) with the warp backend, so on a GPU the
 state, the rewards, the assist forces and the observations never leave it.
 
-Timing: physics at the model's timestep (5 ms), the policy at 50 Hz (4
-substeps). The PD loop is MuJoCo's position actuators (kp, kd, torque limit),
-evaluated every substep as a motor driver would. Each env keeps its own clock
+Timing: physics at the model's timestep (5 ms; ``physics_rate_hz`` sets another), the policy at 50 Hz
+(4 substeps). The actuators (``actuator``): ``position``, MuJoCo's position servos (kp, kd, torque limit)
+inside every physics step, with implicit damping; or ``driver``, the motor drivers' model
+(efgcl_interface.actuator: the equations the simulated drivers run, with the torque-speed line) at
+``pd_rate_hz``, its torques held between PD ticks into torque motors. Each env keeps its own clock
 t since its reset; the assist window and tau(t) read it. Episodes are never
 started at random clock values: to spread the episode ends over iterations,
 each env's *first* episode is truncated at a random length and not counted.
@@ -29,6 +31,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
+from efgcl_interface.actuator import ACTUATOR_MODELS, motor_torque, pd_decimation
 from efgcl_interface.arrays import to_host
 from efgcl_interface.policy import PolicyInterface, conventions, interface_for
 from efgcl_interface.success import AXES, ROTATION_SIGN, airborne_apex, airborne_time, tilt
@@ -51,6 +54,7 @@ class Randomization:
     kd: tuple = (1.0, 1.0)
     motor_strength: tuple = (1.0, 1.0)  # scale of the torque limit
     latency_steps: tuple = (0, 0)  # command latency in control periods (inclusive range)
+    motor_no_load_speed: tuple = (0.0, 0.0)  # rad/s of the torque-speed line (0: none; actuator driver only)
     joint_pos_noise: float = 0.0  # rad, sensor noise std
     joint_vel_noise: float = 0.0  # rad/s
     gyro_noise: float = 0.0  # rad/s
@@ -71,6 +75,41 @@ class EnvConfig:
     truncate_first_episode: bool = True
     backend: str = "cpu"  # physics: cpu (mujoco.batch) or warp (MuJoCo Warp, GPU if warp finds one)
     backend_device: str = ""  # warp device ("cuda:0", "cpu"); empty: warp's default
+    # the actuators (efgcl_interface.actuator): "position", MuJoCo's position servos inside every physics step;
+    # "driver", the motor drivers' model at pd_rate_hz (what the simulated drivers run, at PHYSICS_RATE_HZ)
+    actuator: str = "position"
+    physics_rate_hz: float = 0.0  # 0: the model's timestep (200 Hz)
+    pd_rate_hz: float = 0.0  # actuator driver: the PD loop's rate (0: every physics step)
+
+
+def motor_model(model: mujoco.MjModel) -> None:
+    """The actuators as torque motors (ctrl is the torque; the torque limit stays their force range): the PD
+    law is the driver model's, outside MuJoCo, as the simulated drivers build theirs."""
+    model.actuator_gainprm[:, :] = 0.0
+    model.actuator_gainprm[:, 0] = 1.0
+    model.actuator_biasprm[:, :] = 0.0
+    model.actuator_ctrllimited[:] = 0
+
+
+def check_actuators(cfg: EnvConfig, physics_dt: float, substeps: int) -> int:
+    """The PD decimation of ``cfg``'s actuators (physics steps per PD tick), or one line (ValueError)."""
+    if cfg.actuator not in ACTUATOR_MODELS:
+        raise ValueError(f"env.actuator must be one of {list(ACTUATOR_MODELS)}, not {cfg.actuator!r}")
+    if abs(substeps * physics_dt - robot.CONTROL_DT) > 1e-9 or substeps < 1:
+        raise ValueError(
+            f"env.physics_rate_hz {1.0 / physics_dt:g}: the control period {robot.CONTROL_DT:g} s must be a whole "
+            "number of physics steps"
+        )
+    if cfg.actuator == "position":
+        if cfg.pd_rate_hz:
+            raise ValueError("env.pd_rate_hz needs env.actuator: driver (MuJoCo's servos run every physics step)")
+        if any(cfg.randomization.motor_no_load_speed):
+            raise ValueError("randomization.motor_no_load_speed needs env.actuator: driver (a servo has no such line)")
+        return 1
+    decimation = pd_decimation(physics_dt, cfg.pd_rate_hz or None)
+    if substeps % decimation:
+        raise ValueError(f"env.pd_rate_hz {cfg.pd_rate_hz:g}: the control period must be a whole number of PD ticks")
+    return decimation
 
 
 class KleiynEnv:
@@ -86,9 +125,15 @@ class KleiynEnv:
         self.num_envs = n = cfg.num_envs
         self.model = mujoco.MjModel.from_xml_path(str(robot.mjcf_path()))
         m = self.model
+        if cfg.physics_rate_hz:
+            m.opt.timestep = 1.0 / cfg.physics_rate_hz
+        self.driver_actuators = cfg.actuator == "driver"
+        if self.driver_actuators:
+            motor_model(m)
         self.physics_dt = m.opt.timestep
         self.control_dt = robot.CONTROL_DT
         self.substeps = int(round(self.control_dt / self.physics_dt))
+        self.pd_decimation = check_actuators(cfg, self.physics_dt, self.substeps)
         self.max_episode_length = int(round(self.task.episode_length_s / self.control_dt))
         self.num_actions = robot.NUM_JOINTS
         self.interface: PolicyInterface = interface_for(
@@ -104,7 +149,12 @@ class KleiynEnv:
             episode_length_s=self.task.episode_length_s,
             privileged_names=self.task.privileged,
             success=self.task.success_test().to_dict(),
-            conventions=conventions(self.task.command_meaning(), 1.0 / self.physics_dt, asdict(cfg.randomization)),
+            conventions=conventions(
+                self.task.command_meaning(),
+                1.0 / (self.physics_dt * self.pd_decimation),
+                asdict(cfg.randomization),
+                actuator={"model": cfg.actuator, "physics_rate_hz": 1.0 / self.physics_dt},
+            ),
         )
         self.success_test = self.task.success_test()
         self._settle()
@@ -147,6 +197,12 @@ class KleiynEnv:
         self.rot_pitch = zeros(n)
         self.rot_roll = zeros(n)
         self.dq_prev = zeros(n, self.num_actions)
+        # the driver actuators' per-env parameters (drawn at each reset; the servos' are model fields)
+        self._kp = zeros(n, self.num_actions)
+        self._kd = zeros(n, self.num_actions)
+        self._torque_limit = zeros(n, self.num_actions)
+        self._no_load_speed = zeros(n, 1)
+        self._sensordata = None  # a control period's substeps of sensordata, filled a PD tick at a time
         # command latency: the targets of the last max-latency + 1 control periods
         self.target_queue = zeros(cfg.randomization.latency_steps[1] + 1, n, self.num_actions)
         self.latency = zeros(n, dtype=xp.int64)
@@ -196,8 +252,21 @@ class KleiynEnv:
         self.nominal = {k: xp.asarray(v, dtype=xp.float64, device=dev) for k, v in self.nominal.items()}
 
     def _settle(self) -> None:
-        """The initial state: the keyframe, settled under PD for 1.5 s."""
-        self.settled_data = settle(self.model, 1.5)
+        """The initial state: the keyframe, settled under PD for 1.5 s (the driver model's, with its actuators)."""
+        control = None
+        if self.driver_actuators:
+            m, k = self.model, self.pd_decimation
+            qa = [m.jnt_qposadr[m.joint(j).id] for j in robot.JOINT_NAMES]
+            va = [m.jnt_dofadr[m.joint(j).id] for j in robot.JOINT_NAMES]
+
+            def control(data: mujoco.MjData, step: int) -> None:
+                if step % k == 0:
+                    data.ctrl[:] = motor_torque(
+                        data.qpos[qa], data.qvel[va], robot.DEFAULT_POSE, 0.0, 0.0, robot.KP, robot.KD, 0.0,
+                        robot.TORQUE_LIMITS, 0.0,
+                    )  # fmt: skip
+
+        self.settled_data = settle(self.model, 1.5, control)
         self.standing_com_height = float(self.settled_data.subtree_com[1, 2])
         self.nominal = {
             "friction": self.model.geom_friction.copy(),
@@ -206,6 +275,9 @@ class KleiynEnv:
             "gain": self.model.actuator_gainprm.copy(),
             "bias": self.model.actuator_biasprm.copy(),
             "forcerange": self.model.actuator_forcerange.copy(),
+            "kp": robot.KP.copy(),
+            "kd": robot.KD.copy(),
+            "torque_limit": robot.TORQUE_LIMITS.copy(),
         }
 
     # ----------------------------------------------------------------- resets
@@ -235,18 +307,27 @@ class KleiynEnv:
         mass_scale = rng.uniform(*r.mass, (k, 1))
         self._put(self._mass, ids, nom["mass"] * mass_scale)
         self._put(self._inertia, ids, nom["inertia"] * mass_scale[:, :, None])
-        kp = rng.uniform(*r.kp, (k, 1)) * nom["gain"][:, 0]
-        kd = rng.uniform(*r.kd, (k, 1)) * -nom["bias"][:, 2]
-        gain = xp.asarray(xp.broadcast_to(nom["gain"], (k,) + tuple(nom["gain"].shape)), copy=True)
-        bias = xp.asarray(xp.broadcast_to(nom["bias"], (k,) + tuple(nom["bias"].shape)), copy=True)
-        gain[:, :, 0] = kp
-        bias[:, :, 1] = -kp
-        bias[:, :, 2] = -kd
-        self._put(self._gain, ids, gain)
-        self._put(self._bias, ids, bias)
-        self._put(self._forcerange, ids, nom["forcerange"] * rng.uniform(*r.motor_strength, (k, 1, 1)))
+        kp_scale = rng.uniform(*r.kp, (k, 1))
+        kd_scale = rng.uniform(*r.kd, (k, 1))
+        if not self.driver_actuators:  # the servos' gains are model fields
+            kp = kp_scale * nom["gain"][:, 0]
+            kd = kd_scale * -nom["bias"][:, 2]
+            gain = xp.asarray(xp.broadcast_to(nom["gain"], (k,) + tuple(nom["gain"].shape)), copy=True)
+            bias = xp.asarray(xp.broadcast_to(nom["bias"], (k,) + tuple(nom["bias"].shape)), copy=True)
+            gain[:, :, 0] = kp
+            bias[:, :, 1] = -kp
+            bias[:, :, 2] = -kd
+            self._put(self._gain, ids, gain)
+            self._put(self._bias, ids, bias)
+        strength = rng.uniform(*r.motor_strength, (k, 1, 1))
+        self._put(self._forcerange, ids, nom["forcerange"] * strength)
+        self._kp[ids] = kp_scale * self.nominal["kp"]
+        self._kd[ids] = kd_scale * self.nominal["kd"]
+        self._torque_limit[ids] = strength[:, :, 0] * self.nominal["torque_limit"]
         self.latency[ids] = rng.integers(r.latency_steps[0], r.latency_steps[1] + 1, k)
         self.gyro_bias[ids] = rng.normal(1.0, (k, 3)) * r.gyro_bias
+        if self.driver_actuators:  # (drawn only here: a servo env's random stream stays what it was)
+            self._no_load_speed[ids] = rng.uniform(*r.motor_no_load_speed, (k, 1))
         self.target_queue[:, ids] = self.q_stand
         # episode bookkeeping
         self.t[ids] = 0.0
@@ -266,7 +347,7 @@ class KleiynEnv:
         "qpos", "qvel", "ctrl", "_friction", "_mass", "_inertia", "_gain", "_bias", "_forcerange",
         "t", "command", "h_max_air", "flight_time", "rot_pitch", "rot_roll", "dq_prev", "target_queue", "latency",
         "gyro_bias", "episode_limit", "counted", "episode_return", "episode_alpha", "_com_z", "assist_gain",
-        "episode_length_buf",
+        "episode_length_buf", "_kp", "_kd", "_torque_limit", "_no_load_speed",
     )  # fmt: skip
 
     def snapshot(self) -> Dict[str, np.ndarray]:
@@ -367,16 +448,44 @@ class KleiynEnv:
             raise FloatingPointError("non-finite action")
         return self.interface.action_to_target(a)
 
+    def motor_torques(self, target):
+        """The driver actuators' torques now, every env, toward the joint targets ``target`` (n, 13): the
+        contract's motor model with each env's drawn gains, limit and torque-speed line."""
+        q, dq = self.joint_state()
+        return motor_torque(
+            q, dq, target, 0.0, 0.0, self._kp, self._kd, 0.0, self._torque_limit, self._no_load_speed
+        )  # fmt: skip
+
+    def _driver_rollout(self, target):
+        """A control period of physics under the driver actuators: at each PD tick the torques from the state
+        then, held for the tick's physics steps (as the drivers' loop holds them)."""
+        k, ticks = self.pd_decimation, self.substeps // self.pd_decimation
+        for i in range(ticks):
+            tau = self.motor_torques(target)
+            self.ctrl[...] = tau if self.host_arrays else self.xp.astype(tau, self.ctrl.dtype)
+            part = self.physics.rollout(k)  # (the backend reuses its buffer: copied out below)
+            if ticks == 1:
+                return part
+            if self._sensordata is None:
+                shape = (self.num_envs, self.substeps, part.shape[2])
+                self._sensordata = self.xp.empty(shape, dtype=part.dtype, device=self.device)
+            self._sensordata[:, i * k : (i + 1) * k] = part
+        return self._sensordata
+
     def step(self, actions: torch.Tensor):
         xp = self.xp
         target = self.to_target(actions)
         # command latency: the driver applies the target sent `latency` periods ago
         self.target_queue[...] = xp.roll(self.target_queue, 1, axis=0)
         self.target_queue[0] = target
-        self.ctrl[...] = self.target_queue[self.latency, self._env_ids]
+        applied = self.target_queue[self.latency, self._env_ids]
         self._apply_assist()
         t_physics = time.perf_counter()
-        sd = self.physics.rollout(self.substeps)
+        if self.driver_actuators:
+            sd = self._driver_rollout(applied)
+        else:
+            self.ctrl[...] = applied
+            sd = self.physics.rollout(self.substeps)
         self.physics_seconds += time.perf_counter() - t_physics  # for the benchmark's overhead ratio
         self.t += self.control_dt
         self.episode_length_buf += 1

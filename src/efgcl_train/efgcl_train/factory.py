@@ -66,6 +66,9 @@ def make_env(
         assist_enabled=(cfg["method"] == "efgcl") if assist is None else assist,
         backend=cfg["env"]["backend"],
         backend_device=cfg["env"]["backend_device"],
+        actuator=cfg["env"]["actuator"],
+        physics_rate_hz=cfg["env"]["physics_rate_hz"],
+        pd_rate_hz=cfg["env"]["pd_rate_hz"],
         **overrides,
     )
     return KleiynEnv(env_cfg, task=task_for(cfg))

@@ -39,11 +39,15 @@ RANDOMIZED_FIELDS = (
 )
 
 
-def settle(model: mujoco.MjModel, seconds: float = 1.5) -> mujoco.MjData:
-    """The initial state: the keyframe, settled under PD for ``seconds`` (kinematics and sensors computed)."""
+def settle(model: mujoco.MjModel, seconds: float = 1.5, control=None) -> mujoco.MjData:
+    """The initial state: the keyframe, settled under PD for ``seconds`` (kinematics and sensors computed).
+    ``control(data, step)``: sets the controls before each physics step (torque motors' PD); None: the
+    keyframe's controls (position servos' targets)."""
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
-    for _ in range(int(seconds / model.opt.timestep)):
+    for step in range(int(round(seconds / model.opt.timestep))):
+        if control is not None:
+            control(data, step)
         mujoco.mj_step(model, data)
     mujoco.mj_forward(model, data)
     return data
