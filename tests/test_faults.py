@@ -370,8 +370,9 @@ def test_fault_bad_artifact_values_exit_2_in_one_line(tmp_path, untrained_artifa
 
 
 def test_fault_a_stall_of_the_node_is_not_taken_for_a_silent_driver(procs, tmp_path, untrained_artifact):
-    """Case 9: the node itself stops for 0.3 s (SIGSTOP) while the driver keeps publishing; after it resumes
-    it reads the queued sensors before judging staleness, so it does not fault."""
+    """Case 9: the node itself stops for 0.3 s and 1.5 s (SIGSTOP) while the driver keeps publishing; after it
+    resumes it reads the queued sensors before judging staleness, and takes their stamps, as far on as its own
+    stall, for the driver's clock going on: it does not fault."""
     domain = next_domain()
     tn = RosTestNode(domain, "sim_bridge")
     try:
@@ -379,9 +380,11 @@ def test_fault_a_stall_of_the_node_is_not_taken_for_a_silent_driver(procs, tmp_p
         node = start_policy(domain, tmp_path, untrained_artifact)
         procs.append(node)
         _until_state(tn, driver, "READY")
-        for _ in range(3):
+        # 1.5 s: longer than the sensors' stamp check allows between two samples (1 s) without the node's own
+        # stall to explain it (a loaded machine stretched a 0.3 s stall to 1.0 s and the node faulted)
+        for stall in (0.3, 1.5, 0.3):
             node.popen.send_signal(signal.SIGSTOP)
-            tn.spin_for(0.3)
+            tn.spin_for(stall)
             node.popen.send_signal(signal.SIGCONT)
             driver.wait_ticks(25, "25 ticks after the stall")
         assert "FAULT" not in driver.states, node.output()[-2000:]

@@ -3,8 +3,9 @@ stands the robot up) and for the driver conformance check.
 
 A driver states its gains as three parameters (``GAIN_PARAMETERS``) in the order of its ``joint_names``; they
 are compared, by name, with the expected gains in the policy's joint order. It states the rate of its PD
-loop as ``pd_rate_hz``. The students were trained with the PD law applied at every 200 Hz physics step (the
-artifact's ``conventions.pd_rate_hz``); what a driver must serve is the artifact's
+loop as ``pd_rate_hz``. A student states the rate of the PD law it was trained with (``conventions.pd_rate_hz``:
+200 Hz, every physics step, for the servo-trained students; the driver-actuator env's PD rate, 1 kHz by default,
+for those trained with efgcl_interface.actuator, ``conventions.actuator``); what a driver must serve is the artifact's
 ``conventions.driver_requirements.min_pd_rate_hz`` where it states one (measured by campaigns on two physics
 engines, docs/driver_contract.md), else that training rate. A driver whose loop runs slower is refused.
 """

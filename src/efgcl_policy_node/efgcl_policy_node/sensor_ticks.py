@@ -121,37 +121,44 @@ STAMPS_ADOPTED = 25  # consecutive samples on a new clock (a driver restart) bef
 
 class StampCheck:
     """One sensor topic's stamps, judged as a driver's clock must behave: never before zero, and each sample
-    after the one before by at most ``max_step_ns``. A sample that breaks this is a bad sample (counted,
-    named; the node does not use it, so a stream of them goes stale and faults). A clock that restarted (a
-    driver reset: stamps back near zero) or resumed far ahead is taken once ``adopted`` samples in a row go on
-    from there."""
+    after the one before by at most ``max_step_ns`` plus the wall time this node took since that one (a node that
+    did not run for 1.2 s, a stalled process, legitimately reads samples 1.2 s on: refusing them faulted it as
+    if the driver had gone silent). A sample that breaks this is a bad sample (counted, named; the node does not
+    use it, so a stream of them goes stale and faults). A clock that restarted (a driver reset: stamps back near
+    zero) or resumed far ahead is taken once ``adopted`` samples in a row go on from there. ``wall``: this
+    node's monotonic clock in ns."""
 
-    def __init__(self, max_step_ns: int, adopted: int = STAMPS_ADOPTED):
+    def __init__(self, max_step_ns: int, adopted: int = STAMPS_ADOPTED, wall: Callable[[], int] = time.monotonic_ns):
         self.max_step_ns = int(max_step_ns)
         self.adopted = adopted
+        self.wall = wall
         self.last: Optional[int] = None
+        self.last_wall: Optional[int] = None  # when the last good sample was checked
         self._candidate: Optional[int] = None
         self._run = 0
         self.rejected = 0
 
-    def _follows(self, prev: Optional[int], stamp: int) -> bool:
-        return prev is not None and prev < stamp <= prev + self.max_step_ns
+    def _follows(self, prev: Optional[int], stamp: int, slack_ns: int = 0) -> bool:
+        return prev is not None and prev < stamp <= prev + self.max_step_ns + slack_ns
 
     def check(self, stamp: int) -> Optional[str]:
         """None: a good sample; else why it is not."""
         if stamp < 0:
             self.rejected += 1
             return f"stamped {stamp * 1e-9:.3f} s, before the driver clock's zero"
-        if self.last is None or self._follows(self.last, stamp):
-            self.last, self._candidate, self._run = stamp, None, 0
+        now = self.wall()
+        slack = max(0, now - self.last_wall) if self.last_wall is not None else 0
+        if self.last is None or self._follows(self.last, stamp, slack):
+            self.last, self.last_wall, self._candidate, self._run = stamp, now, None, 0
             return None
         self._run = self._run + 1 if self._follows(self._candidate, stamp) else 1
         self._candidate = stamp
         if self._run >= self.adopted:  # a clock that goes on from there: the driver's new clock
-            self.last, self._candidate, self._run = stamp, None, 0
+            self.last, self.last_wall, self._candidate, self._run = stamp, now, None, 0
             return None
         self.rejected += 1
         step = (stamp - self.last) * 1e-9
+        limit = (self.max_step_ns + slack) * 1e-9
         return f"stamped {stamp * 1e-9:.3f} s, {step:+.3f} s from the last good sample" + (
-            " (the clock did not advance)" if step <= 0 else f" (more than {self.max_step_ns * 1e-9:g} s ahead)"
+            " (the clock did not advance)" if step <= 0 else f" (more than {limit:g} s ahead)"
         )

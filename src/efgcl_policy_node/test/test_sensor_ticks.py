@@ -108,6 +108,22 @@ def test_stamp_check_refuses_negative_backward_and_far_ahead_stamps_and_adopts_a
     assert c.rejected == 5
 
 
+def test_stamp_check_allows_the_step_a_stall_of_the_node_itself_explains():
+    """The node did not run for 1.5 s (SIGSTOP, a loaded machine): the samples it then reads are 1.5 s on, which
+    is the driver going on, not its clock jumping; the same step without the node's stall is refused."""
+    from efgcl_policy_node.sensor_ticks import StampCheck
+
+    ms = 1_000_000
+    wall = [0]
+    c = StampCheck(max_step_ns=1_000 * ms, adopted=3, wall=lambda: wall[0])
+    assert c.check(10 * ms) is None
+    wall[0] += 1_500 * ms  # the node stalled
+    assert c.check(1_512 * ms) is None
+    wall[0] += 2 * ms
+    assert "more than 1.002 s ahead" in c.check(3_100 * ms)  # no stall explains this one (2 ms of wall did)
+    assert c.rejected == 1
+
+
 def test_a_driver_clock_restarted_at_zero_without_the_nodes_reset_is_a_fresh_episode():
     """A /sim/reset alone: the lockstep driver's clock restarts at 0 and waits for a command; taking the pair as
     a stale one froze /clock for good. A step back elsewhere is still no restart (test above)."""

@@ -94,8 +94,11 @@ RECORDER_WAIT_S = 10.0  # wall s a reset's first tick waits for the recorder's m
 LOCKSTEP_DEPTH = 4000
 # Hz: every rate of the driver (a whole-nanosecond period each; 0 divided by zero, 1e-300 overflowed)
 RATE_RANGE = (1.0, 100_000.0)
-COMMAND_READER_DEPTH = 20
-UNIDENTIFIED_WAIT_S = 1.0  # wall s a command waits for the ROS graph to name its publisher  # joint_commands queued for the driver (the last valid one from the commander wins)
+# joint_commands queued for the driver: 400 ms of a 500 Hz stream of another node's, through which the
+# commander's keep their place while this process is starved (20, 40 ms of it, lost them on a loaded machine:
+# conformance saw the robot time out into damping)
+COMMAND_READER_DEPTH = 200
+UNIDENTIFIED_WAIT_S = 1.0  # wall s a command waits for the ROS graph to name its publisher
 
 
 def fill_joint_state(js: JointState, sim: Engine, order, stamp, rng=None) -> JointState:
@@ -324,7 +327,8 @@ class SimDriver(Node):
         self.pub_tf_static.publish(self.tf_static)
         # a reader's history is one queue for all writers: with keep-last-1, a 500 Hz stream from another node
         # displaced the commander's commands before they were taken (conformance: the robot timed out into
-        # damping); COMMAND_READER_DEPTH keeps them through a flood of that rate. Refused ones are only counted.
+        # damping); COMMAND_READER_DEPTH keeps them through a flood of that rate (the last valid one from the
+        # commander wins). Refused ones are only counted.
         self.sub_cmd = self.create_subscription(
             JointState,
             topics.JOINT_COMMANDS,

@@ -108,7 +108,7 @@ class Checker:
         commander's commands: a driver runs at most at real time, so past the command timeout this process
         (starved on a loaded machine) let the driver damp, and the motion measured says nothing."""
         start = self.stamp(self.js[-1][1])
-        next_send = next_extra = 0.0
+        next_send = next_extra = next_foreign = 0.0
         last_sent, longest = None, 0.0
         while self.stamp(self.js[-1][1]) - start < seconds_sim:
             now = time.monotonic()
@@ -118,7 +118,9 @@ class Checker:
                 longest = max(longest, now - last_sent) if last_sent is not None else longest
                 last_sent, next_send, next_extra = now, now + 0.02, now + 0.01
             if extra_publisher is not None:
-                extra_publisher.publish(extra)
+                if now >= next_foreign:  # a 500 Hz stream (the spin below returns sooner when messages arrive)
+                    extra_publisher.publish(extra)
+                    next_foreign = now + 0.002
             elif extra is not None and now >= next_extra:  # half a period later: commands are keep-last-1
                 self.pub.publish(extra)
                 next_extra = math.inf

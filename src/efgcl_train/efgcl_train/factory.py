@@ -56,7 +56,7 @@ def make_env(
         overrides["randomization"] = randomization_from(cfg["env"]["randomization"])
     if cfg["env"].get("reward") and "reward" not in overrides:  # the weights the config changes; the rest default
         overrides["reward"] = RewardWeights(**cfg["env"]["reward"])
-    env_cfg = EnvConfig(
+    fields = dict(
         task=cfg["task"],
         num_envs=num_envs or cfg["env"]["num_envs"],
         seed=cfg["seed"] if seed is None else seed,
@@ -69,8 +69,8 @@ def make_env(
         actuator=cfg["env"]["actuator"],
         physics_rate_hz=cfg["env"]["physics_rate_hz"],
         pd_rate_hz=cfg["env"]["pd_rate_hz"],
-        **overrides,
     )
+    env_cfg = EnvConfig(**{**fields, **overrides})  # an override (an evaluation's actuators) wins
     return KleiynEnv(env_cfg, task=task_for(cfg))
 
 
