@@ -96,7 +96,8 @@ LOCKSTEP_DEPTH = 4000
 RATE_RANGE = (1.0, 100_000.0)
 # joint_commands queued for the driver: 400 ms of a 500 Hz stream of another node's, through which the
 # commander's keep their place while this process is starved (20, 40 ms of it, lost them on a loaded machine:
-# conformance saw the robot time out into damping)
+# conformance saw the robot time out into damping); the executor takes all queued at each wake-up
+# (publisher_identity.DRAIN_LIMIT), so the depth adds no delay
 COMMAND_READER_DEPTH = 200
 UNIDENTIFIED_WAIT_S = 1.0  # wall s a command waits for the ROS graph to name its publisher
 

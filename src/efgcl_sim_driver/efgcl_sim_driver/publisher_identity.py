@@ -112,6 +112,9 @@ class IdentifiedTake:
         )
 
 
+DRAIN_LIMIT = 256  # messages an identified subscription's wake-up takes at most (then the executor's other work)
+
+
 def take_with_publisher(subscription) -> None:
     """Mark an rclpy subscription to be taken with its publisher's GID by a PublisherAwareExecutor."""
     subscription.identified_take = IdentifiedTake(subscription.msg_type)
@@ -137,9 +140,19 @@ def make_executor():
             taken = take(sub)
             if taken is None:
                 return None
+            # every message already queued, in one wake-up: one a wake-up fell behind a 500 Hz stream of another
+            # node's commands, and a deep queue then delivered the commander's last ones 0.4 s late (a driver
+            # that should have timed out into damping still held them, conformance in CI)
+            batch = [taken]
+            while len(batch) < DRAIN_LIMIT:
+                more = take(sub)
+                if more is None:
+                    break
+                batch.append(more)
 
             async def _execute():
-                sub.callback(*taken)
+                for one in batch:
+                    sub.callback(*one)
 
             return _execute
 
