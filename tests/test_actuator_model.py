@@ -18,6 +18,7 @@ CASES = {
     # a weaker motor with a torque-speed line: the limits bind during the jumps below
     "line": ({"motor_strength": (0.8, 0.8), "motor_no_load_speed": (12.0, 12.0)}, {"motor_strength": 0.8, "motor_no_load_speed": 12.0}),
     "pd_200hz": ({}, {}),
+    "rotor_inertia": ({"rotor_inertia": (1.6, 1.6)}, {"rotor_inertia_scale": 1.6}),
 }  # fmt: skip
 
 
@@ -100,3 +101,15 @@ def test_a_servo_env_refuses_what_only_the_driver_model_has():
         KleiynEnv(EnvConfig(num_envs=1, actuator="driver", physics_rate_hz=1000.0, pd_rate_hz=300.0))
     with pytest.raises(ValueError, match="env.actuator must be one of"):
         KleiynEnv(EnvConfig(num_envs=1, actuator="dc_motor"))
+
+
+def test_rotor_inertia_is_drawn_per_env_over_the_motor_joints_only():
+    """randomization.rotor_inertia scales each env's armature (the motors' reflected inertia): the joints' own
+    entries, not the free base's (0 in the model), on either actuator model."""
+    for actuator in ("position", "driver"):
+        env = KleiynEnv(EnvConfig(num_envs=8, actuator=actuator, randomization=Randomization(rotor_inertia=(0.5, 2.0))))
+        nominal = env.model.dof_armature
+        scale = np.asarray(env._armature)[:, env.dof_idx] / nominal[env.dof_idx]
+        assert np.all((scale >= 0.5) & (scale <= 2.0)) and np.ptp(scale[:, 0]) > 0.3, scale[:, 0]
+        assert np.allclose(scale, scale[:, :1])  # one draw an env, every motor
+        assert np.all(np.asarray(env._armature)[:, :6] == 0.0)

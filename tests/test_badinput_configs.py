@@ -40,6 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
         ("env.pd_rate_hz=100.0", "env.pd_rate_hz needs env.actuator: driver"),
         ("env.physics_rate_hz=333.0", "must be a whole number of physics steps"),
         ("env.randomization.motor_no_load_speed=[-5.0,50.0]", "gap motor_no_load_speed: -5 rad/s is outside"),
+        ("env.randomization.rotor_inertia=[-1.0,2.0]", "gap rotor_inertia_scale: -1 is outside"),
     ],
 )
 def test_badinput_train_overrides(tmp_path, override, words):

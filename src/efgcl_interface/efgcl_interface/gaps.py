@@ -130,6 +130,7 @@ TRAINING_RANGES: Dict[str, str] = {
     "mass": "mass_scale",
     "motor_strength": "motor_strength",
     "motor_no_load_speed": "motor_no_load_speed",  # the env's driver actuators only (efgcl_train.env)
+    "rotor_inertia": "rotor_inertia_scale",
 }
 # the terms only the training env's driver actuators model (EnvConfig.actuator: driver)
 DRIVER_ACTUATOR_FIELDS = ("motor_no_load_speed",)

@@ -55,6 +55,7 @@ class Randomization:
     motor_strength: tuple = (1.0, 1.0)  # scale of the torque limit
     latency_steps: tuple = (0, 0)  # command latency in control periods (inclusive range)
     motor_no_load_speed: tuple = (0.0, 0.0)  # rad/s of the torque-speed line (0: none; actuator driver only)
+    rotor_inertia: tuple = (1.0, 1.0)  # scale of the motors' reflected rotor inertia (the MJCF's armature)
     joint_pos_noise: float = 0.0  # rad, sensor noise std
     joint_vel_noise: float = 0.0  # rad/s
     gyro_noise: float = 0.0  # rad/s
@@ -180,6 +181,7 @@ class KleiynEnv:
         self._gain = p.fields["actuator_gainprm"]
         self._bias = p.fields["actuator_biasprm"]
         self._forcerange = p.fields["actuator_forcerange"]
+        self._armature = p.fields["dof_armature"]
         self.alpha = 1.0 if cfg.assist_enabled else 0.0
 
         def zeros(*shape, dtype=xp.float64):
@@ -275,6 +277,7 @@ class KleiynEnv:
             "gain": self.model.actuator_gainprm.copy(),
             "bias": self.model.actuator_biasprm.copy(),
             "forcerange": self.model.actuator_forcerange.copy(),
+            "armature": self.model.dof_armature.copy(),
             "kp": robot.KP.copy(),
             "kd": robot.KD.copy(),
             "torque_limit": robot.TORQUE_LIMITS.copy(),
@@ -328,6 +331,8 @@ class KleiynEnv:
         self.gyro_bias[ids] = rng.normal(1.0, (k, 3)) * r.gyro_bias
         if self.driver_actuators:  # (drawn only here: a servo env's random stream stays what it was)
             self._no_load_speed[ids] = rng.uniform(*r.motor_no_load_speed, (k, 1))
+        if tuple(r.rotor_inertia) != (1.0, 1.0):  # (drawn only then, for the same reason)
+            self._put(self._armature, ids, nom["armature"] * rng.uniform(*r.rotor_inertia, (k, 1)))
         self.target_queue[:, ids] = self.q_stand
         # episode bookkeeping
         self.t[ids] = 0.0
@@ -344,7 +349,7 @@ class KleiynEnv:
 
     # every env's state: physics, randomised model fields, episode bookkeeping (what snapshot/restore carry)
     STATE = (
-        "qpos", "qvel", "ctrl", "_friction", "_mass", "_inertia", "_gain", "_bias", "_forcerange",
+        "qpos", "qvel", "ctrl", "_friction", "_mass", "_inertia", "_gain", "_bias", "_forcerange", "_armature",
         "t", "command", "h_max_air", "flight_time", "rot_pitch", "rot_roll", "dq_prev", "target_queue", "latency",
         "gyro_bias", "episode_limit", "counted", "episode_return", "episode_alpha", "_com_z", "assist_gain",
         "episode_length_buf", "_kp", "_kd", "_torque_limit", "_no_load_speed",

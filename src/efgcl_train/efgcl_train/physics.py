@@ -36,6 +36,7 @@ RANDOMIZED_FIELDS = (
     "actuator_gainprm",
     "actuator_biasprm",
     "actuator_forcerange",
+    "dof_armature",
 )
 
 
