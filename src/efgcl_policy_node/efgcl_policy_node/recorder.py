@@ -40,6 +40,7 @@ from .mcap_io import qos_of_endpoint, ros2msg_schema
 
 DISCOVER_PERIOD_NS = 500_000_000  # how often topics that appeared later are looked for
 TAKE_BATCH = 10_000  # messages taken from one subscription per executor wake-up, at most
+DRAIN_LIMIT = 5_000  # messages a stop takes from one subscription, at most (Fast DDS caps a reader at 5000)
 
 
 def message_class(type_name: str):
@@ -187,9 +188,30 @@ class McapRecorder(Node):
         )
         raise SystemExit(2)
 
+    def drain(self) -> None:
+        """Into the bag, what the subscriptions hold that the executor had not taken yet: a stop ends the spin
+        between two wake-ups, and what was queued then was lost with the process (a demo's recording once lacked
+        the end of /clock and /policy/state)."""
+        for topic, sub in self.subs.items():
+            if sub is None:
+                continue
+            batch = []
+            try:
+                with sub.handle:
+                    while len(batch) < DRAIN_LIMIT:
+                        taken = sub.handle.take_message(sub.msg_type, True)
+                        if taken is None:
+                            break
+                        batch.append((time.time_ns(), taken[0]))
+            except Exception:  # the subscription or its context is gone: nothing more to take from it
+                pass
+            if batch:
+                self.bag.put_batch(topic, batch)
+
     def finish(self) -> None:
         if self.finished:
             return
+        self.drain()
         self.finished = True
         self.bag.close()
         if self.bag.error is not None:
