@@ -28,6 +28,16 @@ ACTUATOR_MODELS = ("position", "driver")
 #   to three; driver: this module's equations at the driver's PD rate, torques into motor actuators
 
 
+def as_torque_motors(model) -> None:
+    """A MuJoCo model's actuators as torque motors (ctrl is the torque; their force range stays the torque limit):
+    the PD law is this module's, outside MuJoCo. The MuJoCo driver and the training env's driver actuators build
+    their models so."""
+    model.actuator_gainprm[:, :] = 0.0
+    model.actuator_gainprm[:, 0] = 1.0
+    model.actuator_biasprm[:, :] = 0.0
+    model.actuator_ctrllimited[:] = 0
+
+
 def motor_torque(q, dq, position, velocity, effort, kp, kd, damping_kd, torque_limit, no_load_speed):
     """The motor driver's torque: one sample ((13,) arrays) or many ((n, 13)). ``position`` None: damping.
     ``no_load_speed``: a number (0: no torque-speed line) or an array broadcast against ``dq`` ((n, 1): one per

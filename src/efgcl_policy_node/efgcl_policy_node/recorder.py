@@ -59,6 +59,20 @@ def _resolves(node, topic: str) -> bool:
 MIN_SPLIT_SIZE = 64 * 1024  # bytes: the smallest max_bag_size (a file of one message each below it)
 
 
+def _take_queued(sub, limit: int, batch=None) -> list:
+    """``batch`` (a new list by default) with up to ``limit`` more of the messages queued on ``sub`` as
+    (receive time ns, serialized bytes), taken under one lock."""
+    batch = [] if batch is None else batch
+    clock, take, msg_type = time.time_ns, sub.handle.take_message, sub.msg_type
+    with sub.handle:
+        for _ in range(limit):
+            taken = take(msg_type, True)
+            if taken is None:
+                break
+            batch.append((clock(), taken[0]))
+    return batch
+
+
 class McapRecorder(Node):
     def __init__(self):
         super().__init__("mcap_recorder")
@@ -156,16 +170,7 @@ class McapRecorder(Node):
         executor's per-callback cost was the recorder's ceiling)."""
         if self.finished:
             return
-        clock = time.time_ns
-        batch = [(clock(), data)]
-        take, msg_type = sub.handle.take_message, sub.msg_type
-        with sub.handle:  # one lock for the whole batch
-            for _ in range(TAKE_BATCH):
-                taken = take(msg_type, True)
-                if taken is None:
-                    break
-                batch.append((clock(), taken[0]))
-        self.bag.put_batch(topic, batch)
+        self.bag.put_batch(topic, _take_queued(sub, TAKE_BATCH, [(time.time_ns(), data)]))
         # discovery is also driven from here: under a steady stream of messages the executor was seen
         # never to run the timers again (the policy's topics went unrecorded)
         if time.monotonic_ns() - self._last_discover_ns > DISCOVER_PERIOD_NS:
@@ -195,16 +200,10 @@ class McapRecorder(Node):
         for topic, sub in self.subs.items():
             if sub is None:
                 continue
-            batch = []
             try:
-                with sub.handle:
-                    while len(batch) < DRAIN_LIMIT:
-                        taken = sub.handle.take_message(sub.msg_type, True)
-                        if taken is None:
-                            break
-                        batch.append((time.time_ns(), taken[0]))
+                batch = _take_queued(sub, DRAIN_LIMIT)
             except Exception:  # the subscription or its context is gone: nothing more to take from it
-                pass
+                continue
             if batch:
                 self.bag.put_batch(topic, batch)
 

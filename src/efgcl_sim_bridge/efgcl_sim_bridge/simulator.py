@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 from efgcl_sim_driver.engine import Engine, RealityGap, payload_inertia
 
+from efgcl_interface.actuator import as_torque_motors
 from efgcl_interface.command import MotorCommand
 from kleiyn_description import kinematics, robot
 from kleiyn_description.kinematics import quat_conjugate, quat_multiply
@@ -40,11 +41,7 @@ class Simulator(Engine):
         self.model = mujoco.MjModel.from_xml_path(str(robot.mjcf_path()))
         m = self.model
         m.opt.timestep = self.physics_dt
-        # the actuators become torque motors: the PD loop is the driver's (below)
-        m.actuator_gainprm[:, :] = 0.0
-        m.actuator_gainprm[:, 0] = 1.0
-        m.actuator_biasprm[:, :] = 0.0
-        m.actuator_ctrllimited[:] = 0
+        as_torque_motors(m)  # the PD loop is the driver's (efgcl_sim_driver.engine)
         m.actuator_forcerange[:] *= gap.motor_strength
         m.body_mass[:] *= gap.mass_scale
         m.body_inertia[:] *= gap.mass_scale

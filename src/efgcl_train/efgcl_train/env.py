@@ -31,7 +31,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from efgcl_interface.actuator import ACTUATOR_MODELS, motor_torque, pd_decimation
+from efgcl_interface.actuator import ACTUATOR_MODELS, as_torque_motors, motor_torque, pd_decimation
 from efgcl_interface.arrays import to_host
 from efgcl_interface.policy import PolicyInterface, conventions, interface_for
 from efgcl_interface.success import AXES, ROTATION_SIGN, airborne_apex, airborne_time, tilt
@@ -83,15 +83,6 @@ class EnvConfig:
     pd_rate_hz: float = 0.0  # actuator driver: the PD loop's rate (0: every physics step)
 
 
-def motor_model(model: mujoco.MjModel) -> None:
-    """The actuators as torque motors (ctrl is the torque; the torque limit stays their force range): the PD
-    law is the driver model's, outside MuJoCo, as the simulated drivers build theirs."""
-    model.actuator_gainprm[:, :] = 0.0
-    model.actuator_gainprm[:, 0] = 1.0
-    model.actuator_biasprm[:, :] = 0.0
-    model.actuator_ctrllimited[:] = 0
-
-
 def check_actuators(cfg: EnvConfig, physics_dt: float, substeps: int) -> int:
     """The PD decimation of ``cfg``'s actuators (physics steps per PD tick), or one line (ValueError)."""
     if cfg.actuator not in ACTUATOR_MODELS:
@@ -130,7 +121,7 @@ class KleiynEnv:
             m.opt.timestep = 1.0 / cfg.physics_rate_hz
         self.driver_actuators = cfg.actuator == "driver"
         if self.driver_actuators:
-            motor_model(m)
+            as_torque_motors(m)
         self.physics_dt = m.opt.timestep
         self.control_dt = robot.CONTROL_DT
         self.substeps = int(round(self.control_dt / self.physics_dt))
