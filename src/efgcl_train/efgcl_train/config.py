@@ -243,10 +243,9 @@ def _check_actuators(env: Dict) -> None:
     rate = env["physics_rate_hz"] or 1.0 / robot.PHYSICS_DT
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
         raise ValueError(f"config env.physics_rate_hz={env['physics_rate_hz']!r}: a rate in Hz (0: the model's)")
-    from .factory import randomization_from  # (factory imports this module)
-
-    rand = randomization_from(env.get("randomization") or {})
-    cfg = EnvConfig(actuator=env["actuator"], pd_rate_hz=env["pd_rate_hz"], randomization=rand)
+    # (factory.randomization_from does this too, but factory imports this module: no cycle)
+    rand = {k: tuple(v) if isinstance(v, list) else v for k, v in (env.get("randomization") or {}).items()}
+    cfg = EnvConfig(actuator=env["actuator"], pd_rate_hz=env["pd_rate_hz"], randomization=Randomization(**rand))
     check_actuators(cfg, 1.0 / rate, int(round(robot.CONTROL_DT * rate)))
 
 
