@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain
+from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from rosbag2_rules import check_recording
@@ -180,7 +181,8 @@ def test_badinput_recorder_keeps_an_existing_bag_and_two_recorders_cannot_share_
         for i in range(50):
             pub.publish(JointState(name=["j"], position=[float(i)]))
             tn.spin_for(0.005)
-        tn.spin_for(0.5)
+        # every message acknowledged by the first recorder's reliable reader before the stop
+        assert pub.wait_for_all_acked(Duration(seconds=30)), "the first recorder did not take every message"
     finally:
         assert first.stop(signal.SIGINT) == 0, first.output()
         tn.close()

@@ -8,11 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain
-from mcap.exceptions import EndOfFile, McapError, RecordLengthLimitExceeded
 from mcap.reader import make_reader
-from mcap.records import Channel, Message, Schema
-from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
+from mcap_stream import readable_messages
 from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosbag2_rules import check_recording
@@ -118,20 +116,7 @@ def test_recording_decodes_to_the_published_values(tmp_path):
 
 def _readable_stamps(bag):
     """The stamps (s) of the messages mcap's own streaming reader gets from a file that was never finished."""
-    decoder = DecoderFactory()
-    schemas, decode, stamps = {}, {}, []
-    with open(bag, "rb") as f:
-        try:
-            for record in StreamReader(f, validate_crcs=True).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    decode[record.id] = decoder.decoder_for(record.message_encoding, schemas[record.schema_id])
-                elif isinstance(record, Message):
-                    stamps.append(decode[record.channel_id](record.data).header.stamp.sec)
-        except (EndOfFile, McapError, RecordLengthLimitExceeded):
-            pass  # the stream ends inside the unfinished last chunk (a cut or garbage length)
-    return stamps
+    return [msg.header.stamp.sec for _, msg in readable_messages(bag)]
 
 
 def test_sigkill_loses_at_most_the_last_chunk(tmp_path):
@@ -207,7 +192,10 @@ def test_replay_publishes_with_recorded_timing_and_qos(tmp_path):
         tn2.spin_until(lambda: tn2.node.count_publishers("/joint_states") > 0, 30, "the replay's publisher")
         infos = tn2.node.get_publishers_info_by_topic("/joint_states")
         tn2.spin_until(lambda: rep.popen.poll() is not None, 60, "the replay to finish")
-        tn2.spin_for(0.2)
+        with open(bag, "rb") as f:
+            logged = [m.log_time for _, _, m in make_reader(f).iter_messages(topics=["/joint_states"])]
+        # the replay's /clock is reliable and goes out after each message: its last one says all are sent
+        tn2.spin_until(lambda: clocks and clocks[-1] == logged[-1], 30, "the replay's last /clock")
     finally:
         rep.stop()
         tn2.close()
@@ -221,8 +209,6 @@ def test_replay_publishes_with_recorded_timing_and_qos(tmp_path):
     assert stamps == sorted(stamps)
     # the timing itself is judged by stamps, not by the wall clock: /clock carries each message's
     # recorded log time, in order, over the recorded span
-    with open(bag, "rb") as f:
-        logged = [m.log_time for _, _, m in make_reader(f).iter_messages(topics=["/joint_states"])]
     assert clocks == sorted(clocks) and set(clocks) <= set(logged) and clocks[-1] == logged[-1]
 
 

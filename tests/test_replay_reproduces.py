@@ -18,6 +18,7 @@ import pytest
 from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from mcap_stream import readable_messages
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
@@ -40,6 +41,17 @@ def _commands(bag):
                 if "run_start" in values:  # in every diagnostics message from the policy start on
                     start = int(round(float(values["run_start"]) * 1e6)) * 1000
     return cmds, start
+
+
+def _readable_command_stamps(bag):
+    """The stamps (ns) of the position commands a recorder still writing has put on disk."""
+    if not Path(bag).exists():
+        return set()
+    return {
+        m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+        for topic, m in readable_messages(bag)
+        if topic == "/joint_commands" and len(m.position)
+    }
 
 
 def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
@@ -123,7 +135,9 @@ def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
         )
         tn_b.spin_until(lambda: replay.popen.poll() is not None, 120, "the replay to finish")
         assert replay.popen.returncode == 0, replay.output()
-        tn_b.spin_for(0.5)
+        # B's recorder puts what it has on disk every second: wait until it holds B's command for A's last tick
+        last = max(running_a)
+        tn_b.spin_until(lambda: last in _readable_command_stamps(bag_b), 60, "B's command for A's last tick on disk")
     finally:
         node_b.stop()
         rec_b.stop(signal.SIGINT)

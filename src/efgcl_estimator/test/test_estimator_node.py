@@ -100,8 +100,7 @@ def test_bad_samples_are_refused_in_one_line_and_make_no_estimate(tmp_path):
         while len(odom) < 40 and time.monotonic() < deadline:
             send()
         assert len(odom) >= 40, "no estimates of good samples"
-        tn.spin_for(0.1)  # a measurement window: the estimates of what was sent are in
-        n = len(odom)
+        last_good = t[0]  # every sample after this stamp is bad: no estimate may carry a later stamp
         for _ in range(20):
             send(quat=(math.nan, 0.0, 0.0, 0.0))
         for _ in range(20):
@@ -114,13 +113,14 @@ def test_bad_samples_are_refused_in_one_line_and_make_no_estimate(tmp_path):
             30,
             "the refusals",
         )
-        assert len(odom) == n, "an estimate from a bad sample"
+        assert max(stamp_ns(m.header.stamp) for m in odom) <= last_good, "an estimate from a bad sample"
         for _ in range(10):
             send(imu=False)  # no IMU for a while
         deadline = time.monotonic() + 30
         while "no joint_states + imu/data pair" not in node.output() and time.monotonic() < deadline:
             send(imu=False)
         assert "no joint_states + imu/data pair" in node.output()
+        assert max(stamp_ns(m.header.stamp) for m in odom) <= last_good, "an estimate without an IMU sample"
         assert node.popen.poll() is None
     finally:
         code = node.stop()
