@@ -3,7 +3,7 @@
 rsl_rl's OnPolicyRunner has no hook between iterations, where Algorithm 1
 updates alpha, so this runner keeps its loop (collect, compute returns,
 update) and adds: the curriculum step, checkpoints that carry the curriculum
-state, a wall-time budget, tensorboard + CSV logs and a progress line. Under
+state, a wall-time budget, tensorboard + CSV logs and a progress line (logger.py). Under
 torchrun it is one rank of a data-parallel run (distributed.py): the episode
 counts behind the curriculum are summed over the ranks, stops are decided
 together, and rank 0 alone writes.
@@ -12,7 +12,6 @@ together, and rank 0 alone writes.
 from __future__ import annotations
 
 import copy
-import csv
 import json
 import os
 import subprocess
@@ -23,31 +22,12 @@ from typing import Dict, Optional
 import numpy as np
 import torch
 from rsl_rl.algorithms import PPO
-from torch.utils.tensorboard import SummaryWriter
 
 from . import distributed
 from .curriculum import AdaptiveCurriculum
 from .distributed import Ranks
 from .env import KleiynEnv
-
-CSV_FIELDS = [
-    "iteration",
-    "wall_s",
-    "env_steps",
-    "steps_per_s",
-    "collect_s",
-    "learn_s",
-    "success_rate",
-    "episodes",
-    "alpha",
-    "stage",
-    "mean_return",
-    "flight_time",
-    "task_x",
-    "value_loss",
-    "surrogate_loss",
-    "action_std",
-]
+from .logger import TrainingLogger
 
 
 def code_revision() -> str:
@@ -95,7 +75,8 @@ class EfgclRunner:
         self.wall_offset = 0.0  # wall time of earlier (resumed) segments
         self.env_steps = 0
         self.env.set_alpha(self.curriculum.alpha)
-        self.writer = None
+        label = f"{env.task.name}/{'efgcl' if curriculum.enabled else 'baseline'}"
+        self.logger = TrainingLogger(self.log_dir, label, self.verbose)
         if self.log_dir:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             (self.log_dir / "config.json").write_text(
@@ -147,17 +128,7 @@ class EfgclRunner:
     # ------------------------------------------------------------------ loop
     def learn(self, max_iterations: int, wall_budget_s: float = float("inf"), stop_when=None) -> Dict:
         env, alg = self.env, self.alg
-        csv_path = self.log_dir / "metrics.csv" if self.log_dir else None
-        csv_file = None
-        if csv_path:
-            new = not csv_path.exists()
-            if not new:
-                _drop_rows_after(csv_path, self.iteration)  # a killed run logged past its last checkpoint
-            csv_file = open(csv_path, "a", newline="")
-            writer = csv.DictWriter(csv_file, fieldnames=CSV_FIELDS)
-            if new:
-                writer.writeheader()
-            self.writer = SummaryWriter(log_dir=str(self.log_dir / "tb"), purge_step=self.iteration + 1)
+        self.logger.open(self.iteration)
         obs = env.get_observations()
         alg.train_mode()
         start_wall = time.time()
@@ -205,26 +176,7 @@ class EfgclRunner:
                     "surrogate_loss": round(float(losses.get("surrogate", np.nan)), 5),
                     "action_std": round(float(alg.get_policy().output_std.detach().mean()), 4),
                 }
-                if csv_file:
-                    writer.writerow(row)
-                    csv_file.flush()
-                    for key, value in row.items():
-                        if key != "iteration" and value != "":
-                            self.writer.add_scalar(f"train/{key}", float(value), self.iteration)
-                    for key, value in extras.get("log", {}).items():
-                        self.writer.add_scalar(
-                            f"reward{key[len('/reward') :]}" if key.startswith("/reward") else key,
-                            float(value),
-                            self.iteration,
-                        )
-                if self.verbose:
-                    sr = "  -  " if success is None else f"{success:5.2f}"
-                    print(
-                        f"[{env.task.name}/{'efgcl' if self.curriculum.enabled else 'baseline'}] it {self.iteration:4d} "
-                        f"| {row['steps_per_s']:7.0f} steps/s | success {sr} ({n_ep:4d} ep) | alpha {self.curriculum.alpha:.2f}"
-                        f"{'*' if advanced else ' '} | return {row['mean_return'] if n_ep else '-'} | {wall:6.0f} s",
-                        flush=True,
-                    )
+                self.logger.log(row, extras.get("log", {}), success, self.curriculum.alpha, advanced)
                 if self.run_dir and self.iteration % self.runner_cfg["save_interval"] == 0:
                     self._checkpoint(wall)
                 if self._together(stop_when is not None and stop_when(row)):
@@ -235,10 +187,7 @@ class EfgclRunner:
             wall = self.wall_offset + (time.time() - start_wall)
             if self.run_dir:
                 self._checkpoint(wall)
-            if csv_file:
-                csv_file.close()
-            if self.writer:
-                self.writer.close()
+            self.logger.close()
         self.wall_offset = wall
         return row
 
@@ -262,11 +211,3 @@ def episode_sums(stats: Dict[str, np.ndarray], ranks: Optional[Ranks] = None) ->
     if ranks:
         values = distributed.sum_over_ranks(values)
     return dict(zip(("episodes", "success", *keys), values))
-
-
-def _drop_rows_after(csv_path: Path, iteration: int) -> None:
-    """Keep the metrics rows up to `iteration` (the checkpoint a resumed run starts from)."""
-    lines = csv_path.read_text().splitlines()
-    kept = lines[:1] + [line for line in lines[1:] if int(line.split(",", 1)[0]) <= iteration]
-    if len(kept) != len(lines):
-        csv_path.write_text("\n".join(kept) + "\n")
