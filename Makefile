@@ -23,7 +23,7 @@ test: setup lint
 
 # the unit tier: no DDS processes, no slow training runs (under a minute)
 test-fast: setup
-	@. ./env.sh && python -m pytest -m "not ros and not slow" $(PYTEST_ARGS)
+	@. ./env.sh && python -m pytest -m "not ros and not slow and not cli" $(PYTEST_ARGS)
 
 lint: setup
 	@.venv/bin/ruff check . && .venv/bin/ruff format --check .

@@ -15,6 +15,7 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import pytest  # noqa: E402
+from cli import MODES  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -87,3 +88,10 @@ def untrained_artifact(tmp_path_factory):
     path = tmp_path_factory.mktemp("policy") / "untrained.pt"
     export_student(StudentPolicy(34, 5, 13, 2), env.interface, 5, str(path))
     return path
+
+
+@pytest.fixture(params=MODES)
+def cli_mode(request):
+    """A refusal test's two runs: in this process through the entry point (unit tier), and the real executable
+    (the full suite; marked cli). tests/cli.py."""
+    return request.param

@@ -1,11 +1,10 @@
 """Bad input, round two (issue 23): training configs, study specs and the training CLIs. Each refused in one
 line with exit 2 before any training starts (configs checked by name, type and range, once, in config.py)."""
 
-import subprocess
 from pathlib import Path
 
 import pytest
-from efgcl_tools.ros_harness import executable
+from cli import run_cli
 from test_badinput_outputs import one_line_refusal
 
 from efgcl_train.config import load_config, read_yaml, set_override
@@ -43,18 +42,13 @@ ROOT = Path(__file__).resolve().parents[1]
         ("env.randomization.rotor_inertia=[-1.0,2.0]", "gap rotor_inertia_scale: -1 is outside"),
     ],
 )
-def test_badinput_train_overrides(tmp_path, override, words):
-    proc = subprocess.run(
-        [executable("efgcl_train", "train"), "--task", "jump", "--set", override, "--log-dir", str(tmp_path / "run")],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+def test_badinput_train_overrides(tmp_path, override, words, cli_mode):
+    proc = run_cli(cli_mode, "efgcl_train", "train", "--task", "jump", "--set", override, "--log-dir", tmp_path / "run")
     assert proc.returncode == 2 and words in proc.stderr and "Traceback" not in proc.stderr, proc.stderr[-800:]
     assert not (tmp_path / "run").exists()
 
 
-def test_train_gaps_maps_a_gap_file_through_the_vocabulary(tmp_path):
+def test_train_gaps_maps_a_gap_file_through_the_vocabulary(tmp_path, cli_mode):
     """train --gaps: the randomisation of a gap file's ranges (identify's, a campaign's), refused in one line
     where the file is not one, or where it draws a motor term the config's servos cannot model."""
     from efgcl_interface.gaps import load_gap_file, training_randomization
@@ -66,13 +60,13 @@ def test_train_gaps_maps_a_gap_file_through_the_vocabulary(tmp_path):
     assert set(missing) == set(load_gap_file(str(ROOT / "config/campaign/default.yaml"))[1])
     line = tmp_path / "line.yaml"
     line.write_text("sim_bridge:\n  motor_no_load_speed: [30.0, 60.0]\n  motor_strength: [0.8, 1.0]\n")
-    train = [executable("efgcl_train", "train"), "--task", "jump", "--log-dir", str(tmp_path / "run")]
+    train = ["--task", "jump", "--log-dir", tmp_path / "run"]
     for extra, words in (
         (["--gaps", str(line)], "motor_no_load_speed needs env.actuator: driver"),
         (["--gaps", str(tmp_path / "none.yaml")], "none.yaml"),
         (["--gaps", str(ROOT / "config/train/jump.yaml")], "unknown key"),
     ):
-        proc = subprocess.run(train + extra, capture_output=True, text=True, timeout=60)
+        proc = run_cli(cli_mode, "efgcl_train", "train", *train, *extra)
         assert proc.returncode == 2 and words in proc.stderr and "Traceback" not in proc.stderr, proc.stderr[-800:]
         assert not (tmp_path / "run").exists()
     # with the driver actuators the file's ranges are the config's
@@ -105,7 +99,7 @@ def test_badinput_config_files(tmp_path):
     assert set_override(cfg, "env.num_envs=64")["env"]["num_envs"] == 64  # a good value still goes through
 
 
-def test_badinput_study_specs(tmp_path):
+def test_badinput_study_specs(tmp_path, cli_mode):
     cases = {
         "seed.yaml": ("task: jump\nout: o\niterations: 2\nseed: [1]\nvariants: {a: {}}\n", "unknown key ['seed']"),
         "budget.yaml": ("task: jump\nout: o\niterations: 2\nbudget: 10\nvariants: {a: {}}\n", "unknown key ['budget']"),
@@ -118,10 +112,7 @@ def test_badinput_study_specs(tmp_path):
     }
     for name, (text, words) in cases.items():
         (tmp_path / name).write_text(text)
-        proc = subprocess.run(
-            [executable("efgcl_train", "study"), str(tmp_path / name)], capture_output=True, text=True, timeout=60
-        )
-        one_line_refusal(proc, words)
+        one_line_refusal(run_cli(cli_mode, "efgcl_train", "study", tmp_path / name), words)
     for path in sorted((ROOT / "config" / "studies").glob("*.yaml")):  # the shipped ones still load
         from efgcl_train.study_spec import load_study
 
@@ -149,15 +140,10 @@ def test_badinput_runner_and_reward_keys_are_checked_by_kind_not_only_name(overr
     assert words in str(exc.value), str(exc.value)
 
 
-def test_badinput_train_resume_from_a_truncated_or_empty_checkpoint(tmp_path):
+def test_badinput_train_resume_from_a_truncated_or_empty_checkpoint(tmp_path, cli_mode):
     run = tmp_path / "run"
     run.mkdir()
     for content in (b"", b"PK\x03\x04 truncated"):
         (run / "model_latest.pt").write_bytes(content)
-        proc = subprocess.run(
-            [executable("efgcl_train", "train"), "--task", "jump", "--log-dir", str(run), "--iterations", "1"],
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
+        proc = run_cli(cli_mode, "efgcl_train", "train", "--task", "jump", "--log-dir", run, "--iterations", 1)
         one_line_refusal(proc, "train: cannot resume:", "is not a readable checkpoint", "--no-resume")

@@ -11,6 +11,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from cli import run_cli
 from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain
 from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -55,54 +56,63 @@ def student(tmp_path):
     return tmp_path / "jump_student.pt"
 
 
-def test_badinput_export_onnx_refuses_to_write_over_its_input(student):
+def test_badinput_export_onnx_refuses_to_write_over_its_input(student, cli_mode):
     before = digest(student)
-    one_line_refusal(run("efgcl_train", "export_onnx", student, "--out", student), "ends in .onnx")
+    one_line_refusal(run_cli(cli_mode, "efgcl_train", "export_onnx", student, "--out", student), "ends in .onnx")
     one_line_refusal(
-        run("efgcl_train", "export_onnx", student, "--out", student.with_suffix(".onnx")), "exists", "--force"
+        run_cli(cli_mode, "efgcl_train", "export_onnx", student, "--out", student.with_suffix(".onnx")),
+        "exists",
+        "--force",
     )
     assert digest(student) == before
     twin = student.with_suffix(".onnx")
     one_line_refusal(
-        run("efgcl_train", "export_onnx", twin, "--out", student.parent / "x.onnx"), "not a TorchScript student"
+        run_cli(cli_mode, "efgcl_train", "export_onnx", twin, "--out", student.parent / "x.onnx"),
+        "not a TorchScript student",
     )
     one_line_refusal(
-        run("efgcl_train", "export_onnx", POLICIES / "jump_teacher.pt", "--out", student.parent / "t.onnx"),
+        run_cli(
+            cli_mode, "efgcl_train", "export_onnx", POLICIES / "jump_teacher.pt", "--out", student.parent / "t.onnx"
+        ),
         "jump_teacher.pt",
     )
-    ok = run("efgcl_train", "export_onnx", student, "--force", timeout=300)
+    ok = run_cli(cli_mode, "efgcl_train", "export_onnx", student, "--force", timeout=300)
     assert ok.returncode == 0, ok.stderr[-2000:]
     assert digest(student) == before and twin.stat().st_size > 100_000
 
 
-def test_badinput_distill_refuses_a_student_zero_iterations_and_an_existing_student(tmp_path, student):
+def test_badinput_distill_refuses_a_student_zero_iterations_and_an_existing_student(tmp_path, student, cli_mode):
     teacher = POLICIES / "jump_teacher.pt"
-    one_line_refusal(run("efgcl_train", "distill", student, "--out", tmp_path / "s.pt"), "not a teacher checkpoint")
+    one_line_refusal(
+        run_cli(cli_mode, "efgcl_train", "distill", student, "--out", tmp_path / "s.pt"), "not a teacher checkpoint"
+    )
     for n in ("0", "-1"):
-        proc = run("efgcl_train", "distill", teacher, "--out", tmp_path / "s.pt", "--iterations", n)
+        proc = run_cli(cli_mode, "efgcl_train", "distill", teacher, "--out", tmp_path / "s.pt", "--iterations", n)
         assert proc.returncode == 2 and "iterations must be an integer >= 1" in proc.stderr, proc.stderr
     # no --out: the teacher's task names the default, and an existing student there is kept
     (tmp_path / "policies").mkdir()
     kept = tmp_path / "policies" / "jump_student.pt"
     shutil.copy(student, kept)
     before = digest(kept)
-    one_line_refusal(run("efgcl_train", "distill", teacher, cwd=tmp_path), "policies/jump_student.pt exists", "--force")
+    one_line_refusal(
+        run_cli(cli_mode, "efgcl_train", "distill", teacher, cwd=tmp_path), "policies/jump_student.pt exists", "--force"
+    )
     backflip = POLICIES / "backflip_teacher.pt"
-    proc = run("efgcl_train", "distill", backflip, "--iterations", "0", cwd=tmp_path)
+    proc = run_cli(cli_mode, "efgcl_train", "distill", backflip, "--iterations", "0", cwd=tmp_path)
     assert proc.returncode == 2  # refused before any work, and it would have written backflip_student.pt
     assert digest(kept) == before and not (tmp_path / "policies" / "backflip_student.pt").exists()
 
 
-def test_badinput_evaluate_says_what_the_file_is(tmp_path, student):
+def test_badinput_evaluate_says_what_the_file_is(tmp_path, student, cli_mode):
     empty, text, cut = tmp_path / "empty.pt", tmp_path / "text.pt", tmp_path / "cut.pt"
     empty.write_bytes(b"")
     text.write_text("not a checkpoint\n")
     cut.write_bytes((POLICIES / "jump_teacher.pt").read_bytes()[:5000])
     for path in (empty, text, cut):
-        one_line_refusal(run("efgcl_train", "evaluate", path), "not a readable checkpoint")
-    one_line_refusal(run("efgcl_train", "evaluate", student), "not a teacher checkpoint")
-    one_line_refusal(run("efgcl_train", "evaluate", tmp_path / "none.pt"), "does not exist")
-    proc = run("efgcl_train", "evaluate", POLICIES / "jump_teacher.pt", "--episodes", "0")
+        one_line_refusal(run_cli(cli_mode, "efgcl_train", "evaluate", path), "not a readable checkpoint")
+    one_line_refusal(run_cli(cli_mode, "efgcl_train", "evaluate", student), "not a teacher checkpoint")
+    one_line_refusal(run_cli(cli_mode, "efgcl_train", "evaluate", tmp_path / "none.pt"), "does not exist")
+    proc = run_cli(cli_mode, "efgcl_train", "evaluate", POLICIES / "jump_teacher.pt", "--episodes", "0")
     assert proc.returncode == 2 and "is not >= 1" in proc.stderr and "Traceback" not in proc.stderr
 
 
@@ -195,15 +205,17 @@ def test_badinput_recorder_keeps_an_existing_bag_and_two_recorders_cannot_share_
     assert got == [float(i) for i in range(50)]
 
 
-def test_badinput_demo_keeps_an_existing_bag(tmp_path):
+def test_badinput_demo_keeps_an_existing_bag(tmp_path, cli_mode):
     bag = tmp_path / "mine.mcap"
     bag.write_bytes(b"precious")
-    proc = run("efgcl_tools", "demo", "--task", "jump", "--bag", bag, "--domain", next_domain(), timeout=60)
+    proc = run_cli(
+        cli_mode, "efgcl_tools", "demo", "--task", "jump", "--bag", bag, "--domain", next_domain(), timeout=60
+    )
     one_line_refusal(proc, "exists", "--force")
     assert bag.read_bytes() == b"precious"
 
 
-def test_badinput_compare_on_a_corrupt_chunk_an_unwritable_out_and_a_split_folder(tmp_path):
+def test_badinput_compare_on_a_corrupt_chunk_an_unwritable_out_and_a_split_folder(tmp_path, cli_mode):
     nominal, gap = ROOT / "bags" / "jump_nominal.mcap", ROOT / "bags" / "jump_gap.mcap"
     corrupt = tmp_path / "corrupt.mcap"
     data = bytearray(nominal.read_bytes())
@@ -211,14 +223,16 @@ def test_badinput_compare_on_a_corrupt_chunk_an_unwritable_out_and_a_split_folde
         data[k] ^= 0xFF
     corrupt.write_bytes(bytes(data))
     one_line_refusal(
-        run("efgcl_tools", "compare", corrupt, gap, "--out", tmp_path / "r1"),
+        run_cli(cli_mode, "efgcl_tools", "compare", corrupt, gap, "--out", tmp_path / "r1"),
         "corrupt or truncated",
         "mcap_repair",
     )
     blocker = tmp_path / "a_file"
     blocker.write_text("x")
     one_line_refusal(
-        run("efgcl_tools", "compare", nominal, gap, "--out", blocker / "report"), "--out", "Not a directory"
+        run_cli(cli_mode, "efgcl_tools", "compare", nominal, gap, "--out", blocker / "report"),
+        "--out",
+        "Not a directory",
     )
     # a rosbag2 bag folder (metadata.yaml and its files) reads like the single file it holds
     folder = tmp_path / "split"
@@ -229,6 +243,16 @@ def test_badinput_compare_on_a_corrupt_chunk_an_unwritable_out_and_a_split_folde
     (folder / "metadata.yaml").write_text(
         yaml.safe_dump({"rosbag2_bagfile_information": {"relative_file_paths": ["split_0.mcap"]}})
     )
-    ok = run("efgcl_tools", "compare", folder, gap, "--out", tmp_path / "r2", "--policy", POLICIES / "jump_student.pt")
+    ok = run_cli(
+        cli_mode,
+        "efgcl_tools",
+        "compare",
+        folder,
+        gap,
+        "--out",
+        tmp_path / "r2",
+        "--policy",
+        POLICIES / "jump_student.pt",
+    )
     assert ok.returncode == 0, ok.stderr[-1500:]
     assert (tmp_path / "r2" / "report.md").read_text().count("|") > 20

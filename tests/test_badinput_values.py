@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from cli import run_cli
 from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
@@ -219,17 +220,12 @@ def test_campaign_gap_files_stay_inside_training_or_name_their_excursions(tmp_pa
     assert len(GAPS) == 17
 
 
-def campaign(*args, domain=None, timeout=120):
-    return subprocess.run(
-        [executable("efgcl_tools", "campaign"), *map(str, args)]
-        + (["--domain", str(domain)] if domain is not None else []),
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
+def test_badinput_campaign_gap_files_and_flags_refused_before_any_process(tmp_path, cli_mode):
+    def campaign(*args, domain=None):
+        return run_cli(
+            cli_mode, "efgcl_tools", "campaign", *args, *(["--domain", domain] if domain is not None else [])
+        )
 
-
-def test_badinput_campaign_gap_files_and_flags_refused_before_any_process(tmp_path):
     files = {
         "list.yaml": "- 1\n- 2\n",
         "string.yaml": "just a string\n",
@@ -297,19 +293,11 @@ def test_badinput_campaign_gap_files_and_flags_refused_before_any_process(tmp_pa
     assert (used / "summary.json").read_text() == "{}"
 
 
-def test_badinput_demo_namespace_and_domain():
+def test_badinput_demo_namespace_and_domain(cli_mode):
     for ns in ("1bad", "a//b", "../x", "x" * 300):
-        proc = subprocess.run(
-            [executable("efgcl_tools", "demo"), "--namespace", ns, "--domain", str(next_domain())],
-            capture_output=True,
-            text=True,
-            timeout=60,
-        )
+        proc = run_cli(cli_mode, "efgcl_tools", "demo", "--namespace", ns, "--domain", next_domain())
         one_line_refusal(proc, "is not a ROS namespace")
-    proc = subprocess.run(
-        [executable("efgcl_tools", "demo"), "--domain", "300"], capture_output=True, text=True, timeout=60
-    )
-    one_line_refusal(proc, "--domain 300")
+    one_line_refusal(run_cli(cli_mode, "efgcl_tools", "demo", "--domain", 300), "--domain 300")
 
 
 def _ray_processes():
@@ -400,6 +388,7 @@ def test_fault_campaign_stopped_mid_trial_leaves_no_process(tmp_path, jobs, runn
     assert not left, left
 
 
+@pytest.mark.ros  # a campaign's graph over DDS
 def test_fault_a_campaign_stopped_after_a_trial_keeps_its_summary_and_force_clears_old_figures(tmp_path):
     """Round three: SIGTERM after trial 1 of 2 left no summary.json or report (and trial 1's recording was gone,
     as it succeeded); a --force over earlier results left their figures, linked from the new report."""

@@ -34,6 +34,7 @@ def test_colcon_test_runs_the_package_tests(tmp_path):
             "efgcl_sim_bridge",
             "efgcl_bullet_driver",
             "efgcl_estimator",
+            "efgcl_train",
         ],
         capture_output=True,
         text=True,
