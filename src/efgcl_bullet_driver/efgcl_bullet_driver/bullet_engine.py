@@ -30,7 +30,7 @@ import xml.etree.ElementTree as ET
 from typing import List, Tuple
 
 import numpy as np
-from efgcl_sim_driver.engine import Engine, RealityGap, payload_inertia, quat_to_matrix
+from efgcl_sim_driver.engine import GRAVITY, Engine, RealityGap, payload_inertia, quat_to_matrix
 
 from efgcl_interface.command import MotorCommand
 from efgcl_interface.gaps import GAPS
@@ -59,7 +59,6 @@ pb = _import_pybullet()
 
 __all__ = ["BulletEngine", "MotorCommand", "RealityGap"]
 
-GRAVITY = 9.81
 FRAME_LINK_MASS = 1e-4  # kg of a URDF link without <inertial> (Bullet's default would be 1 kg)
 FRAME_LINK_INERTIA = 1e-9  # kg m^2
 SOLVER_ITERATIONS = 50
@@ -231,6 +230,9 @@ class BulletEngine(Engine):
             return np.asarray(v)
         _, _, R = self._base()
         return np.asarray(v) + np.cross(np.asarray(w), -R @ self.base_inertial)
+
+    def true_origin_velocity(self) -> np.ndarray:
+        return self._origin_velocity()
 
     def true_imu(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         _, quat, R = self._base()

@@ -108,6 +108,9 @@ class Simulator(Engine):
         # the rate alone, each physics step (ground_truth() copies the pose and the centre of mass too)
         return self.data.qvel[3:6].copy()
 
+    def true_origin_velocity(self) -> np.ndarray:
+        return self.data.qvel[0:3].copy()  # a free joint's linear velocity: its body's origin, world frame
+
     def ground_truth(self):
         """Base position, orientation (w-x-y-z), world linear velocity, base-frame angular velocity, CoM."""
         d = self.data  # a free joint's linear velocity is in the world frame, its angular one in the body's

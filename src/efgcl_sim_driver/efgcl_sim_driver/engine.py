@@ -36,6 +36,8 @@ from efgcl_interface.timebase import ns_to_seconds, seconds_to_ns
 from kleiyn_description import kinematics, robot
 from kleiyn_description.kinematics import quat_multiply
 
+GRAVITY = 9.81  # m/s^2: both engines' (MuJoCo's default, pb.setGravity)
+
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrices of unit w-x-y-z quaternions, (4,) -> (3, 3) or (n, 4) -> (n, 3, 3) (the frame's axes
@@ -160,6 +162,10 @@ class Engine:
         and specific force (m/s^2, +g at rest) in that frame."""
         raise NotImplementedError
 
+    def true_origin_velocity(self) -> np.ndarray:
+        """World velocity of the IMU site (the base frame's origin). An engine may read it more cheaply."""
+        return np.asarray(self.ground_truth()[2], dtype=np.float64)
+
     def ground_truth(self):
         """Base position, orientation (w-x-y-z), world linear velocity, base-frame angular velocity, CoM."""
         raise NotImplementedError
@@ -199,6 +205,8 @@ class Engine:
         self.reset_physics(offset)
         self.step_count = 0
         self._clear_rotation()
+        self._accel_since = None  # (time_ns, origin velocity) of the last IMU reading; none since the reset
+        self._accel_mean = None
         self._pending.clear()
         self.active = MotorCommand(None, np.zeros(robot.NUM_JOINTS), np.zeros(robot.NUM_JOINTS))
 
@@ -258,10 +266,30 @@ class Engine:
             dq += rng.normal(0.0, self.gap.joint_vel_noise, dq.shape)
         return q, dq, self.last_torque.copy()
 
+    def _mean_specific_force(self, site_quat: np.ndarray, instantaneous: np.ndarray) -> np.ndarray:
+        """The accelerometer's reading: the mean specific force over the time since the previous reading, in the
+        IMU site's frame at this one (the change of the site's world velocity over that time, less gravity). A real
+        IMU filters its accelerometer to its output rate; a sample of the engine's one physics step is not what it
+        reports: a landing's impact of ~1 ms read as 50-100 m/s^2 for a whole 2 ms sensor period, and an estimator
+        integrating the samples gained 0.9 m/s that the robot never had (results/estimator.md). The first reading
+        after a reset is the instantaneous one; a second reading at the same instant repeats the first."""
+        t, v = self.time_ns, self.true_origin_velocity()
+        if self._accel_since is not None and t == self._accel_since[0]:
+            return self._accel_mean
+        if self._accel_since is None:
+            mean = np.asarray(instantaneous, dtype=np.float64)
+        else:
+            world = (v - self._accel_since[1]) / ns_to_seconds(t - self._accel_since[0])
+            world[2] += GRAVITY
+            mean = self.rotation(site_quat).T @ world
+        self._accel_since, self._accel_mean = (t, np.array(v, dtype=np.float64)), mean
+        return mean
+
     def imu(self, rng=None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(orientation w-x-y-z of the IMU in the world frame, gyro rad/s, accelerometer m/s^2), IMU frame."""
         rng = self.rng if rng is None else rng
         site_quat, site_gyro, site_acc = self.true_imu()
+        site_acc = self._mean_specific_force(site_quat, site_acc)
         quat = self.compose(site_quat, self.imu_mount)
         # a mounting error rotates the readings into the tilted frame
         gyro = self.imu_mount_rot.T @ site_gyro + np.asarray(self.gap.gyro_bias)

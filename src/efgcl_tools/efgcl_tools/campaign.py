@@ -47,6 +47,7 @@ from efgcl_interface.command import (
     DEFAULT_DRIVER_NODE,
     PHYSICS_RATE_HZ,
     RECORDER_NODE_PARAMETER,
+    SENSOR_RATE_HZ,
     SUPPORTED_GAPS_PARAMETER,
     WAIT_FOR_RECORDER_PARAMETER,
 )
@@ -386,7 +387,11 @@ def summarize(
         "success_rate": k / n if n else 0.0,
         "ci95": list(wilson_interval(k, n)),
         "success_test": iface.success_test().describe(),
-        # the onboard estimate's verdict (what the robot could say) against the ground truth's, trial by trial
+        # the onboard estimate's verdict (what the robot could say) against the ground truth's, trial by trial;
+        # the rate of the sensors it was estimated from (a lockstep graph sends them at its ticks alone unless told)
+        "estimate_sensor_rate_hz": SENSOR_RATE_HZ
+        if not lockstep or args.estimator or args.sensors_between_ticks
+        else 1.0 / iface.control_dt,
         "estimate_successes": sum(r.get("estimate_success", False) for r in records),
         "verdicts_disagree": sum(not r.get("verdicts_agree", True) for r in records if "verdicts_agree" in r),
         "verdicts_compared": sum("verdicts_agree" in r for r in records),
@@ -588,6 +593,7 @@ def report(summary: Dict, out: Path) -> None:
 
     recs = summary["records"]
     ok = np.array([r["success"] for r in recs], dtype=bool)
+    rate = summary.get("estimate_sensor_rate_hz", SENSOR_RATE_HZ)  # an older summary: the rate was not said
     varying = [k for k, v in summary["gap_ranges"].items() if not isinstance(v, (int, float))]
     columns = []
     for name in varying:
@@ -641,9 +647,16 @@ def report(summary: Dict, out: Path) -> None:
         "",
         f"Success test (from the student): {summary['success_test']}",
         "",
-        f"Onboard estimate (encoders + IMU only): {summary.get('estimate_successes', 0)}/{summary['trials']} "
-        f"successes; the verdicts of estimate and ground truth disagree in {summary.get('verdicts_disagree', 0)} "
-        f"of {summary.get('verdicts_compared', 0)} trials judged by both.",
+        f"Onboard estimate (encoders + IMU only, {rate:g} Hz sensors): {summary.get('estimate_successes', 0)}/"
+        f"{summary['trials']} successes; the verdicts of estimate and ground truth disagree in "
+        f"{summary.get('verdicts_disagree', 0)} of {summary.get('verdicts_compared', 0)} trials judged by both."
+        + (
+            f" The sensors came at the control rate only, not the robot's {SENSOR_RATE_HZ:g} Hz: a flip's rotation"
+            " integrated from them is up to 0.1 rad off (results/estimator.md); `--sensors-between-ticks` sends"
+            " them at the sensor rate."
+            if rate < SENSOR_RATE_HZ
+            else ""
+        ),
         "",
         "Beyond the student's training randomisation: "
         + (", ".join(f"`{k}` ({v})" for k, v in summary["beyond_training"].items()) or "nothing"),
