@@ -11,7 +11,7 @@ import re
 from pathlib import Path
 
 ROOT = Path(os.environ.get("EFGCL_ROOT", Path(__file__).resolve().parents[1]))
-from efgcl_tools.ros_harness import next_domain, run_demo  # noqa: E402
+from efgcl_testing.ros_harness import next_domain, run_demo  # noqa: E402
 
 
 def main() -> int:

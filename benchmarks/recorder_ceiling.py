@@ -21,7 +21,7 @@ from sensor_msgs.msg import JointState
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "src" / "kleiyn_description")]
-from efgcl_tools.ros_harness import (  # noqa: E402  (the tests' process and listener helpers)
+from efgcl_testing.ros_harness import (  # noqa: E402  (the tests' process and listener helpers)
     Proc,
     RosTestNode,
     next_domain,

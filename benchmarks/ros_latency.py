@@ -24,7 +24,7 @@ import numpy as np
 from rosgraph_msgs.msg import Clock
 
 ROOT = Path(os.environ.get("EFGCL_ROOT", Path(__file__).resolve().parents[1]))
-from efgcl_tools.ros_harness import (  # noqa: E402  (the tests' process and listener helpers)
+from efgcl_testing.ros_harness import (  # noqa: E402  (the tests' process and listener helpers)
     Proc,
     RosTestNode,
     next_domain,

@@ -38,8 +38,8 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 ROOT = Path(os.environ.get("EFGCL_ROOT", Path(__file__).resolve().parents[1]))
+from efgcl_testing.ros_harness import Proc, RosTestNode, next_domain  # noqa: E402
 from efgcl_tools.graph import BRIDGE_REALTIME_PREFIX, REALTIME_PRIORITY  # noqa: E402
-from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain  # noqa: E402
 
 WARM_UP_S = 60.0
 

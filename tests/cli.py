@@ -20,7 +20,7 @@ import traceback
 from pathlib import Path
 
 import pytest
-from efgcl_tools.ros_harness import executable
+from efgcl_testing.ros_harness import executable
 
 ROOT = Path(__file__).resolve().parents[1]
 MODES = [pytest.param("in_process", id="in-process"), pytest.param("process", id="process", marks=pytest.mark.cli)]

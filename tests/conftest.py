@@ -61,15 +61,15 @@ def no_process_left(request):
 
 @pytest.fixture
 def domain():
-    """A ROS domain of the test's own (efgcl_tools.ros_harness.next_domain)."""
-    from efgcl_tools.ros_harness import next_domain
+    """A ROS domain of the test's own (efgcl_testing.ros_harness.next_domain)."""
+    from efgcl_testing.ros_harness import next_domain
 
     return next_domain()
 
 
 @pytest.fixture
 def procs():
-    """Processes a test starts (efgcl_tools.ros_harness.Proc); stopped when it ends, whatever happened."""
+    """Processes a test starts (efgcl_testing.ros_harness.Proc); stopped when it ends, whatever happened."""
     started = []
     yield started
     for p in started:

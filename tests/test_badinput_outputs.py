@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 from cli import run_cli
-from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain
+from efgcl_testing.ros_harness import Proc, RosTestNode, executable, next_domain
 from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 import yaml
 from cli import run_cli
-from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain
+from efgcl_testing.ros_harness import Proc, RosTestNode, executable, next_domain
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from std_srvs.srv import Trigger

@@ -5,7 +5,7 @@ DDS: a second process on the domain sends 50 Hz position targets while the polic
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
-from efgcl_tools.ros_harness import Proc, RosTestNode
+from efgcl_testing.ros_harness import Proc, RosTestNode
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger

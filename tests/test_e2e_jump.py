@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from efgcl_tools.ros_harness import executable, next_domain
+from efgcl_testing.ros_harness import executable, next_domain
 from rosbag2_rules import check_recording
 from rosbags.highlevel import AnyReader
 from test_tf import tf_chains
@@ -264,8 +264,8 @@ def test_the_onboard_estimate_judges_a_fresh_run_as_ground_truth_does(tmp_path, 
     recording without /sim/* is judged from the estimate alone, and `estimate` run on it offline gives the same
     numbers. (The node in the lockstep graph: the next test; its own DDS test is
     src/efgcl_estimator/test/test_estimator_node.py.)"""
+    from efgcl_testing.ros_harness import run_demo
     from efgcl_tools.analysis import judge_run, load_run
-    from efgcl_tools.ros_harness import run_demo
 
     from efgcl_interface.artifact import load_artifact
 
@@ -301,8 +301,8 @@ def test_the_estimator_node_in_the_lockstep_graph_judges_as_ground_truth_does_an
     verdict with the apex within 2 cm, however the wall clock ran (a reset on wall-clock staleness once lost a
     Backflip's rotation), and it owns the base's TF: odom -> trunk_front, the driver's world -> trunk_front off,
     world -> odom static, every frame with one parent."""
+    from efgcl_testing.ros_harness import run_demo
     from efgcl_tools.analysis import judge_run, load_run
-    from efgcl_tools.ros_harness import run_demo
     from rosbags.highlevel import AnyReader
 
     from efgcl_interface import topics

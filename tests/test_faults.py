@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pytest
 from artifact_edit import edit_metadata
-from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain
+from efgcl_testing.ros_harness import Proc, RosTestNode, executable, next_domain
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosbag2_rules import check_recording
 from rosbags.highlevel import AnyReader

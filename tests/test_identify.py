@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from efgcl_tools.ros_harness import executable, run_demo
+from efgcl_testing.ros_harness import executable, run_demo
 
 from efgcl_policy_node.mcap_io import copy_recording, without_sim
 from kleiyn_description import robot

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 import yaml
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
+from efgcl_testing.ros_harness import executable, next_domain
 from efgcl_tools.launch_xml import ACCEPTED, REQUIRED, LaunchFileError, read_launch
-from efgcl_tools.ros_harness import executable, next_domain
 from launch_rules import RULES, LaunchRuleError, check_launch_file
 
 SHARE = Path(get_package_share_directory("efgcl_bringup"))

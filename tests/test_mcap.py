@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain
+from efgcl_testing.ros_harness import Proc, RosTestNode, executable, next_domain
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from mcap_stream import readable_messages

@@ -12,7 +12,7 @@ import subprocess
 import sys
 
 import pytest
-from efgcl_tools.ros_harness import next_domain
+from efgcl_testing.ros_harness import next_domain
 
 NODE = """
 import os, sys, time

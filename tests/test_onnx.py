@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from efgcl_tools.ros_harness import run_demo
+from efgcl_testing.ros_harness import run_demo
 
 from efgcl_interface.artifact import ArtifactError, load_artifact
 from efgcl_train.export import export_onnx, export_twin, parity

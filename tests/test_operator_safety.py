@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from efgcl_tools.ros_harness import Proc, RosTestNode
+from efgcl_testing.ros_harness import Proc, RosTestNode
 from sensor_msgs.msg import Joy
 from std_msgs.msg import Bool, Empty, String
 from std_srvs.srv import Trigger

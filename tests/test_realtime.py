@@ -5,7 +5,7 @@ import os
 import signal
 
 import pytest
-from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain
+from efgcl_testing.ros_harness import Proc, RosTestNode, next_domain
 
 from efgcl_policy_node.realtime import GcPolicy, RealtimeSettings
 

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain
+from efgcl_testing.ros_harness import Proc, RosTestNode, next_domain
 from mcap.reader import make_reader
 from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy

@@ -3,7 +3,7 @@
 import math
 
 import pytest
-from efgcl_tools.ros_harness import Proc, RosTestNode
+from efgcl_testing.ros_harness import Proc, RosTestNode
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String

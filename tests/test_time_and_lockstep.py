@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
-from efgcl_tools.ros_harness import Proc, RosTestNode, executable, next_domain, run_demo
+from efgcl_testing.ros_harness import Proc, RosTestNode, executable, next_domain, run_demo
 from rosbags.highlevel import AnyReader
 
 from efgcl_interface.timebase import (

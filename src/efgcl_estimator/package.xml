@@ -21,6 +21,7 @@
   <!-- estimate (offline): the MCAP stack's schemas and rosbag2 records -->
   <exec_depend>efgcl_policy_node</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>efgcl_testing</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

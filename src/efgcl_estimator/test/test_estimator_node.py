@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 import pytest
-from efgcl_tools.ros_harness import Proc, RosTestNode, next_domain
+from efgcl_testing.ros_harness import Proc, RosTestNode, next_domain
 from nav_msgs.msg import Odometry
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
@@ -131,7 +131,7 @@ def test_bad_samples_are_refused_in_one_line_and_make_no_estimate(tmp_path):
 def test_a_urdf_that_does_not_match_is_one_line(tmp_path):
     import subprocess
 
-    from efgcl_tools.ros_harness import executable
+    from efgcl_testing.ros_harness import executable
 
     other = tmp_path / "other.urdf"
     other.write_text(robot.urdf_path().read_text().replace('name="waist_joint"', 'name="spine_joint"'))

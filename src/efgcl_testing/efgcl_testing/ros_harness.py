@@ -8,6 +8,7 @@ timeout and polls a condition: never a fixed sleep for discovery.
 
 from __future__ import annotations
 
+import atexit
 import itertools
 import os
 import signal
@@ -19,8 +20,6 @@ from typing import Callable, Dict, List, Optional
 import rclpy
 from ament_index_python.packages import get_package_prefix
 from rclpy.executors import SingleThreadedExecutor
-
-from . import processes
 
 _domains = itertools.count(int(os.environ.get("EFGCL_TEST_DOMAIN_BASE", "60")) + (os.getpid() % 40) * 3)
 
@@ -34,6 +33,15 @@ def executable(package: str, name: str) -> str:
     if not (path.is_file() and os.access(path, os.X_OK)):
         raise FileNotFoundError(f"{path}: build the workspace (scripts/setup.sh)")
     return str(path)
+
+
+_started: List["Proc"] = []
+
+
+@atexit.register
+def _stop_started() -> None:
+    for proc in reversed(_started):
+        proc.stop()
 
 
 class Proc:
@@ -66,8 +74,10 @@ class Proc:
         )
         self.log_path = (log_dir or Path("/tmp")) / f"{name}_{domain}.log"
         self.log = open(self.log_path, "w")
-        # the tools' own helper: a process a test or benchmark forgot (or a timeout cut short) ends at exit
-        self.popen = processes.start(cmd, stdout=self.log, stderr=subprocess.STDOUT, env=env)
+        # a session of its own (a terminal's Ctrl-C reaches the test, not the node); one a test or benchmark forgot
+        # (or a timeout cut short) is stopped at exit
+        self.popen = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        _started.append(self)
 
     def output(self) -> str:
         if not self.log.closed:
@@ -80,9 +90,11 @@ class Proc:
             try:
                 self.popen.wait(timeout)
             except subprocess.TimeoutExpired:
-                self.popen.kill()
+                os.killpg(self.popen.pid, signal.SIGKILL)  # the node and anything it started in its session
                 self.popen.wait()
         self.log.close()
+        if self in _started:
+            _started.remove(self)
         return self.popen.returncode
 
 
