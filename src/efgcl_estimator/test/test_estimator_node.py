@@ -47,17 +47,18 @@ def test_the_node_follows_the_simulated_robot_from_its_sensors(tmp_path):
         tn.spin_until(future.done, 60, "the reset")
         assert future.result().success
         window = 2_500_000_000  # stamps after the reset; what was in flight before it is later than 3 s
-        tn.spin_until(
-            lambda: len({s for s in set(odom) & set(truth) if s < window}) >= 1000,
-            120,
-            "2 s of estimates beside the ground truth after the reset",
-        )
+        # until the simulated robot is past the window (its ground truth, reliable, says so); the node reads its
+        # 500 Hz sensors best-effort, as on the robot, so on a loaded machine some samples never reach it and the
+        # count of estimates is not a condition to wait for (1000 of 1250 timed out beside three busy processes)
+        # (what was in flight from before the reset is stamped after 3 s)
+        tn.spin_until(lambda: any(window <= s < 3_000_000_000 for s in truth), 120, "the ground truth past the window")
     finally:
         node.stop()
         bridge.stop()
         tn.close()
     odom = {s: m for s, m in odom.items() if s < window}
     common = sorted(set(odom) & set(truth))
+    assert len(common) >= 250, f"{len(common)} estimates beside the ground truth in the window (of 1250 samples)"
     err = np.array([odom[s].pose.pose.position.z - truth[s].pose.pose.position.z for s in common])
     heights = np.array([truth[s].pose.pose.position.z for s in common])
     assert heights.max() - heights.min() > 0.1  # the robot really sank: not a check of a still body
