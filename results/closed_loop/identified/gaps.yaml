@@ -1,0 +1,17 @@
+# identify: a campaign gap file over the identified terms' 95 % intervals (campaign --gaps)
+sim_bridge:
+  command_latency:
+  - 0.011
+  - 0.013000000000000001
+  friction_scale:
+  - 0.7861693292860474
+  - 0.9546744781141434
+  mass_scale:
+  - 1.0640889456094307
+  - 1.10330271348613
+  motor_no_load_speed:
+  - 36.9732177254271
+  - 40.25416205804158
+  motor_strength:
+  - 0.9154320145482391
+  - 0.9257094993866661
