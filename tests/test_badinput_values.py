@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 import yaml
 from cli import run_cli
-from efgcl_testing.ros_harness import Proc, RosTestNode, executable, next_domain
+from efgcl_testing.ros_harness import Proc, RosTestNode, executable, next_domain, next_domains
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from std_srvs.srv import Trigger
@@ -337,9 +337,9 @@ def test_fault_campaign_stopped_mid_trial_leaves_no_process(tmp_path, jobs, runn
     """SIGTERM while a trial runs (its recorder, the bridge and the policy node up): the campaign stops
     every process it started before it exits; with --jobs 2 every job's graph, on both domains, also when the
     jobs are Ray tasks (cancelled: each task stops its job)."""
-    domain = next_domain()
-    domains = [domain] + [next_domain() for _ in range(jobs - 1)]
-    assert domains == list(range(domain, domain + jobs))  # the jobs' domains are --domain, --domain + 1
+    domains = next_domains(jobs)  # the jobs' domains are --domain, --domain + 1
+    domain = domains[0]
+    assert domains == list(range(domain, domain + jobs))
     out = tmp_path / "killed"
     ray_before = _ray_processes()
     proc = subprocess.Popen(

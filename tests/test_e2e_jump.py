@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from efgcl_testing.ros_harness import executable, next_domain
+from efgcl_testing.ros_harness import executable, next_domain, next_domains
 from rosbag2_rules import check_recording
 from rosbags.highlevel import AnyReader
 from test_tf import tf_chains
@@ -159,8 +159,7 @@ def test_campaign_runs_trials_through_the_nodes(tmp_path):
     assert (out / "report.md").read_text().count("| yes |") + (out / "report.md").read_text().count("| no |") == 2
     assert (out / "success_vs_gap.png").stat().st_size > 1000 and (out / "apex_m_distribution.png").exists()
     assert proc.stdout.count("[campaign] trial") == 2
-    domain = next_domain()
-    next_domain()  # the second job's
+    domain = next_domains(2)[0]  # and the second job's, domain + 1
     parallel = tmp_path / "parallel"
     proc = subprocess.run(
         [executable("efgcl_tools", "campaign"), *CAMPAIGN_OF_TWO, "--out", str(parallel), "--domain", str(domain)]

@@ -24,8 +24,21 @@ from rclpy.executors import SingleThreadedExecutor
 _domains = itertools.count(int(os.environ.get("EFGCL_TEST_DOMAIN_BASE", "60")) + (os.getpid() % 40) * 3)
 
 
+DOMAIN_LIMIT = 230  # ids drawn in [0, 230): the last three (230-232) stay free for a user's own runs
+
+
 def next_domain() -> int:
-    return next(_domains) % 230
+    return next(_domains) % DOMAIN_LIMIT
+
+
+def next_domains(n: int) -> List[int]:
+    """``n`` consecutive domain ids (a campaign's --jobs N graphs run on --domain, --domain + 1, ...): the draw
+    wraps to 0 after the last id, so a run of ids that would wrap is skipped (a test whose PID put it at 229 once
+    got [229, 0])."""
+    while True:
+        first = next_domain()
+        if first + n <= DOMAIN_LIMIT:
+            return [first] + [next_domain() for _ in range(n - 1)]
 
 
 def executable(package: str, name: str) -> str:
