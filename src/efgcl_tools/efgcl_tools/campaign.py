@@ -360,6 +360,12 @@ def prepare_output(out_arg: str, force: bool) -> Tuple[Path, Path]:
     return out, logs
 
 
+def sensors_between_ticks(args) -> bool:
+    """Whether a lockstep graph sends its sensors between ticks (at the sensor rate): asked for, or the estimator
+    node in the lock needs them."""
+    return bool(args.estimator or args.sensors_between_ticks)
+
+
 def summarize(
     args, policy: Path, iface, command: float, ranges: Dict, lockstep: bool, records, wall_s: float, not_modelled
 ) -> Dict:
@@ -390,7 +396,7 @@ def summarize(
         # the onboard estimate's verdict (what the robot could say) against the ground truth's, trial by trial;
         # the rate of the sensors it was estimated from (a lockstep graph sends them at its ticks alone unless told)
         "estimate_sensor_rate_hz": SENSOR_RATE_HZ
-        if not lockstep or args.estimator or args.sensors_between_ticks
+        if not lockstep or sensors_between_ticks(args)
         else 1.0 / iface.control_dt,
         "estimate_successes": sum(r.get("estimate_success", False) for r in records),
         "verdicts_disagree": sum(not r.get("verdicts_agree", True) for r in records if "verdicts_agree" in r),
@@ -436,7 +442,7 @@ def run(args) -> int:
         driver=args.driver,
         pd_rate=args.pd_rate,
         estimator=args.estimator,
-        sensors_between_ticks=args.estimator or args.sensors_between_ticks,
+        sensors_between_ticks=sensors_between_ticks(args),
     )
     procs: Dict = {}
     records: List[Dict] = []
