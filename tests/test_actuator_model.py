@@ -19,13 +19,19 @@ CASES = {
     "line": ({"motor_strength": (0.8, 0.8), "motor_no_load_speed": (12.0, 12.0)}, {"motor_strength": 0.8, "motor_no_load_speed": 12.0}),
     "pd_200hz": ({}, {}),
     "rotor_inertia": ({"rotor_inertia": (1.6, 1.6)}, {"rotor_inertia_scale": 1.6}),
+    # a heavier robot with a payload on its base and stiffer joints: the closed loop's robot's terms
+    # (results/closed_loop.md) that the env's randomisation applies by the drivers' definitions
+    "payload_joint_friction": (
+        {"mass": (1.05, 1.05), "payload_mass": (1.2, 1.2), "joint_friction": (1.8, 1.8)},
+        {"mass_scale": 1.05, "payload_mass": 1.2, "joint_friction_scale": 1.8},
+    ),
 }  # fmt: skip
 
 
 def _pair(case: str):
     ranges, gap = CASES[case]
     pd_rate = 200.0 if case == "pd_200hz" else 0.0
-    rand = Randomization(friction=(1.0, 1.0), mass=(1.0, 1.0), **ranges)
+    rand = Randomization(**{"friction": (1.0, 1.0), "mass": (1.0, 1.0), **ranges})
     cfg = EnvConfig(
         num_envs=1,
         actuator="driver",

@@ -217,10 +217,13 @@ def test_policy_node_on_sim_time_and_the_bridge_reset_service(domain, procs, tmp
 
 
 def test_policy_node_parameters_are_declared_validated_and_applied(domain, procs, tmp_path, untrained_artifact):
-    """Through the real parameter services: described, `command` applied in READY within the trained range
+    """Through the real parameter services: declared from the node's schema (every parameter of
+    efgcl_interface.node_params.POLICY_NODE, with its text), `command` applied in READY within the trained range
     and refused outside it, read-only parameters refused with a reason."""
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-    from rcl_interfaces.srv import DescribeParameters, SetParameters
+    from rcl_interfaces.srv import DescribeParameters, ListParameters, SetParameters
+
+    from efgcl_interface.node_params import POLICY_NODE
 
     tn = RosTestNode(domain, "sim_bridge")
     try:
@@ -237,8 +240,14 @@ def test_policy_node_parameters_are_declared_validated_and_applied(domain, procs
             tn.spin_until(future.done, 30, "the answer")
             return future.result()
 
+        listed = tn.node.create_client(ListParameters, "/policy_node/list_parameters")
+        tn.spin_until(listed.service_is_ready, 30, "list_parameters")
+        names = set(call(listed, ListParameters.Request()).result.names)
+        rclpy_own = {"use_sim_time", "start_type_description_service"}  # every rclpy node declares these
+        assert names - rclpy_own == set(POLICY_NODE.params), names ^ set(POLICY_NODE.params)
         d = call(describe, DescribeParameters.Request(names=["command", "max_tilt", "stand_up_duration"]))
         command, tilt, stand = d.descriptors
+        assert tilt.description == POLICY_NODE["max_tilt"].describe()
         assert not command.read_only and "[0.1, 0.4]" in command.additional_constraints
         assert tilt.read_only and tilt.description and tilt.floating_point_range[0].to_value == pytest.approx(3.2)
         assert stand.read_only

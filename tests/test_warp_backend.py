@@ -125,10 +125,12 @@ def test_one_ppo_iteration_on_the_warp_backend(tmp_path):
 
 def test_driver_actuators_on_warp_match_cpu_from_the_same_states():
     """The driver actuators' torques (efgcl_interface.actuator on torch tensors on warp's device), a
-    torque-speed line drawn per env: the same motion as on the CPU backend from the same states."""
+    torque-speed line, a payload on the base and the joints' friction drawn per env (the payload's inertia by
+    efgcl_interface.bodies on torch at the warp env's own draw): the same motion as on the CPU backend from the
+    same states."""
     from efgcl_train.env import Randomization
 
-    rand = Randomization(motor_no_load_speed=(10.0, 30.0))
+    rand = Randomization(motor_no_load_speed=(10.0, 30.0), payload_mass=(1.0, 3.0), joint_friction=(0.5, 3.0))
     envs = {
         b: KleiynEnv(
             EnvConfig(task="jump", num_envs=3, seed=5, backend=b, actuator="driver", randomization=rand,
@@ -136,8 +138,14 @@ def test_driver_actuators_on_warp_match_cpu_from_the_same_states():
         )
         for b in ("cpu", "warp")
     }  # fmt: skip
+    base = envs["cpu"].base_body
+    for b, env in envs.items():  # each env's own draw: heavier bases, the mass moved to the payload's point
+        assert np.all(to_host(env._mass)[:, base] >= 0.95 * env.model.body_mass[base] + 1.0 - 1e-4), (
+            b
+        )  # mass x0.95-1.05
     envs["warp"].restore(envs["cpu"].snapshot())
     assert np.ptp(envs["cpu"]._no_load_speed) > 1.0  # drawn per env
+    assert np.ptp(envs["cpu"]._frictionloss[:, envs["cpu"].dof_idx[0]]) > 0.01
     torch.manual_seed(1)
     err = 0.0
     for _ in range(40):

@@ -65,6 +65,14 @@ NOMINAL: Dict[str, float] = {
     "joint_friction_scale": 1.0,
     "rotor_inertia_scale": 1.0,
 }
+
+
+def nominal(term: GapTerm) -> Value:
+    """A term's nominal value: a float, or a tuple of ``size`` floats (scales 1, the rest 0)."""
+    value = float(NOMINAL.get(term.name, 0.0))
+    return (value,) * term.size if term.size else value
+
+
 SEED_RANGE = (0, 2**32 - 1)  # numpy's SeedSequence takes any non-negative integer; a uint32 fits every consumer
 
 
@@ -131,6 +139,8 @@ TRAINING_RANGES: Dict[str, str] = {
     "motor_strength": "motor_strength",
     "motor_no_load_speed": "motor_no_load_speed",  # the env's driver actuators only (efgcl_train.env)
     "rotor_inertia": "rotor_inertia_scale",
+    "joint_friction": "joint_friction_scale",
+    "payload_mass": "payload_mass",
 }
 # the terms only the training env's driver actuators model (EnvConfig.actuator: driver)
 DRIVER_ACTUATOR_FIELDS = ("motor_no_load_speed",)

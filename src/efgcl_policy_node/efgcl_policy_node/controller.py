@@ -28,7 +28,7 @@ Every tick returns the command to publish: position targets, or damping.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 from enum import Enum
 from typing import List, Optional, Sequence
 
@@ -36,6 +36,7 @@ import numpy as np
 
 from efgcl_interface.artifact import PolicyArtifact
 from efgcl_interface.joints import JointOrder
+from efgcl_interface.node_params import POLICY_NODE
 from efgcl_interface.policy import ObservationHistory
 from kleiyn_description import kinematics, robot
 
@@ -61,28 +62,39 @@ class State(str, Enum):
     ESTOP = "ESTOP"
 
 
+def _param(name: str):
+    """A field whose default is the policy node's parameter of that name (efgcl_interface.node_params)."""
+    return field(default=POLICY_NODE.default(name), metadata={"description": POLICY_NODE[name].describe()})
+
+
 @dataclass
 class ControllerConfig:
+    """The controller's settings: each one a policy-node parameter, its default and meaning in the schema."""
+
     command: float  # the task command (target height in m, target angle in rad)
-    stand_up_duration: float = 2.0  # s, interpolation to the default pose
-    # s after the interpolation for the robot to stand (tilt and height within the task's standing limits)
+    stand_up_duration: float = _param("stand_up_duration")
+    # s after the interpolation for the robot to stand (tilt and height within the task's standing limits);
+    # not a parameter: the standing test's own patience
     settle_time: float = 1.0
-    ready_duration: float = 1.0  # s in READY before auto_start fires
-    auto_start: bool = False
-    start_at: float = -1.0  # >= 0: begin RUNNING at the first tick at or after this time (replays)
-    sensor_timeout_periods: float = 2.0  # stale after this many control periods
-    max_tilt: float = 0.8  # rad between base z and world z outside RUNNING
-    # rad during RUNNING; None or < 0: the student's task's limit (SuccessTest.running_tilt_limit: 1.2 for a
-    # jump, none for a flip, which turns over); 0 disables
-    max_tilt_running: Optional[float] = None
-    # rad in HOLD, after the motion: a stumble on landing may tilt the base past max_tilt for a moment;
-    # holding the pose lets it recover, where damping would let it fall. Beyond this it is a fall.
-    # None or < 0: the task's (SuccessTest.hold_tilt_limit)
-    max_tilt_hold: Optional[float] = None
+    ready_duration: float = _param("ready_duration")
+    auto_start: bool = _param("auto_start")
+    start_at: float = _param("start_at")
+    sensor_timeout_periods: float = _param("sensor_timeout_periods")
+    max_tilt: float = _param("max_tilt")
+    # < 0: the student's task's limit (SuccessTest.running_tilt_limit: 1.2 for a jump, none for a flip, which
+    # turns over); 0 disables
+    max_tilt_running: Optional[float] = _param("max_tilt_running")
+    # in HOLD, after the motion: a stumble on landing may tilt the base past max_tilt for a moment; holding the
+    # pose lets it recover, where damping would let it fall. Beyond this it is a fall. < 0: the task's
+    # (SuccessTest.hold_tilt_limit)
+    max_tilt_hold: Optional[float] = _param("max_tilt_hold")
     # the deadman: with require_operator, no stand-up and no motion without an operator heartbeat younger than
     # operator_timeout wall seconds; one that stops latches ESTOP
-    require_operator: bool = False
-    operator_timeout: float = 0.5
+    require_operator: bool = _param("require_operator")
+    operator_timeout: float = _param("operator_timeout")
+
+
+CONTROLLER_PARAMETERS = [f.name for f in fields(ControllerConfig) if f.name in POLICY_NODE.params]
 
 
 @dataclass

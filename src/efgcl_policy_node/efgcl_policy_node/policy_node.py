@@ -48,7 +48,6 @@ from std_srvs.srv import Trigger
 
 from efgcl_interface import topics
 from efgcl_interface.artifact import ArtifactError, load_artifact
-from efgcl_interface.command import DEFAULT_DRIVER_NODE
 from efgcl_interface.gains import (
     DRIVER_PARAMETERS,
     gain_layout_problem,
@@ -58,13 +57,13 @@ from efgcl_interface.gains import (
     required_pd_rate,
 )
 from efgcl_interface.node_main import EXECUTORS, run_node
-from efgcl_interface.params import declare
+from efgcl_interface.node_params import JOY_FUNCTIONS, POLICY_NODE
 from efgcl_interface.throttle import KindThrottle
 from efgcl_interface.timebase import NS_PER_S, fill_stamp, ns_to_seconds, seconds_to_ns, stamp_ns
 from kleiyn_description import robot
 
 from . import sensor_ticks
-from .controller import Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
+from .controller import CONTROLLER_PARAMETERS, Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
 from .realtime import GcPolicy, RealtimeSettings
 from .realtime import apply as apply_realtime
 
@@ -76,11 +75,9 @@ def _unused(_msg) -> None:
 class PolicyNode(Node):
     def __init__(self):
         super().__init__("policy_node")
-
-        def p(name, default, description, **kw):
-            return declare(self, name, default, description, **kw)
-
-        path = p("policy", "policies/jump_student.pt", "the exported student (.pt with its metadata)")
+        # the parameters, declared from the node's schema (efgcl_interface.node_params.POLICY_NODE); the student
+        # first: the command's default and range are its
+        path = POLICY_NODE.declare_all(self, names=["policy"])["policy"]
         try:
             self.artifact = load_artifact(path, robot.description())
         except ArtifactError as exc:
@@ -88,104 +85,58 @@ class PolicyNode(Node):
             raise
         iface = self.artifact.interface
         lo, hi = iface.command_range
-        command = float(
-            p(
-                "command",
-                0.5 * (lo + hi),
-                f"{iface.command_name}: the task command (below 0: the middle "
-                "of the trained range); settable outside RUNNING",
-                read_only=False,
-                constraints=f"within the trained range [{lo}, {hi}]",
-            )
+        v = POLICY_NODE.declare_all(
+            self,
+            exclude=["policy"],
+            defaults={"command": 0.5 * (lo + hi)},
+            constraints={"command": f"{iface.command_name}, within the trained range [{lo}, {hi}]"},
         )
+        command = float(v["command"])
         cfg = ControllerConfig(
             command=0.5 * (lo + hi) if command < 0 else command,
-            stand_up_duration=p(
-                "stand_up_duration", 2.0, "s of interpolation to the default pose", value_range=(0.1, 30.0)
-            ),
-            ready_duration=p("ready_duration", 1.0, "s in READY before auto_start fires", value_range=(0.0, 60.0)),
-            auto_start=p("auto_start", False, "start the motion ready_duration s after standing up"),
-            sensor_timeout_periods=p(
-                "sensor_timeout_periods",
-                2.0,
-                "sensors are stale after this many control periods",
-                value_range=(1.0, 1000.0),
-            ),
-            start_at=float(
-                p("start_at", -1.0, ">= 0: start RUNNING at the first tick at or after this time (replays)")
-            ),
-            max_tilt=p(
-                "max_tilt", 0.8, "rad of base tilt that faults outside RUNNING and HOLD", value_range=(0.0, 3.2)
-            ),
-            max_tilt_running=p(
-                "max_tilt_running",
-                -1.0,
-                "rad of tilt that faults in RUNNING (< 0: the student's task's limit, none for a flip; 0: off)",
-                value_range=(-1.0, 3.2),
-            ),
-            max_tilt_hold=p(
-                "max_tilt_hold",
-                -1.0,
-                "rad of tilt that faults in HOLD (a landing stumble below it is held; < 0: the task's)",
-                value_range=(-1.0, 3.2),
-            ),
-            require_operator=p(
-                "require_operator", False, "the deadman: no stand-up or motion without an operator heartbeat"
-            ),
-            operator_timeout=p(
-                "operator_timeout", 0.5, "wall s after the last heartbeat before ESTOP", value_range=(0.05, 10.0)
-            ),
+            **{name: v[name] for name in CONTROLLER_PARAMETERS if name != "command"},
         )
         self.controller = Controller(self.artifact, cfg)
-        # a gamepad (sensor_msgs/Joy): button and axis indices; -1 leaves a function unmapped
-        self.joy_map = {
-            name: int(p(f"joy_{name}", -1, f"Joy index of the {what} (-1: none)", value_range=(-1, 63)))
-            for name, what in (
-                ("start_button", "start (READY -> RUNNING)"),
-                ("reset_button", "reset (back to PASSIVE, leaves ESTOP)"),
-                ("damp_button", "emergency stop (latched damping)"),
-                ("deadman_button", "deadman: a Joy message is a heartbeat only while it is held (-1: any message)"),
-                ("command_axis", "axis setting the command over the trained range outside RUNNING"),
-            )
-        }
+        self.joy_map = {name: int(v[f"joy_{name}"]) for name, _ in JOY_FUNCTIONS}
         self._joy_last = None
-        # real-time settings of this process (ros2_control's controller_manager has the same three); the
-        # defaults change nothing, robot.launch.xml turns them on
-        rt = RealtimeSettings(
-            thread_priority=int(
-                p("thread_priority", 0, "SCHED_FIFO priority of the control thread (0: off)", value_range=(0, 99))
-            ),
-            cpu_affinity=[c for c in p("cpu_affinity", [-1], "CPUs this process may run on ([-1]: all)") if c >= 0],
-            lock_memory=p("lock_memory", False, "mlockall: no page faults in the control loop"),
-            gc_policy=p("gc_policy", "default", "default | outside_motions (frozen after warm-up, off while RUNNING)"),
-        )
-        for level, line in apply_realtime(rt):
-            (self.get_logger().info if level == "info" else self.get_logger().warn)(line)
-        self.gc = GcPolicy(rt.gc_policy)
-        self.driver_node = p("driver_node", DEFAULT_DRIVER_NODE, "the driver node whose kp/kd/joint_names are verified")
-        self.allow_unverified = p("allow_unverified_gains", False, "skip the PD gain check (warns)")
+        self._apply_realtime(v)
+        self.driver_node = v["driver_node"]
+        self.allow_unverified = v["allow_unverified_gains"]
+        self.executor_kind = v["executor"]
+        if self.executor_kind not in EXECUTORS:
+            raise ValueError(f"executor must be one of {list(EXECUTORS)}, not {self.executor_kind!r}")
+        self.tick_on_sensors = v["tick_on_sensors"]
+        watchdog = float(v["sensor_watchdog_timeout"])
+        self.watchdog_s = watchdog if watchdog > 0 else self.controller.stale_limit
         self.names = list(iface.joint_names)
         self._position_msg = JointState(name=self.names)
         self._damping_msg = JointState(name=self.names, velocity=[0.0] * len(self.names))
-        self.executor_kind = p(
-            "executor", "single", "rclpy executor: single (SingleThreadedExecutor) or events (EventsExecutor)"
+        self._subscribe_sensors(v["sensor_reliable"])
+        self._create_interfaces()
+        self._init_tick_scheduling(iface)
+        self.commands_published = 0  # in /diagnostics: a soak run compares it with what was recorded
+        self._latest_js_stamp_ns = self._run_start_driver_ns = None
+        if self.tick_on_sensors:
+            self.timer = self.create_timer(iface.control_dt, self.sensor_watchdog)
+        else:
+            self.timer = self.create_timer(iface.control_dt, self.timer_tick)
+        self.create_timer(1.0, self.publish_diagnostics)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self._last_state = None
+        self._posture_said = False
+        self._throttle = KindThrottle()
+        self.latency, self.compute, self.period = (deque(maxlen=1000) for _ in range(3))
+        self._last_tick = None
+        self._start_gain_check()
+        self.get_logger().info(
+            f"policy {path}: task {iface.task}, {iface.command_name} {cfg.command} (trained {lo}-{hi}), "
+            f"{1 / iface.control_dt:.0f} Hz, history {iface.history_length}, auto_start {cfg.auto_start}"
         )
-        if self.executor_kind not in EXECUTORS:
-            raise ValueError(f"executor must be one of {list(EXECUTORS)}, not {self.executor_kind!r}")
-        self.tick_on_sensors = p("tick_on_sensors", False, "tick on the driver's sensor stamps instead of a timer")
-        watchdog = float(
-            p(
-                "sensor_watchdog_timeout",
-                0.0,
-                "tick_on_sensors: wall s without a control tick before "
-                "FAULT (<= 0: sensor_timeout_periods control periods)",
-            )
-        )
-        self.watchdog_s = watchdog if watchdog > 0 else self.controller.stale_limit
+
+    def _subscribe_sensors(self, reliable: bool) -> None:
         # sensor-data QoS (best effort) with a deeper queue than its default 5: a starved process
         # must not lose the messages a sensor-synchronous tick is made of (1000 = 1 s per topic at 1 kHz)
         # sensor_reliable: a lockstep driver publishes reliably, and then no tick may be lost on the way
-        reliable = p("sensor_reliable", False, "subscribe the sensors reliably (a lockstep driver publishes so)")
         spec = topics.DEFAULT_QOS if reliable else topics.SENSOR_QOS
         sensor_qos = topics.qos_profile(spec, depth=1000 if self.tick_on_sensors else 50)
         if self.tick_on_sensors:  # the sensors drive the ticks: a callback each
@@ -204,6 +155,9 @@ class PolicyNode(Node):
             )
             self.sub_js = self._intake.create_subscription(JointState, topics.JOINT_STATES, _unused, sensor_qos)
             self.sub_imu = self._intake.create_subscription(Imu, topics.IMU, _unused, sensor_qos)
+
+    def _create_interfaces(self) -> None:
+        """Commands, state, diagnostics out; the operator's services, e-stop, heartbeat and gamepad in."""
         # the driver reads keep-last-1; the writer keeps 100 (2 s) so that a recorder that stalls loses none (with 10,
         # one command in 29,884 was lost in a 10-minute soak)
         self.pub_cmd = self.create_publisher(
@@ -225,6 +179,8 @@ class PolicyNode(Node):
             topics.qos_profile(topics.SENSOR_QOS),
         )
         self.create_subscription(Joy, topics.JOY, self.on_joy, topics.qos_profile(topics.SENSOR_QOS))
+
+    def _init_tick_scheduling(self, iface) -> None:
         # tick_on_sensors: ticks on the driver's sensor pairs; a driver-clock step beyond stale_limit + one
         # period between two ticks is a driver fault
         self.ticks = sensor_ticks.SensorTicks(
@@ -238,19 +194,9 @@ class PolicyNode(Node):
         self._timer_fired = 0.0  # timer mode: node time at which the tick's timer fired
         # DDS arrival stamps are wall time: the node's time only without use_sim_time (read-only here)
         self._arrival_is_node_time = not self.get_parameter("use_sim_time").value
-        self.commands_published = 0  # in /diagnostics: a soak run compares it with what was recorded
-        self._latest_js_stamp_ns = self._run_start_driver_ns = None
-        if self.tick_on_sensors:
-            self.timer = self.create_timer(iface.control_dt, self.sensor_watchdog)
-        else:
-            self.timer = self.create_timer(iface.control_dt, self.timer_tick)
-        self.create_timer(1.0, self.publish_diagnostics)
-        self.add_on_set_parameters_callback(self.on_set_parameters)
-        self._last_state = None
-        self._posture_said = False
-        self._throttle = KindThrottle()
-        self.latency, self.compute, self.period = (deque(maxlen=1000) for _ in range(3))
-        self._last_tick = None
+
+    def _start_gain_check(self) -> None:
+        """Ask the driver for its PD gains every 0.5 s until they are the student's (verify_gains)."""
         self.param_client = None
         self._gain_future = None
         if self.allow_unverified:
@@ -259,10 +205,19 @@ class PolicyNode(Node):
         else:
             self.param_client = AsyncParameterClient(self, self.driver_node)
             self.create_timer(0.5, self.verify_gains)
-        self.get_logger().info(
-            f"policy {path}: task {iface.task}, {iface.command_name} {cfg.command} (trained {lo}-{hi}), "
-            f"{1 / iface.control_dt:.0f} Hz, history {iface.history_length}, auto_start {cfg.auto_start}"
+
+    def _apply_realtime(self, v) -> None:
+        """The process's real-time settings (ros2_control's controller_manager has the same three), each
+        reported in one line: granted, or refused by the OS."""
+        rt = RealtimeSettings(
+            thread_priority=int(v["thread_priority"]),
+            cpu_affinity=[c for c in v["cpu_affinity"] if c >= 0],
+            lock_memory=v["lock_memory"],
+            gc_policy=v["gc_policy"],
         )
+        for level, line in apply_realtime(rt):
+            (self.get_logger().info if level == "info" else self.get_logger().warn)(line)
+        self.gc = GcPolicy(rt.gc_policy)
 
     def destroy_node(self):
         if getattr(self, "_intake", None) is not None:

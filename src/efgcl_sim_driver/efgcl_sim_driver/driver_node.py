@@ -61,12 +61,8 @@ from tf2_msgs.msg import TFMessage
 from efgcl_interface import topics
 from efgcl_interface.actuator import pd_decimation
 from efgcl_interface.command import (
-    COMMAND_TIMEOUT_S,
     COMMANDER_PARAMETER,
-    DEFAULT_COMMANDER,
-    PHYSICS_RATE_HZ,
     RECORDER_NODE_PARAMETER,
-    SENSOR_RATE_HZ,
     SUPPORTED_GAPS_PARAMETER,
     WAIT_FOR_RECORDER_PARAMETER,
     CommanderFilter,
@@ -77,7 +73,7 @@ from efgcl_interface.gains import PD_RATE_PARAMETER
 from efgcl_interface.gaps import GAPS, GapError, check_gap_value, check_seed, is_nominal
 from efgcl_interface.joints import JointOrder
 from efgcl_interface.node_main import run_node
-from efgcl_interface.params import declare
+from efgcl_interface.node_params import DRIVER_NODE
 from efgcl_interface.tf import stamp_all, tf_message
 from efgcl_interface.throttle import KindThrottle
 from efgcl_interface.timebase import fill_stamp, ns_to_seconds, period_ns, stamp_ns
@@ -92,8 +88,6 @@ RECORDER_WAIT_S = 10.0  # wall s a reset's first tick waits for the recorder's m
 # reliable publisher history in lockstep, for a lagging recorder: 8 s of the 500 Hz sensors, 40 s of the 100 Hz
 # ground truth in simulated time (Fast DDS caps a writer at 5000 samples)
 LOCKSTEP_DEPTH = 4000
-# Hz: every rate of the driver (a whole-nanosecond period each; 0 divided by zero, 1e-300 overflowed)
-RATE_RANGE = (1.0, 100_000.0)
 # joint_commands queued for the driver: 400 ms of a 500 Hz stream of another node's, through which the
 # commander's keep their place while this process is starved (20, 40 ms of it, lost them on a loaded machine:
 # conformance saw the robot time out into damping); the executor takes all queued at each wake-up
@@ -145,131 +139,103 @@ class SimDriver(Node):
         super().__init__(node_name)
         self.engine = engine
 
-        def p(name, default, description, **kw):
-            return declare(self, name, default, description, **kw)
-
-        self.physics_rate = p(
-            "physics_rate", PHYSICS_RATE_HZ, "Hz of physics and of the motor drivers' PD loop", value_range=RATE_RANGE
-        )
-        # the driver contract's statement of the PD loop rate (gains.PD_RATE_PARAMETER), checked by the policy
-        # node against the student's requirement; the PD law runs every physics_rate / pd_rate_hz physics steps
-        self.pd_rate = p(
-            PD_RATE_PARAMETER,
-            self.physics_rate,
-            "Hz of the motor drivers' PD loop (a divisor of physics_rate)",
-            value_range=RATE_RANGE,
-        )
-        pd_decimation(1.0 / self.physics_rate, self.pd_rate)  # one line and exit 2 on a rate that does not divide
-        self.publish_rate = p(
-            "publish_rate",
-            SENSOR_RATE_HZ,
-            "Hz of joint_states/imu (paced) and of the ground truth",
-            value_range=RATE_RANGE,
-        )
-        self.real_time_factor = p(
-            "real_time_factor", 1.0, "paced mode: simulated s per wall s (<= 0: as fast as it goes)"
-        )
-        self.lockstep = bool(p("lockstep", False, "step one control period per policy command (see the node doc)"))
-        self.control_rate = p(
-            "control_rate", 1.0 / robot.CONTROL_DT, "Hz of the policy's ticks (lockstep)", value_range=RATE_RANGE
-        )
-        self.sensors_between_ticks = bool(
-            p(
-                "sensors_between_ticks",
-                False,
-                "lockstep: publish joint_states and imu/data at every publish period, not only at the ticks (an "
-                "estimator's rate, as a robot's driver sends them; the ticks' samples stay the same)",
-            )
-        )
-        self.ground_truth_rate = p(
-            "ground_truth_rate",
-            100.0,
-            "lockstep: Hz of sim/ground_truth and sim/com (paced: publish_rate)",
-            value_range=RATE_RANGE,
-        )
-        self.lockstep_deadline = float(
-            p(
-                "lockstep_deadline",
-                1.0,
-                "lockstep: wall s to wait for a tick's command before a counted miss",
-                value_range=(0.01, 60.0),
-            )
-        )
-        timeout = p(
-            "command_timeout",
-            COMMAND_TIMEOUT_S,
-            "s of driver time without a valid command before damping",
-            value_range=(0.001, 10.0),
-        )
-        self.joint_names = list(p("joint_names", list(robot.JOINT_NAMES), "the joints' order of kp, kd and the topics"))
-        kp = list(p("kp", robot.KP.tolist(), "PD stiffness per joint (Nm/rad), in joint_names order"))
-        kd = list(p("kd", robot.KD.tolist(), "PD damping per joint (Nm s/rad), in joint_names order"))
-        self.damping_kd = p("damping_kd", 1.0, "Nm s/rad of the damping mode")
-        commander = p(
-            COMMANDER_PARAMETER,
-            DEFAULT_COMMANDER,
-            "the one node whose joint_commands drive the motors (relative: in this node's namespace; the rest "
-            "is refused and counted; empty: any publisher, for bring-up only)",
-        )
-        self.commanders = CommanderFilter(qualified_node_name(commander, self.get_namespace()) if commander else "")
-        supported = sorted(engine.SUPPORTED_GAPS)
-        p(SUPPORTED_GAPS_PARAMETER, supported, f"the gap terms {engine.NAME} models (read-only)")
-        defaults = RealityGap()
-        for name, term in GAPS.items():
-            value = getattr(defaults, name)
-            given = p(
-                name,
-                list(map(float, value)) if isinstance(value, tuple) else float(value),
-                f"reality gap: {term.description}{' (' + term.unit + ')' if term.unit else ''}, in "
-                f"[{term.low:g}, {term.high:g}] (changes apply at the next sim/reset)",
-                read_only=False,
-            )
-            check_gap_value(name, given)  # one line and exit 2 before anything starts
-            refused = unmodelled(engine, name, given)
-            if refused:
-                raise ValueError(f"{refused} (supported: {', '.join(supported)})")
-        # lockstep: start only once the run's recorder reads every topic (a boolean, not a node name that may
-        # be empty, so that a launch file switches the wait with the same argument that starts the recorder)
-        self.wait_for_recorder = bool(
-            p(
-                WAIT_FOR_RECORDER_PARAMETER,
-                False,
-                "lockstep: start (and start again after sim/reset) only once the node recorder_node reads every "
-                "topic of a run",
-                read_only=False,
-            )
-        )
-        self.recorder_node = p(
-            RECORDER_NODE_PARAMETER, "mcap_recorder", "the recorder that wait_for_recorder waits for", read_only=False
-        )
-        # lockstep: a state estimator in the graph is in the lock too. It is outside the policy's command loop,
-        # and at 500 Hz of sensors it fell seconds of driver time behind a graph running ahead of real time (a
-        # campaign's trial recorder stopped before it had estimated the trial)
-        self.wait_for_estimator = bool(
-            p(
-                "wait_for_estimator",
-                False,
-                f"lockstep: step a tick only once {topics.ODOM} is stamped with the tick's sensors (the estimator "
-                "has taken every sample up to them)",
-            )
-        )
-        self.estimated_ns = -1  # the newest odom stamp
-        self.estimate_misses = 0  # ticks stepped without their estimate (after lockstep_deadline)
-        self.publish_clock = p("publish_clock", True, "publish simulated time on /clock")
-        # one parent for the base frame: with a state estimator in the graph it places the base (odom -> base)
-        self.publish_base_tf = p(
-            "publish_base_tf",
-            True,
-            "publish TF world -> base from ground truth (false where a state estimator publishes odom -> base)",
-        )
-        self.frame_imu = p("imu_frame", "imu_link", "frame_id of imu/data")
-        self.seed = check_seed(
-            p("seed", 0, "seed of the sensor noise and the drawn gap terms (at the next sim/reset)", read_only=False)
-        )
+        timeout, kp, kd = self._declare_parameters(engine)
         n = robot.NUM_JOINTS
         robot_order = JointOrder(robot.JOINT_NAMES)
         if robot_order.mismatch(self.joint_names) or len(kp) != n or len(kd) != n:
             raise ValueError(f"joint_names must be the robot's {n} joints and kp/kd {n} values each")
+        self._check_periods()
+        # the parameters are in joint_names order, the simulator in the robot's
+        self.kp, self.kd = robot_order.from_named(self.joint_names, kp), robot_order.from_named(self.joint_names, kd)
+        self.gate = CommandGate(timeout)
+        self.catch_up_chunks = max(1, min(50, int(0.5 * timeout / ns_to_seconds(self.publish_ns))))
+        self._build_sim()
+        self._create_publishers()
+        self._create_subscriptions()
+        self._create_services()
+        self._build_messages()
+        self.clock = Clock()
+        # lockstep bookkeeping
+        self.tick_satisfied = False
+        self.await_first_command = True
+        self.first_tick_pending = False  # lockstep: a reset's first tick waits for the recorder
+        # lockstep: the system clock (ns, as DDS stamps a message's sending) when the current tick's sensors went
+        # out. A command sent before that answers no sensors of this tick: after a reset, the old clock's tick at
+        # 0 s carries the same stamp as the new one: an answer to it, still in flight, is no answer to the new one
+        self.tick_sent_ns = NOT_SENT
+        self.misses = 0
+        self.ignored = 0  # lockstep: valid commands whose stamp was not the current tick's
+        self._refusal_throttle = KindThrottle()
+        self._rate_start = (time.monotonic(), 0.0)  # (wall, sim) at the last first command
+        self.wall_start = time.monotonic()
+        self.sim_start = self.sim.time
+        self.get_logger().info(
+            f"KLEIYN simulated driver ({engine.NAME}): physics {self.physics_rate:.0f} Hz, PD {self.pd_rate:.0f} Hz, "
+            f"publish {self.publish_rate:.0f} Hz, "
+            + (
+                f"lockstep at {self.control_rate:.0f} Hz (deadline {self.lockstep_deadline} s wall)"
+                if self.lockstep
+                else f"real-time factor {self.real_time_factor}"
+            )
+            + f", command timeout {timeout} s, gap {self.sim.gap}"
+        )
+
+    def _declare_parameters(self, engine: type):
+        """The node's parameters, each checked (one line and exit 2 before anything starts); (command timeout,
+        kp, kd) as given, the rest as attributes."""
+        # the parameters, declared from the driver's schema (efgcl_interface.node_params.DRIVER_NODE); the PD
+        # rate defaults to the physics rate, and supported_gaps states this engine's terms
+        self.physics_rate = DRIVER_NODE.declare_all(self, names=["physics_rate"])["physics_rate"]
+        supported = sorted(engine.SUPPORTED_GAPS)
+        v = DRIVER_NODE.declare_all(
+            self,
+            exclude=["physics_rate"],
+            defaults={PD_RATE_PARAMETER: self.physics_rate, SUPPORTED_GAPS_PARAMETER: supported},
+        )
+        self.pd_rate = v[PD_RATE_PARAMETER]
+        pd_decimation(1.0 / self.physics_rate, self.pd_rate)  # one line and exit 2 on a rate that does not divide
+        for name in GAPS:
+            check_gap_value(name, v[name])  # one line and exit 2 before anything starts
+            refused = unmodelled(engine, name, v[name])
+            if refused:
+                raise ValueError(f"{refused} (supported: {', '.join(supported)})")
+        self.publish_rate, self.real_time_factor = v["publish_rate"], v["real_time_factor"]
+        self.lockstep, self.control_rate = bool(v["lockstep"]), v["control_rate"]
+        self.sensors_between_ticks = bool(v["sensors_between_ticks"])
+        self.ground_truth_rate, self.lockstep_deadline = v["ground_truth_rate"], float(v["lockstep_deadline"])
+        self.joint_names, kp, kd = list(v["joint_names"]), list(v["kp"]), list(v["kd"])
+        self.damping_kd = v["damping_kd"]
+        commander = v[COMMANDER_PARAMETER]
+        self.commanders = CommanderFilter(qualified_node_name(commander, self.get_namespace()) if commander else "")
+        # lockstep: start only once the run's recorder reads every topic (a boolean, not a node name that may
+        # be empty, so that a launch file switches the wait with the same argument that starts the recorder)
+        self.wait_for_recorder = bool(v[WAIT_FOR_RECORDER_PARAMETER])
+        self.recorder_node = v[RECORDER_NODE_PARAMETER]
+        self.wait_for_estimator = bool(v["wait_for_estimator"])
+        self.estimated_ns = -1  # the newest odom stamp
+        self.estimate_misses = 0  # ticks stepped without their estimate (after lockstep_deadline)
+        self.publish_clock = v["publish_clock"]
+        # one parent for the base frame: with a state estimator in the graph it places the base (odom -> base)
+        self.publish_base_tf = v["publish_base_tf"]
+        self.frame_imu = v["imu_frame"]
+        self.seed = check_seed(v["seed"])
+        return v["command_timeout"], kp, kd
+
+    def _create_services(self) -> None:
+        """sim/reset, diagnostics and the parameter callback."""
+        self._graph_checked = -1e9
+        self._unidentified = None  # (command, publisher GID, its send time, wall time) awaiting its publisher's name
+        self.pub_diag = self.create_publisher(
+            DiagnosticArray, topics.DIAGNOSTICS, topics.qos_profile(topics.DIAGNOSTICS_QOS)
+        )
+        self.create_timer(1.0, self.publish_diagnostics)
+        self.create_service(
+            Trigger, topics.SIM_RESET, self.on_reset, qos_profile=topics.qos_profile(topics.SERVICE_QOS)
+        )
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+
+    def _check_periods(self) -> None:
+        """The rates as whole-nanosecond periods, each a multiple of the next faster one, or one line."""
         self.physics_ns = period_ns(self.physics_rate)
         self.publish_ns = period_ns(self.publish_rate)
         self.tick_ns = period_ns(self.control_rate)
@@ -289,11 +255,9 @@ class SimDriver(Node):
                 f"multiple of control_rate"
             )
         self.publishes_per_truth = truth_ns // self.publish_ns
-        # the parameters are in joint_names order, the simulator in the robot's
-        self.kp, self.kd = robot_order.from_named(self.joint_names, kp), robot_order.from_named(self.joint_names, kd)
-        self.gate = CommandGate(timeout)
-        self.catch_up_chunks = max(1, min(50, int(0.5 * timeout / ns_to_seconds(self.publish_ns))))
-        self._build_sim()
+
+    def _create_publishers(self) -> None:
+        """Sensors, clock, ground truth, TF and the URDF; in lockstep every one reliable and deep."""
         if self.lockstep:
             sensor_qos = other_qos = topics.qos_profile(topics.DEFAULT_QOS, depth=LOCKSTEP_DEPTH)
         else:
@@ -326,6 +290,8 @@ class SimDriver(Node):
         self.tf_static = static_transforms()
         stamp_all(self.tf_static, self.sim.time_ns)
         self.pub_tf_static.publish(self.tf_static)
+
+    def _create_subscriptions(self) -> None:
         # a reader's history is one queue for all writers: with keep-last-1, a 500 Hz stream from another node
         # displaced the commander's commands before they were taken (conformance: the robot timed out into
         # damping); COMMAND_READER_DEPTH keeps them through a flood of that rate (the last valid one from the
@@ -345,16 +311,8 @@ class SimDriver(Node):
                 lambda m: setattr(self, "estimated_ns", stamp_ns(m.header.stamp)),
                 topics.qos_profile(topics.DEFAULT_QOS, depth=100),
             )
-        self._graph_checked = -1e9
-        self._unidentified = None  # (command, publisher GID, its send time, wall time) awaiting its publisher's name
-        self.pub_diag = self.create_publisher(
-            DiagnosticArray, topics.DIAGNOSTICS, topics.qos_profile(topics.DIAGNOSTICS_QOS)
-        )
-        self.create_timer(1.0, self.publish_diagnostics)
-        self.create_service(
-            Trigger, topics.SIM_RESET, self.on_reset, qos_profile=topics.qos_profile(topics.SERVICE_QOS)
-        )
-        self.add_on_set_parameters_callback(self.on_set_parameters)
+
+    def _build_messages(self) -> None:
         self.publish_order = JointOrder(self.joint_names).taken_from(robot.JOINT_NAMES)
         # messages built once and refilled (no per-publish allocation of the message objects)
         self.js = JointState(name=self.joint_names)
@@ -369,31 +327,6 @@ class SimDriver(Node):
         for gt, com, rotation, _ in self.truth_buf:
             gt.header.frame_id = com.header.frame_id = topics.WORLD_FRAME
             gt.child_frame_id = rotation.header.frame_id = robot.BASE_LINK
-        self.clock = Clock()
-        # lockstep bookkeeping
-        self.tick_satisfied = False
-        self.await_first_command = True
-        self.first_tick_pending = False  # lockstep: a reset's first tick waits for the recorder
-        # lockstep: the system clock (ns, as DDS stamps a message's sending) when the current tick's sensors went
-        # out. A command sent before that answers no sensors of this tick: after a reset, the old clock's tick at
-        # 0 s carries the same stamp as the new one: an answer to it, still in flight, is no answer to the new one
-        self.tick_sent_ns = NOT_SENT
-        self.misses = 0
-        self.ignored = 0  # lockstep: valid commands whose stamp was not the current tick's
-        self._refusal_throttle = KindThrottle()
-        self._rate_start = (time.monotonic(), 0.0)  # (wall, sim) at the last first command
-        self.wall_start = time.monotonic()
-        self.sim_start = self.sim.time
-        self.get_logger().info(
-            f"KLEIYN simulated driver ({engine.NAME}): physics {self.physics_rate:.0f} Hz, PD {self.pd_rate:.0f} Hz, "
-            f"publish {self.publish_rate:.0f} Hz, "
-            + (
-                f"lockstep at {self.control_rate:.0f} Hz (deadline {self.lockstep_deadline} s wall)"
-                if self.lockstep
-                else f"real-time factor {self.real_time_factor}"
-            )
-            + f", command timeout {timeout} s, gap {self.sim.gap}"
-        )
 
     def _gap(self) -> RealityGap:
         values = {}

@@ -30,8 +30,9 @@ from typing import FrozenSet, List, Optional, Sequence, Tuple
 import numpy as np
 
 from efgcl_interface.actuator import motor_torque, pd_decimation
+from efgcl_interface.bodies import payload_inertia  # noqa: F401 (the engines' import of it)
 from efgcl_interface.command import MotorCommand
-from efgcl_interface.gaps import GAP_TERMS, GAPS, NOMINAL, is_nominal
+from efgcl_interface.gaps import GAP_TERMS, GAPS, is_nominal, nominal
 from efgcl_interface.timebase import ns_to_seconds, seconds_to_ns
 from kleiyn_description import kinematics, robot
 from kleiyn_description.kinematics import quat_multiply
@@ -61,9 +62,8 @@ def _differs_in(self) -> List[str]:
 def _gap_field(term):
     """A RealityGap field of a vocabulary term: its name, a float (or a tuple of ``size`` floats) at its nominal
     value (scales 1, the rest 0), its unit and description as the field's metadata."""
-    nominal = NOMINAL.get(term.name, 0.0)
-    kind, default = (Tuple[(float,) * term.size], (nominal,) * term.size) if term.size else (float, nominal)
-    return term.name, kind, field(default=default, metadata={"unit": term.unit, "description": term.description})
+    kind = Tuple[(float,) * term.size] if term.size else float
+    return term.name, kind, field(default=nominal(term), metadata={"unit": term.unit, "description": term.description})
 
 
 # What makes the simulated robot differ from the nominal model (defaults: none): one field per term of the
@@ -71,20 +71,6 @@ def _gap_field(term):
 # file's key), built from it: the vocabulary is the one list of the terms
 RealityGap = make_dataclass("RealityGap", [_gap_field(t) for t in GAP_TERMS], namespace={"differs_in": _differs_in})
 RealityGap.__module__ = __name__  # (make_dataclass takes module= from Python 3.12): pickled across processes
-
-
-def payload_inertia(
-    mass: float, com: np.ndarray, inertia_diag: np.ndarray, payload: float, offset: np.ndarray
-) -> Tuple[float, np.ndarray, np.ndarray]:
-    """A body with a point mass rigidly added: its new mass, centre of mass and (diagonal) inertia about it,
-    by the parallel-axis theorem, all in the body frame (off-diagonal terms of a small payload neglected)."""
-    total = mass + payload
-    c = (mass * com + payload * offset) / total
-    inertia = np.diag(np.asarray(inertia_diag, dtype=np.float64).copy())
-    for mi, ci in ((mass, com), (payload, offset)):
-        d = ci - c
-        inertia += mi * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
-    return total, c, np.diag(inertia)
 
 
 class Engine:

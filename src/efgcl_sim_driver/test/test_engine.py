@@ -3,7 +3,7 @@ Engine base class, to hold the PD loop rate, the torque-speed line, the gap chec
 
 import numpy as np
 import pytest
-from efgcl_sim_driver.engine import Engine, RealityGap, payload_inertia, quat_to_matrix
+from efgcl_sim_driver.engine import Engine, RealityGap, quat_to_matrix
 
 from efgcl_interface.actuator import pd_decimation
 from efgcl_interface.command import MotorCommand
@@ -82,14 +82,6 @@ def test_a_gap_term_the_engine_does_not_model_is_refused_not_ignored():
     with pytest.raises(ValueError, match=r"toy does not model the gap term\(s\) \['mass_scale'\]"):
         Joints(gap=RealityGap(mass_scale=1.1))
     assert RealityGap(gyro_bias=(0.0, 0.01, 0.0), mass_scale=1.0).differs_in() == ["gyro_bias"]
-
-
-def test_payload_inertia_is_the_parallel_axis_sum():
-    mass, com, inertia = payload_inertia(4.0, np.zeros(3), np.array([0.1, 0.2, 0.3]), 1.0, np.array([0.5, 0.0, 0.0]))
-    assert mass == 5.0
-    np.testing.assert_allclose(com, [0.1, 0.0, 0.0])  # (4 * 0 + 1 * 0.5) / 5
-    # about the new centre: 4 kg 0.1 m away and 1 kg 0.4 m away, about the y and z axes; none about x
-    np.testing.assert_allclose(inertia, [0.1, 0.2 + 4 * 0.01 + 0.16, 0.3 + 4 * 0.01 + 0.16])
 
 
 def test_quat_to_matrix_rotates_as_the_quaternion_does_one_or_many():

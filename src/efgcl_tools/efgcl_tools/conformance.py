@@ -32,7 +32,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from efgcl_interface import topics
 from efgcl_interface.artifact import load_artifact
-from efgcl_interface.command import COMMAND_TIMEOUT_S, COMMANDER_PARAMETER, DEFAULT_DRIVER_NODE
+from efgcl_interface.command import COMMAND_TIMEOUT_S, COMMANDER_PARAMETER, DEFAULT_DRIVER_NODE, SENSOR_RATE_HZ
 from efgcl_interface.gains import (
     DRIVER_PARAMETERS,
     PD_RATE_PARAMETER,
@@ -181,10 +181,11 @@ class Checker:
         self.check("positions in rad inside the joint limits", inside, "")
         stamps = np.array([self.stamp(m) for _, m in self.js[-200:]])
         dt = float(np.median(np.diff(stamps))) if len(stamps) > 2 else math.inf
-        self.check("joint_states >= 500 Hz (header stamps)", dt <= 0.002 + 1e-6, f"median period {dt * 1e3:.2f} ms")
+        need = f">= {SENSOR_RATE_HZ:.0f} Hz (header stamps)"
+        self.check(f"joint_states {need}", dt <= 1.0 / SENSOR_RATE_HZ + 1e-6, f"median period {dt * 1e3:.2f} ms")
         istamps = np.array([self.stamp(m) for _, m in self.imu[-200:]])
         idt = float(np.median(np.diff(istamps))) if len(istamps) > 2 else math.inf
-        self.check("imu >= 500 Hz (header stamps)", idt <= 0.002 + 1e-6, f"median period {idt * 1e3:.2f} ms")
+        self.check(f"imu {need}", idt <= 1.0 / SENSOR_RATE_HZ + 1e-6, f"median period {idt * 1e3:.2f} ms")
         for topic, msgs in ((topics.JOINT_STATES, self.js), (topics.IMU, self.imu)):
             ns = [stamp_ns(m.header.stamp) for _, m in msgs]
             i = first_backward_step(ns)

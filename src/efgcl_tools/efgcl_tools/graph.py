@@ -16,6 +16,7 @@ from typing import Dict, List, Optional
 from ament_index_python.packages import get_package_prefix
 
 from efgcl_interface.command import DEFAULT_COMMANDER, DEFAULT_DRIVER_NODE, PHYSICS_RATE_HZ
+from efgcl_interface.node_params import POLICY_NODE
 
 from . import processes
 
@@ -81,11 +82,11 @@ def launch_arguments(
     namespace: str = "",
     record: bool = True,
     bag: Optional[Path] = None,
-    sensor_timeout_periods: float = 2.0,
+    sensor_timeout_periods: float = POLICY_NODE.default("sensor_timeout_periods"),
     overwrite: bool = False,
     realtime: bool = False,
     driver: str = "mujoco",
-    pd_rate: float = 1000.0,
+    pd_rate: float = PHYSICS_RATE_HZ,
     estimator: bool = False,
     sensors_between_ticks: Optional[bool] = None,
 ) -> Dict[str, str]:

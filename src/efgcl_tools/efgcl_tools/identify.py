@@ -434,8 +434,9 @@ def _scan_search(fits, batch, x0: np.ndarray, log) -> np.ndarray:
 
 # ------------------------------------------------------------------ results
 def term_entry(f: Fitted, x: float, half: float) -> Tuple[Optional[Dict], Optional[str]]:
-    """The identified.json entry of a fitted variable (value and 95 % interval in the term's unit), or why the
-    recordings do not tell it."""
+    """The identified.json entry of a fitted variable (value and 95 % interval in the term's unit) and, for one
+    the recordings do not tell, why (the entry then holds the interval they leave it, where that is finite, or
+    is None)."""
     if not math.isfinite(half):
         return None, "the recordings do not constrain it (an infinite interval)"
     lo_x, hi_x = max(x - half, f.low), min(x + half, f.high)
@@ -449,16 +450,17 @@ def term_entry(f: Fitted, x: float, half: float) -> Tuple[Optional[Dict], Option
         low, high = 1.0 / hi_x, 1.0 / lo_x
     else:
         value, low, high = f.value(x), lo_x, hi_x
+    entry = {"value": value, "low": low, "high": high}
     if f.term in UNIDENTIFIED_HALF_WIDTH:  # a term whose nominal is 0: an absolute bound
         if (high - low) / 2 > UNIDENTIFIED_HALF_WIDTH[f.term]:
             bound = UNIDENTIFIED_HALF_WIDTH[f.term]
-            return None, f"its 95 % interval [{low:.3g}, {high:.3g}] is wider than +-{bound:g}"
+            return entry, f"its 95 % interval [{low:.3g}, {high:.3g}] is wider than +-{bound:g}"
     elif value <= 0 or (high - low) / 2 > UNIDENTIFIED_SPREAD * abs(value):
         return (
-            None,
+            entry,
             f"its 95 % interval [{low:.3g}, {high:.3g}] is wider than +-{UNIDENTIFIED_SPREAD:.0%} of {value:.3g}",
         )
-    return {"value": value, "low": low, "high": high}, None
+    return entry, None
 
 
 def identify(recs: Sequence[ir.Recording], out: Path, terms, kp, kd, pd_rate: float, jobs: int, log=print) -> Dict:
@@ -537,10 +539,10 @@ def _collect(motors, body) -> Dict:
     for stage in (motors, body):
         for n, (x, h) in (stage or {}).get("values", {}).items():
             entry, why = term_entry(Fitted_by(n), x, with_model_error(n, x, h))
-            if entry:
+            if why is None:
                 terms[n] = {k: float(v) for k, v in entry.items()}
-            else:
-                unknown.append({"term": n, "why": why})
+            else:  # with the interval the recordings leave it, where finite: training draws it over that
+                unknown.append({"term": n, "why": why, **{k: float(entry[k]) for k in ("low", "high") if entry}})
     if motors is not None:
         lo, hi = motors["latency_interval"]
         terms[LATENCY] = {"value": motors["latency"], "low": lo, "high": hi}

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Dict, List, Optional
+from typing import Dict, List
 
 import numpy as np
 import yaml
@@ -17,12 +17,22 @@ from . import identify_replay as ir
 LATENCY = ir.LATENCY
 
 
-def mass_terms(terms: Dict[str, Dict], total_mass: Optional[Dict]) -> Dict[str, Dict]:
-    """The terms a gap file and training draw: with the payload not told apart from the robot's own mass, the total
-    mass as a mass scale (its interval is the narrow one) and no payload."""
-    out = dict(terms)
-    if total_mass and "payload_mass" not in terms:
-        out["mass_scale"] = {k: v / robot.TOTAL_MASS for k, v in total_mass.items()}
+def drawn_terms(results: Dict) -> Dict[str, Dict]:
+    """The terms a gap file and training draw, each over an interval: the identified terms over their 95 %
+    intervals, and a term the recordings do not tell over the interval they leave it (a student must survive
+    what the robot could be; held at nominal, it would be a guess). The mass: the total is told where the
+    payload is not; the links' scale then spans what the total leaves them, from (total low - payload high) to
+    total high, and the payload its own interval; without a finite payload interval, the total as a mass
+    scale and no payload."""
+    out = dict(results["terms"])
+    for u in results.get("not_identified", []):
+        if u["term"] in GAPS and "low" in u:
+            out[u["term"]] = {"low": u["low"], "high": u["high"]}
+    total = results.get("total_mass_kg")
+    if total and "payload_mass" not in results["terms"]:
+        payload = out.get("payload_mass")
+        low = total["low"] - (payload["high"] if payload else 0.0)
+        out["mass_scale"] = {"low": low / robot.TOTAL_MASS, "high": total["high"] / robot.TOTAL_MASS}
     return out
 
 
@@ -100,11 +110,11 @@ def _plots(out: Path, results: Dict, motors, body) -> List[str]:
 def write_outputs(out: Path, results: Dict, motors, body) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / "identified.json").write_text(json.dumps(results, indent=2, default=float) + "\n")
-    drawn = mass_terms(results["terms"], results.get("total_mass_kg"))
+    drawn = drawn_terms(results)
     gaps = gap_file(drawn)
     (out / "gaps.yaml").write_text(
-        "# identify: a campaign gap file over the identified terms' 95 % intervals (campaign --gaps)\n"
-        + yaml.safe_dump(gaps, sort_keys=True)
+        "# identify: a campaign gap file over the identified terms' 95 % intervals and the intervals the recordings\n"
+        "# leave the terms they do not tell (campaign --gaps)\n" + yaml.safe_dump(gaps, sort_keys=True)
     )
     override = train_override(drawn, robot.CONTROL_DT)
     (out / "train_override.yaml").write_text(
@@ -125,7 +135,15 @@ def write_outputs(out: Path, results: Dict, motors, body) -> None:
         m = results["total_mass_kg"]
         lines.append(f"| total mass (kg) | {m['value']:.3f} | {m['low']:.3f} | {m['high']:.3f} |")
     lines += ["", "Not identified:", ""]
-    lines += [f"- {u['term']}: {u['why']}" for u in results["not_identified"]]
+    lines += [
+        f"- {u['term']}: {u['why']}"
+        + (
+            f"; gaps.yaml and training draw it over [{u['low']:.3g}, {u['high']:.3g}]"
+            if u["term"] in GAPS and "low" in u
+            else ""
+        )
+        for u in results["not_identified"]
+    ]
     lines += [
         "",
         "| recording | window (s) | mean joint RMSE nominal (mrad) | identified (mrad) |",

@@ -33,6 +33,7 @@ from tensordict import TensorDict
 
 from efgcl_interface.actuator import ACTUATOR_MODELS, as_torque_motors, motor_torque, pd_decimation
 from efgcl_interface.arrays import to_host
+from efgcl_interface.bodies import payload_inertia
 from efgcl_interface.policy import PolicyInterface, conventions, interface_for
 from efgcl_interface.success import AXES, ROTATION_SIGN, airborne_apex, airborne_time, tilt
 from kleiyn_description import robot
@@ -56,6 +57,10 @@ class Randomization:
     latency_steps: tuple = (0, 0)  # command latency in control periods (inclusive range)
     motor_no_load_speed: tuple = (0.0, 0.0)  # rad/s of the torque-speed line (0: none; actuator driver only)
     rotor_inertia: tuple = (1.0, 1.0)  # scale of the motors' reflected rotor inertia (the MJCF's armature)
+    joint_friction: tuple = (1.0, 1.0)  # scale of the joints' Coulomb friction (the MJCF's frictionloss)
+    # kg of a point mass on the base at its frame's origin (the gap vocabulary's payload_mass; the drivers' default
+    # payload_offset); what a total mass scale cannot say: where the added mass sits
+    payload_mass: tuple = (0.0, 0.0)
     joint_pos_noise: float = 0.0  # rad, sensor noise std
     joint_vel_noise: float = 0.0  # rad/s
     gyro_noise: float = 0.0  # rad/s
@@ -173,6 +178,8 @@ class KleiynEnv:
         self._bias = p.fields["actuator_biasprm"]
         self._forcerange = p.fields["actuator_forcerange"]
         self._armature = p.fields["dof_armature"]
+        self._ipos = p.fields["body_ipos"]
+        self._frictionloss = p.fields["dof_frictionloss"]
         self.alpha = 1.0 if cfg.assist_enabled else 0.0
 
         def zeros(*shape, dtype=xp.float64):
@@ -239,6 +246,11 @@ class KleiynEnv:
         self.s_links = index(np.concatenate([sens(f"{link}_touch") for link in robot.COLLISION_LINKS]))
         self.s_feet = index(np.concatenate([sens(f"{foot}_touch") for foot in robot.FOOT_NAMES]))
         self.assist_body_ids = [m.body(name).id for name in self.task.assist.links]  # ints: no device reads
+        self.base_body = m.body(robot.BASE_LINK).id  # where a payload sits (the drivers': efgcl_sim_driver.engine)
+        if not np.allclose(m.body_iquat[self.base_body], [1, 0, 0, 0]):
+            raise RuntimeError(
+                f"payload on {robot.BASE_LINK}: its inertia frame is rotated, which the env does not expect"
+            )
         self.assist_bodies = index(self.assist_body_ids)
         self.q_stand = xp.asarray(robot.DEFAULT_POSE, dtype=xp.float64, device=dev)
         self.non_target_axes = xp.asarray(self.task.non_target_axes, dtype=xp.float64, device=dev)
@@ -269,6 +281,8 @@ class KleiynEnv:
             "bias": self.model.actuator_biasprm.copy(),
             "forcerange": self.model.actuator_forcerange.copy(),
             "armature": self.model.dof_armature.copy(),
+            "ipos": self.model.body_ipos.copy(),
+            "frictionloss": self.model.dof_frictionloss.copy(),
             "kp": robot.KP.copy(),
             "kd": robot.KD.copy(),
             "torque_limit": robot.TORQUE_LIMITS.copy(),
@@ -324,6 +338,10 @@ class KleiynEnv:
             self._no_load_speed[ids] = rng.uniform(*r.motor_no_load_speed, (k, 1))
         if tuple(r.rotor_inertia) != (1.0, 1.0):  # (drawn only then, for the same reason)
             self._put(self._armature, ids, nom["armature"] * rng.uniform(*r.rotor_inertia, (k, 1)))
+        if tuple(r.joint_friction) != (1.0, 1.0):  # (drawn only then, for the same reason)
+            self._put(self._frictionloss, ids, nom["frictionloss"] * rng.uniform(*r.joint_friction, (k, 1)))
+        if tuple(r.payload_mass) != (0.0, 0.0):  # (drawn only then, for the same reason)
+            self._add_payload(ids, mass_scale, rng.uniform(*r.payload_mass, k))
         self.target_queue[:, ids] = self.q_stand
         # episode bookkeeping
         self.t[ids] = 0.0
@@ -338,9 +356,24 @@ class KleiynEnv:
         self.episode_limit[ids] = self.max_episode_length
         self.counted[ids] = True
 
+    def _add_payload(self, ids, mass_scale, payload) -> None:
+        """The payload on the base of the envs ``ids`` (links already scaled by ``mass_scale``, shape (k, 1)):
+        the drivers' definition (efgcl_interface.bodies.payload_inertia), for every env at once."""
+        b, nom = self.base_body, self.nominal
+        mass, ipos, inertia = payload_inertia(
+            nom["mass"][b] * mass_scale[:, 0], nom["ipos"][b] + 0.0 * mass_scale, nom["inertia"][b] * mass_scale,
+            payload, 0.0 * nom["ipos"][b],
+        )  # fmt: skip
+        masses, positions, inertias = self._mass[ids], self._ipos[ids], self._inertia[ids]
+        masses[:, b], positions[:, b], inertias[:, b] = mass, ipos, inertia
+        self._put(self._mass, ids, masses)
+        self._put(self._ipos, ids, positions)
+        self._put(self._inertia, ids, inertias)
+
     # every env's state: physics, randomised model fields, episode bookkeeping (what snapshot/restore carry)
     STATE = (
         "qpos", "qvel", "ctrl", "_friction", "_mass", "_inertia", "_gain", "_bias", "_forcerange", "_armature",
+        "_ipos", "_frictionloss",
         "t", "command", "h_max_air", "flight_time", "rot_pitch", "rot_roll", "dq_prev", "target_queue", "latency",
         "gyro_bias", "episode_limit", "counted", "episode_return", "episode_alpha", "_com_z", "assist_gain",
         "episode_length_buf", "_kp", "_kd", "_torque_limit", "_no_load_speed",

@@ -37,6 +37,8 @@ RANDOMIZED_FIELDS = (
     "actuator_biasprm",
     "actuator_forcerange",
     "dof_armature",
+    "body_ipos",
+    "dof_frictionloss",
 )
 
 
