@@ -103,6 +103,11 @@ def test_a_servo_env_refuses_what_only_the_driver_model_has():
         KleiynEnv(EnvConfig(num_envs=1, randomization=Randomization(motor_no_load_speed=(40.0, 40.0))))
     with pytest.raises(ValueError, match="needs env.actuator: driver"):
         KleiynEnv(EnvConfig(num_envs=1, pd_rate_hz=100.0))
+    with pytest.raises(ValueError, match="command_latency needs env.actuator: driver"):
+        KleiynEnv(EnvConfig(num_envs=1, randomization=Randomization(command_latency=(0.0, 0.012))))
+    with pytest.raises(ValueError, match="not both"):
+        rand = Randomization(command_latency=(0.0, 0.012), latency_steps=(0, 1))
+        KleiynEnv(EnvConfig(num_envs=1, actuator="driver", physics_rate_hz=PHYSICS_RATE_HZ, randomization=rand))
     with pytest.raises(ValueError, match="whole number of physics steps"):
         KleiynEnv(EnvConfig(num_envs=1, actuator="driver", physics_rate_hz=1000.0, pd_rate_hz=300.0))
     with pytest.raises(ValueError, match="env.actuator must be one of"):
@@ -119,3 +124,44 @@ def test_rotor_inertia_is_drawn_per_env_over_the_motor_joints_only():
         assert np.all((scale >= 0.5) & (scale <= 2.0)) and np.ptp(scale[:, 0]) > 0.3, scale[:, 0]
         assert np.allclose(scale, scale[:, :1])  # one draw an env, every motor
         assert np.all(np.asarray(env._armature)[:, :6] == 0.0)
+
+
+@pytest.mark.parametrize("latency", [0.012, 0.033])
+def test_the_env_delays_a_target_in_seconds_as_the_driver_does(latency):
+    """randomization.command_latency: a target reaches the env's motors at the first physics step at or after
+    its tick plus the latency (12 ms: within the period; 33 ms: a period and 13 ms), as the driver's queue in
+    simulated time has it: the same motion, where whole periods (0 or 1) do not give it."""
+    runs = {}
+    for name, env_latency in (("seconds", (latency, latency)), ("periods", None)):
+        ranges = {"friction": (1.0, 1.0), "mass": (1.0, 1.0)}
+        if env_latency:
+            ranges["command_latency"] = env_latency
+        else:
+            ranges["latency_steps"] = (int(latency / robot.CONTROL_DT),) * 2
+        cfg = EnvConfig(
+            num_envs=1, actuator="driver", physics_rate_hz=PHYSICS_RATE_HZ, randomization=Randomization(**ranges),
+            assist_enabled=False, truncate_first_episode=False,
+        )  # fmt: skip
+        env = KleiynEnv(cfg)
+        sim = Simulator(physics_dt=1.0 / PHYSICS_RATE_HZ, gap=RealityGap(command_latency=latency))
+        mujoco.mj_setState(sim.model, sim.data, np.asarray(env.batch.state[0]), mujoco.mjtState.mjSTATE_INTEGRATION)
+        mujoco.mj_forward(sim.model, sim.data)
+        zeros = np.zeros(robot.NUM_JOINTS)
+        sim.active = MotorCommand(robot.DEFAULT_POSE.copy(), zeros, zeros)  # what the env's queue starts with
+        rng = np.random.default_rng(4)
+        worst, steps = 0.0, 0
+        for step in range(30):
+            action = rng.uniform(-2.0, 2.0, robot.NUM_JOINTS) if step % 8 < 4 else np.zeros(robot.NUM_JOINTS)
+            target = env.to_target(torch.as_tensor(action[None], dtype=torch.float32))[0]
+            sim.command(MotorCommand(target.copy(), zeros, zeros))
+            sim.step(env.substeps)
+            _, _, done, _ = env.step(torch.as_tensor(action[None], dtype=torch.float32))
+            if bool(done[0]):  # the episode ended (a fall): the env has reset, the simulator has not
+                break
+            (qe, dqe), (qs, dqs) = env.joint_state(), sim.true_joints()
+            worst = max(worst, float(np.max(np.abs(qe[0] - qs))), float(np.max(np.abs(dqe[0] - dqs))))
+            steps += 1
+        assert steps >= 15, (name, steps)  # 0.3 s of motion compared at least
+        runs[name] = worst
+    assert runs["seconds"] < 1e-9, runs
+    assert runs["periods"] > 1e-3, runs  # whole periods are another robot: the test can tell

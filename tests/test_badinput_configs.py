@@ -40,6 +40,8 @@ ROOT = Path(__file__).resolve().parents[1]
         ("env.physics_rate_hz=333.0", "must be a whole number of physics steps"),
         ("env.randomization.motor_no_load_speed=[-5.0,50.0]", "gap motor_no_load_speed: -5 rad/s is outside"),
         ("env.randomization.rotor_inertia=[-1.0,2.0]", "gap rotor_inertia_scale: -1 is outside"),
+        ("env.randomization.command_latency=[0.0,0.012]", "command_latency needs env.actuator: driver"),
+        ("env.randomization.command_latency=[0.0,-0.01]", "gap command_latency: -0.01 s is outside"),
     ],
 )
 def test_badinput_train_overrides(tmp_path, override, words, cli_mode):

@@ -173,8 +173,12 @@ def beyond_training(ranges: Dict[str, Any], training: Dict[str, Any], control_dt
             t_lo, t_hi = (float(v) for v in training[ranges_of[name]])
         elif name in spreads_of and spreads_of[name] in training:
             t_lo, t_hi = -abs(float(training[spreads_of[name]])), abs(float(training[spreads_of[name]]))
-        elif name == "command_latency" and "latency_steps" in training:
-            t_lo, t_hi = (float(v) * control_dt for v in training["latency_steps"])
+        elif name == "command_latency" and ("latency_steps" in training or "command_latency" in training):
+            # whole control periods, or the drivers' seconds (driver actuators): what either draws
+            extents = [[float(v) * control_dt for v in training.get("latency_steps", (0, 0))]]
+            if any(training.get("command_latency", (0.0, 0.0))):
+                extents.append([float(v) for v in training["command_latency"]])
+            t_lo, t_hi = min(e[0] for e in extents), max(e[1] for e in extents)
         else:
             if not is_nominal(name, (lo, hi)):
                 out[name] = "not randomised in training"
@@ -268,11 +272,14 @@ def load_gap_file(path: str):
     return ranges, named
 
 
-def training_randomization(ranges: Dict[str, Any], control_dt: float) -> Tuple[Dict[str, Any], List[str]]:
+def training_randomization(
+    ranges: Dict[str, Any], control_dt: float, latency_in_seconds: bool = False
+) -> Tuple[Dict[str, Any], List[str]]:
     """The training randomisation (efgcl_train.env.Randomization fields) that covers a gap file's ``ranges``
     (checked): each TRAINING_RANGES term as its [low, high], each spread as the largest magnitude it draws,
-    command_latency as whole control periods around it; and the terms training does not randomise (drawn away
-    from nominal by a campaign only)."""
+    command_latency as whole control periods around it, or (``latency_in_seconds``: an env with the drivers'
+    actuators) as its own [low, high] in s; and the terms training does not randomise (drawn away from nominal by
+    a campaign only)."""
     ranges_of = {gap: f for f, gap in TRAINING_RANGES.items()}
     spreads_of = {gap: f for f, gap in TRAINING_SPREADS.items()}
     out: Dict[str, Any] = {}
@@ -283,6 +290,8 @@ def training_randomization(ranges: Dict[str, Any], control_dt: float) -> Tuple[D
             out[ranges_of[name]] = [lo, hi]
         elif name in spreads_of:
             out[spreads_of[name]] = max(abs(lo), abs(hi))
+        elif name == "command_latency" and latency_in_seconds:
+            out["command_latency"] = [lo, hi]
         elif name == "command_latency":
             out["latency_steps"] = [int(math.floor(lo / control_dt + 1e-9)), int(math.ceil(hi / control_dt - 1e-9))]
         elif not is_nominal(name, (lo, hi)):

@@ -57,10 +57,15 @@ def train_override(terms: Dict[str, Dict], control_dt: float) -> Dict:
     from efgcl_interface.command import PHYSICS_RATE_HZ
     from efgcl_interface.gaps import DRIVER_ACTUATOR_FIELDS, training_randomization
 
-    r, missing = training_randomization({n: [t["low"], t["high"]] for n, t in terms.items()}, control_dt)
+    ranges = {n: [t["low"], t["high"]] for n, t in terms.items()}
+    r, missing = training_randomization(ranges, control_dt)
     env: Dict = {"randomization": r}
     if any(f in r for f in DRIVER_ACTUATOR_FIELDS):
-        env.update(actuator="driver", physics_rate_hz=PHYSICS_RATE_HZ)
+        # the drivers' actuators: the latency too as the drivers have it, in s (not whole control periods)
+        r, missing = training_randomization(ranges, control_dt, latency_in_seconds=True)
+        if "command_latency" in r:
+            r["latency_steps"] = [0, 0]
+        env.update(randomization=r, actuator="driver", physics_rate_hz=PHYSICS_RATE_HZ)
     sets = [f"env.{k}={json.dumps(v)}" for k, v in env.items() if k != "randomization"]
     sets += [f"env.randomization.{k}={json.dumps(v)}" for k, v in r.items()]  # train --set, one each
     return {"env": env, "set": sets, "not_randomised_in_training": missing}

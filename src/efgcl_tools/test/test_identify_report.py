@@ -39,7 +39,11 @@ def test_a_term_not_told_is_drawn_over_the_interval_the_recordings_leave_it():
     assert override["not_randomised_in_training"] == []
     r = override["env"]["randomization"]
     assert r["payload_mass"] == [0.0, 1.86] and r["joint_friction"] == [0.0, 2.52]
-    assert r["latency_steps"] == [0, 1]
+    assert r["latency_steps"] == [0, 1] and "command_latency" not in r  # the servos: whole control periods
+    motors = {**drawn, "motor_no_load_speed": {"low": 37.0, "high": 40.3}}
+    r = train_override(motors, robot.CONTROL_DT)["env"]["randomization"]
+    # with a motor term, the drivers' actuators, and the latency in s as the drivers have it
+    assert r["command_latency"] == [0.011, 0.013] and r["latency_steps"] == [0, 0]
 
 
 def test_without_a_payload_interval_the_total_is_the_mass_scale(tmp_path):

@@ -26,12 +26,17 @@ GAPS_HELP = (
 )
 
 
-def gap_randomization(path: str) -> dict:
-    """The Randomization fields a gap file's ranges map to; says which, and which terms training leaves out."""
+def gap_randomization(path: str, actuator: str = "position") -> dict:
+    """The Randomization fields a gap file's ranges map to; says which, and which terms training leaves out.
+    With the drivers' actuators the command latency is drawn in s as the drivers have it (and latency_steps
+    cleared); with the servos, in whole control periods around it."""
     from efgcl_interface.gaps import load_gap_file, training_randomization
     from kleiyn_description import robot
 
-    fields, missing = training_randomization(load_gap_file(path)[0], robot.CONTROL_DT)
+    seconds = actuator == "driver"
+    fields, missing = training_randomization(load_gap_file(path)[0], robot.CONTROL_DT, latency_in_seconds=seconds)
+    if "command_latency" in fields:
+        fields["latency_steps"] = [0, 0]
     shown = ", ".join(f"{k}={v}" for k, v in fields.items())
     print(f"randomisation from {path}: {shown}; not randomised in training: {missing or 'none'}", flush=True)
     return fields
@@ -59,7 +64,8 @@ def train_main(argv=None) -> int:
     try:
         cfg = load_config(args.task)
         if args.gaps:  # first: a --set may still change what the gap file set
-            cfg["env"]["randomization"] = {**(cfg["env"].get("randomization") or {}), **gap_randomization(args.gaps)}
+            ranges = gap_randomization(args.gaps, cfg["env"].get("actuator", "position"))
+            cfg["env"]["randomization"] = {**(cfg["env"].get("randomization") or {}), **ranges}
         for item in args.set:
             set_override(cfg, item)
         check_config(copy.deepcopy(cfg))
@@ -171,8 +177,14 @@ def distill_main(argv=None) -> int:
     values = yaml.safe_load(open(args.config)) if args.config else {}
     if args.gaps:  # over the config's randomisation (default: transfer_randomization); --set still wins
         try:
+            from .evaluate import CheckpointError, read_checkpoint
+
+            try:  # the DAgger env's actuators are the teacher's (a checkpoint that does not read is said below)
+                actuator = read_checkpoint(args.teacher)["config"]["env"].get("actuator", "position")
+            except CheckpointError:
+                actuator = "position"
             base = values.get("randomization") or dataclasses.asdict(transfer_randomization())
-            values["randomization"] = {**base, **gap_randomization(args.gaps)}
+            values["randomization"] = {**base, **gap_randomization(args.gaps, actuator)}
         except ValueError as exc:
             parser.error(str(exc))
     for field in ("iterations", "history", "num_envs", "seed", "final_episodes"):

@@ -171,6 +171,8 @@ def _check_randomization(values: Dict) -> None:
                 lo, hi = gaps.check_gap_range("motor_strength", value)  # a gain scale: the same range
                 if lo <= 0.0:
                     raise gaps.GapError("a gain scale must be > 0")
+            elif key == "command_latency":
+                gaps.check_gap_range("command_latency", value)
             elif key == "latency_steps":
                 most = round(gaps.GAPS["command_latency"].high / spec.CONTROL_DT)
                 if (

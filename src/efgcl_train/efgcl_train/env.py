@@ -22,6 +22,7 @@ each env's *first* episode is truncated at a random length and not counted.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Dict, List, Optional
@@ -55,6 +56,9 @@ class Randomization:
     kd: tuple = (1.0, 1.0)
     motor_strength: tuple = (1.0, 1.0)  # scale of the torque limit
     latency_steps: tuple = (0, 0)  # command latency in control periods (inclusive range)
+    # command latency in s (uniform), as the drivers have it: a target reaches the motors at the first physics
+    # step that late (actuator driver only; instead of latency_steps)
+    command_latency: tuple = (0.0, 0.0)
     motor_no_load_speed: tuple = (0.0, 0.0)  # rad/s of the torque-speed line (0: none; actuator driver only)
     rotor_inertia: tuple = (1.0, 1.0)  # scale of the motors' reflected rotor inertia (the MJCF's armature)
     joint_friction: tuple = (1.0, 1.0)  # scale of the joints' Coulomb friction (the MJCF's frictionloss)
@@ -102,7 +106,14 @@ def check_actuators(cfg: EnvConfig, physics_dt: float, substeps: int) -> int:
             raise ValueError("env.pd_rate_hz needs env.actuator: driver (MuJoCo's servos run every physics step)")
         if any(cfg.randomization.motor_no_load_speed):
             raise ValueError("randomization.motor_no_load_speed needs env.actuator: driver (a servo has no such line)")
+        if any(cfg.randomization.command_latency):
+            raise ValueError(
+                "randomization.command_latency needs env.actuator: driver (the servos take a target per control "
+                "period: latency_steps)"
+            )
         return 1
+    if any(cfg.randomization.command_latency) and any(cfg.randomization.latency_steps):
+        raise ValueError("randomization: command_latency (s) or latency_steps (control periods), not both")
     decimation = pd_decimation(physics_dt, cfg.pd_rate_hz or None)
     if substeps % decimation:
         raise ValueError(f"env.pd_rate_hz {cfg.pd_rate_hz:g}: the control period must be a whole number of PD ticks")
@@ -203,9 +214,15 @@ class KleiynEnv:
         self._torque_limit = zeros(n, self.num_actions)
         self._no_load_speed = zeros(n, 1)
         self._sensordata = None  # a control period's substeps of sensordata, filled a PD tick at a time
-        # command latency: the targets of the last max-latency + 1 control periods
-        self.target_queue = zeros(cfg.randomization.latency_steps[1] + 1, n, self.num_actions)
+        # command latency: the targets of the last max-latency + 2 control periods; an env applies the target of
+        # `latency` periods ago from its physics step `latency_substep` of each period, the one before until then
+        # (latency_steps: whole periods, substep 0; command_latency: the drivers' seconds)
+        r = cfg.randomization
+        periods = max(int(r.latency_steps[1]), int(math.floor(r.command_latency[1] / self.control_dt + 1e-9)) + 1)
+        self.target_queue = zeros(periods + 2, n, self.num_actions)
         self.latency = zeros(n, dtype=xp.int64)
+        self.latency_substep = zeros(n, dtype=xp.int64)
+        self.sub_period_latency = any(r.command_latency)
         self.gyro_bias = zeros(n, 3)
         self.episode_limit = zeros(n, dtype=xp.int64) + self.max_episode_length
         self.counted = zeros(n, dtype=xp.bool) | True  # False for truncated first episodes
@@ -333,6 +350,8 @@ class KleiynEnv:
         self._kd[ids] = kd_scale * self.nominal["kd"]
         self._torque_limit[ids] = strength[:, :, 0] * self.nominal["torque_limit"]
         self.latency[ids] = rng.integers(r.latency_steps[0], r.latency_steps[1] + 1, k)
+        if any(r.command_latency):  # (drawn only then: the random stream of the rest stays what it was)
+            self._draw_command_latency(ids, rng.uniform(*r.command_latency, k))
         self.gyro_bias[ids] = rng.normal(1.0, (k, 3)) * r.gyro_bias
         if self.driver_actuators:  # (drawn only here: a servo env's random stream stays what it was)
             self._no_load_speed[ids] = rng.uniform(*r.motor_no_load_speed, (k, 1))
@@ -356,6 +375,18 @@ class KleiynEnv:
         self.episode_limit[ids] = self.max_episode_length
         self.counted[ids] = True
 
+    def _draw_command_latency(self, ids, seconds) -> None:
+        """An env's latency in s as whole control periods and the physics step of the period from which the
+        newest of them applies: a target sent at a tick reaches the motors at the first physics step at or after
+        the tick plus the latency, as the drivers' queue in simulated time has it (efgcl_sim_driver.engine)."""
+        xp = self.xp
+        periods = xp.floor(seconds / self.control_dt + 1e-9)
+        substep = xp.ceil((seconds - periods * self.control_dt) / self.physics_dt - 1e-9)
+        whole = substep >= self.substeps  # (a remainder within rounding of a period)
+        periods, substep = xp.where(whole, periods + 1, periods), xp.where(whole, 0, substep)
+        self.latency[ids] = xp.astype(periods, xp.int64)
+        self.latency_substep[ids] = xp.astype(substep, xp.int64)
+
     def _add_payload(self, ids, mass_scale, payload) -> None:
         """The payload on the base of the envs ``ids`` (links already scaled by ``mass_scale``, shape (k, 1)):
         the drivers' definition (efgcl_interface.bodies.payload_inertia), for every env at once."""
@@ -375,6 +406,7 @@ class KleiynEnv:
         "qpos", "qvel", "ctrl", "_friction", "_mass", "_inertia", "_gain", "_bias", "_forcerange", "_armature",
         "_ipos", "_frictionloss",
         "t", "command", "h_max_air", "flight_time", "rot_pitch", "rot_roll", "dq_prev", "target_queue", "latency",
+        "latency_substep",
         "gyro_bias", "episode_limit", "counted", "episode_return", "episode_alpha", "_com_z", "assist_gain",
         "episode_length_buf", "_kp", "_kd", "_torque_limit", "_no_load_speed",
     )  # fmt: skip
@@ -485,12 +517,17 @@ class KleiynEnv:
             q, dq, target, 0.0, 0.0, self._kp, self._kd, 0.0, self._torque_limit, self._no_load_speed
         )  # fmt: skip
 
-    def _driver_rollout(self, target):
+    def _driver_rollout(self, target, previous):
         """A control period of physics under the driver actuators: at each PD tick the torques from the state
-        then, held for the tick's physics steps (as the drivers' loop holds them)."""
+        then, held for the tick's physics steps (as the drivers' loop holds them), toward ``target``, or toward
+        ``previous`` at the ticks before an env's latency_substep."""
         k, ticks = self.pd_decimation, self.substeps // self.pd_decimation
         for i in range(ticks):
-            tau = self.motor_torques(target)
+            if self.sub_period_latency:
+                arrived = (self.latency_substep <= i * k)[:, None]
+                tau = self.motor_torques(self.xp.where(arrived, target, previous))
+            else:
+                tau = self.motor_torques(target)
             self.ctrl[...] = tau if self.host_arrays else self.xp.astype(tau, self.ctrl.dtype)
             part = self.physics.rollout(k)  # (the backend reuses its buffer: copied out below)
             if ticks == 1:
@@ -511,7 +548,7 @@ class KleiynEnv:
         self._apply_assist()
         t_physics = time.perf_counter()
         if self.driver_actuators:
-            sd = self._driver_rollout(applied)
+            sd = self._driver_rollout(applied, self.target_queue[self.latency + 1, self._env_ids])
         else:
             self.ctrl[...] = applied
             sd = self.physics.rollout(self.substeps)
