@@ -146,6 +146,19 @@ def test_badinput_runner_and_reward_keys_are_checked_by_kind_not_only_name(overr
     assert words in str(exc.value), str(exc.value)
 
 
+def test_badinput_train_respot_without_a_run_to_resume_or_outside_0_1(tmp_path, cli_mode):
+    run = tmp_path / "run"
+    for extra, words in (
+        (["--respot", "0.3"], "--respot restarts a resumed run's curriculum"),
+        (["--respot", "0.3", "--no-resume"], "--respot restarts a resumed run's curriculum"),
+        (["--respot", "1.5"], "--respot 1.5: an assist in (0, 1]"),
+        (["--respot", "0.3", "--method", "baseline"], "the baseline has no curriculum"),
+    ):
+        proc = run_cli(cli_mode, "efgcl_train", "train", "--task", "jump", "--log-dir", run, *extra)
+        assert proc.returncode == 2 and words in proc.stderr and "Traceback" not in proc.stderr, proc.stderr[-800:]
+        assert not run.exists()
+
+
 def test_badinput_train_resume_from_a_truncated_or_empty_checkpoint(tmp_path, cli_mode):
     run = tmp_path / "run"
     run.mkdir()

@@ -98,6 +98,19 @@ def test_curriculum_steps_exactly_as_algorithm_1():
     assert restored.stage == 100 and restored.alpha == 0.0
     baseline = AdaptiveCurriculum(enabled=False)
     assert baseline.alpha == 0.0 and not baseline.update(1.0)
+    # restarted (train --respot): where the assist is alpha, on either schedule, and fading again from there
+    c.restart_at(0.3)
+    assert c.stage == 70 and c.alpha == pytest.approx(0.3) and not c.finished
+    c.update(0.7)
+    assert c.alpha == pytest.approx(0.29)
+    margin = AdaptiveCurriculum(schedule="margin")
+    margin.restart_at(0.5)
+    assert margin.alpha == pytest.approx(0.5)
+    for bad in (0.0, 1.5):
+        with pytest.raises(ValueError, match=r"in \(0, 1\]"):
+            c.restart_at(bad)
+    with pytest.raises(ValueError, match="baseline"):
+        baseline.restart_at(0.3)
 
 
 # ------------------------------------------------------------------- assist
@@ -208,6 +221,15 @@ def test_tiny_training_run_writes_checkpoint_that_resumes(tmp_path):
     for a, b in zip(fresh.alg.get_policy().parameters(), resumed.alg.get_policy().parameters()):
         torch.testing.assert_close(a, b)
     assert len((tmp_path / "metrics.csv").read_text().strip().splitlines()) == 4
+    # the spotter brought back on resuming (train --respot): the curriculum restarts at the alpha asked
+    state = torch.load(tmp_path / "model_latest.pt", weights_only=False)
+    state["curriculum"]["stage"] = 100  # the assist gone, as a finished teacher's
+    torch.save(state, tmp_path / "model_latest.pt")
+    respotted = train(cfg, str(tmp_path), max_iterations=4, respot=0.3)
+    assert respotted.iteration == 4 and respotted.curriculum.stage in (70, 71)  # 71: it advanced once
+    assert respotted.env.alpha == pytest.approx(respotted.curriculum.alpha) and respotted.env.alpha >= 0.29
+    with pytest.raises(ValueError, match="does not exist"):
+        train(cfg, str(tmp_path / "elsewhere"), max_iterations=1, respot=0.3)
 
 
 def test_a_training_run_checks_its_config_once(tmp_path, monkeypatch):

@@ -55,6 +55,14 @@ def train_main(argv=None) -> int:
         "--set", action="append", default=[], metavar="KEY=VALUE", help="config override, e.g. env.num_envs=256"
     )
     parser.add_argument("--gaps", metavar="FILE", help=GAPS_HELP)
+    parser.add_argument(
+        "--respot",
+        type=float,
+        metavar="ALPHA",
+        help="on resuming, bring the spotter back: restart the curriculum where the assist is ALPHA (0 < ALPHA <= 1) "
+        "and let it fade again (a fine-tune on a robot the teacher no longer succeeds on); a later resume "
+        "without it continues where the curriculum stands",
+    )
     args = parser.parse_args(argv)
     import copy
 
@@ -76,13 +84,30 @@ def train_main(argv=None) -> int:
     if args.seed is not None:
         cfg["seed"] = args.seed
     log_dir = args.log_dir or f"runs/{cfg['task']}/{cfg['method']}_s{cfg['seed']}"
+    if args.respot is not None:
+        if not 0.0 < args.respot <= 1.0:
+            parser.error(f"--respot {args.respot:g}: an assist in (0, 1]")
+        if cfg["method"] == "baseline":
+            parser.error("--respot: the baseline has no curriculum (method: baseline)")
+        if args.no_resume or not (Path(log_dir) / "model_latest.pt").exists():
+            parser.error(f"--respot restarts a resumed run's curriculum: {log_dir}/model_latest.pt to resume from")
     from .evaluate import CheckpointError
 
     try:
-        train(cfg, log_dir, resume=not args.no_resume, max_iterations=args.iterations, wall_budget_s=args.budget)
+        train(
+            cfg,
+            log_dir,
+            resume=not args.no_resume,
+            max_iterations=args.iterations,
+            wall_budget_s=args.budget,
+            respot=args.respot,
+        )
     except CheckpointError as exc:  # the run folder's model_latest.pt, truncated or empty
         print(f"train: cannot resume: {exc} (--no-resume starts afresh)", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # the runner has written its checkpoint on the way out
+        print(f"train: interrupted; checkpoints in {log_dir} (the same command resumes)", file=sys.stderr)
+        return 130
     if os.environ.get("RANK", "0") == "0":  # under torchrun: rank 0 wrote them
         print(f"checkpoints and logs in {log_dir}")
     return 0

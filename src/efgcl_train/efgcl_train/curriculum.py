@@ -50,6 +50,17 @@ class AdaptiveCurriculum:
             return True
         return False
 
+    def restart_at(self, alpha: float) -> None:
+        """Bring the spotter back: the schedule restarts where the assist is ``alpha`` (0 < alpha <= 1) and fades
+        from there as Algorithm 1 has it. For a fine-tune on a harder robot, where plain PPO from a teacher that
+        no longer succeeds has no successes to learn from (results/closed_loop.md)."""
+        if not self.enabled:
+            raise ValueError("the baseline has no curriculum to restart (method: baseline)")
+        if not 0.0 < alpha <= 1.0:
+            raise ValueError(f"an assist to restart at must be in (0, 1], not {alpha:g}")
+        self.stage = int(round((1.0 - alpha) / self.eps))
+        self.decay = 1.0 - alpha
+
     def state_dict(self) -> Dict:
         return asdict(self)
 

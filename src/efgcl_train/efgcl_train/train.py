@@ -43,13 +43,16 @@ def train(
     resume: bool = True,
     max_iterations: Optional[int] = None,
     wall_budget_s: Optional[float] = None,
+    respot: Optional[float] = None,
 ) -> EfgclRunner:
+    """Train (or resume) the run in ``log_dir``; ``respot``: on resuming, restart the curriculum where the
+    assist is that alpha (AdaptiveCurriculum.restart_at)."""
     cfg = check_config(copy.deepcopy(cfg))
     ranks = distributed.from_environment()  # several ranks under torchrun (data-parallel PPO)
     if ranks:
         distributed.start(ranks, rank_config(cfg, ranks)["env"]["backend_device"] or "cpu")
     try:
-        return _train(cfg, log_dir, resume, max_iterations, wall_budget_s, ranks)
+        return _train(cfg, log_dir, resume, max_iterations, wall_budget_s, ranks, respot)
     finally:
         if ranks:
             distributed.stop()
@@ -62,9 +65,12 @@ def _train(
     max_iterations: Optional[int],
     wall_budget_s: Optional[float],
     ranks: Optional[distributed.Ranks],
+    respot: Optional[float] = None,
 ) -> EfgclRunner:
     main = ranks is None or ranks.is_main
     latest = Path(log_dir) / "model_latest.pt"
+    if respot is not None and not (resume and latest.exists()):
+        raise ValueError(f"--respot restarts a resumed run's curriculum: {latest} does not exist")
     if ranks:  # every rank resumes from the same file, or none does
         seen = distributed.gather(latest.exists())
         if any(seen) and not all(seen):
@@ -88,6 +94,11 @@ def _train(
         runner.load(latest)
         if main:
             print(f"resumed from {latest} at iteration {runner.iteration}, alpha {runner.curriculum.alpha:.2f}")
+        if respot is not None:
+            runner.curriculum.restart_at(respot)
+            runner.env.set_alpha(runner.curriculum.alpha)
+            if main:
+                print(f"respot: the curriculum restarts at alpha {runner.curriculum.alpha:.2f}", flush=True)
     marker = Path(log_dir) / "early_stop.json"
     if resume and marker.exists():
         if main:
