@@ -166,3 +166,32 @@ def test_badinput_train_resume_from_a_truncated_or_empty_checkpoint(tmp_path, cl
         (run / "model_latest.pt").write_bytes(content)
         proc = run_cli(cli_mode, "efgcl_train", "train", "--task", "jump", "--log-dir", run, "--iterations", 1)
         one_line_refusal(proc, "train: cannot resume:", "is not a readable checkpoint", "--no-resume")
+
+
+@pytest.mark.cli
+def test_train_stopped_by_ctrl_c_says_one_line_and_keeps_its_checkpoint(tmp_path):
+    """SIGINT (a user's Ctrl-C) mid-run: one line on stderr, exit 130, and the checkpoint the next run resumes."""
+    import signal
+    import subprocess
+    import time
+
+    from efgcl_testing.ros_harness import executable
+
+    run = tmp_path / "run"
+    cmd = [executable("efgcl_train", "train"), "--task", "jump", "--log-dir", str(run), "--iterations", "100000"]
+    cmd += ["--set", "env.num_envs=16", "--set", "runner.num_steps_per_env=8", "--set", "runner.save_interval=1000"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 300
+        for line in proc.stdout:  # an iteration's progress line: the run is in the loop
+            if "] it " in line or time.monotonic() > deadline:
+                break
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err[-2000:]
+    assert "Traceback" not in err and err.strip().splitlines()[-1].startswith("train: interrupted"), err[-2000:]
+    assert (run / "model_latest.pt").exists()
