@@ -250,7 +250,7 @@ def test_corrupt_recordings_give_a_clear_error(tmp_path, tool):
 def test_compare_report_on_the_shipped_recordings(tmp_path):
     from efgcl_tools.compare import compare
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[3]
     student = str(root / "policies" / "jump_student.pt")
     report = compare(
         str(root / "bags" / "jump_nominal.mcap"),
@@ -281,7 +281,7 @@ def test_compare_report_on_the_shipped_recordings(tmp_path):
 def test_compare_judges_flips_with_the_students_success_test(tmp_path, task):
     from efgcl_tools.compare import compare
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[3]
     report = compare(
         str(root / "bags" / f"{task}_nominal.mcap"),
         str(root / "bags" / f"{task}_gap.mcap"),
@@ -298,10 +298,10 @@ def test_compare_judges_flips_with_the_students_success_test(tmp_path, task):
         ), m
 
 
-@pytest.mark.parametrize("name", sorted(p.name for p in (Path(__file__).resolve().parents[1] / "bags").glob("*.mcap")))
+@pytest.mark.parametrize("name", sorted(p.name for p in (Path(__file__).resolve().parents[3] / "bags").glob("*.mcap")))
 def test_shipped_bags_decode_under_rosbag2_jazzy_rules(name):
     """The committed recordings are what the current recorder writes: ros2 bag info / play open them."""
-    meta = check_recording(Path(__file__).resolve().parents[1] / "bags" / name)
+    meta = check_recording(Path(__file__).resolve().parents[3] / "bags" / name)
     topics = {t["topic_metadata"]["name"] for t in meta["topics_with_message_count"]}
     assert {
         "/joint_states",
@@ -322,7 +322,7 @@ def test_compare_judges_a_recording_without_sim_topics_from_the_onboard_estimate
 
     from efgcl_policy_node.mcap_io import copy_recording, without_sim
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[3]
     real = tmp_path / "backflip_robot.mcap"
     copy_recording(str(root / "bags" / "backflip_gap.mcap"), str(real), without_sim)
     report = compare(

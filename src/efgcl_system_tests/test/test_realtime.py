@@ -9,7 +9,7 @@ from efgcl_testing.ros_harness import Proc, RosTestNode, next_domain
 
 from efgcl_policy_node.realtime import GcPolicy, RealtimeSettings
 
-STUDENT = os.path.join(os.path.dirname(__file__), "..", "policies", "jump_student.pt")
+STUDENT = os.path.join(os.path.dirname(__file__), "..", "..", "..", "policies", "jump_student.pt")
 
 
 def test_settings_are_checked():

@@ -11,7 +11,7 @@ import pytest
 from efgcl_interface.artifact import load_artifact
 from kleiyn_description import robot
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 STUDENT = ROOT / "policies" / "jump_student.pt"
 
 # Runs in a fresh interpreter where rsl_rl, MuJoCo, tensordict and rclpy cannot be imported:

@@ -24,7 +24,7 @@ from std_msgs.msg import String
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 STUDENT = ROOT / "policies" / "jump_student.pt"
 STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 

@@ -17,7 +17,10 @@ from pathlib import Path  # noqa: E402
 import pytest  # noqa: E402
 from cli import MODES  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
+# the tests and the tools they start name the repository's files from its root (policies/, config/, bags/), as a
+# user in a checkout does; `colcon test` starts pytest in the package's build folder
+os.chdir(ROOT)
 
 
 def workspace_processes() -> dict:
@@ -93,5 +96,5 @@ def untrained_artifact(tmp_path_factory):
 @pytest.fixture(params=MODES)
 def cli_mode(request):
     """A refusal test's two runs: in this process through the entry point (unit tier), and the real executable
-    (the full suite; marked cli). tests/cli.py."""
+    (the full suite; marked cli). src/efgcl_system_tests/test/cli.py."""
     return request.param

@@ -11,7 +11,7 @@ from efgcl_interface.artifact import ArtifactError, load_artifact
 from efgcl_train.export import export_onnx, export_twin, parity
 from kleiyn_description import robot
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 
 TASKS = ["jump", "backflip", "lateral_flip"]
 

@@ -22,7 +22,7 @@ from test_badinput_outputs import one_line_refusal
 
 from efgcl_interface.gaps import GAPS, GapError, check_gap_spec, check_gap_value
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 STUDENT = ROOT / "policies" / "jump_student.pt"
 GAPS_FILE = ROOT / "config" / "campaign" / "default.yaml"
 

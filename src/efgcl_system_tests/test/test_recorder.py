@@ -119,7 +119,7 @@ def _bag_of(tmp_path, name, **kw):
 
 
 def test_writer_output_decodes_under_rosbag2_jazzy_rules(tmp_path):
-    """One file and a split folder, read by rosbag2's own decoding rules (tests/rosbag2_rules.py), not rosbags."""
+    """One file and a split folder, read by rosbag2's own decoding rules (src/efgcl_system_tests/test/rosbag2_rules.py), not rosbags."""
     one = check_recording(_bag_of(tmp_path, "one.mcap"))
     assert one["version"] == 9 and one["message_count"] == 2020
     topics = {t["topic_metadata"]["name"]: t["topic_metadata"] for t in one["topics_with_message_count"]}

@@ -12,7 +12,7 @@ import yaml
 from efgcl_interface.node_params import DRIVER_NODE, POLICY_NODE, SCHEMAS, generated_texts
 from efgcl_policy_node.controller import ControllerConfig
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 @pytest.mark.parametrize("path", list(generated_texts(lambda p: (ROOT / p).read_text())))

@@ -21,7 +21,7 @@ from efgcl_interface.timebase import (
 )
 from efgcl_sim_bridge.simulator import Simulator
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 SENSOR_TOPICS = ("/joint_states", "/imu/data", "/sim/ground_truth", "/sim/com")
 
 

@@ -150,7 +150,7 @@ def test_the_shipped_foxglove_layout_is_current_and_reads_the_shipped_bags(tmp_p
     import subprocess
     import sys
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[3]
     fresh = tmp_path / "layout.json"
     subprocess.run([sys.executable, str(root / "scripts" / "foxglove_layout.py"), str(fresh)], check=True, timeout=60)
     committed = root / "bags" / "foxglove_layout.json"

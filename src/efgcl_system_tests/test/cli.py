@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 from efgcl_testing.ros_harness import executable
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 MODES = [pytest.param("in_process", id="in-process"), pytest.param("process", id="process", marks=pytest.mark.cli)]
 
 

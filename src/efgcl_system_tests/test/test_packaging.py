@@ -1,12 +1,14 @@
 """Packaging that Jazzy's tools read: `colcon test` runs the packages' own tests, package.xml declares them."""
 
+import re
 import subprocess
+import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 PACKAGES = sorted(p.parent for p in (ROOT / "src").glob("*/package.xml"))
 
 
@@ -49,6 +51,36 @@ def test_colcon_test_runs_the_package_tests(tmp_path):
     summary = next(line for line in result.stdout.splitlines() if line.startswith("Summary:"))
     tests = int(summary.split()[1])
     assert tests >= 6 and "0 errors, 0 failures" in summary, summary
+
+
+@pytest.mark.slow
+def test_colcon_test_reaches_the_system_tests_and_so_nearly_every_test(tmp_path):
+    """The suite's tests that span packages belong to efgcl_system_tests: `colcon test` collects them from it
+    (here with --collect-only: running them is the suite itself), and with the packages' own tests that is every
+    test pytest collects from the repository."""
+    build = tmp_path / "build"
+    run = subprocess.run(
+        ["colcon", "--log-base", str(tmp_path / "log"), "test", "--base-paths", str(ROOT / "src"),
+         "--build-base", str(build), "--install-base", str(ROOT / "install"),
+         "--packages-select", "efgcl_system_tests", "--pytest-args", "--collect-only", "-q"],
+        capture_output=True, text=True, timeout=600, cwd=tmp_path,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    log = next((tmp_path / "log").glob("test_*/efgcl_system_tests/stdout_stderr.log")).read_text()
+    collected = int(re.search(r"(\d+) tests? collected", log).group(1))
+    everything = subprocess.run(
+        [sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider"],
+        capture_output=True, text=True, timeout=600, cwd=ROOT,
+    )  # fmt: skip
+    total = int(re.search(r"(\d+) tests? collected", everything.stdout).group(1))
+    own_dirs = [str(p / "test") for p in PACKAGES if (p / "test").is_dir() and p.name != "efgcl_system_tests"]
+    packages = subprocess.run(
+        [sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider", *own_dirs],
+        capture_output=True, text=True, timeout=600, cwd=ROOT,
+    )  # fmt: skip
+    own = int(re.search(r"(\d+) tests? collected", packages.stdout).group(1))  # the packages' own, colcon's above
+    # every test of the repository belongs to a package that colcon tests
+    assert collected > 0 and own > 0 and collected + own == total, (collected, own, total)
 
 
 @pytest.mark.parametrize("pkg", PACKAGES, ids=lambda p: p.name)

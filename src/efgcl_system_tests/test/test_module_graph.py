@@ -4,7 +4,7 @@ cycle from Python, not from a reader)."""
 import ast
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def _modules():

@@ -23,7 +23,7 @@ from kleiyn_description import kinematics, robot
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 STUDENT = ROOT / "policies" / "jump_student.pt"
 TARGET = 0.25
 

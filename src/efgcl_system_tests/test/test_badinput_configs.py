@@ -9,7 +9,7 @@ from test_badinput_outputs import one_line_refusal
 
 from efgcl_train.config import load_config, read_yaml, set_override
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 @pytest.mark.parametrize(

@@ -276,7 +276,7 @@ def test_estop_mid_motion_then_reset_starts_only_a_robot_standing_upright(domain
 
     from efgcl_interface import topics
 
-    student = Path(__file__).resolve().parents[1] / "policies" / f"{task}_student.pt"
+    student = Path(__file__).resolve().parents[3] / "policies" / f"{task}_student.pt"
     # paced, as on a robot (a /policy/reset without a driver reset: in lockstep the node waits for the driver's
     # clock to restart), but on the simulated clock at half speed: a loaded machine slows the run, it does not
     # starve the policy's ticks (on the wall clock, beside a campaign, the flip did not come off)

@@ -19,7 +19,7 @@ STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durabili
     "package, executable", [("efgcl_sim_bridge", "sim_bridge"), ("efgcl_bullet_driver", "bullet_driver")]
 )
 def test_the_simulated_drivers_pass_the_driver_conformance_check(domain, procs, tmp_path, package, executable):
-    """The MuJoCo bridge and the PyBullet driver (which imports no bridge code: tests/test_executables.py)."""
+    """The MuJoCo bridge and the PyBullet driver (which imports no bridge code: src/efgcl_system_tests/test/test_executables.py)."""
     procs.append(Proc(package, executable, domain, {"command_timeout": 0.1}, tmp_path))
     check = Proc(
         "efgcl_tools",

@@ -24,7 +24,7 @@ from efgcl_interface.timebase import fill_stamp
 from efgcl_policy_node.bag_writer import BagWriter
 from efgcl_policy_node.mcap_io import qos_dict, ros2msg_schema
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 POLICIES = ROOT / "policies"
 
 
