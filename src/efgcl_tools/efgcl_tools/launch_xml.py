@@ -4,7 +4,7 @@
 `demo` and `campaign` start the graph that the launch file describes, read from the file itself: one
 description of the graph, whichever way it is started. What this reader accepts it reads as launch and
 launch_ros (jazzy) do; anything else is refused with one line naming the element or attribute, never
-skipped in silence (tests/launch_rules.py holds the accepted set to what launch_ros jazzy parses):
+skipped in silence (src/efgcl_system_tests/test/launch_rules.py holds the accepted set to what launch_ros jazzy parses):
 
     <launch>
     <arg name [default] [description] [if|unless]> [<choice value/>...]
@@ -37,7 +37,7 @@ class LaunchFileError(ValueError):
 
 
 # what this reader accepts, per element: (attributes, child elements). A subset of what launch_ros jazzy
-# reads for the same element (tests/launch_rules.py).
+# reads for the same element (src/efgcl_system_tests/test/launch_rules.py).
 ACCEPTED = {
     "launch": (set(), {"arg", "group", "push-ros-namespace", "push_ros_namespace", "node"}),
     "arg": ({"name", "default", "description", "if", "unless"}, {"choice"}),

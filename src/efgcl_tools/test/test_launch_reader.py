@@ -1,5 +1,5 @@
 """The pip-only launch reader means what `ros2 launch` (launch / launch_ros jazzy) means, and refuses by name
-what it does not read (tests/launch_rules.py holds its accepted set to launch_ros's parsers)."""
+what it does not read (src/efgcl_system_tests/test/launch_rules.py holds its accepted set to launch_ros's parsers)."""
 
 import pytest
 from efgcl_tools.launch_xml import LaunchFileError, read_launch
