@@ -27,7 +27,7 @@ from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
 from efgcl_interface.node_main import run_node
-from efgcl_interface.params import declare
+from efgcl_interface.node_params import ESTIMATOR_NODE
 from efgcl_interface.throttle import KindThrottle, kind_of
 from efgcl_interface.timebase import stamp_ns
 from kleiyn_description import kinematics, robot
@@ -63,22 +63,12 @@ class EstimatorNode(Node):
     def __init__(self):
         super().__init__("state_estimator")
 
-        def p(name, default, description, **kw):
-            return declare(self, name, default, description, **kw)
-
-        urdf = p("urdf_file", str(robot.urdf_path()), "the robot's URDF (its kinematics and masses)")
-        check_urdf(urdf)
-        self.publish_tf = p(
-            "publish_tf", True, "publish TF odom -> base (off beside a simulator that publishes world -> base)"
-        )
-        odom_frame = p("odom_frame", topics.ODOM_FRAME, "frame_id of odom (REP 105)")
-        self.stale_after = p(
-            "stale_after",
-            0.1,
-            "s without a sensor pair before the estimate is said to have stopped",
-            value_range=(0.01, 10.0),
-        )
-        reliable = p("sensor_reliable", False, "subscribe the sensors reliably (a lockstep driver publishes so)")
+        v = ESTIMATOR_NODE.declare_all(self)  # the node's schema (efgcl_interface.node_params)
+        check_urdf(v["urdf_file"])
+        self.publish_tf = v["publish_tf"]
+        odom_frame = v["odom_frame"]
+        self.stale_after = v["stale_after"]
+        reliable = v["sensor_reliable"]
         self.estimator = StateEstimator()
         self.pairs = SensorPairs(self.estimator)
         self.messages = EstimateMessages(odom_frame, robot.BASE_LINK)
@@ -100,7 +90,7 @@ class EstimatorNode(Node):
         self._last_pair_wall = None
         self._stopped_said = False
         self._throttle = KindThrottle()
-        self.get_logger().info(f"state estimator: {Path(urdf).name}, TF {'on' if self.publish_tf else 'off'}")
+        self.get_logger().info(f"state estimator: {Path(v['urdf_file']).name}, TF {'on' if self.publish_tf else 'off'}")
 
     def on_joint_state(self, msg: JointState) -> None:
         t0 = time.perf_counter()

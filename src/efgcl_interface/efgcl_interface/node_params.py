@@ -343,7 +343,80 @@ DRIVER_NODE = NodeSchema(
     "the simulated robot's driver, either engine (efgcl_sim_bridge sim_bridge, efgcl_bullet_driver bullet_driver)",
 )
 
-SCHEMAS: List[NodeSchema] = [POLICY_NODE, DRIVER_NODE]
+# ------------------------------------------------------------------ the robot side's other nodes
+URDF_DEFAULT = "kleiyn_description's URDF"
+
+ESTIMATOR_NODE = NodeSchema(
+    "state_estimator",
+    [
+        Param(
+            "urdf_file",
+            str(robot.urdf_path()),
+            "the robot's URDF (its kinematics and masses)",
+            in_file=False,
+            default_text=URDF_DEFAULT,
+        ),  # fmt: skip
+        Param("publish_tf", True, "publish TF odom -> base (off beside a simulator that publishes world -> base)"),
+        Param("odom_frame", topics.ODOM_FRAME, "frame_id of odom (REP 105)"),
+        Param(
+            "stale_after", 0.1, "without a sensor pair before the estimate is said to have stopped", "s", (0.01, 10.0)
+        ),
+        Param("sensor_reliable", False, "subscribe the sensors reliably (a lockstep driver publishes so)"),
+    ],
+    "the onboard state estimate from encoders and IMU (efgcl_estimator state_estimator)",
+)
+
+MIN_SPLIT_SIZE = 64 * 1024  # bytes: the recorder's smallest max_bag_size (a file of one message each below it)
+RECORDER_NODE = NodeSchema(
+    "mcap_recorder",
+    [
+        Param("topics", [""], "topics to record; empty: all (in a namespace: all of that namespace)"),
+        Param("include", "", "record only topics whose name matches this regular expression"),
+        Param("exclude", "", "do not record topics whose name matches this regular expression"),
+        Param(
+            "output",
+            "bags/run_%Y%m%d_%H%M%S.mcap",
+            "the MCAP file (split: its folder)",
+            in_file=False,
+            default_text="`bags/run_` and the start's date and time, `.mcap`",
+        ),  # fmt: skip
+        Param("chunk_size", 1 << 20, "an MCAP chunk before zstd", "bytes", (1024, 1 << 28)),
+        Param(
+            "max_bag_size",
+            0,
+            f"per file before the next (0: one file; else at least {MIN_SPLIT_SIZE})",
+            "bytes",
+            (0, 2**62),
+        ),  # fmt: skip
+        Param("flush_period", 1.0, "between writes of the open chunk", "s", (0.05, 60.0)),
+        Param("max_bag_duration", 0.0, "per file before the next (0: one file)", "s", (0.0, 1e7)),
+        Param("overwrite", False, "replace an existing output (else the recorder refuses to start)"),
+    ],
+    "the MCAP recorder (efgcl_policy_node mcap_recorder)",
+)
+
+REPLAY_NODE = NodeSchema(
+    "mcap_replay",
+    [
+        Param("bag", "", "the recording: an MCAP file or a rosbag2 bag folder"),
+        Param("rate", 1.0, "playback speed (x real time)", "", (0.001, 1000.0)),
+        Param("start_offset", 0.0, "into the recording to start at", "s", (0.0, 1e9)),
+        Param("topics", [""], "topics to replay (empty: all)"),
+        Param("loop", False, "start over at the end"),
+        Param("publish_clock", False, "publish the recording's time on /clock"),
+        # like rosbag2's delay: do not start before this many subscribers matched each topic (10 s at most)
+        Param("wait_for_subscribers", 0, "subscribers each topic must have before the start", "", (0, 1000)),
+    ],
+    "the MCAP replay (efgcl_policy_node mcap_replay)",
+)
+
+STATE_PUBLISHER_NODE = NodeSchema(
+    "state_publisher",
+    [Param("urdf_file", str(robot.urdf_path()), "the robot's URDF", in_file=False, default_text=URDF_DEFAULT)],
+    "the links' transforms from joint_states and the URDF (efgcl_policy_node state_publisher)",
+)
+
+SCHEMAS: List[NodeSchema] = [POLICY_NODE, DRIVER_NODE, ESTIMATOR_NODE, RECORDER_NODE, REPLAY_NODE, STATE_PUBLISHER_NODE]
 
 # ------------------------------------------------------------------ generated files
 GENERATED_HEADER = (

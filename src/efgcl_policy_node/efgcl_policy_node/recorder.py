@@ -33,7 +33,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from efgcl_interface.node_main import run_node
-from efgcl_interface.params import declare
+from efgcl_interface.node_params import MIN_SPLIT_SIZE, RECORDER_NODE
 
 from .bag_writer import BagWriter, TopicFilter
 from .mcap_io import qos_of_endpoint, ros2msg_schema
@@ -56,9 +56,6 @@ def _resolves(node, topic: str) -> bool:
         return False
 
 
-MIN_SPLIT_SIZE = 64 * 1024  # bytes: the smallest max_bag_size (a file of one message each below it)
-
-
 def _take_queued(sub, limit: int, batch=None) -> list:
     """``batch`` (a new list by default) with up to ``limit`` more of the messages queued on ``sub`` as
     (receive time ns, serialized bytes), taken under one lock."""
@@ -77,10 +74,9 @@ class McapRecorder(Node):
     def __init__(self):
         super().__init__("mcap_recorder")
 
-        def p(name, default, description, **kw):
-            return declare(self, name, default, description, **kw)
-
-        listed = p("topics", [""], "topics to record; empty: all (in a namespace: all of that namespace)")
+        # the node's schema (efgcl_interface.node_params); the output's default is the start's date and time
+        v = RECORDER_NODE.declare_all(self, defaults={"output": time.strftime(RECORDER_NODE.default("output"))})
+        listed = v["topics"]
         try:
             names = [self.resolve_topic_name(t) for t in listed if t]
         except Exception as exc:  # rclpy's name validation: InvalidTopicNameException and its kin
@@ -89,19 +85,12 @@ class McapRecorder(Node):
         self.filter = TopicFilter(
             names,
             self.get_namespace(),
-            p("include", "", "record only topics whose name matches this regular expression"),
-            p("exclude", "", "do not record topics whose name matches this regular expression"),
+            v["include"],
+            v["exclude"],
         )
-        out = p("output", f"bags/run_{time.strftime('%Y%m%d_%H%M%S')}.mcap", "the MCAP file (split: its folder)")
-        chunk_size = int(p("chunk_size", 1 << 20, "bytes of an MCAP chunk before zstd", value_range=(1024, 1 << 28)))
-        max_bag_size = int(
-            p(
-                "max_bag_size",
-                0,
-                f"bytes per file before the next (0: one file; else at least {MIN_SPLIT_SIZE})",
-                value_range=(0, 2**62),
-            )
-        )
+        out = v["output"]
+        chunk_size = int(v["chunk_size"])
+        max_bag_size = int(v["max_bag_size"])
         if 0 < max_bag_size < MIN_SPLIT_SIZE:
             # rosbag2 refuses a split size below its storage's minimum too; 1 byte wrote a file per message
             raise ValueError(
@@ -111,12 +100,10 @@ class McapRecorder(Node):
         self.bag = BagWriter(
             Path(out),
             chunk_size=chunk_size,
-            flush_period=float(p("flush_period", 1.0, "s between writes of the open chunk", value_range=(0.05, 60.0))),
+            flush_period=float(v["flush_period"]),
             max_bag_size=max_bag_size,
-            max_bag_duration=float(
-                p("max_bag_duration", 0.0, "s per file before the next (0: one file)", value_range=(0.0, 1e7))
-            ),
-            overwrite=bool(p("overwrite", False, "replace an existing output (else the recorder refuses to start)")),
+            max_bag_duration=float(v["max_bag_duration"]),
+            overwrite=bool(v["overwrite"]),
         )
         self.path = self.bag.path
         self.exit_code = 0

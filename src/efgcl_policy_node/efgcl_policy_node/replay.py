@@ -22,7 +22,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from efgcl_interface.node_main import run_node
-from efgcl_interface.params import declare
+from efgcl_interface.node_params import REPLAY_NODE
 
 from .mcap_io import bag_files, parse_qos_metadata
 from .recorder import message_class
@@ -115,19 +115,15 @@ class McapReplay(Node):
     def __init__(self):
         super().__init__("mcap_replay")
 
-        def p(name, default, description, **kw):
-            return declare(self, name, default, description, **kw)
-
-        self.path = p("bag", "", "the recording: an MCAP file or a rosbag2 bag folder")
-        self.rate = float(p("rate", 1.0, "playback speed (x real time)", value_range=(0.001, 1000.0)))
-        self.start_offset = float(p("start_offset", 0.0, "s into the recording to start at", value_range=(0.0, 1e9)))
-        topics = [t for t in p("topics", [""], "topics to replay (empty: all)") if t]
-        self.loop = p("loop", False, "start over at the end")
-        self.publish_clock = p("publish_clock", False, "publish the recording's time on /clock")
+        v = REPLAY_NODE.declare_all(self)  # the node's schema (efgcl_interface.node_params)
+        self.path = v["bag"]
+        self.rate = float(v["rate"])
+        self.start_offset = float(v["start_offset"])
+        topics = [t for t in v["topics"] if t]
+        self.loop = v["loop"]
+        self.publish_clock = v["publish_clock"]
         # like rosbag2's delay: do not start before this many subscribers matched each topic (10 s at most)
-        self.wait_for_subscribers = int(
-            p("wait_for_subscribers", 0, "subscribers each topic must have before the start", value_range=(0, 1000))
-        )
+        self.wait_for_subscribers = int(v["wait_for_subscribers"])
         self.messages, channels = read_messages(self.path, topics)
         t0 = self.messages[0][0] + int(self.start_offset * 1e9)
         self.messages = [m for m in self.messages if m[0] >= t0]

@@ -24,17 +24,17 @@ from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
 from efgcl_interface.node_main import run_node
-from efgcl_interface.params import declare
+from efgcl_interface.node_params import STATE_PUBLISHER_NODE
 from efgcl_interface.tf import stamp_all, tf_message
 from efgcl_interface.throttle import KindThrottle, kind_of
 from efgcl_interface.timebase import stamp_ns
-from kleiyn_description import kinematics, robot
+from kleiyn_description import kinematics
 
 
 class StatePublisher(Node):
     def __init__(self):
         super().__init__("state_publisher")
-        path = Path(declare(self, "urdf_file", str(robot.urdf_path()), "the robot's URDF", read_only=True))
+        path = Path(STATE_PUBLISHER_NODE.declare_all(self)["urdf_file"])  # efgcl_interface.node_params
         try:
             urdf = path.read_text()
             self.joints = kinematics.urdf_joints(urdf)

@@ -37,7 +37,7 @@ def test_the_parameter_files_load_as_ros_parameter_files_with_the_schema_types()
 
 
 def test_the_launch_files_set_only_parameters_the_schemas_have():
-    nodes = {"policy_node": POLICY_NODE, "sim_bridge": DRIVER_NODE}
+    nodes = {schema.node: schema for schema in SCHEMAS}
     seen = 0
     for launch in sorted((ROOT / "src" / "efgcl_bringup" / "launch").glob("*.launch.xml")):
         for node in ET.parse(launch).getroot().iter("node"):
