@@ -1,4 +1,4 @@
-# Jump's actuator-aware student (issue 34, results/actuators.md): the DAgger randomisation is
+# The actuator-aware students' DAgger randomisation (issue 34, results/actuators.md: Jump, Lateral-flip): the
 # efgcl_train.distill.transfer_randomization with these on top, as the fine-tune drew them
 # (results/actuators/jump_finetune.yaml): a torque-speed line over 30-80 rad/s, the latency in s as the drivers
 # have it, and the default campaign's payload and joint friction
