@@ -366,16 +366,16 @@ def test_fault_campaign_stopped_mid_trial_leaves_no_process(tmp_path, jobs, runn
         text=True,
     )
 
-    def recording():  # every job's trial recorder is up: each job's trial is running
-        return all(any("mcap_recorder_trial" in c for _, c in _processes_on_domain(d)) for d in domains)
+    def running():  # every job's trial graph is up (recorder, driver, policy node): each job is mid-trial
+        parts = ("mcap_recorder_trial", "__node:=sim_bridge", "__node:=policy_node")
+        return all(all(any(p in c for _, c in _processes_on_domain(d)) for p in parts) for d in domains)
 
     try:
         deadline = time.monotonic() + 180
-        while time.monotonic() < deadline and not recording():
+        while time.monotonic() < deadline and not running():  # (polled: the processes are the condition)
             assert proc.poll() is None, proc.stdout.read()
             time.sleep(0.2)
-        assert recording(), "no trial started"
-        time.sleep(1.0)
+        assert running(), "no trial started"
         proc.send_signal(signal.SIGTERM)
         proc.wait(90)
     finally:
