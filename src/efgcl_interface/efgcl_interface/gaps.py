@@ -292,6 +292,7 @@ def training_randomization(
             out[spreads_of[name]] = max(abs(lo), abs(hi))
         elif name == "command_latency" and latency_in_seconds:
             out["command_latency"] = [lo, hi]
+            out["latency_steps"] = [0, 0]  # the env takes one of the two (a config's whole periods cleared)
         elif name == "command_latency":
             out["latency_steps"] = [int(math.floor(lo / control_dt + 1e-9)), int(math.ceil(hi / control_dt - 1e-9))]
         elif not is_nominal(name, (lo, hi)):

@@ -55,17 +55,15 @@ def train_override(terms: Dict[str, Dict], control_dt: float) -> Dict:
     actuators model sets them too (at the drivers' physics rate). The terms training does not randomise are
     listed."""
     from efgcl_interface.command import PHYSICS_RATE_HZ
-    from efgcl_interface.gaps import DRIVER_ACTUATOR_FIELDS, training_randomization
+    from efgcl_interface.gaps import DRIVER_ACTUATOR_FIELDS, TRAINING_RANGES, training_randomization
 
     ranges = {n: [t["low"], t["high"]] for n, t in terms.items()}
-    r, missing = training_randomization(ranges, control_dt)
+    # a motor term only the drivers' actuators model: the env runs them, and takes the latency in s as they do
+    driver = any(TRAINING_RANGES.get(f) in ranges for f in DRIVER_ACTUATOR_FIELDS)
+    r, missing = training_randomization(ranges, control_dt, latency_in_seconds=driver)
     env: Dict = {"randomization": r}
-    if any(f in r for f in DRIVER_ACTUATOR_FIELDS):
-        # the drivers' actuators: the latency too as the drivers have it, in s (not whole control periods)
-        r, missing = training_randomization(ranges, control_dt, latency_in_seconds=True)
-        if "command_latency" in r:
-            r["latency_steps"] = [0, 0]
-        env.update(randomization=r, actuator="driver", physics_rate_hz=PHYSICS_RATE_HZ)
+    if driver:
+        env.update(actuator="driver", physics_rate_hz=PHYSICS_RATE_HZ)
     sets = [f"env.{k}={json.dumps(v)}" for k, v in env.items() if k != "randomization"]
     sets += [f"env.randomization.{k}={json.dumps(v)}" for k, v in r.items()]  # train --set, one each
     return {"env": env, "set": sets, "not_randomised_in_training": missing}

@@ -35,8 +35,6 @@ def gap_randomization(path: str, actuator: str = "position") -> dict:
 
     seconds = actuator == "driver"
     fields, missing = training_randomization(load_gap_file(path)[0], robot.CONTROL_DT, latency_in_seconds=seconds)
-    if "command_latency" in fields:
-        fields["latency_steps"] = [0, 0]
     shown = ", ".join(f"{k}={v}" for k, v in fields.items())
     print(f"randomisation from {path}: {shown}; not randomised in training: {missing or 'none'}", flush=True)
     return fields

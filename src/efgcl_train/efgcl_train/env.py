@@ -548,7 +548,9 @@ class KleiynEnv:
         self._apply_assist()
         t_physics = time.perf_counter()
         if self.driver_actuators:
-            sd = self._driver_rollout(applied, self.target_queue[self.latency + 1, self._env_ids])
+            # the target before, for the ticks ahead of an env's latency_substep (latency in s only)
+            previous = self.target_queue[self.latency + 1, self._env_ids] if self.sub_period_latency else None
+            sd = self._driver_rollout(applied, previous)
         else:
             self.ctrl[...] = applied
             sd = self.physics.rollout(self.substeps)
