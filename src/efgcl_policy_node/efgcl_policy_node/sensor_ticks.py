@@ -123,10 +123,14 @@ class StampCheck:
     """One sensor topic's stamps, judged as a driver's clock must behave: never before zero, and each sample
     after the one before by at most ``max_step_ns`` plus the wall time this node took since that one (a node that
     did not run for 1.2 s, a stalled process, legitimately reads samples 1.2 s on: refusing them faulted it as
-    if the driver had gone silent). A sample that breaks this is a bad sample (counted, named; the node does not
-    use it, so a stream of them goes stale and faults). A clock that restarted (a driver reset: stamps back near
-    zero) or resumed far ahead is taken once ``adopted`` samples in a row go on from there. ``wall``: this
-    node's monotonic clock in ns."""
+    if the driver had gone silent). The stall counts from the last check before it, not from the last good
+    sample: after a stall the node first reads the samples queued before it (stamped just after the last good
+    one), and measured from those the driver's newest sample seemed to jump by the whole stall (a 2.0 s stall
+    faulted the node in CI). That allowance explains one step (the first good sample that needs more than
+    ``max_step_ns``) and lapses ``max_step_ns`` after the stall. A sample that breaks this is a bad sample
+    (counted, named; the node does not use it, so a stream of them goes stale and faults). A clock that
+    restarted (a driver reset: stamps back near zero) or resumed far ahead is taken once ``adopted`` samples in
+    a row go on from there. ``wall``: this node's monotonic clock in ns."""
 
     def __init__(self, max_step_ns: int, adopted: int = STAMPS_ADOPTED, wall: Callable[[], int] = time.monotonic_ns):
         self.max_step_ns = int(max_step_ns)
@@ -134,6 +138,9 @@ class StampCheck:
         self.wall = wall
         self.last: Optional[int] = None
         self.last_wall: Optional[int] = None  # when the last good sample was checked
+        self.last_check_wall: Optional[int] = None  # when any sample was last checked
+        self._stall_ns = 0  # the longest this node did not run lately: the step it explains (once)
+        self._stall_until = 0  # wall ns after which that allowance lapses
         self._candidate: Optional[int] = None
         self._run = 0
         self.rejected = 0
@@ -147,8 +154,15 @@ class StampCheck:
             self.rejected += 1
             return f"stamped {stamp * 1e-9:.3f} s, before the driver clock's zero"
         now = self.wall()
-        slack = max(0, now - self.last_wall) if self.last_wall is not None else 0
+        if now > self._stall_until:
+            self._stall_ns = 0
+        if self.last_check_wall is not None and now - self.last_check_wall > self._stall_ns:
+            self._stall_ns, self._stall_until = now - self.last_check_wall, now + self.max_step_ns
+        self.last_check_wall = now
+        slack = max(0, now - self.last_wall, self._stall_ns) if self.last_wall is not None else 0
         if self.last is None or self._follows(self.last, stamp, slack):
+            if self.last is not None and stamp - self.last > self.max_step_ns:
+                self._stall_ns = 0  # the stall explained this step; it explains no other
             self.last, self.last_wall, self._candidate, self._run = stamp, now, None, 0
             return None
         self._run = self._run + 1 if self._follows(self._candidate, stamp) else 1

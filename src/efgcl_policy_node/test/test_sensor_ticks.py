@@ -124,6 +124,34 @@ def test_stamp_check_allows_the_step_a_stall_of_the_node_itself_explains():
     assert c.rejected == 1
 
 
+def test_stamp_check_measures_the_stall_from_before_it_not_from_the_queued_samples_read_after_it():
+    """CI (stop 41): the node stopped for 2.0 s; on resuming it first read a sample queued before the stall
+    (stamped 20 ms after the last good one), and measured from that one the driver's newest sample, 2.0 s on,
+    was refused as a jump: the node faulted on stale sensors. The stall explains that step, once; a jump after
+    it, or after the allowance lapsed, is still refused."""
+    from efgcl_policy_node.sensor_ticks import StampCheck
+
+    ms = 1_000_000
+    wall = [0]
+    c = StampCheck(max_step_ns=1_000 * ms, adopted=3, wall=lambda: wall[0])
+    assert c.check(10 * ms) is None
+    wall[0] += 20 * ms
+    assert c.check(30 * ms) is None
+    wall[0] += 2_000 * ms  # the node stalled
+    assert c.check(50 * ms) is None  # queued before the stall
+    wall[0] += 12 * ms
+    assert c.check(2_052 * ms) is None  # the driver's newest: 2.0 s on, as the stall explains
+    wall[0] += 20 * ms
+    assert "ahead" in c.check(4_052 * ms)  # the stall explained one step, not this one
+    wall[0] += 20 * ms
+    assert c.check(2_092 * ms) is None
+    wall[0] += 1_500 * ms  # stalled again, and the driver paused with it
+    assert c.check(2_112 * ms) is None
+    wall[0] += 1_100 * ms  # the allowance lapsed 1 s after the stall: a 1.5 s jump 1.1 s later has 1.1 s of wall
+    assert "more than 2.1 s ahead" in c.check(4_300 * ms)
+    assert c.rejected == 2
+
+
 def test_a_driver_clock_restarted_at_zero_without_the_nodes_reset_is_a_fresh_episode():
     """A /sim/reset alone: the lockstep driver's clock restarts at 0 and waits for a command; taking the pair as
     a stale one froze /clock for good. A step back elsewhere is still no restart (test above)."""
