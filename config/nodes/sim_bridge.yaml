@@ -11,6 +11,7 @@
     control_rate: 50.0               # the policy's ticks (lockstep) (Hz)
     sensors_between_ticks: false     # lockstep: publish joint_states and imu/data at every publish period, not only at the ticks (an estimator's rate, as a robot's driver sends them; the ticks' samples stay the same)
     ground_truth_rate: 100.0         # lockstep: sim/ground_truth and sim/com (paced: publish_rate) (Hz)
+    tf_rate: 50.0                    # TF of the true state at most this often, on the driver's clock (a viewer's rate; sim/ground_truth keeps its own) (Hz)
     lockstep_deadline: 1.0           # lockstep: wall time to wait for a tick's command before a counted miss (s)
     command_timeout: 0.1             # driver time without a valid command before damping (s)
     damping_kd: 1.0                  # damping of the damping mode (Nm s/rad)

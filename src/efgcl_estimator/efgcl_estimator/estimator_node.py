@@ -4,8 +4,8 @@
     ros2 run efgcl_estimator state_estimator --ros-args -p publish_tf:=false   # beside a driver that places the base
 
 Subscribes joint_states and imu/data; publishes odom (nav_msgs/Odometry, frame odom, child the base, REP 105,
-covariances filled), estimate/com, estimate/rotation, estimate/contacts (topics.ESTIMATED) and TF
-odom -> base link, each stamped like the sensor pair it comes from; /diagnostics once a second (the
+covariances filled), estimate/com, estimate/rotation, estimate/contacts (topics.ESTIMATED), each stamped
+like the sensor pair it comes from, and TF odom -> base link with the first estimate of each tf_rate period; /diagnostics once a second (the
 calibration, the samples refused). No MuJoCo: the kinematics come from the URDF (urdf_file, refused at start
 when its joints are not the robot's). A bad sample (NaN, a non-unit quaternion, joint names that are not the
 robot's, a stamp before zero) is refused, counted and named, and makes no estimate; sensors that stop (no
@@ -26,10 +26,11 @@ from sensor_msgs.msg import Imu, JointState
 from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
+from efgcl_interface.intake import drain_in_turn
 from efgcl_interface.node_main import run_node
 from efgcl_interface.node_params import ESTIMATOR_NODE
 from efgcl_interface.throttle import KindThrottle, kind_of
-from efgcl_interface.timebase import stamp_ns
+from efgcl_interface.timebase import period_ns, stamp_ns
 from kleiyn_description import kinematics, robot
 
 from .estimator import SensorPairs, StateEstimator
@@ -66,6 +67,8 @@ class EstimatorNode(Node):
         v = ESTIMATOR_NODE.declare_all(self)  # the node's schema (efgcl_interface.node_params)
         check_urdf(v["urdf_file"])
         self.publish_tf = v["publish_tf"]
+        self.tf_period_ns = period_ns(v["tf_rate"])
+        self._tf_index = None  # the TF period of the last TF sent (driver clock)
         odom_frame = v["odom_frame"]
         self.stale_after = v["stale_after"]
         reliable = v["sensor_reliable"]
@@ -75,8 +78,11 @@ class EstimatorNode(Node):
         # deep: a node that falls behind (a loaded machine, a lockstep graph running ahead of real time) must take
         # every sample late rather than skip some (with 100, gaps of tens of ms made a Jump's apex 0.83 m)
         qos = topics.qos_profile(topics.DEFAULT_QOS if reliable else topics.SENSOR_QOS, depth=4000)
-        self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state, qos)
-        self.create_subscription(Imu, topics.IMU, self.on_imu, qos)
+        # each wake-up takes what else is queued on both (efgcl_interface.intake): a lockstep driver sends a
+        # control period's samples at once
+        self.sub_js = self.create_subscription(JointState, topics.JOINT_STATES, self._wake(self.on_joint_state), qos)
+        self.sub_imu = self.create_subscription(Imu, topics.IMU, self._wake(self.on_imu), qos)
+        self._streams = ((self.sub_js, self.on_joint_state), (self.sub_imu, self.on_imu))
         out = topics.qos_profile(topics.DEFAULT_QOS, depth=100)
         self.pubs = {name: self.create_publisher(kind, name, out) for name, kind in TYPES.items()}
         self.pub_tf = self.create_publisher(TFMessage, topics.TF, topics.qos_profile(topics.TF_QOS))
@@ -91,6 +97,13 @@ class EstimatorNode(Node):
         self._stopped_said = False
         self._throttle = KindThrottle()
         self.get_logger().info(f"state estimator: {Path(v['urdf_file']).name}, TF {'on' if self.publish_tf else 'off'}")
+
+    def _wake(self, handle):
+        def callback(msg) -> None:
+            handle(msg)
+            drain_in_turn(self._streams)
+
+        return callback
 
     def on_joint_state(self, msg: JointState) -> None:
         t0 = time.perf_counter()
@@ -119,12 +132,14 @@ class EstimatorNode(Node):
         if self._stopped_said:
             self.get_logger().info("sensors back: estimating again")
             self._stopped_said = False
-        for name, msg in self.messages.fill(estimate).items():
+        for name, data in self.messages.serialized(estimate).items():
             if name == topics.TF:
-                if self.publish_tf:
-                    self.pub_tf.publish(msg)
+                index = estimate.stamp_ns // self.tf_period_ns
+                if self.publish_tf and index != self._tf_index:  # the first of each TF period (a reset: again)
+                    self.pub_tf.publish(data)
+                    self._tf_index = index
             else:
-                self.pubs[name].publish(msg)
+                self.pubs[name].publish(data)
         self.estimates += 1
 
     def check_stale(self) -> None:

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from typing import Dict
 
+import numpy as np
 from geometry_msgs.msg import PointStamped, TransformStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
-from efgcl_interface.timebase import fill_stamp
+from efgcl_interface.cdr import CdrTemplate
 from kleiyn_description import robot
 
 from .estimator import Estimate
@@ -20,57 +21,64 @@ RATE_VARIANCE = 0.02**2  # (rad/s)^2: the gyro's noise
 
 
 class EstimateMessages:
-    """Messages built once and refilled per estimate (publish() serialises at once)."""
+    """The estimate's messages, built once and serialised once (efgcl_interface.cdr): each estimate writes its
+    numbers into their bytes (the node publishes them, the offline tool records them)."""
 
     def __init__(self, odom_frame: str = "odom", base_frame: str = robot.BASE_LINK):
-        self.odom = Odometry()
-        self.odom.header.frame_id, self.odom.child_frame_id = odom_frame, base_frame
-        self.com = PointStamped()
-        self.com.header.frame_id = odom_frame
-        self.rotation = Vector3Stamped()
-        self.rotation.header.frame_id = base_frame
-        self.contacts = JointState(name=list(robot.FOOT_NAMES))
-        self.transform = TransformStamped()
-        self.transform.header.frame_id, self.transform.child_frame_id = odom_frame, base_frame
-        self.tf = TFMessage(transforms=[self.transform])
-
-    def fill(self, e: Estimate) -> Dict[str, object]:
-        """{topic: message} of one estimate (TF under topics.TF)."""
-        for header in (self.odom.header, self.com.header, self.rotation.header, self.contacts.header):
-            fill_stamp(header.stamp, e.stamp_ns)
-        fill_stamp(self.transform.header.stamp, e.stamp_ns)
-        pose, twist = self.odom.pose, self.odom.twist
-        p, o = pose.pose.position, pose.pose.orientation
-        p.x, p.y, p.z = (float(v) for v in e.position)
-        o.w, o.x, o.y, o.z = (float(v) for v in e.orientation)
-        lin, ang = twist.twist.linear, twist.twist.angular
-        # nav_msgs/Odometry: the twist in the child frame (the base)
-        v_base = e.orientation_matrix.T @ e.velocity
-        lin.x, lin.y, lin.z = (float(v) for v in v_base)
-        ang.x, ang.y, ang.z = (float(v) for v in e.angular_velocity)
-        pc = [0.0] * 36
-        for i in range(3):
-            pc[7 * i] = float(e.position_variance[i])
-            pc[7 * (i + 3)] = ORIENTATION_VARIANCE
-        tc = [0.0] * 36
-        for i in range(3):
-            tc[7 * i] = float(e.velocity_variance[i])
-            tc[7 * (i + 3)] = RATE_VARIANCE
-        pose.covariance, twist.covariance = pc, tc
-        t = self.transform.transform
-        t.translation.x, t.translation.y, t.translation.z = p.x, p.y, p.z
-        t.rotation.w, t.rotation.x, t.rotation.y, t.rotation.z = o.w, o.x, o.y, o.z
-        c = self.com.point
-        c.x, c.y, c.z = (float(v) for v in e.com)
-        r = self.rotation.vector
-        r.x, r.y, r.z = (float(v) for v in e.rotation)
-        self.contacts.position = [float(v) for v in e.foot_heights]
-        self.contacts.velocity = [float(v) for v in e.foot_speeds]
-        self.contacts.effort = [1.0 if c else 0.0 for c in e.contacts]
-        return {
-            topics.ODOM: self.odom,
-            topics.ESTIMATE_COM: self.com,
-            topics.ESTIMATE_ROTATION: self.rotation,
-            topics.ESTIMATE_CONTACTS: self.contacts,
-            topics.TF: self.tf,
+        odom = Odometry()
+        odom.header.frame_id, odom.child_frame_id = odom_frame, base_frame
+        com = PointStamped()
+        com.header.frame_id = odom_frame
+        rotation = Vector3Stamped()
+        rotation.header.frame_id = base_frame
+        n = len(robot.FOOT_NAMES)
+        contacts = JointState(name=list(robot.FOOT_NAMES), position=[0.0] * n, velocity=[0.0] * n, effort=[0.0] * n)
+        transform = TransformStamped()
+        transform.header.frame_id, transform.child_frame_id = odom_frame, base_frame
+        xyz, wxyz = ("x", "y", "z"), ("w", "x", "y", "z")
+        t = "transforms[0].transform"
+        self.templates = {
+            topics.ODOM: CdrTemplate(
+                odom,
+                [f"pose.pose.position.{a}" for a in xyz]
+                + [f"pose.pose.orientation.{a}" for a in wxyz]
+                + [f"twist.twist.linear.{a}" for a in xyz]
+                + [f"twist.twist.angular.{a}" for a in xyz]
+                + ["pose.covariance", "twist.covariance"],
+            ),
+            topics.ESTIMATE_COM: CdrTemplate(com, [f"point.{a}" for a in xyz]),
+            topics.ESTIMATE_ROTATION: CdrTemplate(rotation, [f"vector.{a}" for a in xyz]),
+            topics.ESTIMATE_CONTACTS: CdrTemplate(contacts, ["position", "velocity", "effort"]),
+            topics.TF: CdrTemplate(
+                TFMessage(transforms=[transform]),
+                [f"{t}.translation.{a}" for a in xyz] + [f"{t}.rotation.{a}" for a in wxyz],
+                stamps=("transforms[0].header.stamp",),
+            ),
         }
+        # the covariances' diagonals: position (the estimate's) and orientation; velocity and rate
+        self._pose_cov = np.zeros(36)
+        self._twist_cov = np.zeros(36)
+        for i in range(3):
+            self._pose_cov[7 * (i + 3)] = ORIENTATION_VARIANCE
+            self._twist_cov[7 * (i + 3)] = RATE_VARIANCE
+
+    def serialized(self, e: Estimate) -> Dict[str, bytes]:
+        """{topic: serialised message} of one estimate (TF under topics.TF), every one stamped like the estimate."""
+        pose_cov, twist_cov = self._pose_cov, self._twist_cov
+        for i in range(3):
+            pose_cov[7 * i] = e.position_variance[i]
+            twist_cov[7 * i] = e.velocity_variance[i]
+        v_base = e.orientation_matrix.T @ e.velocity  # nav_msgs/Odometry: the twist in the child frame (the base)
+        pose = np.concatenate([np.asarray(e.position, float), np.asarray(e.orientation, float)])
+        odom = np.concatenate([pose, v_base, np.asarray(e.angular_velocity, float), pose_cov, twist_cov])
+        contacts = np.concatenate(
+            [np.asarray(e.foot_heights, float), np.asarray(e.foot_speeds, float), np.asarray(e.contacts, float)]
+        )
+        values = {
+            topics.ODOM: odom,
+            topics.ESTIMATE_COM: e.com,
+            topics.ESTIMATE_ROTATION: e.rotation,
+            topics.ESTIMATE_CONTACTS: contacts,
+            topics.TF: pose,
+        }
+        return {topic: self.templates[topic].set(values[topic], e.stamp_ns) for topic in self.templates}

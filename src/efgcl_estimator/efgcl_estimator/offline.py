@@ -45,7 +45,6 @@ def estimate_recording(src: str, dst: str) -> Dict[str, int]:
     from mcap.reader import make_reader
     from mcap.writer import CompressionType, Writer
     from mcap_ros2.decoder import DecoderFactory
-    from rclpy.serialization import serialize_message
 
     from efgcl_policy_node.bag_writer import Channel as BagChannel
     from efgcl_policy_node.bag_writer import FileInfo, rosbag2_metadata, rosbag2_record
@@ -82,9 +81,9 @@ def estimate_recording(src: str, dst: str) -> Dict[str, int]:
                 estimate, _ = pairs.imu((o.w, o.x, o.y, o.z), (w.x, w.y, w.z), (a.x, a.y, a.z), stamp)
             if estimate is None:
                 continue
-            for topic, m in msgs.fill(estimate).items():
+            for topic, data in msgs.serialized(estimate).items():
                 if topic in out:
-                    out[topic].append((estimate.stamp_ns, serialize_message(m)))
+                    out[topic].append((estimate.stamp_ns, data))
     with open(src, "rb") as f, open(dst, "wb") as sink:
         reader = make_reader(f)
         summary = reader.get_summary()

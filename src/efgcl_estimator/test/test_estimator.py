@@ -160,3 +160,49 @@ def test_bad_samples_are_refused_with_their_reason_and_make_no_estimate():
         estimate, why = sample
         assert estimate is None and words in why, why
     assert pairs.rejected == {"js": 4, "imu": 3}
+
+
+def test_the_estimate_messages_carry_the_estimates_numbers_in_their_fields():
+    """The node and the offline tool publish an estimate as bytes refilled in place (efgcl_interface.cdr):
+    decoded, each topic holds the estimate's numbers where REP 105 / the contract put them."""
+    from efgcl_estimator.estimator import Estimate
+    from efgcl_estimator.messages import ORIENTATION_VARIANCE, RATE_VARIANCE, EstimateMessages
+    from geometry_msgs.msg import PointStamped, Vector3Stamped
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    from tf2_msgs.msg import TFMessage
+
+    from efgcl_interface import topics
+    from kleiyn_description.kinematics import quat_from_axis_angle, quat_to_rotation
+
+    rng = np.random.default_rng(3)
+    q = np.asarray(quat_from_axis_angle(np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8]), 0.7))
+    e = Estimate(
+        stamp_ns=12_345_678_901, position=rng.normal(size=3), velocity=rng.normal(size=3), orientation=q,
+        angular_velocity=rng.normal(size=3), rotation=rng.normal(size=3), contacts=[True, False, True, False],
+        flight=False, com=rng.normal(size=3), com_velocity=rng.normal(size=3),
+        position_variance=rng.uniform(size=3), velocity_variance=rng.uniform(size=3), calibrated=True,
+        orientation_matrix=quat_to_rotation(q), foot_heights=rng.normal(size=4), foot_speeds=rng.normal(size=4),
+    )  # fmt: skip
+    data = EstimateMessages().serialized(e)
+    odom = deserialize_message(data[topics.ODOM], Odometry)
+    assert (odom.header.stamp.sec, odom.header.stamp.nanosec) == (12, 345_678_901)
+    assert (odom.header.frame_id, odom.child_frame_id) == ("odom", robot.BASE_LINK)
+    p, o = odom.pose.pose.position, odom.pose.pose.orientation
+    assert [p.x, p.y, p.z] == e.position.tolist() and [o.w, o.x, o.y, o.z] == q.tolist()
+    v = odom.twist.twist.linear
+    np.testing.assert_array_equal([v.x, v.y, v.z], e.orientation_matrix.T @ e.velocity)  # in the base frame
+    pc, tc = np.asarray(odom.pose.covariance).reshape(6, 6), np.asarray(odom.twist.covariance).reshape(6, 6)
+    np.testing.assert_array_equal(np.diag(pc), [*e.position_variance, *[ORIENTATION_VARIANCE] * 3])
+    np.testing.assert_array_equal(np.diag(tc), [*e.velocity_variance, *[RATE_VARIANCE] * 3])
+    assert not (pc - np.diag(np.diag(pc))).any()
+    c = deserialize_message(data[topics.ESTIMATE_COM], PointStamped).point
+    r = deserialize_message(data[topics.ESTIMATE_ROTATION], Vector3Stamped).vector
+    assert [c.x, c.y, c.z] == e.com.tolist() and [r.x, r.y, r.z] == e.rotation.tolist()
+    contacts = deserialize_message(data[topics.ESTIMATE_CONTACTS], JointState)
+    assert list(contacts.name) == list(robot.FOOT_NAMES) and contacts.effort.tolist() == [1.0, 0.0, 1.0, 0.0]
+    assert contacts.position.tolist() == e.foot_heights.tolist()
+    tf = deserialize_message(data[topics.TF], TFMessage).transforms[0]
+    assert (tf.header.frame_id, tf.child_frame_id, tf.header.stamp) == ("odom", robot.BASE_LINK, odom.header.stamp)
+    assert [tf.transform.translation.x, tf.transform.rotation.w] == [p.x, o.w]

@@ -262,6 +262,14 @@ DRIVER_NODE = NodeSchema(
             "ground_truth_rate", 100.0, "lockstep: sim/ground_truth and sim/com (paced: publish_rate)", "Hz", RATE_RANGE
         ),
         Param(
+            "tf_rate",
+            topics.TF_RATE_HZ,
+            "TF of the true state at most this often, on the driver's clock (a viewer's rate; sim/ground_truth "
+            "keeps its own)",
+            "Hz",
+            RATE_RANGE,
+        ),
+        Param(
             "lockstep_deadline",
             1.0,
             "lockstep: wall time to wait for a tick's command before a counted miss",
@@ -357,6 +365,13 @@ ESTIMATOR_NODE = NodeSchema(
             default_text=URDF_DEFAULT,
         ),  # fmt: skip
         Param("publish_tf", True, "publish TF odom -> base (off beside a simulator that publishes world -> base)"),
+        Param(
+            "tf_rate",
+            topics.TF_RATE_HZ,
+            "TF odom -> base at most this often, on the sensors' clock (a viewer's rate; odom carries every estimate)",
+            "Hz",
+            RATE_RANGE,
+        ),
         Param("odom_frame", topics.ODOM_FRAME, "frame_id of odom (REP 105)"),
         Param(
             "stale_after", 0.1, "without a sensor pair before the estimate is said to have stopped", "s", (0.01, 10.0)

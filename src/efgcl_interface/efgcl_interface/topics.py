@@ -34,6 +34,10 @@ JOY = "joy"  # sensor_msgs/Joy, from a gamepad node (joy_node): buttons and axes
 # /clock; the URDF as robot_state_publisher offers it (relative: a robot per namespace)
 TF = "/tf"  # tf2_msgs/TFMessage: odom -> base link (estimator) or world -> base link (simulator's ground truth),
 # parent -> child link of every moving joint
+# at most TF_RATE_HZ on the publisher's driver clock (a node's tf_rate): the rate a viewer draws at; the
+# numbers a tool computes with have their own topics at their rates (odom, sim/ground_truth). With each sample,
+# TF was about half of the driver's publishing and a fifth of the estimator's messages (issue 36).
+TF_RATE_HZ = 50.0
 TF_STATIC = "/tf_static"  # tf2_msgs/TFMessage, latched: the fixed joints (feet, IMU); a simulator's world -> odom
 # the frames (REP 105): odom, where the onboard estimate places the base (x, y 0 where it started, z 0 on the
 # ground), and a simulator's world, which it names identical to odom at each start (a reset starts both again)

@@ -56,6 +56,7 @@ from efgcl_interface.gains import (
     pd_rate_problem,
     required_pd_rate,
 )
+from efgcl_interface.intake import drain_in_turn
 from efgcl_interface.node_main import EXECUTORS, run_node
 from efgcl_interface.node_params import JOY_FUNCTIONS, POLICY_NODE
 from efgcl_interface.throttle import KindThrottle
@@ -139,9 +140,12 @@ class PolicyNode(Node):
         # sensor_reliable: a lockstep driver publishes reliably, and then no tick may be lost on the way
         spec = topics.DEFAULT_QOS if reliable else topics.SENSOR_QOS
         sensor_qos = topics.qos_profile(spec, depth=1000 if self.tick_on_sensors else 50)
-        if self.tick_on_sensors:  # the sensors drive the ticks: a callback each
-            self.sub_js = self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state, sensor_qos)
-            self.sub_imu = self.create_subscription(Imu, topics.IMU, self.on_imu, sensor_qos)
+        if self.tick_on_sensors:
+            # the sensors drive the ticks: each wake-up takes every sensor message queued on both, in turn
+            # (efgcl_interface.intake; a lockstep driver sends a control period's samples at once)
+            self.sub_js = self.create_subscription(JointState, topics.JOINT_STATES, self._sensor_wake, sensor_qos)
+            self.sub_imu = self.create_subscription(Imu, topics.IMU, self._sensor_wake, sensor_qos)
+            self._sensor_streams = ((self.sub_js, self.on_joint_state), (self.sub_imu, self.on_imu))
         else:
             # timer mode: the tick takes the queued sensor messages itself, as a real-time loop polls the newest
             # state. Their subscriptions sit on a node the executor does not spin: a callback per message (1000/s
@@ -382,6 +386,11 @@ class PolicyNode(Node):
             self._tick_on(*self.ticks.latest_pair)
 
     # -------------------------------------------------------- callbacks
+    def _sensor_wake(self, msg) -> None:
+        """tick_on_sensors: the message the executor took, then every one queued on either sensor topic."""
+        (self.on_joint_state if isinstance(msg, JointState) else self.on_imu)(msg)
+        drain_in_turn(self._sensor_streams)
+
     def on_joint_state(self, msg: JointState, arrived: Optional[float] = None) -> Optional[str]:
         """Returns why the message was rejected (None: taken)."""
         if self.tick_on_sensors:

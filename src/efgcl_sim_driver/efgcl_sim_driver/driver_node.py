@@ -11,7 +11,7 @@ subscribes joint_commands; serves sim/reset. For
 viewers (Foxglove, RViz) it publishes robot_description (the URDF, latched),
 /tf_static (the fixed feet and IMU frames, and world -> odom; latched) and /tf (world -> trunk_front,
 unless publish_base_tf is false, and every moving joint's parent -> child link, from the simulated link poses,
-stamped and sent with each ground-truth sample). All names are relative to the
+stamped and sent with the first ground-truth sample of each tf_rate period, 50 Hz: a viewer's rate). All names are relative to the
 node's namespace except /clock, /tf and /tf_static (global, as tf2_ros has them;
 sim.launch.xml remaps them into a robot's namespace). A real-robot driver
 that honours the same contract replaces it unchanged.
@@ -45,8 +45,9 @@ take effect at the next sim/reset (the model is rebuilt with them).
 from __future__ import annotations
 
 import time
-from typing import Optional
+from typing import List, Optional, Sequence, Tuple
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
@@ -60,6 +61,7 @@ from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
 from efgcl_interface.actuator import pd_decimation
+from efgcl_interface.cdr import CdrTemplate, header_stamp_ns
 from efgcl_interface.command import (
     COMMANDER_PARAMETER,
     RECORDER_NODE_PARAMETER,
@@ -96,14 +98,17 @@ COMMAND_READER_DEPTH = 200
 UNIDENTIFIED_WAIT_S = 1.0  # wall s a command waits for the ROS graph to name its publisher
 
 
-def fill_joint_state(js: JointState, sim: Engine, order, stamp, rng=None) -> JointState:
-    """The simulator's joint state in the driver's joint_names order (rad, rad/s, Nm)."""
+def joint_state_values(sim: Engine, order, rng=None) -> np.ndarray:
+    """The joint state's numbers in the driver's joint_names order: positions, velocities, efforts (rad, rad/s,
+    Nm), as DriverMessages' JointState holds them."""
     q, dq, tau = sim.joint_state(rng)
-    js.header.stamp = stamp
-    js.position = q[order].tolist()
-    js.velocity = dq[order].tolist()
-    js.effort = tau[order].tolist()
-    return js
+    return np.concatenate([q[order], dq[order], tau[order]])
+
+
+def imu_values(sim: Engine, rng=None) -> np.ndarray:
+    """REP 145: orientation of the IMU frame in the world (ENU, w-x-y-z), rates and specific force in the IMU
+    frame, as DriverMessages' Imu holds them."""
+    return np.concatenate(sim.imu(rng))
 
 
 def static_transforms() -> TFMessage:
@@ -114,16 +119,76 @@ def static_transforms() -> TFMessage:
     return tf_message(list(kinematics.fixed_transforms()) + [odom])
 
 
-def imu_message(sim: Engine, stamp, frame: str, imu: Imu = None, rng=None) -> Imu:
-    """REP 145: orientation of the IMU frame in the world (ENU), rates and specific force in the IMU frame."""
-    quat, gyro, acc = sim.imu(rng)
-    imu = imu or Imu()
-    imu.header.stamp = stamp
-    imu.header.frame_id = frame
-    imu.orientation.w, imu.orientation.x, imu.orientation.y, imu.orientation.z = (float(v) for v in quat)
-    imu.angular_velocity.x, imu.angular_velocity.y, imu.angular_velocity.z = (float(v) for v in gyro)
-    imu.linear_acceleration.x, imu.linear_acceleration.y, imu.linear_acceleration.z = (float(v) for v in acc)
-    return imu
+XYZ, WXYZ = ("x", "y", "z"), ("w", "x", "y", "z")
+
+
+class DriverMessages:
+    """The driver's sensor, clock and ground-truth messages, serialised once (efgcl_interface.cdr) and refilled
+    with each sample's numbers: publishing bytes, not message objects, is what makes the driver's share of a
+    lockstep tick cheap (results/benchmarks.md, issue 36). ``frames``: the TF it sends (link_transforms)."""
+
+    def __init__(self, joint_names: Sequence[str], frame_imu: str, frames: Sequence):
+        n = len(joint_names)
+        self.js = CdrTemplate(
+            JointState(name=list(joint_names), position=[0.0] * n, velocity=[0.0] * n, effort=[0.0] * n),
+            ["position", "velocity", "effort"],
+        )
+        imu = Imu()
+        imu.header.frame_id = frame_imu
+        self.imu = CdrTemplate(
+            imu,
+            [f"orientation.{a}" for a in WXYZ]
+            + [f"angular_velocity.{a}" for a in XYZ]
+            + [f"linear_acceleration.{a}" for a in XYZ],
+        )
+        self.clock = CdrTemplate(Clock(), [], stamps=("clock",))
+        gt = Odometry()
+        gt.header.frame_id, gt.child_frame_id = topics.WORLD_FRAME, robot.BASE_LINK
+        self.gt = CdrTemplate(
+            gt,
+            [f"pose.pose.position.{a}" for a in XYZ]
+            + [f"pose.pose.orientation.{a}" for a in WXYZ]
+            + [f"twist.twist.linear.{a}" for a in XYZ]
+            + [f"twist.twist.angular.{a}" for a in XYZ],
+        )
+        com = PointStamped()
+        com.header.frame_id = topics.WORLD_FRAME
+        self.com = CdrTemplate(com, [f"point.{a}" for a in XYZ])
+        rotation = Vector3Stamped()
+        rotation.header.frame_id = robot.BASE_LINK
+        self.rotation = CdrTemplate(rotation, [f"vector.{a}" for a in XYZ])
+        k = range(len(frames))
+        self.tf = CdrTemplate(
+            tf_message(frames, frames_only=True),
+            [
+                f"transforms[{i}].transform.{part}.{a}"
+                for i in k
+                for part, axes in (("translation", XYZ), ("rotation", WXYZ))
+                for a in axes
+            ],
+            stamps=[f"transforms[{i}].header.stamp" for i in k],
+        )
+
+    def sensors(self, sim: Engine, order, rng=None) -> Tuple[bytes, bytes, bytes]:
+        """(joint_states, imu/data, clock) of the simulator's current state, one stamp (its time)."""
+        t = sim.time_ns
+        js = self.js.set(joint_state_values(sim, order, rng), t)  # the joints draw their noise before the IMU
+        return js, self.imu.set(imu_values(sim, rng), t), self.clock.set(None, t)
+
+    def truth(self, sim: Engine, frames=None) -> Tuple[bytes, bytes, bytes, Optional[bytes]]:
+        """(ground truth, centre of mass, the rotation so far, TF of ``frames`` or None without them) of the
+        current state, one stamp."""
+        t = sim.time_ns
+        pos, rot, lin, ang, com = sim.ground_truth()
+        tf = None
+        if frames is not None:
+            tf = self.tf.set(np.concatenate([np.concatenate([xyz, q]) for _, _, xyz, q in frames]), t)
+        return (
+            self.gt.set(np.concatenate([pos, rot, lin, ang]), t),
+            self.com.set(com, t),
+            self.rotation.set(sim.base_rotation, t),
+            tf,
+        )
 
 
 def unmodelled(engine: type, name: str, value) -> Optional[str]:
@@ -154,7 +219,6 @@ class SimDriver(Node):
         self._create_subscriptions()
         self._create_services()
         self._build_messages()
-        self.clock = Clock()
         # lockstep bookkeeping
         self.tick_satisfied = False
         self.await_first_command = True
@@ -203,6 +267,8 @@ class SimDriver(Node):
         self.lockstep, self.control_rate = bool(v["lockstep"]), v["control_rate"]
         self.sensors_between_ticks = bool(v["sensors_between_ticks"])
         self.ground_truth_rate, self.lockstep_deadline = v["ground_truth_rate"], float(v["lockstep_deadline"])
+        self.tf_period_ns = period_ns(v["tf_rate"])
+        self._tf_index = None  # the TF period of the last TF sampled (driver clock)
         self.joint_names, kp, kd = list(v["joint_names"]), list(v["kp"]), list(v["kd"])
         self.damping_kd = v["damping_kd"]
         commander = v[COMMANDER_PARAMETER]
@@ -308,25 +374,19 @@ class SimDriver(Node):
             self.sub_odom = self.create_subscription(
                 Odometry,
                 topics.ODOM,
-                lambda m: setattr(self, "estimated_ns", stamp_ns(m.header.stamp)),
-                topics.qos_profile(topics.DEFAULT_QOS, depth=100),
+                # the newest stamp only (keep last 1), read from the bytes: no Odometry object made 500 times a
+                # second for it
+                lambda data: setattr(self, "estimated_ns", header_stamp_ns(data)),
+                topics.qos_profile(topics.DEFAULT_QOS, depth=1),
+                raw=True,
             )
 
     def _build_messages(self) -> None:
         self.publish_order = JointOrder(self.joint_names).taken_from(robot.JOINT_NAMES)
-        # messages built once and refilled (no per-publish allocation of the message objects)
-        self.js = JointState(name=self.joint_names)
-        self.imu = Imu()
-        truths_per_tick = self.publishes_per_tick // self.publishes_per_truth
-        # a ground-truth sample: (ground truth, centre of mass, rotation, TF), built once and refilled
-        frames = self.link_transforms()
-        self.truth_buf = [
-            (Odometry(), PointStamped(), Vector3Stamped(), tf_message(frames, frames_only=True))
-            for _ in range(truths_per_tick)
-        ]
-        for gt, com, rotation, _ in self.truth_buf:
-            gt.header.frame_id = com.header.frame_id = topics.WORLD_FRAME
-            gt.child_frame_id = rotation.header.frame_id = robot.BASE_LINK
+        self.messages = DriverMessages(self.joint_names, self.frame_imu, self.link_transforms())
+        # the tick's sensors and its ground-truth samples, as serialised bytes (sampled, then sent)
+        self.sensor_data: Tuple[bytes, bytes, bytes] = ()
+        self.truth_buf: List[Tuple[bytes, ...]] = []
 
     def _gap(self) -> RealityGap:
         values = {}
@@ -434,20 +494,18 @@ class SimDriver(Node):
         self.await_first_command = False
         # the ground truth is sampled at ground_truth_rate but sent after the tick's sensors, so this
         # process publishes it while the policy computes the next command
-        sampled = 0
+        self.truth_buf.clear()
         for k in range(self.publishes_per_tick):
             self.sim.step(self.steps_per_publish)
             self.check_command_timeout()
             if (k + 1) % self.publishes_per_truth == 0:
-                self.sample_truth(self.truth_buf[sampled])
-                sampled += 1
+                self.truth_buf.append(self.sample_truth())
             if self.sensors_between_ticks and k + 1 < self.publishes_per_tick:
-                self.sample_sensors(self.sim.between_rng)  # the tick's own sample below draws as before
-                self.pub_js.publish(self.js)
-                self.pub_imu.publish(self.imu)
-        self.sample_sensors()
-        self.publish_sensors()
-        for sample in self.truth_buf[:sampled]:
+                js, imu, _ = self.sample_sensors(self.sim.between_rng)  # the tick's own sample draws as before
+                self.pub_js.publish(js)
+                self.pub_imu.publish(imu)
+        self.publish_sensors(self.sample_sensors())
+        for sample in self.truth_buf:
             self.publish_truth(sample)
 
     def controller_present(self) -> bool:
@@ -495,24 +553,22 @@ class SimDriver(Node):
             executor.spin_once(timeout_sec=0.05)
 
     def publish_state(self) -> None:
-        """Sample sensors and ground truth into the pre-built messages, then publish them."""
-        self.sample_sensors()
-        self.sample_truth(self.truth_buf[0])
-        self.publish_sensors()
-        self.publish_truth(self.truth_buf[0])
+        """Sample sensors and ground truth, then publish them."""
+        sensors, truth = self.sample_sensors(), self.sample_truth()
+        self.publish_sensors(sensors)
+        self.publish_truth(truth)
 
-    def sample_sensors(self, rng=None) -> None:
-        stamp = fill_stamp(self.js.header.stamp, self.sim.time_ns)
-        fill_joint_state(self.js, self.sim, self.publish_order, stamp, rng)
-        imu_message(self.sim, stamp, self.frame_imu, self.imu, rng)
-        fill_stamp(self.clock.clock, self.sim.time_ns)
+    def sample_sensors(self, rng=None) -> Tuple[bytes, bytes, bytes]:
+        """(joint_states, imu/data, clock) of the current state, serialised."""
+        return self.messages.sensors(self.sim, self.publish_order, rng)
 
-    def publish_sensors(self) -> None:
+    def publish_sensors(self, sensors) -> None:
+        js, imu, clock = sensors
         self.tick_sent_ns = time.time_ns()  # before the writes: a command answering them is sent after
-        self.pub_js.publish(self.js)
-        self.pub_imu.publish(self.imu)
+        self.pub_js.publish(js)
+        self.pub_imu.publish(imu)
         if self.publish_clock:
-            self.pub_clock.publish(self.clock)
+            self.pub_clock.publish(clock)
 
     def link_transforms(self):
         """The engine's transforms (world -> base first, then the moving joints'), less world -> base when
@@ -525,24 +581,17 @@ class SimDriver(Node):
         self.pub_gt.publish(gt)
         self.pub_com.publish(com)
         self.pub_rotation.publish(rotation)
-        self.pub_tf.publish(tf)
+        if tf is not None:
+            self.pub_tf.publish(tf)
 
-    def sample_truth(self, sample) -> None:
-        """Ground truth, centre of mass, the rotation so far and the TF tree of the true state, one stamp."""
-        gt, com_msg, rotation, tf = sample
-        tf_message(self.link_transforms(), msg=tf)
-        stamp_all(tf, self.sim.time_ns)
-        pos, rot, lin, ang, com = self.sim.ground_truth()
-        fill_stamp(gt.header.stamp, self.sim.time_ns)
-        gt.pose.pose.position.x, gt.pose.pose.position.y, gt.pose.pose.position.z = (float(v) for v in pos)
-        o = gt.pose.pose.orientation
-        o.w, o.x, o.y, o.z = (float(v) for v in rot)
-        gt.twist.twist.linear.x, gt.twist.twist.linear.y, gt.twist.twist.linear.z = (float(v) for v in lin)
-        gt.twist.twist.angular.x, gt.twist.twist.angular.y, gt.twist.twist.angular.z = (float(v) for v in ang)
-        fill_stamp(com_msg.header.stamp, self.sim.time_ns)
-        com_msg.point.x, com_msg.point.y, com_msg.point.z = (float(v) for v in com)
-        fill_stamp(rotation.header.stamp, self.sim.time_ns)
-        rotation.vector.x, rotation.vector.y, rotation.vector.z = (float(v) for v in self.sim.base_rotation)
+    def sample_truth(self) -> Tuple[bytes, bytes, bytes, Optional[bytes]]:
+        """Ground truth, centre of mass, the rotation so far, one stamp; and the TF tree of the true state with
+        the first sample of each tf_rate period (driver clock; after a reset, again from its first)."""
+        index = self.sim.time_ns // self.tf_period_ns
+        frames = None
+        if index != self._tf_index:
+            frames, self._tf_index = self.link_transforms(), index
+        return self.messages.truth(self.sim, frames)
 
     # ------------------------------------------------------------ callbacks
     def refresh_commanders(self) -> None:

@@ -18,6 +18,7 @@ from rosbag2_rules import check_recording
 from rosbags.highlevel import AnyReader
 from test_tf import tf_chains
 
+from efgcl_interface import topics
 from efgcl_policy_node.mcap_io import copy_recording, without_sim
 from kleiyn_description import kinematics, robot
 
@@ -111,11 +112,16 @@ def test_students_succeed_through_the_lockstep_bridge(tmp_path, task):
     for topic, values in stamps.items():
         assert np.all(np.diff(values) > 0), f"{topic} stamps go back"
     check_recording(bag)
-    # a viewer shows the robot: TF for every URDF link at every ground-truth stamp, the base where the
-    # ground truth has it, and the shipped URDF as robot_description
+    # a viewer shows the robot: TF for every URDF link at the first ground-truth stamp of each TF period
+    # (tf_rate, 50 Hz: the ground truth's 100 Hz halved), the base where the ground truth has it, and the
+    # shipped URDF as robot_description
     chains, description = tf_chains(bag)
     assert description == robot.urdf_path().read_text()
-    assert sorted(chains) == stamps["/sim/ground_truth"]
+    period = int(1e9 / topics.TF_RATE_HZ)
+    firsts = {}
+    for t in stamps["/sim/ground_truth"]:
+        firsts.setdefault(t // period, t)
+    assert sorted(chains) == sorted(firsts.values())
     truth = {}
     with AnyReader([bag]) as reader:
         for conn, _, raw in reader.messages(
@@ -299,12 +305,11 @@ def test_the_estimator_node_in_the_lockstep_graph_judges_as_ground_truth_does_an
     """sim.launch.xml with estimator:=true (demo --estimator): the node's own recorded estimate gives ground truth's
     verdict with the apex within 2 cm, however the wall clock ran (a reset on wall-clock staleness once lost a
     Backflip's rotation), and it owns the base's TF: odom -> trunk_front, the driver's world -> trunk_front off,
-    world -> odom static, every frame with one parent."""
+    world -> odom static, every frame with one parent; each node's TF at 50 Hz (tf_rate), odom at 500 Hz."""
     from efgcl_testing.ros_harness import run_demo
     from efgcl_tools.analysis import judge_run, load_run
     from rosbags.highlevel import AnyReader
 
-    from efgcl_interface import topics
     from efgcl_interface.artifact import load_artifact
     from kleiyn_description import robot
 
@@ -316,12 +321,28 @@ def test_the_estimator_node_in_the_lockstep_graph_judges_as_ground_truth_does_an
     m = judge_run(load_run(str(bag)), iface.success_test(), 0.25, iface.episode_length_s)
     assert m["estimate"]["estimate_recorded"], m  # the node's estimate, not one made afterwards
     assert m["verdicts_agree"] and abs(m["estimate"]["apex_m"] - m["apex_m"]) <= 0.02, m
-    parents = {}
+    parents, tf_stamps, odom_count = {}, {}, 0
     with AnyReader([bag]) as reader:
-        wanted = [c for c in reader.connections if c.topic in (topics.TF, topics.TF_STATIC)]
+        wanted = [c for c in reader.connections if c.topic in (topics.TF, topics.TF_STATIC, "/" + topics.ODOM)]
         for conn, _, raw in reader.messages(connections=wanted):
-            for t in reader.deserialize(raw, conn.msgtype).transforms:
+            if conn.topic == "/" + topics.ODOM:
+                odom_count += 1
+                continue
+            msg = reader.deserialize(raw, conn.msgtype)
+            for t in msg.transforms:
                 parents.setdefault(t.child_frame_id, set()).add(t.header.frame_id)
+            if conn.topic == topics.TF:
+                first = msg.transforms[0]
+                stamp = first.header.stamp.sec * 1_000_000_000 + first.header.stamp.nanosec
+                tf_stamps.setdefault(first.child_frame_id, []).append(stamp)
+    # TF at a viewer's rate (tf_rate, 50 Hz on the driver's clock), the estimate itself at the sensors' 500 Hz:
+    # one TF of each publisher per 20 ms period, the first sample of it
+    period = int(1e9 / topics.TF_RATE_HZ)
+    for frame, stamps in tf_stamps.items():
+        periods = [s // period for s in stamps]
+        assert len(set(periods)) == len(periods), frame  # at most one a period
+        assert len(stamps) >= 0.9 * (stamps[-1] - stamps[0]) / period, frame
+    assert odom_count > 9 * len(tf_stamps[robot.BASE_LINK]), (odom_count, len(tf_stamps[robot.BASE_LINK]))
     assert parents[robot.BASE_LINK] == {topics.ODOM_FRAME}, parents
     assert parents[topics.ODOM_FRAME] == {topics.WORLD_FRAME}
     assert all(len(p) == 1 for p in parents.values()), parents

@@ -6,12 +6,11 @@ import numpy as np
 import pytest
 import torch
 from artifact_edit import edit_metadata
-from builtin_interfaces.msg import Time
-from efgcl_sim_driver.driver_node import fill_joint_state, imu_message
-from sensor_msgs.msg import JointState
+from efgcl_sim_driver.driver_node import DriverMessages
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import Imu, JointState
 
 from efgcl_interface.artifact import ArtifactError, load_artifact
-from efgcl_interface.timebase import fill_stamp
 from efgcl_policy_node.controller import Controller, ControllerConfig, State, imu_arrays, joint_state_arrays
 from efgcl_sim_bridge.simulator import Simulator
 from efgcl_train.env import EnvConfig, KleiynEnv
@@ -49,8 +48,10 @@ def test_node_builds_the_training_observation(env, artifact_path):
         sim.data.qpos[:] = env.qpos[i]
         sim.data.qvel[:] = env.qvel[i]
         ctl = Controller(art, ControllerConfig(command=float(env.command[i])))
-        js = fill_joint_state(JointState(name=shuffled), sim, order, fill_stamp(Time(), 1_000_000_000))
-        imu = imu_message(sim, fill_stamp(Time(), 1_000_000_000), "imu_link")
+        # the bytes the driver publishes, as a node receives them
+        js_data, imu_data, _ = DriverMessages(shuffled, "imu_link", sim.link_transforms()).sensors(sim, order)
+        js, imu = deserialize_message(js_data, JointState), deserialize_message(imu_data, Imu)
+        assert list(js.name) == shuffled and imu.header.frame_id == "imu_link"
         assert ctl.on_joint_state(*joint_state_arrays(js), now=1.0) is None
         assert ctl.on_imu(*imu_arrays(imu), now=1.0) is None
         ctl.run_start = 1.0 - env.t[i]  # the node's episode clock reads the env's t

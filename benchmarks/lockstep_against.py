@@ -1,0 +1,87 @@
+"""Lockstep speed of this checkout against another one, side by side (printed, never asserted): `demo` of each
+committed student with the estimator (bridge + estimator + policy node + recorder, separate processes,
+lockstep, sensors at 500 Hz), alternating between the two checkouts' installs round by round, so that both
+see the same machine. Each pair of runs is also held to the same recorded data (scripts/same_bags.py: every
+message of every topic, decoded, floats exactly, over the messages both hold) and to the same verdicts.
+
+    python benchmarks/lockstep_against.py OTHER_CHECKOUT [--rounds 2] [--tasks jump backflip lateral_flip]
+
+OTHER_CHECKOUT: a checkout with its own `bash scripts/setup.sh` done (e.g. `git worktree add ../base REV`).
+Ends with RESULT lines: each side's median real-time factor and their ratio (this / other).
+"""
+
+import argparse
+import os
+import re
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RATE = re.compile(r"lockstep ended at ([0-9.]+) s simulated, (\d+) missed ticks.*?([0-9.]+)x real time")
+
+
+def run(checkout: Path, task: str, bag: Path, domain: int):
+    """One demo from ``checkout``'s install (its env.sh): the bridge's real-time factor and the demo's verdict
+    lines (ground truth, onboard estimate)."""
+    cmd = (
+        f". ./env.sh && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && install/efgcl_tools/lib/efgcl_tools/demo "
+        f"--task {task} --estimator --bag {bag} --force --domain {domain}"
+    )
+    proc = subprocess.run(["bash", "-c", cmd], cwd=checkout, capture_output=True, text=True, timeout=600)
+    log = checkout / "out" / "demo_logs" / bag.stem / "sim_bridge.log"
+    m = RATE.search(log.read_text()) if log.exists() else None
+    if proc.returncode != 0 or m is None:
+        raise SystemExit(f"{checkout}: demo {task} failed (exit {proc.returncode}): {proc.stderr[-500:]}")
+    verdicts = [line for line in proc.stdout.splitlines() if line.startswith(("[demo] ground truth", "[demo] onboard"))]
+    return float(m.group(3)), verdicts
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("other", type=Path)
+    ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--tasks", nargs="+", default=["jump", "backflip", "lateral_flip"])
+    ap.add_argument("--domain", type=int, default=150)
+    args = ap.parse_args()
+    other = args.other.resolve()
+    if not (other / "install" / "efgcl_tools").is_dir() or args.rounds < 1:
+        print(f"lockstep_against: {other} has no install (run its scripts/setup.sh) or --rounds < 1", file=sys.stderr)
+        return 2
+    out = ROOT / "out" / "bench" / "against"
+    out.mkdir(parents=True, exist_ok=True)
+    rates = {"this": [], "other": []}
+    differing = other_verdicts = 0
+    for r in range(args.rounds):
+        for task in args.tasks:
+            bags, verdicts = {}, {}
+            # alternate which goes first, so neither always runs on the warmer machine
+            order = (("this", ROOT), ("other", other)) if r % 2 == 0 else (("other", other), ("this", ROOT))
+            for side, checkout in order:
+                bags[side] = out / f"{side}_{task}_{r}.mcap"
+                rate, verdicts[side] = run(checkout, task, bags[side], args.domain + (side == "other"))
+                rates[side].append(rate)
+                print(f"round {r} {task} {side}: {rate:.2f}x real time", flush=True)
+            same = subprocess.run(
+                [sys.executable, str(ROOT / "scripts" / "same_bags.py"), str(bags["this"]), str(bags["other"])],
+                capture_output=True,
+                text=True,
+                env=os.environ,
+            )
+            differing += same.returncode != 0
+            other_verdicts += verdicts["this"] != verdicts["other"]
+            print(f"round {r} {task}: {same.stdout.strip().splitlines()[-3]}", flush=True)
+            print(f"round {r} {task}: verdicts {'the same' if verdicts['this'] == verdicts['other'] else 'DIFFER'}:")
+            print("  " + "\n  ".join(verdicts["this"]), flush=True)
+    this, base = statistics.median(rates["this"]), statistics.median(rates["other"])
+    print(f"RESULT lockstep_rtf_this={this:.2f}")
+    print(f"RESULT lockstep_rtf_other={base:.2f}")
+    print(f"RESULT lockstep_rtf_ratio={this / base:.2f}")
+    print(f"RESULT runs_with_different_data={differing}")
+    print(f"RESULT runs_with_different_verdicts={other_verdicts}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
