@@ -7,7 +7,8 @@ message of every topic, decoded, floats exactly, over the messages both hold) an
     python benchmarks/lockstep_against.py OTHER_CHECKOUT [--rounds 2] [--tasks jump backflip lateral_flip]
 
 OTHER_CHECKOUT: a checkout with its own `bash scripts/setup.sh` done (e.g. `git worktree add ../base REV`).
-Ends with RESULT lines: each side's median real-time factor and their ratio (this / other).
+Ends with RESULT lines: each side's median real-time factor, their ratio (this / other), and each node's
+median CPU seconds a run (user + system, start-up included, from /proc).
 """
 
 import argparse
@@ -16,26 +17,58 @@ import re
 import statistics
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RATE = re.compile(r"lockstep ended at ([0-9.]+) s simulated, (\d+) missed ticks.*?([0-9.]+)x real time")
 
 
+NODES = ("sim_bridge", "policy_node", "state_estimator", "mcap_recorder")
+NODE_CMD = re.compile(r"lib/efgcl_[a-z_]+/(" + "|".join(NODES) + ")\x00")
+TICKS = os.sysconf("SC_CLK_TCK")
+
+
+def node_cpu_seconds(seen: dict) -> None:
+    """Into ``seen`` {(node, pid): CPU s (user + system)}, each graph node process running now (/proc)."""
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            m = NODE_CMD.search(Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace"))
+            if m:
+                fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+                seen[(m.group(1), pid)] = (int(fields[11]) + int(fields[12])) / TICKS
+        except OSError:  # gone meanwhile
+            continue
+
+
 def run(checkout: Path, task: str, bag: Path, domain: int):
-    """One demo from ``checkout``'s install (its env.sh): the bridge's real-time factor and the demo's verdict
-    lines (ground truth, onboard estimate)."""
+    """One demo from ``checkout``'s install (its env.sh): the bridge's real-time factor, the demo's verdict
+    lines (ground truth, onboard estimate) and each node's CPU seconds (start-up included; /proc, sampled every
+    0.1 s, so the last 0.1 s of each may be missed)."""
     cmd = (
-        f". ./env.sh && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && install/efgcl_tools/lib/efgcl_tools/demo "
+        f". ./env.sh && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && exec install/efgcl_tools/lib/efgcl_tools/demo "
         f"--task {task} --estimator --bag {bag} --force --domain {domain}"
     )
-    proc = subprocess.run(["bash", "-c", cmd], cwd=checkout, capture_output=True, text=True, timeout=600)
+    proc = subprocess.Popen(
+        ["bash", "-c", cmd], cwd=checkout, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    seen = {}
+    try:
+        while proc.poll() is None:
+            node_cpu_seconds(seen)
+            time.sleep(0.1)
+        stdout, stderr = proc.communicate(timeout=600)
+    finally:
+        if proc.poll() is None:
+            proc.terminate()
+            proc.wait(30)
     log = checkout / "out" / "demo_logs" / bag.stem / "sim_bridge.log"
     m = RATE.search(log.read_text()) if log.exists() else None
     if proc.returncode != 0 or m is None:
-        raise SystemExit(f"{checkout}: demo {task} failed (exit {proc.returncode}): {proc.stderr[-500:]}")
-    verdicts = [line for line in proc.stdout.splitlines() if line.startswith(("[demo] ground truth", "[demo] onboard"))]
-    return float(m.group(3)), verdicts
+        raise SystemExit(f"{checkout}: demo {task} failed (exit {proc.returncode}): {stderr[-500:]}")
+    verdicts = [line for line in stdout.splitlines() if line.startswith(("[demo] ground truth", "[demo] onboard"))]
+    cpu = {n: sum(v for (node, _), v in seen.items() if node == n) for n in NODES}
+    return float(m.group(3)), verdicts, cpu
 
 
 def main() -> int:
@@ -52,6 +85,7 @@ def main() -> int:
     out = ROOT / "out" / "bench" / "against"
     out.mkdir(parents=True, exist_ok=True)
     rates = {"this": [], "other": []}
+    cpus = {"this": {}, "other": {}}
     differing = other_verdicts = 0
     for r in range(args.rounds):
         for task in args.tasks:
@@ -60,9 +94,12 @@ def main() -> int:
             order = (("this", ROOT), ("other", other)) if r % 2 == 0 else (("other", other), ("this", ROOT))
             for side, checkout in order:
                 bags[side] = out / f"{side}_{task}_{r}.mcap"
-                rate, verdicts[side] = run(checkout, task, bags[side], args.domain + (side == "other"))
+                rate, verdicts[side], cpu = run(checkout, task, bags[side], args.domain + (side == "other"))
                 rates[side].append(rate)
-                print(f"round {r} {task} {side}: {rate:.2f}x real time", flush=True)
+                for n, v in cpu.items():
+                    cpus[side].setdefault(n, []).append(v)
+                split = ", ".join(f"{n} {v:.2f}" for n, v in cpu.items())
+                print(f"round {r} {task} {side}: {rate:.2f}x real time; CPU s {split}", flush=True)
             same = subprocess.run(
                 [sys.executable, str(ROOT / "scripts" / "same_bags.py"), str(bags["this"]), str(bags["other"])],
                 capture_output=True,
@@ -78,6 +115,9 @@ def main() -> int:
     print(f"RESULT lockstep_rtf_this={this:.2f}")
     print(f"RESULT lockstep_rtf_other={base:.2f}")
     print(f"RESULT lockstep_rtf_ratio={this / base:.2f}")
+    for n in NODES:
+        for side in ("this", "other"):
+            print(f"RESULT cpu_s_{n}_{side}={statistics.median(cpus[side][n]):.2f}")
     print(f"RESULT runs_with_different_data={differing}")
     print(f"RESULT runs_with_different_verdicts={other_verdicts}")
     return 0

@@ -26,7 +26,7 @@
     gc_policy: default               # default | outside_motions (frozen after warm-up, off while RUNNING)
     driver_node: sim_bridge          # the driver node whose kp/kd/joint_names are verified
     allow_unverified_gains: false    # skip the PD gain check (warns)
-    executor: single                 # rclpy executor: single (SingleThreadedExecutor) or events (EventsExecutor)
+    executor: single                 # rclpy executor: single (SingleThreadedExecutor) or events (EventsExecutor; sim.launch.xml's lockstep graph, where the sensors drive the ticks)
     tick_on_sensors: false           # tick on the driver's sensor stamps instead of a timer
     sensor_watchdog_timeout: 0.0     # tick_on_sensors: wall time without a control tick before FAULT (<= 0: sensor_timeout_periods control periods) (s)
     sensor_reliable: false           # subscribe the sensors reliably (a lockstep driver publishes so)

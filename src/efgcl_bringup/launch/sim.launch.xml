@@ -65,6 +65,8 @@
       <param name="tick_on_sensors" value="$(var lockstep)"/>
       <param name="sensor_reliable" value="$(var lockstep)"/>
       <param name="sensor_watchdog_timeout" value="5.0"/>
+      <!-- lockstep: every sensor message is a callback; the EventsExecutor's is the cheaper one (issue 36) -->
+      <param name="executor" value="$(if $(var lockstep) events single)"/>
       <remap from="/clock" to="clock"/>
       <remap from="/diagnostics" to="diagnostics"/>
     </node>

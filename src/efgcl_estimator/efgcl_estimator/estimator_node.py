@@ -27,7 +27,7 @@ from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
 from efgcl_interface.intake import drain_in_turn
-from efgcl_interface.node_main import run_node
+from efgcl_interface.node_main import checked_executor, run_node
 from efgcl_interface.node_params import ESTIMATOR_NODE
 from efgcl_interface.throttle import KindThrottle, kind_of
 from efgcl_interface.timebase import period_ns, stamp_ns
@@ -65,6 +65,7 @@ class EstimatorNode(Node):
         super().__init__("state_estimator")
 
         v = ESTIMATOR_NODE.declare_all(self)  # the node's schema (efgcl_interface.node_params)
+        self.executor_kind = checked_executor(v["executor"])
         check_urdf(v["urdf_file"])
         self.publish_tf = v["publish_tf"]
         self.tf_period_ns = period_ns(v["tf_rate"])

@@ -21,6 +21,13 @@ from typing import Callable, Optional, Sequence, Tuple, Type
 EXECUTORS = ("single", "events")
 
 
+def checked_executor(kind: str) -> str:
+    """An executor parameter's value, refused (ValueError, one line) unless it is one of EXECUTORS."""
+    if kind not in EXECUTORS:
+        raise ValueError(f"executor must be one of {list(EXECUTORS)}, not {kind!r}")
+    return kind
+
+
 def make_executor(kind: str):
     """'single': rclpy's SingleThreadedExecutor (rclpy 7.1.6's multi-threaded one stalls under load);
     'events': rclpy.experimental.EventsExecutor, driven by spin_once (its spin() delivered no callbacks here)."""

@@ -33,6 +33,10 @@ from .gaps import GAP_TERMS, nominal
 # Hz: any rate a parameter may name (a whole-nanosecond period each; 0 divided by zero, 1e-300 overflowed; the
 # nodes check what must divide what)
 RATE_RANGE = (1.0, 100_000.0)
+# a node that takes every message of a sensor-rate stream: rclpy's EventsExecutor costs 13 us a message where the
+# SingleThreadedExecutor costs 90 us (2026-12-24, 2-core VM, three raw readers of one stream), which was the
+# largest share of a lockstep tick (results/benchmarks.md)
+EVENTS_FOR_STREAMS = "rclpy executor: events (EventsExecutor) or single (SingleThreadedExecutor)"
 
 
 @dataclass(frozen=True)
@@ -207,7 +211,12 @@ POLICY_NODE = NodeSchema(
         Param("gc_policy", "default", "default | outside_motions (frozen after warm-up, off while RUNNING)"),
         Param("driver_node", DEFAULT_DRIVER_NODE, "the driver node whose kp/kd/joint_names are verified"),
         Param("allow_unverified_gains", False, "skip the PD gain check (warns)"),
-        Param("executor", "single", "rclpy executor: single (SingleThreadedExecutor) or events (EventsExecutor)"),
+        Param(
+            "executor",
+            "single",
+            "rclpy executor: single (SingleThreadedExecutor) or events (EventsExecutor; sim.launch.xml's lockstep "
+            "graph, where the sensors drive the ticks)",
+        ),
         Param("tick_on_sensors", False, "tick on the driver's sensor stamps instead of a timer"),
         Param(
             "sensor_watchdog_timeout",
@@ -339,6 +348,14 @@ DRIVER_NODE = NodeSchema(
             f"lockstep: step a tick only once {topics.ODOM} is stamped with the tick's sensors (the estimator "
             "has taken every sample up to them)",
         ),
+        Param(
+            "estimate_lag_ticks",
+            1,
+            "lockstep with wait_for_estimator: the estimate may trail the tick by this many control periods (0: "
+            "it must reach the tick's sensors), so the estimator works on one tick while the driver steps the next",
+            "ticks",
+            (0, 100),
+        ),
         Param("publish_clock", True, "publish simulated time on /clock"),
         Param(
             "publish_base_tf",
@@ -377,6 +394,7 @@ ESTIMATOR_NODE = NodeSchema(
             "stale_after", 0.1, "without a sensor pair before the estimate is said to have stopped", "s", (0.01, 10.0)
         ),
         Param("sensor_reliable", False, "subscribe the sensors reliably (a lockstep driver publishes so)"),
+        Param("executor", "events", EVENTS_FOR_STREAMS),
     ],
     "the onboard state estimate from encoders and IMU (efgcl_estimator state_estimator)",
 )
@@ -406,6 +424,7 @@ RECORDER_NODE = NodeSchema(
         Param("flush_period", 1.0, "between writes of the open chunk", "s", (0.05, 60.0)),
         Param("max_bag_duration", 0.0, "per file before the next (0: one file)", "s", (0.0, 1e7)),
         Param("overwrite", False, "replace an existing output (else the recorder refuses to start)"),
+        Param("executor", "events", EVENTS_FOR_STREAMS),
     ],
     "the MCAP recorder (efgcl_policy_node mcap_recorder)",
 )

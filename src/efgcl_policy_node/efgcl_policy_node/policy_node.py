@@ -42,12 +42,14 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu, JointState, Joy
 from std_msgs.msg import Bool, Empty, String
 from std_srvs.srv import Trigger
 
 from efgcl_interface import topics
 from efgcl_interface.artifact import ArtifactError, load_artifact
+from efgcl_interface.cdr import header_stamp_ns
 from efgcl_interface.gains import (
     DRIVER_PARAMETERS,
     gain_layout_problem,
@@ -57,7 +59,7 @@ from efgcl_interface.gains import (
     required_pd_rate,
 )
 from efgcl_interface.intake import drain_in_turn
-from efgcl_interface.node_main import EXECUTORS, run_node
+from efgcl_interface.node_main import checked_executor, run_node
 from efgcl_interface.node_params import JOY_FUNCTIONS, POLICY_NODE
 from efgcl_interface.throttle import KindThrottle
 from efgcl_interface.timebase import NS_PER_S, fill_stamp, ns_to_seconds, seconds_to_ns, stamp_ns
@@ -103,9 +105,7 @@ class PolicyNode(Node):
         self._apply_realtime(v)
         self.driver_node = v["driver_node"]
         self.allow_unverified = v["allow_unverified_gains"]
-        self.executor_kind = v["executor"]
-        if self.executor_kind not in EXECUTORS:
-            raise ValueError(f"executor must be one of {list(EXECUTORS)}, not {self.executor_kind!r}")
+        self.executor_kind = checked_executor(v["executor"])
         self.tick_on_sensors = v["tick_on_sensors"]
         watchdog = float(v["sensor_watchdog_timeout"])
         self.watchdog_s = watchdog if watchdog > 0 else self.controller.stale_limit
@@ -142,10 +142,15 @@ class PolicyNode(Node):
         sensor_qos = topics.qos_profile(spec, depth=1000 if self.tick_on_sensors else 50)
         if self.tick_on_sensors:
             # the sensors drive the ticks: each wake-up takes every sensor message queued on both, in turn
-            # (efgcl_interface.intake; a lockstep driver sends a control period's samples at once)
-            self.sub_js = self.create_subscription(JointState, topics.JOINT_STATES, self._sensor_wake, sensor_qos)
-            self.sub_imu = self.create_subscription(Imu, topics.IMU, self._sensor_wake, sensor_qos)
-            self._sensor_streams = ((self.sub_js, self.on_joint_state), (self.sub_imu, self.on_imu))
+            # (efgcl_interface.intake; a lockstep driver sends a control period's samples at once), as bytes: a
+            # message's stamp is read from them, and only a tick's pair is decoded (nine in ten of a 500 Hz
+            # driver's samples fall between two ticks)
+            on_js, on_imu = self._sensor_bytes("js", JointState), self._sensor_bytes("imu", Imu)
+            self.sub_js = self.create_subscription(
+                JointState, topics.JOINT_STATES, self._wake(on_js), sensor_qos, raw=True
+            )
+            self.sub_imu = self.create_subscription(Imu, topics.IMU, self._wake(on_imu), sensor_qos, raw=True)
+            self._sensor_streams = ((self.sub_js, on_js), (self.sub_imu, on_imu))
         else:
             # timer mode: the tick takes the queued sensor messages itself, as a real-time loop polls the newest
             # state. Their subscriptions sit on a node the executor does not spin: a callback per message (1000/s
@@ -278,9 +283,10 @@ class PolicyNode(Node):
         else:
             self._tick_on(d.js, d.imu, d.stamp)
 
-    def _tick_on(self, js, imu, stamp: int) -> None:
+    def _tick_on(self, js: bytes, imu: bytes, stamp: int) -> None:
         c = self.controller
         self.ticks.ticked(stamp)
+        js, imu = deserialize_message(js, JointState), deserialize_message(imu, Imu)
         t = stamp * 1e-9
         for reason, topic in (
             (c.on_joint_state(*joint_state_arrays(js), t), topics.JOINT_STATES),
@@ -386,19 +392,31 @@ class PolicyNode(Node):
             self._tick_on(*self.ticks.latest_pair)
 
     # -------------------------------------------------------- callbacks
-    def _sensor_wake(self, msg) -> None:
+    def _wake(self, handle):
         """tick_on_sensors: the message the executor took, then every one queued on either sensor topic."""
-        (self.on_joint_state if isinstance(msg, JointState) else self.on_imu)(msg)
-        drain_in_turn(self._sensor_streams)
+
+        def callback(data: bytes) -> None:
+            handle(data)
+            drain_in_turn(self._sensor_streams)
+
+        return callback
+
+    def _sensor_bytes(self, kind: str, msg_type):
+        """tick_on_sensors: a sensor message as its bytes, judged by its stamp (decoded at a tick)."""
+        topic = topics.JOINT_STATES if kind == "js" else topics.IMU
+
+        def handle(data: bytes) -> None:
+            stamp = header_stamp_ns(data)
+            if self._stamp_before_zero(topic, stamp):
+                return
+            if kind == "js":
+                self._latest_js_stamp_ns = stamp
+            self._sensor_arrived(kind, data, stamp)
+
+        return handle
 
     def on_joint_state(self, msg: JointState, arrived: Optional[float] = None) -> Optional[str]:
         """Returns why the message was rejected (None: taken)."""
-        if self.tick_on_sensors:
-            if self._stamp_before_zero(topics.JOINT_STATES, msg):
-                return None
-            self._latest_js_stamp_ns = stamp_ns(msg.header.stamp)
-            self._sensor_arrived("js", msg, self._latest_js_stamp_ns)
-            return None
         self._latest_js_stamp_ns = stamp_ns(msg.header.stamp)
         reason = self.controller.on_joint_state(*joint_state_arrays(msg), self.now() if arrived is None else arrived)
         if reason:
@@ -407,20 +425,15 @@ class PolicyNode(Node):
 
     def on_imu(self, msg: Imu, arrived: Optional[float] = None) -> Optional[str]:
         """Returns why the message was rejected (None: taken)."""
-        if self.tick_on_sensors:
-            if not self._stamp_before_zero(topics.IMU, msg):
-                self._sensor_arrived("imu", msg, stamp_ns(msg.header.stamp))
-            return None
         reason = self.controller.on_imu(*imu_arrays(msg), self.now() if arrived is None else arrived)
         if reason:
             self._warn("imu", f"ignored /imu/data: {reason}")
         return reason
 
-    def _stamp_before_zero(self, topic: str, msg) -> bool:
+    def _stamp_before_zero(self, topic: str, stamp: int) -> bool:
         """tick_on_sensors: a stamp before the driver clock's zero can be no tick (the rest of a clock's
         misbehaviour is the tick scheduling's to judge); counted and named, and a stream of them makes no
         tick, which the watchdog faults."""
-        stamp = stamp_ns(msg.header.stamp)
         if stamp >= 0:
             return False
         self.negative_stamps += 1

@@ -32,7 +32,7 @@ from pathlib import Path
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from efgcl_interface.node_main import run_node
+from efgcl_interface.node_main import checked_executor, run_node
 from efgcl_interface.node_params import MIN_SPLIT_SIZE, RECORDER_NODE
 
 from .bag_writer import BagWriter, TopicFilter
@@ -76,6 +76,7 @@ class McapRecorder(Node):
 
         # the node's schema (efgcl_interface.node_params); the output's default is the start's date and time
         v = RECORDER_NODE.declare_all(self, defaults={"output": time.strftime(RECORDER_NODE.default("output"))})
+        self.executor_kind = checked_executor(v["executor"])
         listed = v["topics"]
         try:
             names = [self.resolve_topic_name(t) for t in listed if t]

@@ -278,6 +278,7 @@ class SimDriver(Node):
         self.wait_for_recorder = bool(v[WAIT_FOR_RECORDER_PARAMETER])
         self.recorder_node = v[RECORDER_NODE_PARAMETER]
         self.wait_for_estimator = bool(v["wait_for_estimator"])
+        self.estimate_lag_ticks = int(v["estimate_lag_ticks"])
         self.estimated_ns = -1  # the newest odom stamp
         self.estimate_misses = 0  # ticks stepped without their estimate (after lockstep_deadline)
         self.publish_clock = v["publish_clock"]
@@ -465,7 +466,10 @@ class SimDriver(Node):
         self.tick_satisfied = False
         tick = self.sim.time_ns
         wall0 = time.monotonic()
-        while running() and not (self.tick_satisfied and (not self.wait_for_estimator or self.estimated_ns >= tick)):
+        estimated_by = tick - self.estimate_lag_ticks * self.tick_ns  # the estimate needed before stepping
+        while running() and not (
+            self.tick_satisfied and (not self.wait_for_estimator or self.estimated_ns >= estimated_by)
+        ):
             executor.spin_once(timeout_sec=0.002)
             self.retry_unidentified()
             if self.sim.time_ns != tick or self.first_tick_pending:  # a reset: start over from its first tick
@@ -474,7 +478,8 @@ class SimDriver(Node):
             if self.tick_satisfied and now - wall0 > self.lockstep_deadline:  # commanded, but not estimated
                 self.estimate_misses += 1
                 self.get_logger().warn(
-                    f"lockstep: no {topics.ODOM} stamped {ns_to_seconds(tick):.3f} s within {self.lockstep_deadline} "
+                    f"lockstep: no {topics.ODOM} stamped {ns_to_seconds(max(0, estimated_by)):.3f} s within "
+                    f"{self.lockstep_deadline} "
                     f"s (miss {self.estimate_misses}); stepping without it",
                     throttle_duration_sec=1.0,
                 )
