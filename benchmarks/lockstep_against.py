@@ -1,7 +1,7 @@
 """Lockstep speed of this checkout against another one, side by side (printed, never asserted): `demo` of each
 committed student with the estimator (bridge + estimator + policy node + recorder, separate processes,
 lockstep, sensors at 500 Hz), alternating between the two checkouts' installs round by round, so that both
-see the same machine. Each pair of runs is also held to the same recorded data (scripts/same_bags.py: every
+see the same machine; the real-time factor of each is read from its recording (recorded_rtf). Each pair of runs is also held to the same recorded data (scripts/same_bags.py: every
 message of every topic, decoded, floats exactly, over the messages both hold) and to the same verdicts.
 
     python benchmarks/lockstep_against.py OTHER_CHECKOUT [--rounds 2] [--tasks jump backflip lateral_flip]
@@ -41,8 +41,28 @@ def node_cpu_seconds(seen: dict) -> None:
             continue
 
 
+def recorded_rtf(bag: Path) -> float:
+    """The real-time factor both checkouts are measured by, from the recording: the driver time between the
+    policy's first and last command (their stamps) over the wall time between their arrivals at the recorder
+    (log times). Start-up and shutdown are outside it, and neither side's own report decides."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from efgcl_policy_node.mcap_io import bag_files
+
+    commands = []
+    for f in bag_files(str(bag)):
+        with open(f, "rb") as fh:
+            reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+            for _, _, message, msg in reader.iter_decoded_messages(topics=["/joint_commands"]):
+                commands.append((message.log_time, msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec))
+    commands.sort()
+    (wall0, sim0), (wall1, sim1) = commands[0], commands[-1]
+    return (sim1 - sim0) / (wall1 - wall0)
+
+
 def run(checkout: Path, task: str, bag: Path, domain: int):
-    """One demo from ``checkout``'s install (its env.sh): the bridge's real-time factor, the demo's verdict
+    """One demo from ``checkout``'s install (its env.sh): its real-time factor (recorded_rtf), the demo's verdict
     lines (ground truth, onboard estimate) and each node's CPU seconds (start-up included; /proc, sampled every
     0.1 s, so the last 0.1 s of each may be missed)."""
     cmd = (
@@ -68,7 +88,7 @@ def run(checkout: Path, task: str, bag: Path, domain: int):
         raise SystemExit(f"{checkout}: demo {task} failed (exit {proc.returncode}): {stderr[-500:]}")
     verdicts = [line for line in stdout.splitlines() if line.startswith(("[demo] ground truth", "[demo] onboard"))]
     cpu = {n: sum(v for (node, _), v in seen.items() if node == n) for n in NODES}
-    return float(m.group(3)), verdicts, cpu
+    return recorded_rtf(bag), verdicts, cpu
 
 
 def main() -> int:

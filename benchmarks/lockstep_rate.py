@@ -27,7 +27,7 @@ def main() -> int:
             extra = ("--estimator",) if estimator else ()
             proc = run_demo(bag, task, "--force", *extra)  # the benchmark's own output, replaced each run
             log = (ROOT / "out" / "demo_logs" / bag.stem / "sim_bridge.log").read_text()
-            m = re.search(r"lockstep ended at ([0-9.]+) s simulated, (\d+) missed ticks, ([0-9.]+)x real time", log)
+            m = re.search(r"lockstep ended at ([0-9.]+) s simulated, (\d+) missed ticks, .*?([0-9.]+)x real time", log)
             verdict = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-300:]
             print(
                 f"{task} ({'with' if estimator else 'without'} the estimator): {m.group(1)} s simulated, "

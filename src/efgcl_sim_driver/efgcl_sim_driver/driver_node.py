@@ -48,6 +48,7 @@ import time
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
+import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
@@ -73,6 +74,7 @@ from efgcl_interface.command import (
 )
 from efgcl_interface.gains import PD_RATE_PARAMETER
 from efgcl_interface.gaps import GAPS, GapError, check_gap_value, check_seed, is_nominal
+from efgcl_interface.intake import take_one
 from efgcl_interface.joints import JointOrder
 from efgcl_interface.node_main import run_node
 from efgcl_interface.node_params import DRIVER_NODE
@@ -231,6 +233,7 @@ class SimDriver(Node):
         self.ignored = 0  # lockstep: valid commands whose stamp was not the current tick's
         self._refusal_throttle = KindThrottle()
         self._rate_start = (time.monotonic(), 0.0)  # (wall, sim) at the last first command
+        self._last_step_wall = None  # wall s when the last lockstep tick was stepped
         self.wall_start = time.monotonic()
         self.sim_start = self.sim.time
         self.get_logger().info(
@@ -370,17 +373,36 @@ class SimDriver(Node):
             topics.qos_profile(topics.COMMAND_QOS, depth=COMMAND_READER_DEPTH),
         )
         publisher_identity.take_with_publisher(self.sub_cmd)  # on_command gets each command's writer GID, send time
-        self.sub_odom = None
-        if self.wait_for_estimator:  # its stamp is all that is read: the estimate of which sample is done
-            self.sub_odom = self.create_subscription(
-                Odometry,
-                topics.ODOM,
-                # the newest stamp only (keep last 1), read from the bytes: no Odometry object made 500 times a
-                # second for it
-                lambda data: setattr(self, "estimated_ns", header_stamp_ns(data)),
-                topics.qos_profile(topics.DEFAULT_QOS, depth=1),
-                raw=True,
+        self.sub_odom = self._estimate_intake = None
+        if self.wait_for_estimator:
+            # its stamp is all that is read: the estimate of which sample is done. The newest only (keep last 1),
+            # as bytes, on a node of its own that the executor does not spin: the lockstep loop takes it when it
+            # checks a tick, rather than being woken by each of 500 estimates a second
+            self._estimate_intake = rclpy.create_node(
+                self.get_name() + "_estimate_intake",
+                namespace=self.get_namespace(),
+                context=self.context,
+                enable_rosout=False,
+                start_parameter_services=False,
             )
+            self.sub_odom = self._estimate_intake.create_subscription(
+                Odometry, topics.ODOM, lambda _data: None, topics.qos_profile(topics.DEFAULT_QOS, depth=1), raw=True
+            )
+
+    def newest_estimate_ns(self) -> int:
+        """The newest estimate's stamp (-1: none on this clock). One stamped after the driver's time is the old
+        clock's (sent before a reset, taken after it) and does not count."""
+        data = take_one(self.sub_odom)
+        if data is not None:
+            stamp = header_stamp_ns(data)
+            if stamp <= self.sim.time_ns:
+                self.estimated_ns = stamp
+        return self.estimated_ns
+
+    def destroy_node(self):
+        if self._estimate_intake is not None:
+            self._estimate_intake.destroy_node()
+        return super().destroy_node()
 
     def _build_messages(self) -> None:
         self.publish_order = JointOrder(self.joint_names).taken_from(robot.JOINT_NAMES)
@@ -468,14 +490,17 @@ class SimDriver(Node):
         wall0 = time.monotonic()
         estimated_by = tick - self.estimate_lag_ticks * self.tick_ns  # the estimate needed before stepping
         while running() and not (
-            self.tick_satisfied and (not self.wait_for_estimator or self.estimated_ns >= estimated_by)
+            self.tick_satisfied and (not self.wait_for_estimator or self.newest_estimate_ns() >= estimated_by)
         ):
-            executor.spin_once(timeout_sec=0.002)
+            # commanded, the estimate awaited: it wakes nothing here, so it is looked for every 0.5 ms
+            executor.spin_once(timeout_sec=0.0005 if self.tick_satisfied else 0.002)
             self.retry_unidentified()
             if self.sim.time_ns != tick or self.first_tick_pending:  # a reset: start over from its first tick
                 return
             now = time.monotonic()
-            if self.tick_satisfied and now - wall0 > self.lockstep_deadline:  # commanded, but not estimated
+            # commanded, but not estimated (without an estimator in the lock, a first command that came after the
+            # deadline, which it has not, was counted here as a tick without its estimate)
+            if self.wait_for_estimator and self.tick_satisfied and now - wall0 > self.lockstep_deadline:
                 self.estimate_misses += 1
                 self.get_logger().warn(
                     f"lockstep: no {topics.ODOM} stamped {ns_to_seconds(max(0, estimated_by)):.3f} s within "
@@ -512,6 +537,7 @@ class SimDriver(Node):
         self.publish_sensors(self.sample_sensors())
         for sample in self.truth_buf:
             self.publish_truth(sample)
+        self._last_step_wall = time.monotonic()
 
     def controller_present(self) -> bool:
         """A node that publishes joint_commands and subscribes to both sensor topics (the policy, not a recorder)."""
@@ -761,12 +787,15 @@ def spin_driver(node: SimDriver, executor, running) -> None:
 
 def report_exit(node: SimDriver) -> None:
     if node.lockstep:
+        # up to the last tick stepped: the wait for a command that never came (the policy stopped first) and the
+        # shutdown are not the loop's speed
         wall0, sim0 = node._rate_start
-        rate = (node.sim.time - sim0) / max(time.monotonic() - wall0, 1e-9)
+        wall1 = node._last_step_wall if node._last_step_wall is not None else time.monotonic()
+        rate = (node.sim.time - sim0) / max(wall1 - wall0, 1e-9)
         print(
             f"{node.get_name()}: lockstep ended at {node.sim.time:.3f} s simulated, {node.misses} missed ticks, "
             f"{node.estimate_misses} without their estimate, "
-            f"{rate:.2f}x real time since the last start; commands: {node.gate.accepted} accepted, "
+            f"{rate:.2f}x real time from the last start to the last tick; commands: {node.gate.accepted} accepted, "
             f"{node.gate.rejected} rejected, {node.ignored} ignored (stamped for another tick), "
             f"{node.commanders.refused_total} from others than {node.commanders.commander or 'any'} refused",
             flush=True,
