@@ -15,6 +15,20 @@ from typing import Callable, Sequence, Tuple
 TAKE_LIMIT = 10_000  # messages taken at one wake-up, at most (the executor's other work is not starved)
 
 
+def intake_node(node, suffix: str):
+    """A node beside ``node`` (its name + ``suffix``, its namespace and context) for subscriptions that no executor
+    spins: their messages are taken when the owner looks (take_one), and wake nothing meanwhile."""
+    import rclpy
+
+    return rclpy.create_node(
+        node.get_name() + suffix,
+        namespace=node.get_namespace(),
+        context=node.context,
+        enable_rosout=False,
+        start_parameter_services=False,
+    )
+
+
 def take_one(sub):
     """The next message queued on ``sub`` (decoded, or bytes for a raw subscription), or None."""
     with sub.handle:

@@ -37,7 +37,6 @@ from collections import deque
 from typing import Optional
 
 import numpy as np
-import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
@@ -58,7 +57,7 @@ from efgcl_interface.gains import (
     pd_rate_problem,
     required_pd_rate,
 )
-from efgcl_interface.intake import drain_in_turn
+from efgcl_interface.intake import drain_in_turn, intake_node
 from efgcl_interface.node_main import checked_executor, run_node
 from efgcl_interface.node_params import JOY_FUNCTIONS, POLICY_NODE
 from efgcl_interface.throttle import KindThrottle
@@ -145,7 +144,7 @@ class PolicyNode(Node):
             # (efgcl_interface.intake; a lockstep driver sends a control period's samples at once), as bytes: a
             # message's stamp is read from them, and only a tick's pair is decoded (nine in ten of a 500 Hz
             # driver's samples fall between two ticks)
-            on_js, on_imu = self._sensor_bytes("js", JointState), self._sensor_bytes("imu", Imu)
+            on_js, on_imu = self._sensor_bytes("js"), self._sensor_bytes("imu")
             self.sub_js = self.create_subscription(
                 JointState, topics.JOINT_STATES, self._wake(on_js), sensor_qos, raw=True
             )
@@ -155,13 +154,7 @@ class PolicyNode(Node):
             # timer mode: the tick takes the queued sensor messages itself, as a real-time loop polls the newest
             # state. Their subscriptions sit on a node the executor does not spin: a callback per message (1000/s
             # at 500 Hz) kept the executor busy and delayed the 50 Hz timer (period p99 24.5 ms in the soak).
-            self._intake = rclpy.create_node(
-                self.get_name() + "_sensor_intake",
-                namespace=self.get_namespace(),
-                context=self.context,
-                enable_rosout=False,
-                start_parameter_services=False,
-            )
+            self._intake = intake_node(self, "_sensor_intake")
             self.sub_js = self._intake.create_subscription(JointState, topics.JOINT_STATES, _unused, sensor_qos)
             self.sub_imu = self._intake.create_subscription(Imu, topics.IMU, _unused, sensor_qos)
 
@@ -401,7 +394,7 @@ class PolicyNode(Node):
 
         return callback
 
-    def _sensor_bytes(self, kind: str, msg_type):
+    def _sensor_bytes(self, kind: str):
         """tick_on_sensors: a sensor message as its bytes, judged by its stamp (decoded at a tick)."""
         topic = topics.JOINT_STATES if kind == "js" else topics.IMU
 

@@ -48,7 +48,6 @@ import time
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
@@ -74,7 +73,7 @@ from efgcl_interface.command import (
 )
 from efgcl_interface.gains import PD_RATE_PARAMETER
 from efgcl_interface.gaps import GAPS, GapError, check_gap_value, check_seed, is_nominal
-from efgcl_interface.intake import take_one
+from efgcl_interface.intake import intake_node, take_one
 from efgcl_interface.joints import JointOrder
 from efgcl_interface.node_main import run_node
 from efgcl_interface.node_params import DRIVER_NODE
@@ -378,13 +377,7 @@ class SimDriver(Node):
             # its stamp is all that is read: the estimate of which sample is done. The newest only (keep last 1),
             # as bytes, on a node of its own that the executor does not spin: the lockstep loop takes it when it
             # checks a tick, rather than being woken by each of 500 estimates a second
-            self._estimate_intake = rclpy.create_node(
-                self.get_name() + "_estimate_intake",
-                namespace=self.get_namespace(),
-                context=self.context,
-                enable_rosout=False,
-                start_parameter_services=False,
-            )
+            self._estimate_intake = intake_node(self, "_estimate_intake")
             self.sub_odom = self._estimate_intake.create_subscription(
                 Odometry, topics.ODOM, lambda _data: None, topics.qos_profile(topics.DEFAULT_QOS, depth=1), raw=True
             )
@@ -407,9 +400,7 @@ class SimDriver(Node):
     def _build_messages(self) -> None:
         self.publish_order = JointOrder(self.joint_names).taken_from(robot.JOINT_NAMES)
         self.messages = DriverMessages(self.joint_names, self.frame_imu, self.link_transforms())
-        # the tick's sensors and its ground-truth samples, as serialised bytes (sampled, then sent)
-        self.sensor_data: Tuple[bytes, bytes, bytes] = ()
-        self.truth_buf: List[Tuple[bytes, ...]] = []
+        self.truth_buf: List[Tuple[bytes, ...]] = []  # a tick's ground-truth samples, serialised: sampled, then sent
 
     def _gap(self) -> RealityGap:
         values = {}

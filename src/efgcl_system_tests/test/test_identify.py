@@ -119,10 +119,20 @@ def test_identify_refuses_a_recording_without_commands_or_too_short(robot_record
     _one_line_refusal(identify(no_commands, "--out", tmp_path / "o"), "has no joint_commands")
     from mcap.reader import make_reader
 
-    with open(robot_recording, "rb") as f:  # the first command's log time (the recorder starts earlier)
-        start = next(m.log_time for _, c, m in make_reader(f).iter_messages() if c.topic == "/joint_commands")
+    from efgcl_interface.cdr import header_stamp_ns
+
+    with open(robot_recording, "rb") as f:  # the commands' log times and driver stamps (the recorder starts earlier)
+        commands = [
+            (m.log_time, header_stamp_ns(m.data))
+            for _, c, m in make_reader(f).iter_messages()
+            if c.topic == "/joint_commands"
+        ]
+    # 0.15 s of driver time from the first command, cut at the log time it ended: a window of 0.15 s of wall time
+    # holds more driver time the faster the lockstep graph runs, and once it was enough to identify from (CI)
+    start, first = commands[0]
+    end = next(t for t, stamp in commands if stamp >= first + 150_000_000)
     short = tmp_path / "short.mcap"
-    copy_recording(str(robot_recording), str(short), keep_time=lambda t: start - 50_000_000 <= t < start + 150_000_000)
+    copy_recording(str(robot_recording), str(short), keep_time=lambda t: start - 50_000_000 <= t < end)
     _one_line_refusal(identify(short, "--out", tmp_path / "o"), "too short to identify anything")
     _one_line_refusal(identify(tmp_path / "missing.mcap", "--out", tmp_path / "o"), "does not exist")
     assert not (tmp_path / "o").exists()
