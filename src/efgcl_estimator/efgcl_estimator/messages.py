@@ -11,7 +11,7 @@ from sensor_msgs.msg import JointState
 from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
-from efgcl_interface.cdr import CdrTemplate
+from efgcl_interface.cdr import ODOMETRY_FIELDS, CdrTemplate, transform_fields, vector_fields
 from kleiyn_description import robot
 
 from .estimator import Estimate
@@ -35,23 +35,14 @@ class EstimateMessages:
         contacts = JointState(name=list(robot.FOOT_NAMES), position=[0.0] * n, velocity=[0.0] * n, effort=[0.0] * n)
         transform = TransformStamped()
         transform.header.frame_id, transform.child_frame_id = odom_frame, base_frame
-        xyz, wxyz = ("x", "y", "z"), ("w", "x", "y", "z")
-        t = "transforms[0].transform"
         self.templates = {
-            topics.ODOM: CdrTemplate(
-                odom,
-                [f"pose.pose.position.{a}" for a in xyz]
-                + [f"pose.pose.orientation.{a}" for a in wxyz]
-                + [f"twist.twist.linear.{a}" for a in xyz]
-                + [f"twist.twist.angular.{a}" for a in xyz]
-                + ["pose.covariance", "twist.covariance"],
-            ),
-            topics.ESTIMATE_COM: CdrTemplate(com, [f"point.{a}" for a in xyz]),
-            topics.ESTIMATE_ROTATION: CdrTemplate(rotation, [f"vector.{a}" for a in xyz]),
+            topics.ODOM: CdrTemplate(odom, ODOMETRY_FIELDS + ["pose.covariance", "twist.covariance"]),
+            topics.ESTIMATE_COM: CdrTemplate(com, vector_fields("point")),
+            topics.ESTIMATE_ROTATION: CdrTemplate(rotation, vector_fields("vector")),
             topics.ESTIMATE_CONTACTS: CdrTemplate(contacts, ["position", "velocity", "effort"]),
             topics.TF: CdrTemplate(
                 TFMessage(transforms=[transform]),
-                [f"{t}.translation.{a}" for a in xyz] + [f"{t}.rotation.{a}" for a in wxyz],
+                transform_fields("transforms[0].transform"),
                 stamps=("transforms[0].header.stamp",),
             ),
         }

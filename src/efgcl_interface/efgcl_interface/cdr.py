@@ -29,6 +29,25 @@ _PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
 ENCAPSULATION = 4  # CDR's header; the payload's alignment counts from after it
 
 
+def vector_fields(prefix: str, axes: str = "xyz") -> List[str]:
+    """The float64 fields of a geometry_msgs vector ('prefix.x', ...) or, with axes 'wxyz', a quaternion."""
+    return [f"{prefix}.{a}" for a in axes]
+
+
+def transform_fields(prefix: str) -> List[str]:
+    """A geometry_msgs/Transform's numbers: translation x-y-z, rotation w-x-y-z."""
+    return vector_fields(f"{prefix}.translation") + vector_fields(f"{prefix}.rotation", "wxyz")
+
+
+# nav_msgs/Odometry's pose and twist: position, orientation w-x-y-z, linear, angular (covariances not included)
+ODOMETRY_FIELDS = (
+    vector_fields("pose.pose.position")
+    + vector_fields("pose.pose.orientation", "wxyz")
+    + vector_fields("twist.twist.linear")
+    + vector_fields("twist.twist.angular")
+)
+
+
 def _walk(msg, path: str) -> Tuple[object, str]:
     """The object holding the field ``path`` ('pose.pose.position.x', 'transforms[3].header.stamp') and its name."""
     *parents, last = path.split(".")

@@ -61,7 +61,7 @@ from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
 from efgcl_interface.actuator import pd_decimation
-from efgcl_interface.cdr import CdrTemplate, header_stamp_ns
+from efgcl_interface.cdr import ODOMETRY_FIELDS, CdrTemplate, header_stamp_ns, transform_fields, vector_fields
 from efgcl_interface.command import (
     COMMANDER_PARAMETER,
     RECORDER_NODE_PARAMETER,
@@ -120,9 +120,6 @@ def static_transforms() -> TFMessage:
     return tf_message(list(kinematics.fixed_transforms()) + [odom])
 
 
-XYZ, WXYZ = ("x", "y", "z"), ("w", "x", "y", "z")
-
-
 class DriverMessages:
     """The driver's sensor, clock and ground-truth messages, serialised once (efgcl_interface.cdr) and refilled
     with each sample's numbers: publishing bytes, not message objects, is what makes the driver's share of a
@@ -138,35 +135,24 @@ class DriverMessages:
         imu.header.frame_id = frame_imu
         self.imu = CdrTemplate(
             imu,
-            [f"orientation.{a}" for a in WXYZ]
-            + [f"angular_velocity.{a}" for a in XYZ]
-            + [f"linear_acceleration.{a}" for a in XYZ],
+            vector_fields("orientation", "wxyz")
+            + vector_fields("angular_velocity")
+            + vector_fields("linear_acceleration"),
         )
         self.clock = CdrTemplate(Clock(), [], stamps=("clock",))
         gt = Odometry()
         gt.header.frame_id, gt.child_frame_id = topics.WORLD_FRAME, robot.BASE_LINK
-        self.gt = CdrTemplate(
-            gt,
-            [f"pose.pose.position.{a}" for a in XYZ]
-            + [f"pose.pose.orientation.{a}" for a in WXYZ]
-            + [f"twist.twist.linear.{a}" for a in XYZ]
-            + [f"twist.twist.angular.{a}" for a in XYZ],
-        )
+        self.gt = CdrTemplate(gt, ODOMETRY_FIELDS)
         com = PointStamped()
         com.header.frame_id = topics.WORLD_FRAME
-        self.com = CdrTemplate(com, [f"point.{a}" for a in XYZ])
+        self.com = CdrTemplate(com, vector_fields("point"))
         rotation = Vector3Stamped()
         rotation.header.frame_id = robot.BASE_LINK
-        self.rotation = CdrTemplate(rotation, [f"vector.{a}" for a in XYZ])
+        self.rotation = CdrTemplate(rotation, vector_fields("vector"))
         k = range(len(frames))
         self.tf = CdrTemplate(
             tf_message(frames, frames_only=True),
-            [
-                f"transforms[{i}].transform.{part}.{a}"
-                for i in k
-                for part, axes in (("translation", XYZ), ("rotation", WXYZ))
-                for a in axes
-            ],
+            [f for i in k for f in transform_fields(f"transforms[{i}].transform")],
             stamps=[f"transforms[{i}].header.stamp" for i in k],
         )
 
