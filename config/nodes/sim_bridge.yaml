@@ -34,7 +34,7 @@
     rotor_inertia_scale: 1.0         # reality gap: scale of the motors' reflected rotor inertia (MJCF armature), in [0, 10] (changes apply at the next sim/reset)
     motor_no_load_speed: 0.0         # reality gap: joint speed at which a motor's driving torque falls to 0, linearly from its limit at rest (0: no such limit), in [0, 1000] (changes apply at the next sim/reset) (rad/s)
     wait_for_recorder: false         # lockstep: start (and start again after sim/reset) only once the node recorder_node reads every topic of a run
-    recorder_node: mcap_recorder     # the recorder that wait_for_recorder waits for
+    recorder_node: mcap_recorder     # the recorder that wait_for_recorder waits for (up to 10 s after it is named); empty: the first tick is held until one is named
     wait_for_estimator: false        # lockstep: step a tick only once odom is stamped with the tick's sensors (the estimator has taken every sample up to them)
     estimate_lag_ticks: 0            # lockstep with wait_for_estimator: the estimate may trail the tick by this many control periods (0: it must reach the tick's sensors; more lets the estimator work on one tick while the driver steps the next) (ticks)
     publish_clock: true              # publish simulated time on /clock

@@ -146,6 +146,7 @@ DEFAULT_DRIVER_NODE = "sim_bridge"
 SUPPORTED_GAPS_PARAMETER = "supported_gaps"  # read-only: the gap terms its engine models
 WAIT_FOR_RECORDER_PARAMETER = "wait_for_recorder"  # lockstep: start only once the recorder reads every topic
 RECORDER_NODE_PARAMETER = "recorder_node"  # ... the recorder it waits for; both settable while it runs
+RECORDER_WAIT_S = 10.0  # wall s a reset's first tick waits for a named recorder's matching before it goes on
 # rates of the simulated drivers
 PHYSICS_RATE_HZ = 1000.0  # physics, and the motor drivers' PD loop unless pd_rate_hz says less
 SENSOR_RATE_HZ = 500.0  # joint_states and imu/data (driver_conformance holds any driver to at least this)

@@ -23,6 +23,7 @@ from .command import (
     DEFAULT_DRIVER_NODE,
     PHYSICS_RATE_HZ,
     RECORDER_NODE_PARAMETER,
+    RECORDER_WAIT_S,
     SENSOR_RATE_HZ,
     SUPPORTED_GAPS_PARAMETER,
     WAIT_FOR_RECORDER_PARAMETER,
@@ -338,7 +339,11 @@ DRIVER_NODE = NodeSchema(
             read_only=False,
         ),
         Param(
-            RECORDER_NODE_PARAMETER, "mcap_recorder", "the recorder that wait_for_recorder waits for", read_only=False
+            RECORDER_NODE_PARAMETER,
+            "mcap_recorder",
+            f"the recorder that wait_for_recorder waits for (up to {RECORDER_WAIT_S:g} s after it is named); empty: "
+            "the first tick is held until one is named",
+            read_only=False,
         ),
         # lockstep: a state estimator in the graph is in the lock too. It is outside the policy's command loop,
         # and at 500 Hz of sensors it fell seconds of driver time behind a graph running ahead of real time
@@ -412,8 +417,10 @@ RECORDER_NODE = NodeSchema(
         Param(
             "output",
             "bags/run_%Y%m%d_%H%M%S.mcap",
-            "the MCAP file (split: its folder)",
+            "the MCAP file (split: its folder); set while recording: the file so far is finished and the recording "
+            "goes on in this one, which starts with the newest message of each transient-local topic",
             in_file=False,
+            read_only=False,
             default_text="`bags/run_` and the start's date and time, `.mcap`",
         ),  # fmt: skip
         Param("chunk_size", 1 << 20, "an MCAP chunk before zstd", "bytes", (1024, 1 << 28)),

@@ -13,8 +13,12 @@ subscription, and a writer thread (bag_writer.BagWriter) writes them in zstd
 chunks with full ``ros2msg`` schemas, each channel's ``offered_qos_profiles``
 and rosbag2's ``serialized_metadata`` record, so ``ros2 bag info/play`` and
 Foxglove open the file. `max_bag_size` (bytes) / `max_bag_duration` (s) split
-the bag into a rosbag2 bag folder. SIGINT/SIGTERM finish the file (summary and
-index). The header is on disk as soon as recording starts and the open chunk
+the bag into a rosbag2 bag folder. Setting `output` while recording finishes the
+file so far and goes on in the new one (what a campaign does between trials:
+`ros2 param set /mcap_recorder output:=next.mcap`); the new file starts with the
+newest message of each transient-local topic (/tf_static, /robot_description),
+as a recorder started then would have received them. SIGINT/SIGTERM finish the
+file (summary and index). The header is on disk as soon as recording starts and the open chunk
 is written out every `flush_period` s (default 1 s), so a SIGKILL loses that
 last second and what the writer thread still had queued; `mcap_repair FILE`
 turns what is left into a complete
@@ -29,16 +33,18 @@ import sys
 import time
 from pathlib import Path
 
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from efgcl_interface.node_main import checked_executor, run_node
 from efgcl_interface.node_params import MIN_SPLIT_SIZE, RECORDER_NODE
+from efgcl_interface.outputs import OutputRefused
 
 from .bag_writer import BagWriter, TopicFilter
 from .mcap_io import qos_of_endpoint, ros2msg_schema
 
-DISCOVER_PERIOD_NS = 500_000_000  # how often topics that appeared later are looked for
+DISCOVER_PERIOD_NS = 100_000_000  # how often topics that appeared later are looked for (rosbag2 record: 100 ms)
 TAKE_BATCH = 10_000  # messages taken from one subscription per executor wake-up, at most
 DRAIN_LIMIT = 5_000  # messages a stop takes from one subscription, at most (Fast DDS caps a reader at 5000)
 
@@ -89,8 +95,6 @@ class McapRecorder(Node):
             v["include"],
             v["exclude"],
         )
-        out = v["output"]
-        chunk_size = int(v["chunk_size"])
         max_bag_size = int(v["max_bag_size"])
         if 0 < max_bag_size < MIN_SPLIT_SIZE:
             # rosbag2 refuses a split size below its storage's minimum too; 1 byte wrote a file per message
@@ -98,18 +102,21 @@ class McapRecorder(Node):
                 f"parameter max_bag_size:={max_bag_size} is below {MIN_SPLIT_SIZE} bytes (0: one file): a split "
                 "file holds at least a chunk of messages"
             )
-        self.bag = BagWriter(
-            Path(out),
-            chunk_size=chunk_size,
+        self.bag_settings = dict(
+            chunk_size=int(v["chunk_size"]),
             flush_period=float(v["flush_period"]),
             max_bag_size=max_bag_size,
             max_bag_duration=float(v["max_bag_duration"]),
             overwrite=bool(v["overwrite"]),
         )
+        self.bag = BagWriter(Path(v["output"]), **self.bag_settings)
         self.path = self.bag.path
         self.exit_code = 0
         self.subs = {}
+        self.channels = {}  # topic -> add_channel's arguments: a new output registers every channel again
+        self.latched = {}  # transient-local topic -> its newest message: a new output starts with it
         self.finished = False
+        self.add_on_set_parameters_callback(self.on_set_parameters)
         self._last_discover_ns = 0
         self.discover()
         self.create_timer(DISCOVER_PERIOD_NS * 1e-9, self.discover)
@@ -144,7 +151,10 @@ class McapRecorder(Node):
                 reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                 durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
             )
-            self.bag.add_channel(topic, type_name, schema, profiles, str(infos[0].topic_type_hash))
+            self.channels[topic] = (topic, type_name, schema, profiles, str(infos[0].topic_type_hash))
+            self.bag.add_channel(*self.channels[topic])
+            if latched:
+                self.latched[topic] = None
             holder = []  # the callback takes the rest of the queue from its own subscription
             sub = self.create_subscription(
                 msg_type, topic, lambda data, t=topic, h=holder: self.on_message(t, data, h[0]), qos, raw=True
@@ -158,12 +168,42 @@ class McapRecorder(Node):
         executor's per-callback cost was the recorder's ceiling)."""
         if self.finished:
             return
-        self.bag.put_batch(topic, _take_queued(sub, TAKE_BATCH, [(time.time_ns(), data)]))
+        self.put_batch(topic, _take_queued(sub, TAKE_BATCH, [(time.time_ns(), data)]))
         # discovery is also driven from here: under a steady stream of messages the executor was seen
         # never to run the timers again (the policy's topics went unrecorded)
         if time.monotonic_ns() - self._last_discover_ns > DISCOVER_PERIOD_NS:
             self.discover()
             self.check_writer()
+
+    def put_batch(self, topic: str, batch: list) -> None:
+        self.bag.put_batch(topic, batch)
+        if topic in self.latched:
+            self.latched[topic] = batch[-1][1]
+
+    def on_set_parameters(self, params):
+        """`output` while recording: the file so far finished, the recording goes on in the new one (refused
+        with the reason if it cannot be opened; the old file then goes on)."""
+        for prm in params:
+            if prm.name == "output" and Path(prm.value) != self.path:
+                try:
+                    self.switch_output(Path(prm.value))
+                except (OSError, OutputRefused) as exc:
+                    return SetParametersResult(successful=False, reason=f"output {prm.value}: {exc}")
+        return SetParametersResult(successful=True)
+
+    def switch_output(self, path: Path) -> None:
+        """Open ``path`` (the refusal comes before anything is finished), finish the current file with what
+        is queued, then go on in the new one from the newest transient-local messages."""
+        bag = BagWriter(path, **self.bag_settings)
+        old = self.finish_file()
+        self.bag, self.path = bag, bag.path
+        for channel in self.channels.values():
+            bag.add_channel(*channel)
+        now = time.time_ns()
+        for topic, data in self.latched.items():
+            if data is not None:
+                bag.put(topic, now, data)
+        self.get_logger().info(f"recording to {bag.folder if bag.split else self.path} (after {old})")
 
     def check_writer(self) -> None:
         if self.bag.error is not None and not self.finished:
@@ -193,14 +233,20 @@ class McapRecorder(Node):
             except Exception:  # the subscription or its context is gone: nothing more to take from it
                 continue
             if batch:
-                self.bag.put_batch(topic, batch)
+                self.put_batch(topic, batch)
 
     def finish(self) -> None:
         if self.finished:
             return
-        self.drain()
         self.finished = True
+        self.finish_file()
+
+    def finish_file(self) -> str:
+        """Into the current bag what the subscriptions hold, then its summary and index; says what it wrote
+        (a write error: exit code 2 and the mcap_repair line). Returns the file's (or split folder's) name."""
+        self.drain()
         self.bag.close()
+        where = str(self.bag.folder if self.bag.split else self.path)
         if self.bag.error is not None:
             self.exit_code = 2
             print(
@@ -209,10 +255,11 @@ class McapRecorder(Node):
                 file=sys.stderr,
                 flush=True,
             )
-            return
+            return where
         summary = ", ".join(f"{t}: {n}" for t, n in self.bag.per_topic.items())
-        where = f"{self.bag.folder} ({len(self.bag.files)} files)" if self.bag.split else str(self.path)
-        print(f"mcap_recorder: wrote {where} ({summary})", flush=True)
+        files = f" ({len(self.bag.files)} files)" if self.bag.split else ""
+        print(f"mcap_recorder: wrote {where}{files} ({summary})", flush=True)
+        return where
 
 
 def main(argv=None) -> int:

@@ -65,6 +65,7 @@ from efgcl_interface.cdr import ODOMETRY_FIELDS, CdrTemplate, header_stamp_ns, t
 from efgcl_interface.command import (
     COMMANDER_PARAMETER,
     RECORDER_NODE_PARAMETER,
+    RECORDER_WAIT_S,
     SUPPORTED_GAPS_PARAMETER,
     WAIT_FOR_RECORDER_PARAMETER,
     CommanderFilter,
@@ -87,7 +88,6 @@ from .engine import Engine, RealityGap
 
 RECORDER_PARAMETERS = (WAIT_FOR_RECORDER_PARAMETER, RECORDER_NODE_PARAMETER)  # settable while running
 NOT_SENT = 2**63 - 1  # tick_sent_ns while the tick's sensors are not out: no command answers them yet
-RECORDER_WAIT_S = 10.0  # wall s a reset's first tick waits for the recorder's matching before it goes on
 # reliable publisher history in lockstep, for a lagging recorder: 8 s of the 500 Hz sensors, 40 s of the 100 Hz
 # ground truth in simulated time (Fast DDS caps a writer at 5000 samples)
 LOCKSTEP_DEPTH = 4000
@@ -451,10 +451,14 @@ class SimDriver(Node):
     def lockstep_cycle(self, executor, running) -> None:
         """Lockstep: wait for the command of the current tick (or the deadline), then step one control period."""
         if self.first_tick_pending:  # a start's or a reset's first tick, once the recorder (if waited for) matched
-            wall0 = time.monotonic()
+            wall0, named = time.monotonic(), self.recorder_node
             while running() and not self.recorder_present():
                 executor.spin_once(timeout_sec=0.01)
-                if time.monotonic() - wall0 > RECORDER_WAIT_S:
+                if self.recorder_node != named:  # named while held: its RECORDER_WAIT_S count from now
+                    wall0, named = time.monotonic(), self.recorder_node
+                # no recorder named: held until one is (a campaign between trials: the graph does not simulate
+                # an aftermath nobody records while the campaign judges a trial and starts the next recorder)
+                if named and time.monotonic() - wall0 > RECORDER_WAIT_S:
                     self.get_logger().warn(
                         f"lockstep: '{self.recorder_node}' not matched on every topic after {RECORDER_WAIT_S} s; "
                         "starting without it"
@@ -537,7 +541,7 @@ class SimDriver(Node):
         trial lost the recorder the first samples of /sim/com when the driver's writer matched it late."""
         if not self.wait_for_recorder:
             return True
-        if not topics.reads_all(self, self.recorder_node):
+        if not self.recorder_node or not topics.reads_all(self, self.recorder_node):
             return False
         return all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in self.recorded_publishers)
 

@@ -220,3 +220,65 @@ def test_recorder_include_exclude_and_split_through_dds(tmp_path):
         for conn, _, raw in reader.messages():
             positions.append(reader.deserialize(raw, conn.msgtype).position[0])
     assert positions == [float(i) for i in range(150)]  # reliable: none lost across the splits
+
+
+@pytest.mark.ros
+def test_recorder_output_set_while_recording_finishes_the_file_and_goes_on_in_the_new_one(tmp_path):
+    """A campaign's one recorder for all trials: `output` set while recording finishes the file so far (every
+    message up to the switch, none twice), the new file starts with the transient-local topic's newest message,
+    and an output that would replace a file is refused with its reason while the recording goes on."""
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    from rclpy.qos import DurabilityPolicy
+
+    domain = next_domain()
+    first, second = tmp_path / "first.mcap", tmp_path / "second.mcap"
+    tn = RosTestNode(domain)
+    data = tn.node.create_publisher(JointState, "/a/x", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    latched_qos = QoSProfile(
+        depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+    )
+    latched = tn.node.create_publisher(String, "/latched", latched_qos)
+    latched.publish(String(data="the description"))
+    rec = Proc(
+        "efgcl_policy_node", "mcap_recorder", domain, {"output": str(first), "topics": ["/a/x", "/latched"]}, tmp_path
+    )
+    client = tn.node.create_client(SetParameters, "/mcap_recorder/set_parameters")
+
+    def set_output(path):
+        request = SetParameters.Request(parameters=[Parameter("output", value=str(path)).to_parameter_msg()])
+        return tn.call(client, request).results[0]
+
+    def publish(values):
+        for i in values:
+            data.publish(JointState(name=["j"], position=[float(i)]))
+        assert data.wait_for_all_acked(Duration(seconds=30))  # the recorder holds every one of them
+
+    try:
+        tn.spin_until(
+            lambda: tn.node.count_subscribers("/a/x") > 0 and tn.node.count_subscribers("/latched") > 0,
+            30,
+            "the recorder's subscriptions",
+        )
+        publish(range(50))
+        assert latched.wait_for_all_acked(Duration(seconds=30))  # its history reached the recorder too
+        assert set_output(second).successful
+        refused = set_output(first)  # exists, and overwrite is off
+        assert not refused.successful and "first.mcap" in refused.reason and "overwrite" in refused.reason
+        publish(range(50, 100))
+    finally:
+        assert rec.stop(signal.SIGINT) == 0, rec.output()
+        tn.close()
+
+    def read(path):
+        check_recording(path)  # each file on its own, by rosbag2 jazzy's rules
+        got = {"/a/x": [], "/latched": []}
+        with AnyReader([path]) as reader:
+            for conn, _, raw in reader.messages():
+                msg = reader.deserialize(raw, conn.msgtype)
+                got[conn.topic].append(msg.position[0] if conn.topic == "/a/x" else msg.data)
+        return got
+
+    assert read(first) == {"/a/x": [float(i) for i in range(50)], "/latched": ["the description"]}
+    assert read(second) == {"/a/x": [float(i) for i in range(50, 100)], "/latched": ["the description"]}
+    assert f"wrote {first}" in rec.output() and f"wrote {second}" in rec.output()

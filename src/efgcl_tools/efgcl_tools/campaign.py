@@ -14,10 +14,12 @@ read-only parameter supported_gaps) is not drawn for it, and the report names it
 The sim bridge and the policy node run once, as separate processes (lockstep by
 default, `--paced` for the wall clock); between trials the campaign sets the
 bridge's gap parameters, resets the policy node (/policy/reset) and then the
-bridge (/sim/reset), which rebuilds the model with the new gap. Each trial is
-recorded (contract topics plus /sim/ground_truth and /sim/com, so anyone can
-re-judge it) and judged from the recording as the demo judges it; `--record`
-keeps every recording (a failed trial's is always kept). FILE is YAML keyed by bridge parameter names:
+bridge (/sim/reset), which rebuilds the model with the new gap; in lockstep the
+bridge is held at its first tick between trials. Each trial is recorded
+(contract topics plus /sim/ground_truth and /sim/com, so anyone can re-judge it)
+by one recorder for the whole campaign, its `output` set to the trial's file
+(logs/recorder.log), and judged from the recording as the demo judges it;
+`--record` keeps every recording (a failed trial's is always kept). FILE is YAML keyed by bridge parameter names:
 
     sim_bridge: {mass_scale: [0.9, 1.1], command_latency: [0.0, 0.02], gyro_bias: [[-0.02, 0.02], [-0.02, 0.02], 0.0]}
 
@@ -34,7 +36,6 @@ import argparse
 import json
 import math
 import os
-import signal
 import sys
 import time
 from pathlib import Path
@@ -73,6 +74,8 @@ from .graph import (
 )
 
 RECORDING_RETRIES = 2  # a trial whose recording is incomplete runs again, at most this many times
+TRIAL_RECORDER = "mcap_recorder_trials"  # the campaign's recorder node
+BETWEEN_TRIALS = "between_trials.mcap"  # what the recorder writes between two trials (in logs/; removed at the end)
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.96):
@@ -179,6 +182,7 @@ class Campaign:
         self.sim_reset = node.create_client(Trigger, "/" + topics.SIM_RESET)
         self.policy_reset = node.create_client(Trigger, "/" + topics.POLICY_RESET)
         self.env, self.logs, self.lockstep = env, logs, lockstep
+        self.recorder = self.set_output = None  # the trials' recorder: started with the first trial
 
     def call(self, client, request, timeout=30.0):
         if not self.watcher.spin_until(client.service_is_ready, timeout):
@@ -209,45 +213,77 @@ class Campaign:
             if not r.successful:
                 raise RuntimeError(f"the bridge refused {what}: {r.reason}")
 
-    def start_recorder(self, trial: int, attempt: int, bag: Path):
-        """The trial's recorder, subscribed to every topic the judgement reads before the trial starts (and,
-        in lockstep, the bridge told to start only once its own writers have matched it)."""
-        recorder = f"mcap_recorder_trial_{trial:03d}_{attempt}"
-        rec = ros2_run(
-            "efgcl_policy_node",
-            "mcap_recorder",
-            # the campaign's own file: a retried trial replaces its failed attempt
-            ["--ros-args", "-r", f"__node:={recorder}", "-p", f"output:={bag}", "-p", "overwrite:=true"],
-            self.env,
-            open(self.logs / f"recorder_{trial:03d}.log", "w"),
-        )
-        if not self.watcher.spin_until(lambda: topics.reads_all(self.watcher.node, recorder), 30.0):
-            raise RuntimeError("the trial's recorder did not subscribe to every topic")
-        if self.lockstep:
-            self.set_bridge_parameters(
-                {RECORDER_NODE_PARAMETER: recorder, WAIT_FOR_RECORDER_PARAMETER: True}, "the recorder"
-            )
-        return rec
+    def record_to(self, bag: Path) -> None:
+        """The campaign's recorder writes ``bag`` from now on, subscribed to every topic the judgement reads.
+        One recorder for all trials: `output` set while it records finishes the file before and goes on in this
+        one (efgcl_policy_node mcap_recorder). A recorder started for each trial took 1-3.6 s to be discovered
+        (the DDS participant's), most of a trial's wall time."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
 
-    def start_motion(self, trial: int) -> int:
-        """Reset the policy node, then the bridge; returns how often the reset had to be repeated."""
+        if self.recorder is None:
+            self.recorder = ros2_run(
+                "efgcl_policy_node",
+                "mcap_recorder",
+                # the campaign's own files: a retried trial replaces its failed attempt
+                ["--ros-args", "-r", f"__node:={TRIAL_RECORDER}", "-p", f"output:={bag}", "-p", "overwrite:=true"],
+                self.env,
+                open(self.logs / "recorder.log", "w"),
+            )
+            self.set_output = self.watcher.node.create_client(SetParameters, f"/{TRIAL_RECORDER}/set_parameters")
+            if not self.watcher.spin_until(lambda: topics.reads_all(self.watcher.node, TRIAL_RECORDER), 30.0):
+                raise RuntimeError("the trials' recorder did not subscribe to every topic")
+            return
+        request = SetParameters.Request(parameters=[Parameter("output", value=str(bag)).to_parameter_msg()])
+        result = self.call(self.set_output, request).results[0]
+        if not result.successful:
+            raise RuntimeError(f"the trials' recorder refused {bag}: {result.reason}")
+
+    def wait_past_first_ticks(self) -> None:
+        """The graph runs: the driver's clock is two ticks on. A reset while it still stood at its first tick
+        restarts a clock at 0 s into one at 0 s, and an answer to the old tick carries the new tick's stamp
+        (the suspect when a trial's serial and --jobs runs differed by 0.13 mm of apex in CI)."""
+        if not self.watcher.wait_clock_past(round(2 * robot.CONTROL_DT * 1e9), 60.0):
+            raise RuntimeError("the driver's clock did not advance past its first ticks within 60 s")
+
+    def reset_both(self) -> None:
+        """Reset the policy node, then the driver. The policy first: it then takes the driver's restarted clock
+        as a fresh start. Its states count from its PASSIVE on: nothing of the previous trial's aftermath may
+        end the next one."""
         from std_srvs.srv import Trigger
 
         states = self.watcher.states
-        # the graph runs: the driver's clock is two ticks on. A reset while it still stood at its first tick
-        # restarts a clock at 0 s into one at 0 s, and an answer to the old tick carries the new tick's stamp
-        # (the suspect when a trial's serial and --jobs runs differed by 0.13 mm of apex in CI)
-        if not self.watcher.wait_clock_past(round(2 * robot.CONTROL_DT * 1e9), 60.0):
-            raise RuntimeError("the driver's clock did not advance past its first ticks within 60 s")
+        self.call(self.policy_reset, Trigger.Request())
+        if not self.watcher.spin_until(lambda: states and states[-1] == State.PASSIVE, 30.0):
+            raise RuntimeError("the policy node did not report PASSIVE after /policy/reset")
+        states.clear()
+        self.call(self.sim_reset, Trigger.Request())
+
+    def hold(self) -> None:
+        """Lockstep, between trials: both reset and the driver held at its first tick (no recorder named, so it
+        waits for one). Otherwise it simulated the aftermath at full speed while the campaign stopped a recorder,
+        judged the trial and started the next recorder: most of a serial campaign's CPU, and the reason two
+        jobs at once were no faster on two cores (results/benchmarks.md)."""
+        if not self.lockstep:
+            return
+        self.wait_past_first_ticks()
+        self.set_bridge_parameters({RECORDER_NODE_PARAMETER: "", WAIT_FOR_RECORDER_PARAMETER: True}, "the hold")
+        self.reset_both()
+
+    def start_motion(self, trial: int, recorder: str) -> int:
+        """Reset the policy node, then the bridge, and (lockstep) release the held driver to the trial's recorder;
+        returns how often the reset had to be repeated."""
+        states = self.watcher.states
+        if not self.lockstep:
+            self.wait_past_first_ticks()
         restarts = 0
         while True:
-            # the policy first: it then takes the bridge's restarted clock as a fresh start. Its states
-            # count from its PASSIVE on: nothing of the previous trial's aftermath may end this one
-            self.call(self.policy_reset, Trigger.Request())
-            if not self.watcher.spin_until(lambda: states and states[-1] == State.PASSIVE, 30.0):
-                raise RuntimeError("the policy node did not report PASSIVE after /policy/reset")
-            states.clear()
-            self.call(self.sim_reset, Trigger.Request())
+            # lockstep: held since hold(), the driver sent no first tick that an old answer could carry
+            self.reset_both()
+            if self.lockstep:  # its first tick goes once this trial's recorder is matched by the driver's writers
+                self.set_bridge_parameters(
+                    {RECORDER_NODE_PARAMETER: recorder, WAIT_FOR_RECORDER_PARAMETER: True}, "the recorder"
+                )
             # seen about once in 60 trials before the bridge waited for the recorder's matching (0 in 150
             # since): the restarted first tick never started the policy. The trial is started again, and counted.
             if self.watcher.spin_until(lambda: bool(states), 10.0) or restarts >= 2:
@@ -277,11 +313,11 @@ class Campaign:
         run again (the physics is deterministic), at most RECORDING_RETRIES times."""
         self.set_bridge_parameters(gap)
         for attempt in range(1 + RECORDING_RETRIES):
-            rec = self.start_recorder(trial, attempt, bag)
-            restarts = self.start_motion(trial)
+            self.record_to(bag)
+            restarts = self.start_motion(trial, TRIAL_RECORDER)
             states = self.wait_for_motion(judge.trial_timeout, procs)
-            rec.send_signal(signal.SIGINT)
-            rec.wait(30)
+            self.record_to(self.logs / BETWEEN_TRIALS)  # the trial's file complete, to be judged
+            self.hold()  # the driver waits while the recording is judged
             record = {"trial": trial, "gap": gap, "states": list(dict.fromkeys(states)), "restarts": restarts}
             line = judge(record, states, bag)
             disagree = record.get("estimate_success", record["success"]) != record["success"]
@@ -338,12 +374,13 @@ class Judge:
 RESULT_FILES = ("summary.json", "report.md")
 
 
-def write_results(summary: Dict, out: Path) -> None:
-    """summary.json (replaced whole: a kill mid-write leaves the previous one) and the report."""
+def write_results(summary: Dict, out: Path, figures: bool = True) -> None:
+    """summary.json (replaced whole: a kill mid-write leaves the previous one) and the report; its figures
+    only when asked (at the end: drawn after every trial they took 1.5-2 s of the campaign's CPU a trial)."""
     tmp = out / ".summary.json.tmp"
     tmp.write_text(json.dumps(summary, indent=2))
     os.replace(tmp, out / "summary.json")
-    report(summary, out)
+    report(summary, out, figures)
 
 
 def prepare_output(out_arg: str, force: bool) -> Tuple[Path, Path]:
@@ -432,7 +469,7 @@ def run(args) -> int:
     env = ros_env(args.domain)
     lockstep = not args.paced
     judge = Judge(iface, command, args.trial_timeout)
-    # the graph of sim.launch.xml without its recorder (each trial has its own)
+    # the graph of sim.launch.xml without its recorder (the campaign's own records the trials)
     arguments = launch_arguments(
         args.task,
         policy,
@@ -462,28 +499,32 @@ def run(args) -> int:
         not_modelled = sorted(set(ranges) - set(supported))
         if not_modelled:
             print(f"[campaign] the {args.driver} driver does not model {not_modelled}: not drawn", flush=True)
+        camp.hold()
         for i in trial_indices(args):
             gap = {k: v for k, v in gaps[i].items() if k in supported}
             gap = dict(gap, seed=args.seed * 1000 + i)  # the sensor noise of each trial differs, reproducibly
             bag = out / "bags" / f"trial_{i:03d}.mcap"
             record, line = camp.run_trial(i, gap, bag, judge, args.record, procs)
             records.append(record)
-            write_results(results(), out)  # after every trial: a stop loses at most the trial under way
+            write_results(results(), out, figures=False)  # after every trial: a stop loses at most the trial under way
             done = sum(r["success"] for r in records)
             print(
                 f"[campaign] trial {i + 1}/{args.trials} ({time.monotonic() - t_start:.0f} s): {line} "
                 f"| {done}/{len(records)} so far",
                 flush=True,
             )
-            if any(p.poll() is not None for p in procs.values()):
+            if any(p.poll() is not None for p in [*procs.values(), camp.recorder]):
                 raise RuntimeError(f"a node exited; see {logs}")
     finally:
         if camp is not None:
             camp.watcher.close()
         stop(procs)
-        processes.stop_all()  # a trial's recorder too, whatever ended the loop
+        processes.stop_all()  # the trials' recorder too, whatever ended the loop
+        (logs / BETWEEN_TRIALS).unlink(missing_ok=True)
         summary = results()
-        write_results(summary, out)  # on every path out, the trials done (complete: false if stopped early)
+        # on every path out, the trials done (complete: false if stopped early); a job of --jobs draws no
+        # figures (the campaign that merges the jobs draws them)
+        write_results(summary, out, figures=args.trial_indices is None)
         if not summary["complete"]:
             print(
                 f"[campaign] stopped after {summary['trials']} of {args.trials} trials; "
@@ -565,8 +606,8 @@ def run_jobs(args, policy: Path, iface, command: float, ranges: Dict, out: Path,
                         f"{verdict} | {sum(x['success'] for x in records)}/{len(records)} so far",
                         flush=True,
                     )
-            if new:  # the report's figures are drawn again only for new trials
-                write_results(results(records), out)
+            if new:  # summary and report again for new trials (the figures once, at the end)
+                write_results(results(records), out, figures=False)
             if all(c is not None for c in codes):
                 break
             failed = [k for k, c in enumerate(codes) if c not in (None, 0, 1)]
@@ -591,12 +632,8 @@ def run_jobs(args, policy: Path, iface, command: float, ranges: Dict, out: Path,
     return 0 if summary["success_rate"] >= args.min_success else 1
 
 
-def report(summary: Dict, out: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+def report(summary: Dict, out: Path, figures: bool = True) -> None:
+    """report.md, and with ``figures`` the success-against-gap and metric-distribution plots it shows."""
     recs = summary["records"]
     ok = np.array([r["success"] for r in recs], dtype=bool)
     rate = summary.get("estimate_sensor_rate_hz", SENSOR_RATE_HZ)  # an older summary: the rate was not said
@@ -608,31 +645,10 @@ def report(summary: Dict, out: Path) -> None:
             (name if values.ndim == 1 else f"{name}[{j}]", values if values.ndim == 1 else values[:, j])
             for j in range(1 if values.ndim == 1 else values.shape[1])
         ]
-    if columns:
-        cols = 3
-        rows = math.ceil(len(columns) / cols)
-        fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.6 * rows), squeeze=False)
-        jitter = np.random.default_rng(0).uniform(-0.08, 0.08, len(recs))
-        for ax, (name, values) in zip(axes.flat, columns):
-            ax.scatter(values, ok.astype(float) + jitter, c=np.where(ok, "C2", "C3"), s=12)
-            ax.set_yticks([0, 1], ["fail", "success"])
-            ax.set_title(name, fontsize=9)
-        for ax in list(axes.flat)[len(columns) :]:
-            ax.axis("off")
-        fig.tight_layout()
-        fig.savefig(out / "success_vs_gap.png", dpi=70)
-        plt.close(fig)
     key = "apex_m" if any("apex_m" in r["metrics"] for r in recs) else "rotation_rad"
     values = [r["metrics"][key] for r in recs if key in r["metrics"]]
-    if values:
-        fig, ax = plt.subplots(figsize=(6, 3))
-        ax.hist(values, bins=20)
-        ax.axvline(summary["command"], color="k", lw=1, label="target")
-        ax.set_xlabel(key)
-        ax.legend()
-        fig.tight_layout()
-        fig.savefig(out / f"{key}_distribution.png", dpi=70)
-        plt.close(fig)
+    if figures:
+        draw_figures(summary, out, ok, columns, key, values)
     lo, hi = summary["ci95"]
     lines = [
         f"# Transfer campaign: {summary['task']}",
@@ -685,11 +701,44 @@ def report(summary: Dict, out: Path) -> None:
                 f"{m['landing_height_error_m']:+.3f} | {m['tilt_at_end_rad']:.2f} | {gap} |"
             )
     lines.append("")
-    if columns:
+    if figures and columns:
         lines += ["![success against each gap parameter](success_vs_gap.png)", ""]
-    if values:
+    if figures and values:
         lines += [f"![distribution]({key}_distribution.png)", ""]
     (out / "report.md").write_text("\n".join(lines))
+
+
+def draw_figures(summary: Dict, out: Path, ok, columns, key: str, values) -> None:
+    """success_vs_gap.png (each varying gap term against the verdicts) and KEY_distribution.png."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    recs = summary["records"]
+    if columns:
+        cols = 3
+        rows = math.ceil(len(columns) / cols)
+        fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.6 * rows), squeeze=False)
+        jitter = np.random.default_rng(0).uniform(-0.08, 0.08, len(recs))
+        for ax, (name, column) in zip(axes.flat, columns):
+            ax.scatter(column, ok.astype(float) + jitter, c=np.where(ok, "C2", "C3"), s=12)
+            ax.set_yticks([0, 1], ["fail", "success"])
+            ax.set_title(name, fontsize=9)
+        for ax in list(axes.flat)[len(columns) :]:
+            ax.axis("off")
+        fig.tight_layout()
+        fig.savefig(out / "success_vs_gap.png", dpi=70)
+        plt.close(fig)
+    if values:
+        fig, ax = plt.subplots(figsize=(6, 3))
+        ax.hist(values, bins=20)
+        ax.axvline(summary["command"], color="k", lw=1, label="target")
+        ax.set_xlabel(key)
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(out / f"{key}_distribution.png", dpi=70)
+        plt.close(fig)
 
 
 def main(argv=None) -> int:
