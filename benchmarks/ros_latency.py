@@ -9,7 +9,9 @@ Policy node, in RUNNING, from its /diagnostics (p50 / p99 / max over the motion'
 for each executor (SingleThreadedExecutor, EventsExecutor) and each format (TorchScript, ONNX), all in
 one run. Then the sim bridge's real-time factor at 1 kHz physics, and flat out.
 
-    python benchmarks/ros_latency.py [--motions 3]
+    python benchmarks/ros_latency.py [--motions 3] [--realtime] [--lockstep-only]
+
+`--realtime`: the policy node with robot.launch.xml's real-time settings (SCHED_FIFO 50, memory locked).
 
 Ends with one `RESULT name=value` line per figure.
 """
@@ -50,11 +52,14 @@ def clock_rate(rtf, seconds=5.0):
     return (s1 - s0) / (w1 - w0), len(clocks) / (w1 - w0)
 
 
-def policy_run(executor: str, policy: Path, lockstep: bool) -> dict:
-    """One motion: bridge + policy node; the policy's last /diagnostics in HOLD."""
+def policy_run(executor: str, policy: Path, lockstep: bool, realtime: bool = False) -> dict:
+    """One motion: bridge + policy node; the policy's last /diagnostics in HOLD. ``realtime``: the policy
+    node's real-time settings on, as robot.launch.xml sets them (SCHED_FIFO 50, memory locked)."""
     domain = next_domain()
-    bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {"lockstep": lockstep})
     params = {"policy": str(policy), "auto_start": True, "command": 0.25, "executor": executor}
+    if realtime:
+        params.update(thread_priority=50, lock_memory=True)
+    bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {"lockstep": lockstep})
     if lockstep:
         params.update(tick_on_sensors=True, sensor_reliable=True, sensor_watchdog_timeout=5.0)
     node = Proc("efgcl_policy_node", "policy_node", domain, params)
@@ -75,24 +80,29 @@ def main():
     processes.exit_on_sigterm()  # a timeout's SIGTERM stops the nodes this benchmark started
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--motions", type=int, default=3, help="motions (100 RUNNING ticks each) per variant")
+    parser.add_argument(
+        "--realtime", action="store_true", help="the policy node's real-time settings on, as a robot would run it"
+    )
+    parser.add_argument("--lockstep-only", action="store_true", help="the lockstep variants only")
     args = parser.parse_args()
     keys = ("obs_to_command_ms", "compute_ms", "period_ms")
     variants = [
         (executor, fmt, lockstep)
-        for lockstep in (False, True)
+        for lockstep in ((True,) if args.lockstep_only else (False, True))
         for fmt in ("pt", "onnx")
         for executor in ("single", "events")
     ]
     figures = {v: {k: [] for k in keys} for v in variants}
     for motion in range(args.motions):  # interleaved, so that a noisy minute spreads over all variants
         for executor, fmt, lockstep in variants:
-            d = policy_run(executor, ROOT / "policies" / f"jump_student.{fmt}", lockstep)
+            d = policy_run(executor, ROOT / "policies" / f"jump_student.{fmt}", lockstep, args.realtime)
             for k in keys:
                 # p50/p99/max of one motion's 100 ticks; across motions the p99s' median and the max's max
                 figures[(executor, fmt, lockstep)][k].append(
                     (float(d[k + "_p50"]), float(d[k + "_p99"]), float(d[k + "_max"]))
                 )
-    print(f"policy node in RUNNING ({args.motions} motions x 100 ticks per variant; p50 / p99 / max in ms)")
+    settings = "real-time settings on" if args.realtime else "no real-time settings"
+    print(f"policy node in RUNNING ({args.motions} motions x 100 ticks per variant, {settings}; p50 / p99 / max in ms)")
     for (executor, fmt, lockstep), per_key in figures.items():
         mode = "lockstep" if lockstep else "timer"
         parts = []
