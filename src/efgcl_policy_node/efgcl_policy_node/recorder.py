@@ -184,6 +184,8 @@ class McapRecorder(Node):
         """`output` while recording: the file so far finished, the recording goes on in the new one (refused
         with the reason if it cannot be opened; the old file then goes on)."""
         for prm in params:
+            if prm.name == "output" and self.finished:
+                return SetParametersResult(successful=False, reason="the recorder has stopped recording")
             if prm.name == "output" and Path(prm.value) != self.path:
                 try:
                     self.switch_output(Path(prm.value))
