@@ -65,9 +65,10 @@ def test_fault_sensor_synchronous_node_faults_on_a_clock_jump(procs, tmp_path, u
         node = start_policy(domain, tmp_path, untrained_artifact, tick_on_sensors=True, sensor_watchdog_timeout=1.0)
         procs.append(node)
         _until_state(tn, driver, "READY")
-        if jump > 0:  # one pair from the far future, then the normal clock again
+        if jump > 0:  # one pair from the far future (sent once t_ns moved on from it), then the normal clock again
             driver.t_ns += jump
-            tn.spin_for(0.01)
+            future = driver.t_ns
+            tn.spin_until(lambda: driver.t_ns > future, 10.0, "a sensor pair stamped in the far future")
             driver.t_ns -= jump
         else:  # the clock goes back a second and carries on from there
             driver.t_ns += jump

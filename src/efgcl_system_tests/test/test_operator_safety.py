@@ -173,20 +173,16 @@ def test_deadman_and_gamepad_through_dds(domain, procs, tmp_path, untrained_arti
         pad = {"buttons": [0] * 11}
         tn.node.create_timer(0.05, lambda: joy.publish(Joy(axes=[0.0] * 8, buttons=pad["buttons"])))
 
-        def press(i, held=(4,)):
+        def press_until(i, state, timeout, held=(4,)):
+            """Button i held (with LB, the heartbeat) until the node reports ``state``, then let go: a press
+            as long as the node needs to see it, whatever the machine's load."""
             pad["buttons"] = [1 if k == i or k in held else 0 for k in range(11)]
-            tn.spin_for(0.2)
+            _until_state(tn, driver, state, timeout)
             pad["buttons"] = [1 if k in held else 0 for k in range(11)]
-            tn.spin_for(0.1)
 
-        pad["buttons"] = [1 if k == 4 else 0 for k in range(11)]
-        tn.spin_for(0.3)
-        press(6)
-        _until_state(tn, driver, "READY", 20.0)
-        press(7)
-        _until_state(tn, driver, "RUNNING", 10.0)
-        press(1)
-        _until_state(tn, driver, "ESTOP", 10.0)
+        press_until(6, "READY", 20.0)
+        press_until(7, "RUNNING", 10.0)
+        press_until(1, "ESTOP", 10.0)
     finally:
         tn.close()
 
