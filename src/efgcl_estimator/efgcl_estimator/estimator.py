@@ -125,8 +125,12 @@ class StateEstimator:
         self.foot_radius = robot.FOOT_RADIUS
         self.reset()
 
-    def reset(self) -> None:
-        """Forget the state (a driver reset, a long gap); the calibration is kept: it belongs to the robot."""
+    def reset(self, calibration: bool = False) -> None:
+        """Forget the state (a long gap, a driver reset). The calibration is kept over a gap (the same robot
+        standing); with ``calibration`` (a driver clock that restarts: in simulation a new episode, with its own
+        IMU bias and mounting tilt) it is made again from the next stand. Kept across a campaign's resets, the
+        previous trial's calibration and how long its aftermath stood (wall timing) moved the next trial's
+        estimate (the same campaign twice: apex estimates 0.27499 / 0.27496 m)."""
         self.t_ns: Optional[int] = None
         # the filter's state in plain floats (a numpy scalar costs ~10x a float's arithmetic at this size)
         self.x = [0.0, 0.0, 0.0]  # base position
@@ -140,7 +144,7 @@ class StateEstimator:
         self.anchors = [None] * len(robot.FOOT_NAMES)  # world x, y of each stance foot since it touched down
         self.flight = False
         self.started = False
-        if not hasattr(self, "bias"):
+        if calibration or not hasattr(self, "bias"):
             self._set_calibration(np.zeros(3), np.eye(3))
             self._still_gyro = None
             self._still_up_imu = None
@@ -158,7 +162,8 @@ class StateEstimator:
         the update's time); the arrays of the estimate are made once, at the end."""
         cfg = self.cfg
         if self.t_ns is not None and not 0 < stamp_ns - self.t_ns <= cfg.max_pair_age_s * 1e9:
-            self.reset()  # a gap or a clock that went back: start again from the legs
+            # a gap or a clock that went back: start again from the legs (went back: calibrate again too)
+            self.reset(calibration=stamp_ns <= self.t_ns)
         dt = 0.0 if self.t_ns is None else (stamp_ns - self.t_ns) * 1e-9
         self.t_ns = stamp_ns
         qw, qx, qy, qz = _floats(quat_wxyz)
@@ -425,6 +430,6 @@ class SensorPairs:
             return None
         js, imu = pair
         if self.last_stamp is not None and stamp_ns <= self.last_stamp:
-            self.estimator.reset()  # the driver's clock restarted (a reset): from the legs again
+            self.estimator.reset(calibration=True)  # the driver's clock restarted (a reset): from scratch again
         self.last_stamp = stamp_ns
         return self.estimator.step(stamp_ns, js[0], js[1], *imu)

@@ -142,6 +142,22 @@ def test_a_full_turn_is_unwrapped_with_no_jump_at_pi():
     assert np.max(np.abs(np.diff(rotation))) < 0.02  # smooth through +-pi
 
 
+def test_a_restarted_clock_calibrates_again_from_its_own_stand_and_a_gap_keeps_the_calibration():
+    """A campaign's trials: each driver reset restarts the clock with a new IMU bias. The calibration kept across
+    the restart made a trial's estimate depend on the trial before and on how long its aftermath stood."""
+    first, second = np.array([0.02, -0.015, 0.01]), np.array([-0.01, 0.005, -0.02])
+    est = StateEstimator()
+    stand(est, 1500, gyro=first)
+    restarted = stand(est, 400, gyro=second)  # the clock from 0 again: 0.8 s of the new stand
+    fresh = stand(StateEstimator(), 400, gyro=second)  # an estimator that saw only the new stand
+    assert restarted[-1].calibrated and np.array_equal(restarted[-1].gyro_bias, fresh[-1].gyro_bias)
+    assert np.allclose(restarted[-1].gyro_bias, second, atol=1e-9)
+    assert all(np.array_equal(a.position, b.position) for a, b in zip(restarted, fresh))
+    # a gap in the same clock (the same robot, standing): the calibration stays
+    gap = stand(est, 10, gyro=second, t0=400 * DT_NS + 10**9)
+    assert np.allclose(gap[0].gyro_bias, second, atol=1e-9)
+
+
 def test_bad_samples_are_refused_with_their_reason_and_make_no_estimate():
     pairs = SensorPairs(StateEstimator())
     names = list(robot.JOINT_NAMES)

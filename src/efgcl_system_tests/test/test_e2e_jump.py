@@ -221,10 +221,20 @@ def test_a_campaign_with_the_estimator_node_judges_every_trial_from_its_recorded
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     summary = json.loads((out / "summary.json").read_text())
     assert summary["trials"] == 2 and summary["verdicts_compared"] == 2 and summary["verdicts_disagree"] == 0
+    from efgcl_tools.analysis import estimate_from_sensors, load_run
+
     for r in summary["records"]:
         estimate = r["metrics"]["estimate"]
         assert estimate["estimate_recorded"] and "estimate_note" not in estimate, r["metrics"]
         assert abs(estimate["apex_m"] - r["metrics"]["apex_m"]) <= 0.03  # p95 over 50 trials: results/estimator.md
+        # the node's estimate is the estimator over this trial's sensors alone, to the last bit: nothing of the
+        # trial before it (its calibration, how long its aftermath stood) reaches it
+        run = load_run(r["bag"], after_restart=True)
+        node, offline = run.estimate, estimate_from_sensors(run)
+        common, at_node, at_offline = np.intersect1d(node.t, offline.t, return_indices=True)
+        assert len(common) >= 0.95 * len(offline.t), (len(common), len(offline.t))
+        for field in ("com", "orientation", "rotation", "flight"):
+            assert np.array_equal(getattr(node, field)[at_node], getattr(offline, field)[at_offline]), field
 
 
 def test_a_campaign_through_the_pybullet_driver_names_the_terms_it_does_not_model(tmp_path):
