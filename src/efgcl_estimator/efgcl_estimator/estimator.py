@@ -386,7 +386,6 @@ class SensorPairs:
         self.order = JointOrder(estimator.joint_names)
         self.pairs = StampPairs(self.PENDING)
         self.rejected = {"js": 0, "imu": 0}
-        self.last_stamp: Optional[int] = None
 
     def joint_state(self, names, position, velocity, stamp_ns: int):
         """(estimate or None, why the sample was refused or None)."""
@@ -429,7 +428,6 @@ class SensorPairs:
         if pair is None:
             return None
         js, imu = pair
-        if self.last_stamp is not None and stamp_ns <= self.last_stamp:
-            self.estimator.reset(calibration=True)  # the driver's clock restarted (a reset): from scratch again
-        self.last_stamp = stamp_ns
+        # a pair stamped at or before the last one (the driver's clock restarted) restarts the estimator from
+        # scratch in step, its calibration too
         return self.estimator.step(stamp_ns, js[0], js[1], *imu)

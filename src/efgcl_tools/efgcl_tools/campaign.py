@@ -216,8 +216,8 @@ class Campaign:
     def record_to(self, bag: Path) -> None:
         """The campaign's recorder writes ``bag`` from now on, subscribed to every topic the judgement reads.
         One recorder for all trials: `output` set while it records finishes the file before and goes on in this
-        one (efgcl_policy_node mcap_recorder). A recorder started for each trial took 1-3.6 s to be discovered
-        (the DDS participant's), most of a trial's wall time."""
+        one (efgcl_policy_node mcap_recorder). A recorder started for each trial took 0.8-3.6 s to start and be
+        discovered (DDS found its participant 0.1-2.3 s after it came up), most of a trial's wall time."""
         from rcl_interfaces.srv import SetParameters
         from rclpy.parameter import Parameter
 
@@ -270,8 +270,8 @@ class Campaign:
         self.set_bridge_parameters({RECORDER_NODE_PARAMETER: "", WAIT_FOR_RECORDER_PARAMETER: True}, "the hold")
         self.reset_both()
 
-    def start_motion(self, trial: int, recorder: str) -> int:
-        """Reset the policy node, then the bridge, and (lockstep) release the held driver to the trial's recorder;
+    def start_motion(self, trial: int) -> int:
+        """Reset the policy node, then the bridge, and (lockstep) release the held driver to the trials' recorder;
         returns how often the reset had to be repeated."""
         states = self.watcher.states
         if not self.lockstep:
@@ -280,10 +280,8 @@ class Campaign:
         while True:
             # lockstep: held since hold(), the driver sent no first tick that an old answer could carry
             self.reset_both()
-            if self.lockstep:  # its first tick goes once this trial's recorder is matched by the driver's writers
-                self.set_bridge_parameters(
-                    {RECORDER_NODE_PARAMETER: recorder, WAIT_FOR_RECORDER_PARAMETER: True}, "the recorder"
-                )
+            if self.lockstep:  # its first tick goes once the recorder is matched by the driver's writers
+                self.set_bridge_parameters({RECORDER_NODE_PARAMETER: TRIAL_RECORDER}, "the recorder")
             # seen about once in 60 trials before the bridge waited for the recorder's matching (0 in 150
             # since): the restarted first tick never started the policy. The trial is started again, and counted.
             if self.watcher.spin_until(lambda: bool(states), 10.0) or restarts >= 2:
@@ -314,7 +312,7 @@ class Campaign:
         self.set_bridge_parameters(gap)
         for attempt in range(1 + RECORDING_RETRIES):
             self.record_to(bag)
-            restarts = self.start_motion(trial, TRIAL_RECORDER)
+            restarts = self.start_motion(trial)
             states = self.wait_for_motion(judge.trial_timeout, procs)
             self.record_to(self.logs / BETWEEN_TRIALS)  # the trial's file complete, to be judged
             self.hold()  # the driver waits while the recording is judged
