@@ -232,7 +232,8 @@ def test_a_campaign_with_the_estimator_node_judges_every_trial_from_its_recorded
         run = load_run(r["bag"], after_restart=True)
         node, offline = run.estimate, estimate_from_sensors(run)
         common, at_node, at_offline = np.intersect1d(node.t, offline.t, return_indices=True)
-        assert len(common) >= 0.95 * len(offline.t), (len(common), len(offline.t))
+        # every recorded estimate is there offline too (the recording may lack the first ones: noted, not here)
+        assert len(common) == len(node.t) and len(common) > 0.5 * len(offline.t), (len(common), len(offline.t))
         for field in ("com", "orientation", "rotation", "flight"):
             assert np.array_equal(getattr(node, field)[at_node], getattr(offline, field)[at_offline]), field
 
