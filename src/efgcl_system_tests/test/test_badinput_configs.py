@@ -175,11 +175,12 @@ def test_train_stopped_by_ctrl_c_says_one_line_and_keeps_its_checkpoint(tmp_path
     import subprocess
     import time
 
-    from efgcl_testing.ros_harness import executable
+    from efgcl_testing.ros_harness import executable, stop_signal_for_children
 
     run = tmp_path / "run"
     cmd = [executable("efgcl_train", "train"), "--task", "jump", "--log-dir", str(run), "--iterations", "100000"]
     cmd += ["--set", "env.num_envs=16", "--set", "runner.num_steps_per_env=8", "--set", "runner.save_interval=1000"]
+    stop_signal_for_children()  # a suite run as a background job ignores SIGINT, and train would inherit that
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 300

@@ -13,6 +13,7 @@ import itertools
 import os
 import signal
 import subprocess
+import threading
 import time
 from pathlib import Path
 from typing import Callable, Dict, List, Optional
@@ -25,6 +26,14 @@ _domains = itertools.count(int(os.environ.get("EFGCL_TEST_DOMAIN_BASE", "60")) +
 
 
 DOMAIN_LIMIT = 230  # ids drawn in [0, 230): the last three (230-232) stay free for a user's own runs
+
+
+def stop_signal_for_children() -> None:
+    """SIGINT handled here, so that it is SIG_DFL in the processes started from here: a test run as a background job
+    (SIGINT ignored, inherited) started nodes and tools that ignored the SIGINT of ``stop`` (efgcl_tools.processes
+    does the same for the tools)."""
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN and threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def next_domain() -> int:
@@ -89,6 +98,7 @@ class Proc:
         self.log = open(self.log_path, "w")
         # a session of its own (a terminal's Ctrl-C reaches the test, not the node); one a test or benchmark forgot
         # (or a timeout cut short) is stopped at exit
+        stop_signal_for_children()
         self.popen = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
         _started.append(self)
 

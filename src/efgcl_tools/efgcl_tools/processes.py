@@ -15,12 +15,23 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 from typing import Iterable, List
 
 _started: List[subprocess.Popen] = []
 
 
+def stop_signal_for_children() -> None:
+    """A process started with SIGINT ignored (a background job of a non-interactive shell: `cmd &` in a CI script)
+    passes SIG_IGN on to every child it starts, and Python keeps it: such a child ignores the SIGINT that ``stop``
+    sends (seen: a `train` ran on after it, until killed). A handler here instead is SIG_DFL in each child after
+    its exec. (A process that ignores SIGINT is in no terminal's foreground: no user's Ctrl-C is lost.)"""
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN and threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def start(cmd: List[str], **popen_kwargs) -> subprocess.Popen:
+    stop_signal_for_children()
     proc = subprocess.Popen(cmd, start_new_session=True, **popen_kwargs)
     _started.append(proc)
     return proc
