@@ -63,6 +63,12 @@ class Simulator(Engine):
         self.s_acc = m.sensor("imu_acc").adr[0]
         self.s_gyro = m.sensor("imu_gyro").adr[0]
         self.base = m.body(robot.BASE_LINK).id
+        # MuJoCo's subtree_com divides by body_subtreemass, a constant of the compiled model that the gap's masses
+        # above (mass_scale, link_mass_spread, payload) do not update; the physics does not use it (the com-based
+        # frame's origin is arbitrary), but the reported CoM was the true one x mass_scale. mj_setConst would
+        # refresh it and also the constraint weights (invweight0), i.e. change the motion: this rescales the readout
+        robot_bodies = m.body_rootid == m.body_rootid[self.base]
+        self._com_factor = float(m.body_subtreemass[self.base] / m.body_mass[robot_bodies].sum())
         # TF edges: every moving joint of the URDF, as (parent body id, child body id, parent, child); the
         # URDF's links are the MJCF's bodies (the fixed feet and IMU frames are static transforms)
         moving = [j for j in kinematics.urdf_joints() if j.type != "fixed"]
@@ -119,7 +125,7 @@ class Simulator(Engine):
             d.qpos[3:7].copy(),
             d.qvel[0:3].copy(),
             d.qvel[3:6].copy(),
-            d.subtree_com[self.base].copy(),
+            d.subtree_com[self.base] * self._com_factor,
         )
 
     def link_transforms(self) -> List[kinematics.Transform]:

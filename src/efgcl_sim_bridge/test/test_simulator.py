@@ -64,3 +64,25 @@ def test_mass_payload_and_seeded_start_offsets():
     c = Simulator(gap=RealityGap(initial_joint_offset=0.05), seed=4).joint_state()[0]
     assert np.array_equal(a, b) and not np.array_equal(a, c)
     assert 0 < np.abs(a - robot.DEFAULT_POSE).max() <= 0.05
+
+
+def test_the_reported_centre_of_mass_is_the_drawn_masses_mean_whatever_the_gap_scaled():
+    """MuJoCo's subtree_com divides by the compiled model's subtree mass, which a gap's masses do not update:
+    uncorrected it read the true CoM x mass_scale. The driver's CoM is the mean of the links' positions weighted by
+    the masses the gap drew, and a heavier robot on the same gains stands lower, not higher."""
+    heights = []
+    for gap in (
+        RealityGap(),
+        RealityGap(mass_scale=1.08),
+        RealityGap(mass_scale=0.92, link_mass_spread=0.05, payload_mass=1.2, payload_offset=(0.05, -0.02, 0.04)),
+    ):
+        sim = Simulator(gap=gap, seed=2)
+        hold(sim, 1.0)
+        m, d = sim.model, sim.data
+        links = m.body_rootid == m.body_rootid[sim.base]
+        expected = (m.body_mass[links, None] * d.xipos[links]).sum(axis=0) / m.body_mass[links].sum()
+        com = sim.ground_truth()[4]
+        assert np.allclose(com, expected, atol=1e-12), (gap, com, expected)
+        heights.append(com[2])
+    # 8 % heavier on the same PD gains sags (here by 9 mm); uncorrected, it read 1.5 cm higher than nominal
+    assert heights[0] - 0.015 < heights[1] < heights[0], heights

@@ -195,6 +195,25 @@ def test_flight_phase_is_required_for_jump_success():
     assert env.success(ids).tolist() == [False, True]
 
 
+def test_the_rise_is_the_drawn_masses_centre_of_mass_not_the_compiled_models():
+    """The env's CoM (the Jump's rise h, its reward and success) is the mean of the links' positions weighted by
+    each env's drawn masses: MuJoCo's com sensor divides by the compiled subtree mass, and uncorrected a heavier
+    env read a CoM x its mass scale (at 1.08, h = +2.5 cm standing still)."""
+    from efgcl_train.env import Randomization
+
+    rand = Randomization(mass=(0.9, 1.1), payload_mass=(0.0, 1.5))
+    env = KleiynEnv(EnvConfig(num_envs=6, seed=5, randomization=rand, truncate_first_episode=False))
+    for _ in range(3):
+        env.step(torch.zeros(env.num_envs, env.num_actions))
+    m = env.model
+    links = np.flatnonzero(m.body_rootid == m.body_rootid[m.body(robot.BASE_LINK).id])
+    mass = np.asarray(env._mass)[:, links]
+    assert np.ptp(mass.sum(axis=1)) > 0.5  # the draws differ
+    expected = (mass * np.asarray(env.xipos)[:, links, 2]).sum(axis=1) / mass.sum(axis=1)
+    assert np.allclose(env._com_z, expected, atol=1e-9), (env._com_z, expected)
+    assert np.all(np.abs(env.height()) < 0.02), env.height()  # standing: no rise, whatever the mass
+
+
 # -------------------------------------------------------------- tiny run
 def test_tiny_training_run_writes_checkpoint_that_resumes(tmp_path):
     from efgcl_train.train import load_config, make_runner, train

@@ -230,6 +230,7 @@ class KleiynEnv:
         self.episode_alpha = zeros(n)
         self.completed: List[Dict] = []  # finished-episode stats since last pop (arrays on the env's device)
         self._com_z = zeros(n) + self.standing_com_height  # CoM height of the latest substep
+        self._com_factor = zeros(n) + 1.0  # the com sensor's correction for each env's drawn masses (_reset_envs)
         self._env_ids = xp.arange(n, device=dev)
         self.physics_seconds = 0.0  # time spent inside the physics backend's rollout
         self._reset_envs(self._env_ids)
@@ -264,6 +265,12 @@ class KleiynEnv:
         self.s_feet = index(np.concatenate([sens(f"{foot}_touch") for foot in robot.FOOT_NAMES]))
         self.assist_body_ids = [m.body(name).id for name in self.task.assist.links]  # ints: no device reads
         self.base_body = m.body(robot.BASE_LINK).id  # where a payload sits (the drivers': efgcl_sim_driver.engine)
+        # MuJoCo's com sensor (subtree_com) divides by body_subtreemass, a constant of the compiled model that the
+        # per-env masses drawn here do not update: it read the true CoM x the drawn mass scale (heavier envs
+        # "jumped higher"). The physics does not use it; _com_factor rescales the reading (the MuJoCo driver does
+        # the same: efgcl_sim_bridge.simulator)
+        self.robot_bodies = index(np.flatnonzero(m.body_rootid == m.body_rootid[self.base_body]))
+        self.compiled_robot_mass = float(m.body_subtreemass[self.base_body])
         if not np.allclose(m.body_iquat[self.base_body], [1, 0, 0, 0]):
             raise RuntimeError(
                 f"payload on {robot.BASE_LINK}: its inertia frame is rotated, which the env does not expect"
@@ -361,6 +368,8 @@ class KleiynEnv:
             self._put(self._frictionloss, ids, nom["frictionloss"] * rng.uniform(*r.joint_friction, (k, 1)))
         if tuple(r.payload_mass) != (0.0, 0.0):  # (drawn only then, for the same reason)
             self._add_payload(ids, mass_scale, rng.uniform(*r.payload_mass, k))
+        drawn_mass = xp.sum(xp.astype(xp.take(self._mass[ids], self.robot_bodies, axis=1), xp.float64), axis=1)
+        self._com_factor[ids] = self.compiled_robot_mass / drawn_mass
         self.target_queue[:, ids] = self.q_stand
         # episode bookkeeping
         self.t[ids] = 0.0
@@ -407,7 +416,7 @@ class KleiynEnv:
         "_ipos", "_frictionloss",
         "t", "command", "h_max_air", "flight_time", "rot_pitch", "rot_roll", "dq_prev", "target_queue", "latency",
         "latency_substep",
-        "gyro_bias", "episode_limit", "counted", "episode_return", "episode_alpha", "_com_z", "assist_gain",
+        "gyro_bias", "episode_limit", "counted", "episode_return", "episode_alpha", "_com_z", "_com_factor", "assist_gain",
         "episode_length_buf", "_kp", "_kd", "_torque_limit", "_no_load_speed",
     )  # fmt: skip
 
@@ -563,14 +572,15 @@ class KleiynEnv:
         trunk_contact = xp.any(sd[:, :, self.s_trunk] > 0.0, axis=(1, 2))
         link_force = xp.max(sd[:, :, self.s_links], axis=1)
         airborne = ~xp.any(sd[:, :, self.s_feet] > 0.0, axis=2)  # (n, substeps)
-        h_sub = xp.astype(sd[:, :, com_z], xp.float64, copy=False) - self.standing_com_height
+        com_sub = xp.astype(sd[:, :, com_z], xp.float64, copy=False) * self._com_factor[:, None]
+        h_sub = com_sub - self.standing_com_height
         self.h_max_air[...] = xp.maximum(self.h_max_air, airborne_apex(h_sub, airborne, axis=1))
         self.flight_time += airborne_time(airborne, self.physics_dt, axis=1)
         gyro_sub = xp.astype(sd[:, :, self.s_gyro], xp.float64, copy=False)
         # flips: rotation accumulated from the base rate, with the success test's axis and sign
         self.rot_pitch += ROTATION_SIGN * xp.sum(gyro_sub[:, :, AXES["pitch"]], axis=1) * self.physics_dt
         self.rot_roll += ROTATION_SIGN * xp.sum(gyro_sub[:, :, AXES["roll"]], axis=1) * self.physics_dt
-        self._com_z[...] = sd[:, -1, com_z]
+        self._com_z[...] = com_sub[:, -1]
 
         q, dq = self.joint_state()
         ddq = (dq - self.dq_prev) / self.control_dt
