@@ -5,6 +5,11 @@ see the same machine; the real-time factor of each is read from its recording (r
 message of every topic, decoded, floats exactly, over the messages both hold) and to the same verdicts.
 
     python benchmarks/lockstep_against.py OTHER_CHECKOUT [--rounds 2] [--tasks jump backflip lateral_flip]
+        [--other-flags "--estimator"]
+
+--other-flags: the other checkout's demo flags (default the same as this one's, --estimator). For issue 32's "as
+fast as before the estimator": a checkout from before it (406d5ed^) with --other-flags "" (its demo: bridge,
+policy node, recorder, TF, sensors at the control rate); the data then differ, and are not compared.
 
 OTHER_CHECKOUT: a checkout with its own `bash scripts/setup.sh` done (e.g. `git worktree add ../base REV`).
 Ends with RESULT lines: each side's median real-time factor, their ratio (this / other), and each node's
@@ -21,7 +26,6 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-RATE = re.compile(r"lockstep ended at ([0-9.]+) s simulated, (\d+) missed ticks.*?([0-9.]+)x real time")
 
 
 NODES = ("sim_bridge", "policy_node", "state_estimator", "mcap_recorder")
@@ -61,13 +65,13 @@ def recorded_rtf(bag: Path) -> float:
     return (sim1 - sim0) / (wall1 - wall0)
 
 
-def run(checkout: Path, task: str, bag: Path, domain: int):
+def run(checkout: Path, task: str, bag: Path, domain: int, flags: str = "--estimator"):
     """One demo from ``checkout``'s install (its env.sh): its real-time factor (recorded_rtf), the demo's verdict
     lines (ground truth, onboard estimate) and each node's CPU seconds (start-up included; /proc, sampled every
     0.1 s, so the last 0.1 s of each may be missed)."""
     cmd = (
         f". ./env.sh && export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && exec install/efgcl_tools/lib/efgcl_tools/demo "
-        f"--task {task} --estimator --bag {bag} --force --domain {domain}"
+        f"--task {task} {flags} --bag {bag} --force --domain {domain}"
     )
     proc = subprocess.Popen(
         ["bash", "-c", cmd], cwd=checkout, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
@@ -82,9 +86,7 @@ def run(checkout: Path, task: str, bag: Path, domain: int):
         if proc.poll() is None:
             proc.terminate()
             proc.wait(30)
-    log = checkout / "out" / "demo_logs" / bag.stem / "sim_bridge.log"
-    m = RATE.search(log.read_text()) if log.exists() else None
-    if proc.returncode != 0 or m is None:
+    if proc.returncode != 0:
         raise SystemExit(f"{checkout}: demo {task} failed (exit {proc.returncode}): {stderr[-500:]}")
     verdicts = [line for line in stdout.splitlines() if line.startswith(("[demo] ground truth", "[demo] onboard"))]
     cpu = {n: sum(v for (node, _), v in seen.items() if node == n) for n in NODES}
@@ -97,6 +99,7 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--tasks", nargs="+", default=["jump", "backflip", "lateral_flip"])
     ap.add_argument("--domain", type=int, default=150)
+    ap.add_argument("--other-flags", default="--estimator", help="the other checkout's demo flags")
     args = ap.parse_args()
     other = args.other.resolve()
     if not (other / "install" / "efgcl_tools").is_dir() or args.rounds < 1:
@@ -114,12 +117,15 @@ def main() -> int:
             order = (("this", ROOT), ("other", other)) if r % 2 == 0 else (("other", other), ("this", ROOT))
             for side, checkout in order:
                 bags[side] = out / f"{side}_{task}_{r}.mcap"
-                rate, verdicts[side], cpu = run(checkout, task, bags[side], args.domain + (side == "other"))
+                flags = args.other_flags if side == "other" else "--estimator"
+                rate, verdicts[side], cpu = run(checkout, task, bags[side], args.domain + (side == "other"), flags)
                 rates[side].append(rate)
                 for n, v in cpu.items():
                     cpus[side].setdefault(n, []).append(v)
                 split = ", ".join(f"{n} {v:.2f}" for n, v in cpu.items())
                 print(f"round {r} {task} {side}: {rate:.2f}x real time; CPU s {split}", flush=True)
+            if args.other_flags != "--estimator":  # different graphs: different data, nothing to compare
+                continue
             same = subprocess.run(
                 [sys.executable, str(ROOT / "scripts" / "same_bags.py"), str(bags["this"]), str(bags["other"])],
                 capture_output=True,
@@ -138,8 +144,9 @@ def main() -> int:
     for n in NODES:
         for side in ("this", "other"):
             print(f"RESULT cpu_s_{n}_{side}={statistics.median(cpus[side][n]):.2f}")
-    print(f"RESULT runs_with_different_data={differing}")
-    print(f"RESULT runs_with_different_verdicts={other_verdicts}")
+    if args.other_flags == "--estimator":
+        print(f"RESULT runs_with_different_data={differing}")
+        print(f"RESULT runs_with_different_verdicts={other_verdicts}")
     return 0
 
 
