@@ -52,7 +52,7 @@ def recorded_rtf(bag: Path) -> float:
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    from efgcl_policy_node.mcap_io import bag_files
+    from efgcl_recording.mcap_io import bag_files
 
     commands = []
     for f in bag_files(str(bag)):

@@ -35,7 +35,7 @@ TOPICS = ("/bench/a", "/bench/b", "/bench/c")
 def trial(total_rate: float, seconds: float) -> tuple:
     domain = next_domain()
     out = Path(tempfile.mkdtemp()) / "ceiling.mcap"
-    rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(out), "include": "^/bench/"})
+    rec = Proc("efgcl_recording", "mcap_recorder", domain, {"output": str(out), "include": "^/bench/"})
     listener = RosTestNode(domain, "ceiling")
     # the writer keeps up to 5000 unacknowledged samples (Fast DDS's cap): a recorder that falls behind
     # by more loses messages, which is what this measures

@@ -99,7 +99,7 @@ def run_soak(minutes: float, policy_nice: int, json_path: Path, load: int = 0, r
     if realtime:
         policy.update(REALTIME)
     procs = {
-        "mcap_recorder": Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}),
+        "mcap_recorder": Proc("efgcl_recording", "mcap_recorder", domain, {"output": str(bag)}),
         "sim_bridge": Proc(
             "efgcl_sim_bridge",
             "sim_bridge",

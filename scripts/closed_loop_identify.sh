@@ -8,7 +8,7 @@ mkdir -p "$out/bags"
 python3 - "$rec" "$out/bags" <<'PY'
 import sys
 from pathlib import Path
-from efgcl_policy_node.mcap_io import copy_recording, without_sim
+from efgcl_recording.mcap_io import copy_recording, without_sim
 rec, dst = Path(sys.argv[1]), Path(sys.argv[2])
 for bag in sorted(rec.glob("*/bags/trial_*.mcap")):
     copy_recording(str(bag), str(dst / f"{bag.parent.parent.name}_{bag.name}"), without_sim)

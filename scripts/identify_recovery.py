@@ -1,9 +1,11 @@
 #!/usr/bin/env python3
 """identify's recovery check (issue 33): for each draw of a campaign run with config/identify/draws.yaml and
---record (the same seed for a Jump and a Backflip campaign, so trial k of both has the same gap), run identify on
-the two recordings stripped of /sim/* and compare with the drawn values. Prints a table and RESULT lines.
+--record (the same seed for each task's campaign, so trial k of all has the same gap), run identify on trial k's
+recordings (one per campaign given: two or three) stripped of /sim/* and compare with the drawn values. Prints a
+table and RESULT lines.
 
-    scripts/identify_recovery.py JUMP_CAMPAIGN_DIR BACKFLIP_CAMPAIGN_DIR --out DIR [--trials 0,1,2,3,4]
+    scripts/identify_recovery.py JUMP_CAMPAIGN_DIR BACKFLIP_CAMPAIGN_DIR [LATERAL_FLIP_CAMPAIGN_DIR] --out DIR
+        [--trials 0,1,2,3,4]
 """
 
 from __future__ import annotations
@@ -26,12 +28,13 @@ TOLERANCE = {  # term: (kind, tolerance) of issue 33
 
 def main() -> int:
     ap = argparse.ArgumentParser()
-    ap.add_argument("jump")
-    ap.add_argument("backflip")
+    ap.add_argument("campaigns", nargs="+", help="campaign folders run with the same seed and gap file")
     ap.add_argument("--out", required=True)
     ap.add_argument("--trials", default="0,1,2,3,4")
     args = ap.parse_args()
-    from efgcl_policy_node.mcap_io import copy_recording, without_sim
+    if not 2 <= len(args.campaigns) <= 3:
+        ap.error("two or three campaign folders (issue 33: at most 3 recordings a draw)")
+    from efgcl_recording.mcap_io import copy_recording, without_sim
     from kleiyn_description import robot
 
     out = Path(args.out)
@@ -39,13 +42,13 @@ def main() -> int:
     rows, within, covered, total = [], 0, 0, 0
     walls = []
     for k in (int(t) for t in args.trials.split(",")):
-        gap = json.loads((Path(args.jump) / "summary.json").read_text())["records"][k]["gap"]
-        other = json.loads((Path(args.backflip) / "summary.json").read_text())["records"][k]["gap"]
-        assert gap == other, f"trial {k}: the two campaigns drew different gaps"
+        gaps = [json.loads((Path(d) / "summary.json").read_text())["records"][k]["gap"] for d in args.campaigns]
+        gap = gaps[0]
+        assert all(g == gap for g in gaps), f"trial {k}: the campaigns drew different gaps"
         truth = {n: gap[n] for n in TOLERANCE if n in gap}
         truth["total_mass_kg"] = robot.TOTAL_MASS * gap["mass_scale"] + gap.get("payload_mass", 0.0)
         bags = []
-        for d in (args.jump, args.backflip):
+        for d in args.campaigns:
             dst = out / f"draw{k}_{Path(d).name}.mcap"
             copy_recording(str(Path(d) / "bags" / f"trial_{k:03d}.mcap"), str(dst), without_sim)
             bags.append(str(dst))

@@ -43,7 +43,7 @@ def messages(path: Path):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    from efgcl_policy_node.mcap_io import bag_files
+    from efgcl_recording.mcap_io import bag_files
 
     out = {}
     for f in bag_files(str(path)):

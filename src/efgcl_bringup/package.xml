@@ -10,6 +10,7 @@
   <exec_depend>efgcl_sim_bridge</exec_depend>
   <exec_depend>efgcl_bullet_driver</exec_depend>
   <exec_depend>efgcl_policy_node</exec_depend>
+  <exec_depend>efgcl_recording</exec_depend>
   <exec_depend>efgcl_estimator</exec_depend>
   <exec_depend>launch_xml</exec_depend>
   <exec_depend>launch_ros</exec_depend>

@@ -19,7 +19,7 @@
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <!-- estimate (offline): the MCAP stack's schemas and rosbag2 records -->
-  <exec_depend>efgcl_policy_node</exec_depend>
+  <exec_depend>efgcl_recording</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>efgcl_testing</test_depend>
   <export>

@@ -3,7 +3,7 @@
 <package format="3">
   <name>efgcl_policy_node</name>
   <version>0.1.0</version>
-  <description>What runs on the robot: the 50 Hz policy node, the MCAP recorder, replay and repair, the state publisher (no simulator, no plotting).</description>
+  <description>What runs on the robot: the 50 Hz policy node (controller, safety, real-time settings) and the state publisher (no simulator, no plotting).</description>
   <maintainer email="dev@efgcl.local">EFGCL developers</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>kleiyn_description</exec_depend>
@@ -22,7 +22,6 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>mcap-ros2-support</exec_depend>
   <exec_depend>python3-onnxruntime-pip</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>

@@ -15,14 +15,11 @@ setup(
     extras_require={"test": ["pytest"]},
     maintainer="EFGCL developers",
     maintainer_email="dev@efgcl.local",
-    description="What runs on the robot: the 50 Hz policy node, the MCAP recorder, replay and repair, the state publisher.",
+    description="What runs on the robot: the 50 Hz policy node (controller, safety, real-time settings), the state publisher.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "policy_node = efgcl_policy_node.policy_node:main",
-            "mcap_recorder = efgcl_policy_node.recorder:main",
-            "mcap_replay = efgcl_policy_node.replay:main",
-            "mcap_repair = efgcl_policy_node.mcap_repair:main",
             "state_publisher = efgcl_policy_node.state_publisher:main",
         ],
     },

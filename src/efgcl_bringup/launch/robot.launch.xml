@@ -42,7 +42,7 @@
           unless="$(var use_ros_state_publisher)"/>
     <!-- the onboard estimate (odom, odom -> base TF, contacts, flight, rotation, CoM) from encoders and IMU -->
     <node pkg="efgcl_estimator" exec="state_estimator" name="state_estimator" output="screen"/>
-    <node pkg="efgcl_policy_node" exec="mcap_recorder" name="mcap_recorder" output="screen" if="$(var record)">
+    <node pkg="efgcl_recording" exec="mcap_recorder" name="mcap_recorder" output="screen" if="$(var record)">
       <param name="output" value="$(var bag)"/>
       <param name="overwrite" value="$(var overwrite)"/>
     </node>

@@ -76,7 +76,7 @@
       <remap from="/diagnostics" to="diagnostics"/>
       <remap from="/tf" to="tf"/>
     </node>
-    <node pkg="efgcl_policy_node" exec="mcap_recorder" name="mcap_recorder" output="screen" if="$(var record)">
+    <node pkg="efgcl_recording" exec="mcap_recorder" name="mcap_recorder" output="screen" if="$(var record)">
       <param name="output" value="$(var bag)"/>
       <param name="overwrite" value="$(var overwrite)"/>
       <remap from="/clock" to="clock"/>

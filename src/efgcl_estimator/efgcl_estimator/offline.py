@@ -46,9 +46,9 @@ def estimate_recording(src: str, dst: str) -> Dict[str, int]:
     from mcap.writer import CompressionType, Writer
     from mcap_ros2.decoder import DecoderFactory
 
-    from efgcl_policy_node.bag_writer import Channel as BagChannel
-    from efgcl_policy_node.bag_writer import FileInfo, rosbag2_metadata, rosbag2_record
-    from efgcl_policy_node.mcap_io import parse_qos_metadata, qos_dict, qos_metadata, ros2msg_schema
+    from efgcl_recording.bag_writer import Channel as BagChannel
+    from efgcl_recording.bag_writer import FileInfo, rosbag2_metadata, rosbag2_record
+    from efgcl_recording.mcap_io import parse_qos_metadata, qos_dict, qos_metadata, ros2msg_schema
 
     from .messages import EstimateMessages
 

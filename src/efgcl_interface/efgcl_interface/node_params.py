@@ -436,7 +436,7 @@ RECORDER_NODE = NodeSchema(
         Param("overwrite", False, "replace an existing output (else the recorder refuses to start)"),
         Param("executor", "events", EVENTS_FOR_STREAMS),
     ],
-    "the MCAP recorder (efgcl_policy_node mcap_recorder)",
+    "the MCAP recorder (efgcl_recording mcap_recorder)",
 )
 
 REPLAY_NODE = NodeSchema(
@@ -451,7 +451,7 @@ REPLAY_NODE = NodeSchema(
         # like rosbag2's delay: do not start before this many subscribers matched each topic (10 s at most)
         Param("wait_for_subscribers", 0, "subscribers each topic must have before the start", "", (0, 1000)),
     ],
-    "the MCAP replay (efgcl_policy_node mcap_replay)",
+    "the MCAP replay (efgcl_recording mcap_replay)",
 )
 
 STATE_PUBLISHER_NODE = NodeSchema(

@@ -21,8 +21,8 @@ from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import JointState
 
 from efgcl_interface.timebase import fill_stamp
-from efgcl_policy_node.bag_writer import BagWriter
-from efgcl_policy_node.mcap_io import qos_dict, ros2msg_schema
+from efgcl_recording.bag_writer import BagWriter
+from efgcl_recording.mcap_io import qos_dict, ros2msg_schema
 
 ROOT = Path(__file__).resolve().parents[3]
 POLICIES = ROOT / "policies"
@@ -147,7 +147,7 @@ def test_fault_repair_checks_crcs_and_keeps_the_chunks_after_a_bad_one(tmp_path)
     data[bad.chunk_start_offset + bad.chunk_length - 100] ^= 0x01  # one byte inside the second chunk's data
     src.write_bytes(bytes(data))
     out = tmp_path / "fixed.mcap"
-    proc = run("efgcl_policy_node", "mcap_repair", src, out)
+    proc = run("efgcl_recording", "mcap_repair", src, out)
     assert proc.returncode == 1, proc.stdout + proc.stderr  # something was dropped: not a silent success
     assert "dropped 1 corrupt chunk" in proc.stderr and "Traceback" not in proc.stderr
     with AnyReader([out]) as reader:
@@ -159,8 +159,8 @@ def test_fault_repair_checks_crcs_and_keeps_the_chunks_after_a_bad_one(tmp_path)
     assert max(kept) == total - 1  # the chunks after the bad one are there
     check_recording(out)
     # the output exists now: a second repair does not replace it unless told
-    one_line_refusal(run("efgcl_policy_node", "mcap_repair", src, out), "exists", "--force")
-    one_line_refusal(run("efgcl_policy_node", "mcap_repair", src, src), "also the input")
+    one_line_refusal(run("efgcl_recording", "mcap_repair", src, out), "exists", "--force")
+    one_line_refusal(run("efgcl_recording", "mcap_repair", src, src), "also the input")
 
 
 @pytest.mark.ros
@@ -169,18 +169,18 @@ def test_badinput_recorder_keeps_an_existing_bag_and_two_recorders_cannot_share_
     existing = tmp_path / "old.mcap"
     _bag(existing, chunks=1)
     before = digest(existing)
-    rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(existing)}, tmp_path)
+    rec = Proc("efgcl_recording", "mcap_recorder", domain, {"output": str(existing)}, tmp_path)
     assert rec.popen.wait(60) == 2, rec.output()
     assert "exists" in rec.output() and "overwrite:=true" in rec.output() and "Traceback" not in rec.output()
     assert digest(existing) == before
     # two recorders, one path, both told to overwrite: the second is refused while the first writes
     shared = tmp_path / "shared.mcap"
     tn = RosTestNode(domain)
-    first = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(shared)}, tmp_path)
+    first = Proc("efgcl_recording", "mcap_recorder", domain, {"output": str(shared)}, tmp_path)
     try:
         tn.spin_until(lambda: shared.exists() and shared.stat().st_size >= 8, 30, "the first recorder's header")
         second = Proc(
-            "efgcl_policy_node", "mcap_recorder", next_domain(), {"output": str(shared), "overwrite": True}, tmp_path
+            "efgcl_recording", "mcap_recorder", next_domain(), {"output": str(shared), "overwrite": True}, tmp_path
         )
         assert second.popen.wait(60) == 2, second.output()
         assert "being written by another process" in second.output()

@@ -67,8 +67,8 @@ def test_badinput_the_bullet_driver_refuses_a_zero_physics_rate_too(driver):
 @pytest.mark.parametrize(
     "node, param",
     [
-        (("efgcl_policy_node", "mcap_recorder"), "include:=[ji]mu"),
-        (("efgcl_policy_node", "mcap_recorder"), "exclude:=*bad"),
+        (("efgcl_recording", "mcap_recorder"), "include:=[ji]mu"),
+        (("efgcl_recording", "mcap_recorder"), "exclude:=*bad"),
         (("efgcl_sim_bridge", "sim_bridge"), "mass_scale:=[1.0"),
         (("efgcl_policy_node", "policy_node"), "command:=[1.0"),
     ],
@@ -100,7 +100,7 @@ def test_badinput_policy_node_start_values(param, words):
     ],
 )
 def test_badinput_recorder_start_values(tmp_path, param, words):
-    one_line_refusal(node_start("efgcl_policy_node", "mcap_recorder", f"output:={tmp_path / 'x.mcap'}", param), words)
+    one_line_refusal(node_start("efgcl_recording", "mcap_recorder", f"output:={tmp_path / 'x.mcap'}", param), words)
     assert not (tmp_path / "x.mcap").exists()
 
 
@@ -113,7 +113,7 @@ def test_badinput_replay_values_and_recordings(tmp_path):
         ("start_offset:=-1.0", "start_offset"),
         (f"bag:={tmp_path}", "not a bag folder"),
     ):
-        one_line_refusal(node_start("efgcl_policy_node", "mcap_replay", f"bag:={bag}", param), words)
+        one_line_refusal(node_start("efgcl_recording", "mcap_replay", f"bag:={bag}", param), words)
     unknown = tmp_path / "unknown.mcap"
     with open(unknown, "wb") as f:
         w = Writer(f)
@@ -123,7 +123,7 @@ def test_badinput_replay_values_and_recordings(tmp_path):
         w.add_message(cid, log_time=1, data=b"\x00\x01\x00\x00\x05\x00\x00\x00", publish_time=1)
         w.finish()
     one_line_refusal(
-        node_start("efgcl_policy_node", "mcap_replay", f"bag:={unknown}"), "no message type nosuch_msgs/msg/Thing"
+        node_start("efgcl_recording", "mcap_replay", f"bag:={unknown}"), "no message type nosuch_msgs/msg/Thing"
     )
     corrupt = tmp_path / "corrupt.mcap"
     data = bytearray(bag.read_bytes())
@@ -131,7 +131,7 @@ def test_badinput_replay_values_and_recordings(tmp_path):
         data[k] ^= 0xFF
     corrupt.write_bytes(bytes(data))
     one_line_refusal(
-        node_start("efgcl_policy_node", "mcap_replay", f"bag:={corrupt}"), "corrupt or truncated", "mcap_repair"
+        node_start("efgcl_recording", "mcap_replay", f"bag:={corrupt}"), "corrupt or truncated", "mcap_repair"
     )
 
 

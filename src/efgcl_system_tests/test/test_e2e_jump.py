@@ -19,7 +19,7 @@ from rosbags.highlevel import AnyReader
 from test_tf import tf_chains
 
 from efgcl_interface import topics
-from efgcl_policy_node.mcap_io import copy_recording, without_sim
+from efgcl_recording.mcap_io import copy_recording, without_sim
 from kleiyn_description import kinematics, robot
 
 pytestmark = pytest.mark.ros  # separate processes over DDS

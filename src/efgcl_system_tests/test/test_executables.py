@@ -32,7 +32,7 @@ def test_contract_package_imports_without_ros_or_mujoco():
     code = (
         "import sys, efgcl_interface.policy, efgcl_interface.timebase, efgcl_interface.topics, "
         "efgcl_interface.success, efgcl_interface.artifact; "
-        "bad = sorted(m for m in ('rclpy', 'mujoco', 'efgcl_policy_node', 'efgcl_train', 'efgcl_sim_bridge') "
+        "bad = sorted(m for m in ('rclpy', 'mujoco', 'efgcl_policy_node', 'efgcl_recording', 'efgcl_train', 'efgcl_sim_bridge') "
         "if m in sys.modules); print(bad); sys.exit(1 if bad else 0)"
     )
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src" / "efgcl_interface"))
@@ -82,9 +82,9 @@ def _imported(path: Path):
             yield node.module.split(".")[0]
 
 
-@pytest.mark.parametrize("package", ["efgcl_policy_node", "efgcl_estimator"])
+@pytest.mark.parametrize("package", ["efgcl_policy_node", "efgcl_recording", "efgcl_estimator"])
 def test_the_robot_side_needs_no_simulator_and_no_plotting(package):
-    """efgcl_policy_node and efgcl_estimator are what runs on the robot: neither their package.xml nor any of
+    """efgcl_policy_node, efgcl_recording and efgcl_estimator are what runs on the robot: neither their package.xml nor any of
     their imports (lazy ones included) names MuJoCo, matplotlib, the simulator bridge, training or the
     workstation tools; and a process that loads every robot-side module ends with none of them imported."""
     pkg = ROOT / "src" / package

@@ -242,7 +242,7 @@ def _js(i):
 
 def _last_flushed(bag, tmp_path) -> int:
     """The sequence number of the last /joint_states message in a live recording's flushed part (-1: none)."""
-    from efgcl_policy_node.mcap_repair import repair
+    from efgcl_recording.mcap_repair import repair
 
     copy, probe = tmp_path / "probe.mcap", tmp_path / "probe_fixed.mcap"
     try:
@@ -266,14 +266,14 @@ def test_fault_sigkilled_recording_is_repaired_and_reads_everywhere(tmp_path):
 
     domain = next_domain()
     early = tmp_path / "early.mcap"
-    rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(early)}, tmp_path)
+    rec = Proc("efgcl_recording", "mcap_recorder", domain, {"output": str(early)}, tmp_path)
     tn = RosTestNode(domain)
     try:
         tn.spin_until(lambda: early.exists() and early.stat().st_size >= 8, 30, "the header on disk")
         rec.stop(signal.SIGKILL)
         assert early.read_bytes()[:8] == b"\x89MCAP0\r\n"
         bag = tmp_path / "killed.mcap"
-        rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
+        rec = Proc("efgcl_recording", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
         pub = tn.node.create_publisher(
             JointState, "/joint_states", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         )
@@ -293,7 +293,7 @@ def test_fault_sigkilled_recording_is_repaired_and_reads_everywhere(tmp_path):
         tn.close()
     fixed = tmp_path / "fixed.mcap"
     proc = subprocess.run(
-        [executable("efgcl_policy_node", "mcap_repair"), str(bag), str(fixed)],
+        [executable("efgcl_recording", "mcap_repair"), str(bag), str(fixed)],
         capture_output=True,
         text=True,
         timeout=60,
@@ -325,7 +325,7 @@ def test_fault_a_full_disk_is_one_line_and_exit_2(tmp_path):
     """Case 6: writing to a full device ends with one clear line and exit code 2."""
     proc = subprocess.run(
         [
-            executable("efgcl_policy_node", "mcap_recorder"),
+            executable("efgcl_recording", "mcap_recorder"),
             "--ros-args",
             "-p",
             "output:=/dev/full",
@@ -400,12 +400,12 @@ def test_fault_a_split_bag_cut_short_is_reindexed_by_mcap_repair(tmp_path):
     """Round three: after a SIGKILL a split bag's folder has no metadata.yaml, so replay and compare refused it and
     mcap_repair said "does not exist". Now `mcap_repair FOLDER` repairs its torn file beside it and writes the
     folder's metadata.yaml, as `ros2 bag reindex` does; rosbag2's rules and our readers take the folder."""
-    from efgcl_policy_node.mcap_io import bag_files
+    from efgcl_recording.mcap_io import bag_files
 
     domain = next_domain()
     bag = tmp_path / "split.mcap"
     folder = tmp_path / "split"
-    rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag), "max_bag_size": 64 * 1024}, tmp_path)
+    rec = Proc("efgcl_recording", "mcap_recorder", domain, {"output": str(bag), "max_bag_size": 64 * 1024}, tmp_path)
     tn = RosTestNode(domain)
     try:
         pub = tn.node.create_publisher(
@@ -423,7 +423,7 @@ def test_fault_a_split_bag_cut_short_is_reindexed_by_mcap_repair(tmp_path):
     finally:
         tn.close()
     assert not (folder / "metadata.yaml").exists()
-    repair = [executable("efgcl_policy_node", "mcap_repair"), str(folder)]
+    repair = [executable("efgcl_recording", "mcap_repair"), str(folder)]
     proc = subprocess.run(repair, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "wrote" in proc.stdout and "metadata.yaml" in proc.stdout

@@ -9,7 +9,7 @@ import pytest
 import yaml
 from efgcl_testing.ros_harness import executable, run_demo
 
-from efgcl_policy_node.mcap_io import copy_recording, without_sim
+from efgcl_recording.mcap_io import copy_recording, without_sim
 from kleiyn_description import robot
 
 pytestmark = pytest.mark.ros  # the recording comes from the nodes over DDS

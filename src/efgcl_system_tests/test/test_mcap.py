@@ -20,7 +20,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
 from efgcl_interface.timebase import stamp_ns
-from efgcl_policy_node.replay import ReplayError, ReplaySchedule
+from efgcl_recording.replay import ReplayError, ReplaySchedule
 from kleiyn_description import robot
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
@@ -70,7 +70,7 @@ def test_recording_decodes_to_the_published_values(tmp_path):
         tn.node.create_publisher(Imu, "/imu/data", reliable),
         tn.node.create_publisher(String, "/policy/state", reliable),
     ]
-    rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
+    rec = Proc("efgcl_recording", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
     try:
         _publish_until_recorded(tn, pubs, rec, 300)
         # every message acknowledged by the recorder's reliable readers before the stop
@@ -127,7 +127,7 @@ def test_sigkill_loses_at_most_the_last_chunk(tmp_path):
         JointState, "/joint_states", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     )
     rec = Proc(
-        "efgcl_policy_node",
+        "efgcl_recording",
         "mcap_recorder",
         domain,
         {"output": str(bag), "chunk_size": 16384, "include": "^/joint_states$"},
@@ -161,7 +161,7 @@ def test_replay_publishes_with_recorded_timing_and_qos(tmp_path):
         tn.node.create_publisher(Imu, "/imu/data", qos_profile_sensor_data),
         tn.node.create_publisher(String, "/policy/state", 10),
     ]
-    rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
+    rec = Proc("efgcl_recording", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
     try:
         tn.spin_until(lambda: all(tn.node.count_subscribers(p.topic_name) > 0 for p in pubs), 30, "recorder")
         t_end = time.monotonic() + 1.0
@@ -182,7 +182,7 @@ def test_replay_publishes_with_recorded_timing_and_qos(tmp_path):
     )
     tn2.node.create_subscription(Clock, "/clock", lambda m: clocks.append(stamp_ns(m.clock)), 100)
     rep = Proc(
-        "efgcl_policy_node",
+        "efgcl_recording",
         "mcap_replay",
         domain2,
         {"bag": str(bag), "rate": 2.0, "topics": ["/joint_states"], "wait_for_subscribers": 1, "publish_clock": True},
@@ -234,7 +234,7 @@ def test_corrupt_recordings_give_a_clear_error(tmp_path, tool):
     if tool == "compare":
         cmd = [executable("efgcl_tools", "compare"), str(bad), str(bad), "--out", str(tmp_path / "r")]
     else:
-        cmd = [executable("efgcl_policy_node", "mcap_replay"), "--ros-args", "-p", f"bag:={bad}"]
+        cmd = [executable("efgcl_recording", "mcap_replay"), "--ros-args", "-p", f"bag:={bad}"]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
     assert "corrupt or truncated" in proc.stderr and "Traceback" not in proc.stderr + proc.stdout
@@ -320,7 +320,7 @@ def test_compare_judges_a_recording_without_sim_topics_from_the_onboard_estimate
     (the estimator run over each recording's joint states and IMU), and the report names it."""
     from efgcl_tools.compare import compare
 
-    from efgcl_policy_node.mcap_io import copy_recording, without_sim
+    from efgcl_recording.mcap_io import copy_recording, without_sim
 
     root = Path(__file__).resolve().parents[3]
     real = tmp_path / "backflip_robot.mcap"

@@ -31,6 +31,7 @@ def test_colcon_test_runs_the_package_tests(tmp_path):
             "kleiyn_description",
             "efgcl_interface",
             "efgcl_policy_node",
+            "efgcl_recording",
             "efgcl_tools",
             "efgcl_sim_driver",
             "efgcl_sim_bridge",
@@ -89,3 +90,35 @@ def test_packages_with_tests_declare_pytest(pkg):
     if (pkg / "test").is_dir():
         assert "python3-pytest" in [d.text for d in xml.findall("test_depend")]
         assert '"test": ["pytest"]' in (pkg / "setup.py").read_text()  # what colcon looks for to run pytest
+
+
+# which roles a role's run-time dependencies may name (docs/architecture.md): the contract below everything, each
+# role beside itself, the workstation and the launch files above the roles they start, nothing above the tools
+MAY_DEPEND_ON = {
+    "contract": {"contract"},
+    "robot side": {"contract", "robot side"},
+    "simulated drivers": {"contract", "simulated drivers"},
+    "training": {"contract", "training"},
+    "launch files": {"contract", "robot side", "simulated drivers"},
+    "workstation tools": {"contract", "robot side", "simulated drivers", "training", "launch files"},
+    "test support": set(),
+    "tests": {"contract", "robot side", "simulated drivers", "training", "launch files", "workstation tools",
+              "test support"},
+}  # fmt: skip
+
+
+def test_the_packages_depend_as_docs_architecture_md_draws():
+    """docs/architecture.md's table names every package's role; every package.xml's dependencies on this
+    workspace's packages (exec and test alike, test support aside) keep to the roles' rules."""
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    roles = dict(re.findall(r"^\| `([a-z_]+)` \| ([a-z ]+) \|", text, flags=re.M))
+    assert set(roles) == {p.name for p in PACKAGES}, "docs/architecture.md's table and src/ differ"
+    assert set(roles.values()) <= set(MAY_DEPEND_ON), set(roles.values()) - set(MAY_DEPEND_ON)
+    wrong = []
+    for pkg in PACKAGES:
+        for dep in ET.parse(pkg / "package.xml").getroot():
+            if dep.tag.endswith("depend") and dep.text in roles and dep.text != pkg.name:
+                allowed = MAY_DEPEND_ON[roles[pkg.name]] | ({"test support"} if dep.tag == "test_depend" else set())
+                if roles[dep.text] not in allowed:
+                    wrong.append(f"{pkg.name} ({roles[pkg.name]}) -> {dep.text} ({roles[dep.text]})")
+    assert not wrong, wrong

@@ -16,8 +16,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from efgcl_interface.timebase import fill_stamp
-from efgcl_policy_node.bag_writer import BagWriter, TopicFilter
-from efgcl_policy_node.mcap_io import qos_dict, ros2msg_schema
+from efgcl_recording.bag_writer import BagWriter, TopicFilter
+from efgcl_recording.mcap_io import qos_dict, ros2msg_schema
 from kleiyn_description import robot
 
 QOS = [qos_dict(depth=10)]
@@ -195,7 +195,7 @@ def test_recorder_include_exclude_and_split_through_dds(tmp_path):
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     pubs = {t: tn.node.create_publisher(JointState, t, qos) for t in ("/a/x", "/a/y", "/b/x")}
     rec = Proc(
-        "efgcl_policy_node",
+        "efgcl_recording",
         "mcap_recorder",
         domain,
         {"output": str(out), "include": "^/a/", "exclude": "y$", "max_bag_duration": 0.5},
@@ -241,7 +241,7 @@ def test_recorder_output_set_while_recording_finishes_the_file_and_goes_on_in_th
     latched = tn.node.create_publisher(String, "/latched", latched_qos)
     latched.publish(String(data="the description"))
     rec = Proc(
-        "efgcl_policy_node", "mcap_recorder", domain, {"output": str(first), "topics": ["/a/x", "/latched"]}, tmp_path
+        "efgcl_recording", "mcap_recorder", domain, {"output": str(first), "topics": ["/a/x", "/latched"]}, tmp_path
     )
     client = tn.node.create_client(SetParameters, "/mcap_recorder/set_parameters")
 

@@ -73,7 +73,7 @@ def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
     states = []
     tn.node.create_subscription(String, "/policy/state", lambda m: states.append(m.data), STATE_QOS)
     rec_a = Proc(
-        "efgcl_policy_node",
+        "efgcl_recording",
         "mcap_recorder",
         dom_a,
         {"output": str(bag_a)},
@@ -104,7 +104,7 @@ def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
     dom_b = next_domain()
     bag_b = tmp_path / "b.mcap"
     rec_b = Proc(
-        "efgcl_policy_node", "mcap_recorder", dom_b, {"output": str(bag_b), "topics": ["/joint_commands"]}, tmp_path
+        "efgcl_recording", "mcap_recorder", dom_b, {"output": str(bag_b), "topics": ["/joint_commands"]}, tmp_path
     )
     node_b = Proc(
         "efgcl_policy_node",
@@ -127,7 +127,7 @@ def test_replayed_sensors_reproduce_the_recorded_commands(tmp_path):
             lambda: tn_b.node.count_subscribers("/joint_commands") >= 1, 60, "B's recorder on /joint_commands"
         )
         replay = Proc(
-            "efgcl_policy_node",
+            "efgcl_recording",
             "mcap_replay",
             dom_b,
             {"bag": str(bag_a), "topics": ["/joint_states", "/imu/data"], "wait_for_subscribers": 1},

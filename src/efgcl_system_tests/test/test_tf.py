@@ -25,8 +25,8 @@ from tf2_msgs.msg import TFMessage
 from efgcl_interface import topics
 from efgcl_interface.tf import stamp_all, tf_message
 from efgcl_interface.timebase import NS_PER_S, fill_stamp
-from efgcl_policy_node.bag_writer import BagWriter
-from efgcl_policy_node.mcap_io import qos_dict, ros2msg_schema
+from efgcl_recording.bag_writer import BagWriter
+from efgcl_recording.mcap_io import qos_dict, ros2msg_schema
 from efgcl_sim_bridge.simulator import MotorCommand, Simulator
 from kleiyn_description import kinematics, robot
 

@@ -63,7 +63,7 @@ def test_fault_long_bridge_run_has_strictly_increasing_stamps(tmp_path):
     """Fault catalogue 8: a bridge run over many whole seconds, recorded and read back with rosbags."""
     domain = next_domain()
     bag = tmp_path / "long.mcap"
-    rec = Proc("efgcl_policy_node", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
+    rec = Proc("efgcl_recording", "mcap_recorder", domain, {"output": str(bag)}, tmp_path)
     tn = RosTestNode(domain)
     try:
         tn.spin_until(lambda: "mcap_recorder" in tn.node.get_node_names(), 30, "the recorder")
@@ -100,7 +100,7 @@ def test_fault_long_bridge_run_has_strictly_increasing_stamps(tmp_path):
 def test_analysis_refuses_a_recording_whose_stamps_go_back(tmp_path):
     from mcap_ros2.writer import Writer
 
-    from efgcl_policy_node.mcap_io import ros2msg_schema
+    from efgcl_recording.mcap_io import ros2msg_schema
 
     bad = tmp_path / "backwards.mcap"
 

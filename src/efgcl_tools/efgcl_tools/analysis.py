@@ -61,7 +61,7 @@ def _after_last_restart(rows):
 
 def recording_files(path: str):
     """(path, its MCAP files) of a recording, a file or a split bag's folder; RecordingError if it is neither."""
-    from efgcl_policy_node.mcap_io import bag_files
+    from efgcl_recording.mcap_io import bag_files
 
     p = Path(path)
     if not p.exists():

@@ -216,14 +216,14 @@ class Campaign:
     def record_to(self, bag: Path) -> None:
         """The campaign's recorder writes ``bag`` from now on, subscribed to every topic the judgement reads.
         One recorder for all trials: `output` set while it records finishes the file before and goes on in this
-        one (efgcl_policy_node mcap_recorder). A recorder started for each trial took 0.8-3.6 s to start and be
+        one (efgcl_recording mcap_recorder). A recorder started for each trial took 0.8-3.6 s to start and be
         discovered (DDS found its participant 0.1-2.3 s after it came up), most of a trial's wall time."""
         from rcl_interfaces.srv import SetParameters
         from rclpy.parameter import Parameter
 
         if self.recorder is None:
             self.recorder = ros2_run(
-                "efgcl_policy_node",
+                "efgcl_recording",
                 "mcap_recorder",
                 # the campaign's own files: a retried trial replaces its failed attempt
                 ["--ros-args", "-r", f"__node:={TRIAL_RECORDER}", "-p", f"output:={bag}", "-p", "overwrite:=true"],

@@ -1,6 +1,6 @@
 """Sim-vs-real comparison of two recordings that follow the driver contract.
 
-    ros2 run efgcl_policy_node compare SIM.mcap REAL.mcap --out report/
+    ros2 run efgcl_tools compare SIM.mcap REAL.mcap --out report/
 
 Aligns both runs on the policy start event (the /policy/state RUNNING
 message, mapped onto each driver's clock), resamples every signal to one

@@ -1,7 +1,7 @@
 """ROS 2 node: record topics to MCAP (ros2 profile), straight from the wire, like `ros2 bag record`.
 
-    ros2 run efgcl_policy_node mcap_recorder --ros-args -p output:=bags/run.mcap
-    ros2 run efgcl_policy_node mcap_recorder --ros-args -p output:=bags/run.mcap \
+    ros2 run efgcl_recording mcap_recorder --ros-args -p output:=bags/run.mcap
+    ros2 run efgcl_recording mcap_recorder --ros-args -p output:=bags/run.mcap \
         -p exclude:='^/rosout$|^/parameter_events$' -p max_bag_duration:=60.0
 
 All topics by default (`/clock` too; in a namespace, the topics of that
@@ -265,9 +265,7 @@ class McapRecorder(Node):
 
 
 def main(argv=None) -> int:
-    usage = (
-        "usage: ros2 run efgcl_policy_node mcap_recorder [--ros-args -p output:=FILE -p topics:=[...]]\n\n" + __doc__
-    )
+    usage = "usage: ros2 run efgcl_recording mcap_recorder [--ros-args -p output:=FILE -p topics:=[...]]\n\n" + __doc__
     # SIGINT and SIGTERM both end in finish(): the file gets its summary and index
     return run_node(
         "mcap_recorder",

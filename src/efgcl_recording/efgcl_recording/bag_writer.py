@@ -159,7 +159,7 @@ class BagWriter:
         flush_period: float = 1.0,
         max_bag_size: int = 0,
         max_bag_duration: float = 0.0,
-        library: str = "efgcl_policy_node mcap_recorder",
+        library: str = "efgcl_recording mcap_recorder",
         overwrite: bool = False,
     ):
         self.path = Path(path)

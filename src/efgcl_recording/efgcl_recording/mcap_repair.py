@@ -1,8 +1,8 @@
 """Repair an MCAP file whose writer died (SIGKILL, power loss, full disk): like the
 MCAP CLI's `recover` or `ros2 bag reindex`.
 
-    ros2 run efgcl_policy_node mcap_repair bags/run.mcap [bags/run.repaired.mcap]
-    ros2 run efgcl_policy_node mcap_repair bags/run/          # a split bag folder, like `ros2 bag reindex`
+    ros2 run efgcl_recording mcap_repair bags/run.mcap [bags/run.repaired.mcap]
+    ros2 run efgcl_recording mcap_repair bags/run/          # a split bag folder, like `ros2 bag reindex`
 
 Reads the file front to back without seeking (a killed recorder leaves no
 footer, summary or index), keeps every intact record (schemas, channels,
@@ -59,7 +59,7 @@ def repair(src: str, dst: str) -> Tuple[int, Dict[str, int], str, List[str]]:
     messages = []
     metadata = []
     dropped: List[str] = []
-    profile, library = "", "efgcl_policy_node mcap_repair"
+    profile, library = "", "efgcl_recording mcap_repair"
     stopped = "end of file"
 
     def take(record) -> None:

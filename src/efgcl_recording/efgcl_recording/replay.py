@@ -1,6 +1,6 @@
 """ROS 2 node: publish an MCAP recording back into the graph with its original timing.
 
-    ros2 run efgcl_policy_node mcap_replay --ros-args -p bag:=bags/demo_jump.mcap -p rate:=1.0
+    ros2 run efgcl_recording mcap_replay --ros-args -p bag:=bags/demo_jump.mcap -p rate:=1.0
 
 Serialized messages are published as recorded (no decoding), each topic with
 the QoS its publishers offered when it was recorded. Options: `rate` (time
@@ -185,7 +185,7 @@ class McapReplay(Node):
 
 
 def main(argv=None) -> int:
-    usage = "usage: ros2 run efgcl_policy_node mcap_replay --ros-args -p bag:=FILE [-p rate:=1.0 ...]\n\n" + __doc__
+    usage = "usage: ros2 run efgcl_recording mcap_replay --ros-args -p bag:=FILE [-p rate:=1.0 ...]\n\n" + __doc__
     return run_node(
         "mcap_replay", usage, McapReplay, argv, build_errors=(ReplayError, ValueError), until=lambda node: node.done
     )
