@@ -329,9 +329,23 @@ def test_the_estimator_node_in_the_lockstep_graph_judges_as_ground_truth_does_an
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert "(the same verdict)" in proc.stdout, proc.stdout[-1500:]
     iface = load_artifact(str(ROOT / "policies" / "jump_student.pt")).interface
-    m = judge_run(load_run(str(bag)), iface.success_test(), 0.25, iface.episode_length_s)
+    run = load_run(str(bag))
+    m = judge_run(run, iface.success_test(), 0.25, iface.episode_length_s)
     assert m["estimate"]["estimate_recorded"], m  # the node's estimate, not one made afterwards
     assert m["verdicts_agree"] and abs(m["estimate"]["apex_m"] - m["apex_m"]) <= 0.02, m
+    # a recorded estimate that starts after the motion's start (a recorder that matched the estimator late) is not
+    # judged from its remains: the estimator runs over the recorded sensors instead, and says so
+    from dataclasses import replace
+
+    from efgcl_tools.analysis import policy_start
+
+    est = run.estimate
+    late = est.t > policy_start(run) + 0.2
+    cut = replace(est, t=est.t[late], com=est.com[late], orientation=est.orientation[late],
+                  rotation=est.rotation[late], flight=est.flight[late])  # fmt: skip
+    again = judge_run(replace(run, estimate=cut), iface.success_test(), 0.25, iface.episode_length_s)["estimate"]
+    assert not again["estimate_recorded"] and "after the motion's start" in again["estimate_note"], again
+    assert again["success"] == m["estimate"]["success"] and abs(again["apex_m"] - m["estimate"]["apex_m"]) < 1e-6
     parents, tf_stamps, odom_count = {}, {}, 0
     with AnyReader([bag]) as reader:
         wanted = [c for c in reader.connections if c.topic in (topics.TF, topics.TF_STATIC, "/" + topics.ODOM)]

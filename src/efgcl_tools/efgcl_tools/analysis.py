@@ -266,6 +266,14 @@ def judge_run(run: Run, test: SuccessTest, target: float, episode_length: float)
             "recorded sensors"
         )
         estimate = None
+    elif estimate is not None and estimate.t[0] > t0:
+        # it starts after the motion's start (a recorder that matched the estimator's writers late: seen for the
+        # first 1.0 s of a campaign's first trial under load; the stand before the motion is where it is missed)
+        note = (
+            f"the recorded estimate starts at {estimate.t[0]:.3f} s, after the motion's start at {t0:.3f} s: "
+            "estimated from the recorded sensors"
+        )
+        estimate = None
     recorded = estimate is not None
     if estimate is None:
         estimate = estimate_from_sensors(run)
