@@ -266,8 +266,10 @@ def test_estop_mid_motion_then_reset_starts_only_a_robot_standing_upright(domain
     """The round-three report: e-stopped mid-jump, the robot collapsed, and /policy/reset stood it up at once
     (READY at 0.63 rad of tilt, start accepted). Now a reset stands up only an upright robot with its feet
     below it, READY and start need it standing; the simulator's ground truth checks every acceptance. The
-    jump is stopped at its flight (it lands on its belly: it may get up), the lateral flip half way over (it
-    lands on its side: it must stay down)."""
+    jump is stopped at its flight (it lands on its belly: it may get up), the lateral flip as its roll gets under
+    way, at 0.6 rad (it lands on its side, 1.8 rad in 5 of 5 runs, 2 of them beside two busy loops: it must stay
+    down). Stopped at 1.2 rad, the body's momentum sometimes finished the roll: it lay 0.30 rad from upright, and
+    the test failed in CI for a fall it had not made)."""
     from nav_msgs.msg import Odometry
 
     from efgcl_interface import topics
@@ -296,7 +298,7 @@ def test_estop_mid_motion_then_reset_starts_only_a_robot_standing_upright(domain
         if task == "jump":
             tn.spin_until(lambda: _truth_tilt_height(truth[-1])[1] > standing + 0.1, 30, "the jump's flight")
         else:
-            tn.spin_until(lambda: _truth_tilt_height(truth[-1])[0] > 1.2, 30, "the flip half way over")
+            tn.spin_until(lambda: _truth_tilt_height(truth[-1])[0] > 0.6, 30, "the flip under way")
         assert tn.call(clients["estop"], Trigger.Request()).success  # mid-air
         tn.spin_until(lambda: states[-1][0] == "ESTOP", 10, "ESTOP")
         t_estop = truth[-1].header.stamp.sec
