@@ -13,6 +13,8 @@ from pathlib import Path
 ROOT = Path(os.environ.get("EFGCL_ROOT", Path(__file__).resolve().parents[1]))
 from efgcl_testing.ros_harness import next_domain, run_demo  # noqa: E402
 
+from efgcl_interface.command import DEFAULT_DRIVER_NODE  # noqa: E402
+
 
 def main() -> int:
     from efgcl_tools import processes
@@ -26,7 +28,7 @@ def main() -> int:
             bag.parent.mkdir(parents=True, exist_ok=True)
             extra = ("--estimator",) if estimator else ()
             proc = run_demo(bag, task, "--force", *extra)  # the benchmark's own output, replaced each run
-            log = (ROOT / "out" / "demo_logs" / bag.stem / "sim_bridge.log").read_text()
+            log = (ROOT / "out" / "demo_logs" / bag.stem / f"{DEFAULT_DRIVER_NODE}.log").read_text()
             m = re.search(r"lockstep ended at ([0-9.]+) s simulated, (\d+) missed ticks, .*?([0-9.]+)x real time", log)
             verdict = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-300:]
             print(
@@ -74,7 +76,7 @@ def bridge_and_policy_alone(task: str) -> float:
     finally:
         watcher.close()
         stop(procs)
-    log = (logs / "sim_bridge.log").read_text()
+    log = (logs / f"{DEFAULT_DRIVER_NODE}.log").read_text()
     return float(re.search(r"([0-9.]+)x real time", log).group(1))
 
 

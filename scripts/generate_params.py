@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Write the files generated from the nodes' parameter schemas (efgcl_interface.node_params): the shipped
-parameter files config/nodes/{policy_node,sim_bridge}.yaml and the parameter tables of docs/driver_contract.md.
+parameter files config/nodes/{policy_node,driver}.yaml and the parameter tables of docs/driver_contract.md.
 --check: write nothing; exit 1 naming each file that is not current (src/efgcl_system_tests/test/test_node_params.py does the same)."""
 
 import argparse

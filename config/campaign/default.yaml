@@ -6,7 +6,7 @@
 # report names them, and a test holds this list to the students' metadata.
 beyond_training: [accel_noise, link_mass_spread, payload_mass, payload_offset, imu_tilt, joint_friction_scale,
                   initial_joint_offset]
-sim_bridge:
+driver:
   mass_scale: [0.92, 1.08]
   friction_scale: [0.65, 1.3]
   motor_strength: [0.9, 1.08]

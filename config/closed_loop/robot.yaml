@@ -3,7 +3,7 @@
 # no torque-speed line, joint friction or payload in the servo students' training). Its fixed values are what
 # `identify` must find from recordings stripped of /sim/*; no training config names them. The sensor side is that
 # of config/campaign/default.yaml (noise, gyro bias, IMU tilt, initial joint offset), drawn per trial.
-sim_bridge:
+driver:
   motor_strength: 0.92
   command_latency: 0.012            # s
   motor_no_load_speed: 38.0         # rad/s

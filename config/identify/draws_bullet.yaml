@@ -3,7 +3,7 @@
 # students' training randomisation (motor_strength 0.9-1.1 and mass 0.9-1.1 in training; rotor inertia, joint
 # friction and a torque-speed line not randomised at all), plus the sensor side of config/campaign/default.yaml.
 # `identify` must recover the first block from a recording of each draw stripped of /sim/*.
-sim_bridge:
+driver:
   motor_strength: [0.75, 1.25]
   command_latency: [0.0, 0.03]       # s
   joint_friction_scale: [0.5, 3.0]

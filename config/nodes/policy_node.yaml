@@ -24,7 +24,7 @@
     cpu_affinity: [-1]               # CPUs this process may run on ([-1]: all)
     lock_memory: false               # mlockall: no page faults in the control loop
     gc_policy: default               # default | outside_motions (frozen after warm-up, off while RUNNING)
-    driver_node: sim_bridge          # the driver node whose kp/kd/joint_names are verified
+    driver_node: driver              # the driver node whose kp/kd/joint_names are verified
     allow_unverified_gains: false    # skip the PD gain check (warns)
     executor: single                 # rclpy executor: single (SingleThreadedExecutor) or events (EventsExecutor; sim.launch.xml's lockstep graph, where the sensors drive the ticks)
     tick_on_sensors: false           # tick on the driver's sensor stamps instead of a timer

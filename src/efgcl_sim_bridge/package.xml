@@ -8,7 +8,7 @@
   <license>Apache-2.0</license>
   <exec_depend>kleiyn_description</exec_depend>
   <exec_depend>efgcl_interface</exec_depend>
-  <exec_depend>efgcl_sim_driver</exec_depend>
+  <exec_depend>efgcl_driver_shell</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>

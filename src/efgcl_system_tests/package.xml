@@ -16,7 +16,7 @@
   <test_depend>efgcl_train</test_depend>
   <test_depend>efgcl_policy_node</test_depend>
   <test_depend>efgcl_recording</test_depend>
-  <test_depend>efgcl_sim_driver</test_depend>
+  <test_depend>efgcl_driver_shell</test_depend>
   <test_depend>efgcl_sim_bridge</test_depend>
   <test_depend>efgcl_bullet_driver</test_depend>
   <test_depend>efgcl_estimator</test_depend>

@@ -10,7 +10,7 @@
   <exec_depend>kleiyn_description</exec_depend>
   <exec_depend>efgcl_policy_node</exec_depend>
   <exec_depend>efgcl_recording</exec_depend>
-  <exec_depend>efgcl_sim_driver</exec_depend>
+  <exec_depend>efgcl_driver_shell</exec_depend>
   <exec_depend>efgcl_sim_bridge</exec_depend>
   <exec_depend>efgcl_bullet_driver</exec_depend>
   <exec_depend>efgcl_bringup</exec_depend>

@@ -41,7 +41,10 @@
     <node pkg="efgcl_policy_node" exec="state_publisher" name="state_publisher" output="screen"
           unless="$(var use_ros_state_publisher)"/>
     <!-- the onboard estimate (odom, odom -> base TF, contacts, flight, rotation, CoM) from encoders and IMU -->
-    <node pkg="efgcl_estimator" exec="state_estimator" name="state_estimator" output="screen"/>
+    <node pkg="efgcl_estimator" exec="state_estimator" name="state_estimator" output="screen">
+      <!-- its estimates held until the recorder's readers are matched: the recording starts with the first -->
+      <param name="wait_for_recorder" value="$(var record)"/>
+    </node>
     <node pkg="efgcl_recording" exec="mcap_recorder" name="mcap_recorder" output="screen" if="$(var record)">
       <param name="output" value="$(var bag)"/>
       <param name="overwrite" value="$(var overwrite)"/>

@@ -12,8 +12,8 @@
     <choice value="bullet"/>
   </arg>
   <arg name="pd_rate" default="1000.0" description="Hz of the simulated motor drivers' PD loop: a divisor of the 1000 Hz physics"/>
-  <arg name="gap_file" default="$(find-pkg-share efgcl_bringup)/config/nodes/sim_bridge.yaml"
-       description="a bridge parameter file with reality-gap values (e.g. config/nodes/sim_bridge_gap.yaml)"/>
+  <arg name="gap_file" default="$(find-pkg-share efgcl_bringup)/config/nodes/driver.yaml"
+       description="a driver parameter file with reality-gap values (e.g. config/nodes/driver_gap.yaml)"/>
   <arg name="lockstep" default="true" description="bridge and policy in lockstep (false: the wall clock)"/>
   <arg name="namespace" default="" description="the robot's namespace (several robots in one domain)"/>
   <arg name="record" default="true"/>
@@ -35,11 +35,11 @@
 
   <group>
     <push-ros-namespace namespace="$(var namespace)"/>
-    <!-- named sim_bridge whichever engine: the simulated robot's driver, as the tools and parameter files know it -->
+    <!-- named driver whichever engine (efgcl_interface.command.DEFAULT_DRIVER_NODE): as the tools and parameter files know it -->
     <node pkg="$(if $(equals $(var driver) bullet) efgcl_bullet_driver efgcl_sim_bridge)"
           exec="$(if $(equals $(var driver) bullet) bullet_driver sim_bridge)"
-          name="sim_bridge" output="screen" launch-prefix="$(var bridge_prefix)">
-      <param from="$(find-pkg-share efgcl_bringup)/config/nodes/sim_bridge.yaml"/>
+          name="driver" output="screen" launch-prefix="$(var bridge_prefix)">
+      <param from="$(find-pkg-share efgcl_bringup)/config/nodes/driver.yaml"/>
       <param from="$(var gap_file)"/>
       <param name="pd_rate_hz" value="$(var pd_rate)"/>
       <param name="lockstep" value="$(var lockstep)"/>
@@ -73,6 +73,8 @@
     <node pkg="efgcl_estimator" exec="state_estimator" name="state_estimator" output="screen" if="$(var estimator)"
           launch-prefix="$(var sim_prefix)">
       <param name="sensor_reliable" value="$(var lockstep)"/>
+      <!-- its estimates held until the recorder's readers are matched: the recording starts with the first -->
+      <param name="wait_for_recorder" value="$(var record)"/>
       <remap from="/diagnostics" to="diagnostics"/>
       <remap from="/tf" to="tf"/>
     </node>

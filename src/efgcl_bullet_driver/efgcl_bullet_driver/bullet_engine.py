@@ -1,4 +1,4 @@
-"""PyBullet KLEIYN: the shared driver model (efgcl_sim_driver.engine) on another physics engine, built from the
+"""PyBullet KLEIYN: the shared driver model (efgcl_driver_shell.engine) on another physics engine, built from the
 URDF of kleiyn_description alone (never the MJCF the students were trained on): Bullet's multibody with its
 own contact model (a sequential-impulse LCP, not MuJoCo's soft convex contacts) and its own integrator. No
 ROS here: ``bullet_driver.py`` is the thin shell.
@@ -30,7 +30,7 @@ import xml.etree.ElementTree as ET
 from typing import List, Tuple
 
 import numpy as np
-from efgcl_sim_driver.engine import GRAVITY, Engine, RealityGap, payload_inertia, quat_to_matrix
+from efgcl_driver_shell.engine import GRAVITY, Engine, RealityGap, payload_inertia, quat_to_matrix
 
 from efgcl_interface.command import MotorCommand
 from efgcl_interface.gaps import GAPS

@@ -6,7 +6,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 from efgcl_bullet_driver.bullet_engine import FRAME_LINK_MASS, BulletEngine, gap_urdf
-from efgcl_sim_driver.engine import RealityGap
+from efgcl_driver_shell.engine import RealityGap
 
 from efgcl_interface.command import MotorCommand
 from kleiyn_description import kinematics, robot

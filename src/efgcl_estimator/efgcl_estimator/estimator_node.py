@@ -10,7 +10,9 @@ calibration, the samples refused). No MuJoCo: the kinematics come from the URDF 
 when its joints are not the robot's). A bad sample (NaN, a non-unit quaternion, joint names that are not the
 robot's, a stamp before zero) is refused, counted and named, and makes no estimate; sensors that stop (no
 pair for stale_after wall s) are said once; the estimate starts again from the legs when the stamps show a gap
-(over max_pair_age_s of driver time) or go back (a driver reset), never on the wall clock alone.
+(over max_pair_age_s of driver time) or go back (a driver reset), never on the wall clock alone. With
+wait_for_recorder, the estimates are held, in order, until the node recorder_node reads them all and this
+node's writers have matched it (efgcl_estimator.recorder_hold), so that a recording starts with the first.
 """
 
 from __future__ import annotations
@@ -21,11 +23,13 @@ from pathlib import Path
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from tf2_msgs.msg import TFMessage
 
 from efgcl_interface import topics
+from efgcl_interface.command import RECORDER_NODE_PARAMETER, RECORDER_WAIT_S, WAIT_FOR_RECORDER_PARAMETER
 from efgcl_interface.intake import drain_in_turn
 from efgcl_interface.node_main import checked_executor, run_node
 from efgcl_interface.node_params import ESTIMATOR_NODE
@@ -35,6 +39,7 @@ from kleiyn_description import kinematics, robot
 
 from .estimator import SensorPairs, StateEstimator
 from .messages import EstimateMessages
+from .recorder_hold import RecorderHold
 
 TYPES = {
     topics.ODOM: Odometry,
@@ -90,8 +95,13 @@ class EstimatorNode(Node):
         self.pub_diag = self.create_publisher(
             DiagnosticArray, topics.DIAGNOSTICS, topics.qos_profile(topics.DIAGNOSTICS_QOS)
         )
+        # held until the run's recorder can receive them (wait_for_recorder; efgcl_estimator.recorder_hold)
+        self.hold = RecorderHold(v[WAIT_FOR_RECORDER_PARAMETER], v[RECORDER_NODE_PARAMETER], RECORDER_WAIT_S)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
         self.create_timer(1.0, self.publish_diagnostics)
         self.create_timer(0.05, self.check_stale)
+        # a lockstep driver waits for the estimate before it sends more sensors: the hold ends on a timer too
+        self.create_timer(0.01, self.poll_hold)
         self.estimates = 0
         self.update_s = []  # wall s of each step, for /diagnostics
         self._last_pair_wall = None
@@ -133,15 +143,50 @@ class EstimatorNode(Node):
         if self._stopped_said:
             self.get_logger().info("sensors back: estimating again")
             self._stopped_said = False
+        self.poll_hold()
         for name, data in self.messages.serialized(estimate).items():
             if name == topics.TF:
                 index = estimate.stamp_ns // self.tf_period_ns
                 if self.publish_tf and index != self._tf_index:  # the first of each TF period (a reset: again)
-                    self.pub_tf.publish(data)
+                    self.hold.send(self.pub_tf, data)
                     self._tf_index = index
             else:
-                self.pubs[name].publish(data)
+                self.hold.send(self.pubs[name], data)
         self.estimates += 1
+
+    def estimate_publishers(self):
+        return list(self.pubs.values()) + ([self.pub_tf] if self.publish_tf else [])
+
+    def recorder_reads_estimates(self) -> bool:
+        """The held-for recorder subscribes to every estimate topic, and every reader of them is matched."""
+        pubs = self.estimate_publishers()
+        return topics.reads_all(self, self.hold.recorder, [p.topic_name for p in pubs]) and topics.writers_matched(
+            self, pubs
+        )
+
+    def poll_hold(self) -> None:
+        said = self.hold.poll(self.recorder_reads_estimates)
+        if said:
+            self.get_logger().info(f"estimates held for the recorder: {said}")
+
+    def on_set_parameters(self, params):
+        """Only the recorder waited for changes while running (a campaign names its recorder once it reads every
+        topic); setting either parameter arms the hold again."""
+        values = dict.fromkeys((WAIT_FOR_RECORDER_PARAMETER, RECORDER_NODE_PARAMETER))
+        for prm in params:
+            if prm.name not in values:
+                return SetParametersResult(
+                    successful=False,
+                    reason=f"{prm.name} is read-only while running; only {', '.join(values)} can change",
+                )
+            values[prm.name] = prm.value
+        wait = values[WAIT_FOR_RECORDER_PARAMETER]
+        recorder = values[RECORDER_NODE_PARAMETER]
+        self.hold.arm(
+            bool(self.get_parameter(WAIT_FOR_RECORDER_PARAMETER).value if wait is None else wait),
+            str(self.get_parameter(RECORDER_NODE_PARAMETER).value if recorder is None else recorder),
+        )
+        return SetParametersResult(successful=True)
 
     def check_stale(self) -> None:
         if self._last_pair_wall is None or self._stopped_said:
@@ -172,6 +217,7 @@ class EstimatorNode(Node):
             KeyValue(key="gyro_bias", value=" ".join(f"{v:.4f}" for v in e.bias)),
             KeyValue(key="rejected_joint_states", value=str(self.pairs.rejected["js"])),
             KeyValue(key="rejected_imu", value=str(self.pairs.rejected["imu"])),
+            KeyValue(key="held_for_recorder", value=str(len(self.hold.held))),
         ]
         if self.update_s:
             ms = np.asarray(self.update_s) * 1e3

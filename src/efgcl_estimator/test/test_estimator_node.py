@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 import pytest
+import rclpy
 from efgcl_testing.ros_harness import Proc, RosTestNode, next_domain
 from nav_msgs.msg import Odometry
 from rclpy.qos import qos_profile_sensor_data
@@ -198,3 +199,70 @@ def test_a_pause_of_the_wall_clock_is_no_gap_in_the_sensors(tmp_path):
         tn.close()
     # one motion: the rotation accumulated from the first estimate to the last, at 1 rad/s of stamp time
     assert rotation[t[0]] - rotation[first] == pytest.approx((t[0] - first) * 1e-9, abs=1e-3)
+
+
+def test_estimates_wait_for_the_named_recorder_and_reach_it_from_the_first(tmp_path):
+    """wait_for_recorder: a recorder that subscribes after the motion started still gets every estimate from the
+    first one on (DDS gives a volatile reader nothing a writer sent before it matched it), and a reader that was
+    there all along gets none of them before."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from efgcl_estimator.estimator_node import TYPES
+
+    domain = next_domain()
+    params = {"publish_tf": False, "sensor_reliable": True, "wait_for_recorder": True, "recorder_node": "late_recorder"}
+    node = Proc("efgcl_estimator", "state_estimator", domain, params, tmp_path)
+    tn = RosTestNode(domain)
+    early, late, diagnostics = [], {name: [] for name in TYPES}, {}
+    try:
+        tn.node.create_subscription(Odometry, "/odom", lambda m: early.append(stamp_ns(m.header.stamp)), 1000)
+
+        def on_diagnostics(msg):
+            for status in msg.status:
+                if status.name == "state_estimator":
+                    diagnostics.update({kv.key: kv.value for kv in status.values})
+
+        tn.node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
+        pub_js = tn.node.create_publisher(JointState, "/joint_states", 1000)  # reliable, as a lockstep driver
+        pub_imu = tn.node.create_publisher(Imu, "/imu/data", 1000)
+        tn.spin_until(
+            lambda: pub_js.get_subscription_count() > 0 and pub_imu.get_subscription_count() > 0,
+            60,
+            "the estimator's sensor readers",
+        )
+        tn.spin_until(lambda: tn.node.count_publishers("/odom") > 0, 60, "the estimator's odom")
+        for k in range(50):  # standing still, one pair every 2 ms of sensor time
+            stamp = 1_000_000_000 + 2_000_000 * k
+            js = JointState(name=list(robot.JOINT_NAMES), position=robot.DEFAULT_POSE.tolist())
+            js.velocity = [0.0] * robot.NUM_JOINTS
+            fill_stamp(js.header.stamp, stamp)
+            m = Imu()
+            fill_stamp(m.header.stamp, stamp)
+            m.orientation.w = 1.0
+            m.linear_acceleration.z = 9.81
+            pub_js.publish(js)
+            pub_imu.publish(m)
+        # every pair estimated and every estimate's four messages held (its diagnostics say so)
+        tn.spin_until(
+            lambda: int(diagnostics.get("estimates", 0)) >= 40
+            and int(diagnostics["held_for_recorder"]) == len(TYPES) * int(diagnostics["estimates"]),
+            60,
+            "the estimates, held",
+        )
+        estimated = int(diagnostics["estimates"])
+        assert early == [], "an estimate was sent before the named recorder read them"
+        recorder = rclpy.create_node("late_recorder", context=tn.context)
+        qos = topics.qos_profile(topics.DEFAULT_QOS, depth=1000)
+        for name, kind in TYPES.items():
+            recorder.create_subscription(
+                kind, "/" + name, lambda m, name=name: late[name].append(stamp_ns(m.header.stamp)), qos
+            )
+        tn.executor.add_node(recorder)
+        tn.spin_until(lambda: all(len(s) == estimated for s in late.values()), 60, "the held estimates at the recorder")
+        tn.spin_until(lambda: len(early) == estimated, 60, "the held estimates at the other reader")
+        assert "estimates held for the recorder: 'late_recorder' reads the estimates after" in node.output()
+    finally:
+        node.stop()
+        tn.close()
+    assert all(s == early for s in late.values())  # the same estimates, in the order made
+    assert early == sorted(early) and early[-1] == 1_000_000_000 + 2_000_000 * 49
+    assert "Traceback" not in node.output()

@@ -9,7 +9,7 @@ and, with a torque-speed line (``no_load_speed`` > 0), the torque that drives a 
 speed) falls linearly to 0 at the no-load speed (back-EMF at a fixed bus voltage); braking keeps the full
 limit. A damping command (no position targets) is passive: kp = 0 and no velocity target.
 
-Who evaluates it: the simulated drivers' PD loop (efgcl_sim_driver.engine, on MuJoCo and PyBullet), the
+Who evaluates it: the simulated drivers' PD loop (efgcl_driver_shell.engine, on MuJoCo and PyBullet), the
 training env's ``actuator: driver`` (efgcl_train.env, numpy or torch arrays of every env at once), and
 identification's motor model (efgcl_tools.identify_replay). Written against the array API
 (efgcl_interface.arrays): numpy arrays on the drivers and the CPU env, torch tensors on the warp env's device.

@@ -1,5 +1,5 @@
 """What the gap vocabulary's payload term does to a body: one definition for the simulated drivers
-(efgcl_sim_driver.engine, both engines) and the training env (efgcl_train.env, per env)."""
+(efgcl_driver_shell.engine, both engines) and the training env (efgcl_train.env, per env)."""
 
 from __future__ import annotations
 

@@ -140,9 +140,13 @@ class CommandGate:
 COMMANDER_PARAMETER = "commander_node"
 DEFAULT_COMMANDER = "policy_node"
 # the driver's node name in the simulated graph (either engine) and the policy node's default driver_node: the
-# node whose kp, kd and joint_names the policy node verifies
-DEFAULT_DRIVER_NODE = "sim_bridge"
-# the simulated driver's parameters that tools read or set (config/nodes/sim_bridge.yaml has the rest)
+# node whose kp, kd and joint_names the policy node verifies. Role-neutral, so that a robot's own driver can run
+# under it too and the tools find it unchanged.
+DEFAULT_DRIVER_NODE = "driver"
+# the simulated drivers' former node names (until 2026-12-25: the MuJoCo bridge's, the PyBullet driver's): gap
+# files and parameter files keyed by one still apply
+FORMER_DRIVER_NODES = ("sim_bridge", "bullet_driver")
+# the simulated driver's parameters that tools read or set (config/nodes/driver.yaml has the rest)
 SUPPORTED_GAPS_PARAMETER = "supported_gaps"  # read-only: the gap terms its engine models
 WAIT_FOR_RECORDER_PARAMETER = "wait_for_recorder"  # lockstep: start only once the recorder reads every topic
 RECORDER_NODE_PARAMETER = "recorder_node"  # ... the recorder it waits for; both settable while it runs

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, List, Tuple, Union
 
-from .command import DEFAULT_DRIVER_NODE
+from .command import DEFAULT_DRIVER_NODE, FORMER_DRIVER_NODES
 
 Value = Union[float, Tuple[float, ...]]
 
@@ -232,14 +232,16 @@ def check_gap_spec(name: str, spec: Any) -> None:
             raise GapError(f"gap {name}: range {_short(part)} has low > high")
 
 
-# a gap file: a ROS 2 parameters file's node key (the simulated driver's), and the terms drawn beyond training
+# a gap file: a ROS 2 parameters file's node key (the simulated driver's; its former name is read as well), and the
+# terms drawn beyond training
 GAP_FILE_KEYS = (DEFAULT_DRIVER_NODE, "beyond_training")
 
 
 def load_gap_file(path: str):
-    """A gap file's ``sim_bridge:`` ranges, every entry checked against the vocabulary before any process starts,
+    """A gap file's ``driver:`` ranges, every entry checked against the vocabulary before any process starts,
     and the terms its optional ``beyond_training:`` names (drawn knowingly beyond the students' training
-    randomisation): (ranges, named)."""
+    randomisation): (ranges, named). A file keyed by the driver's former node name (``sim_bridge:``) reads the
+    same."""
     import yaml
 
     try:
@@ -254,13 +256,20 @@ def load_gap_file(path: str):
         raise GapError(
             f"gap file {path}: not valid YAML{where} ({getattr(exc, 'problem', None) or type(exc).__name__})"
         ) from None
-    ranges = data.get(DEFAULT_DRIVER_NODE) if isinstance(data, dict) else None
-    if isinstance(data, dict) and sorted(set(data) - set(GAP_FILE_KEYS)):
+    keys = set(data) if isinstance(data, dict) else set()
+    unknown = sorted(keys - set(GAP_FILE_KEYS) - set(FORMER_DRIVER_NODES))
+    if unknown:
+        raise GapError(f"gap file {path}: unknown key {unknown}; valid: {list(GAP_FILE_KEYS)}")
+    named_by = sorted(keys & {DEFAULT_DRIVER_NODE, *FORMER_DRIVER_NODES})
+    if len(named_by) > 1:
         raise GapError(
-            f"gap file {path}: unknown key {sorted(set(data) - set(GAP_FILE_KEYS))}; valid: {list(GAP_FILE_KEYS)}"
+            f"gap file {path}: {named_by} all name the driver (former names: {', '.join(FORMER_DRIVER_NODES)})"
         )
+    ranges = data.get(named_by[0]) if named_by else None
     if not isinstance(ranges, dict):
-        raise GapError(f"gap file {path}: needs a 'sim_bridge:' mapping of bridge parameter -> value or [low, high]")
+        raise GapError(
+            f"gap file {path}: needs a '{DEFAULT_DRIVER_NODE}:' mapping of driver parameter -> value or [low, high]"
+        )
     for name, spec in ranges.items():
         try:
             check_gap_spec(name, spec)
@@ -268,7 +277,7 @@ def load_gap_file(path: str):
             raise GapError(f"gap file {path}: {exc}") from None
     named = data.get("beyond_training") or []
     if not isinstance(named, list) or not all(isinstance(n, str) and n in ranges for n in named):
-        raise GapError(f"gap file {path}: beyond_training must list terms of its sim_bridge: mapping")
+        raise GapError(f"gap file {path}: beyond_training must list terms of its {named_by[0]}: mapping")
     return ranges, named
 
 

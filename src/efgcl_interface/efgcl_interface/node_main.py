@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import signal
 import sys
-from typing import Callable, Optional, Sequence, Tuple, Type
+from typing import Callable, Iterator, Optional, Sequence, Tuple, Type
 
 EXECUTORS = ("single", "events")
 
@@ -60,30 +60,36 @@ def ros_arguments_problem(rcl_message: str) -> str:
     )
 
 
-def parameter_override_problem(args: Sequence[str]) -> Optional[str]:
-    """Why a ``-p NAME:=VALUE`` of the command line's ROS arguments is no parameter rcl can read (its VALUE
-    must be YAML), or None."""
-    import yaml
-
+def ros_argument_values(args: Sequence[str], flags: Sequence[str]) -> Iterator[Tuple[int, str]]:
+    """(index, value) of each value that follows one of ``flags`` (``-p``, ``-r``, ``--params-file``) inside
+    the command line's ``--ros-args ... [--]`` sections, in order."""
     inside, items = False, list(args)
     for i, arg in enumerate(items):
         if arg == "--ros-args":
             inside = True
         elif arg == "--":
             inside = False
-        elif inside and arg in ("-p", "--param") and i + 1 < len(items):
-            rule = items[i + 1]
-            _, sep, value = rule.partition(":=")
-            if not sep:
-                continue
-            try:
-                yaml.safe_load(value)
-            except yaml.YAMLError as exc:
-                return (
-                    f"cannot read the ROS arguments: Couldn't parse parameter override rule: '-p {rule}' "
-                    f"({type(exc).__name__}); -p NAME:=VALUE takes a YAML value: a string YAML reads otherwise "
-                    "needs its quotes, -p include:=\"'[ji]mu'\""
-                )
+        elif inside and arg in flags and i + 1 < len(items):
+            yield i + 1, items[i + 1]
+
+
+def parameter_override_problem(args: Sequence[str]) -> Optional[str]:
+    """Why a ``-p NAME:=VALUE`` of the command line's ROS arguments is no parameter rcl can read (its VALUE
+    must be YAML), or None."""
+    import yaml
+
+    for _, rule in ros_argument_values(args, ("-p", "--param")):
+        _, sep, value = rule.partition(":=")
+        if not sep:
+            continue
+        try:
+            yaml.safe_load(value)
+        except yaml.YAMLError as exc:
+            return (
+                f"cannot read the ROS arguments: Couldn't parse parameter override rule: '-p {rule}' "
+                f"({type(exc).__name__}); -p NAME:=VALUE takes a YAML value: a string YAML reads otherwise "
+                "needs its quotes, -p include:=\"'[ji]mu'\""
+            )
     return None
 
 

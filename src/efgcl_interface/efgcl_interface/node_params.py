@@ -373,7 +373,7 @@ DRIVER_NODE = NodeSchema(
         Param("imu_frame", "imu_link", "frame_id of imu/data"),
         Param("seed", 0, "seed of the sensor noise and the drawn gap terms (at the next sim/reset)", read_only=False),
     ],
-    "the simulated robot's driver, either engine (efgcl_sim_bridge sim_bridge, efgcl_bullet_driver bullet_driver)",
+    "the simulated robot's driver, either engine (efgcl_sim_bridge sim_bridge, efgcl_bullet_driver bullet_driver), named driver",
 )
 
 # ------------------------------------------------------------------ the robot side's other nodes
@@ -403,6 +403,23 @@ ESTIMATOR_NODE = NodeSchema(
         ),
         Param("sensor_reliable", False, "subscribe the sensors reliably (a lockstep driver publishes so)"),
         Param("executor", "events", EVENTS_FOR_STREAMS),
+        # the writer's side of a recording's start: a recorder that subscribed is in the graph before this node's
+        # writers have matched it, and what is sent meanwhile never reaches it (a campaign's first trial lost its
+        # first second of estimates so, on a loaded machine)
+        Param(
+            WAIT_FOR_RECORDER_PARAMETER,
+            False,
+            "hold the estimates, in order and none dropped, until the node recorder_node reads every estimate topic "
+            f"and this node's writers have matched every reader of them (at most {RECORDER_WAIT_S:g} s after it is "
+            "named or set again), so that the recording holds the first estimate",
+            read_only=False,
+        ),
+        Param(
+            RECORDER_NODE_PARAMETER,
+            "mcap_recorder",
+            "the recorder that wait_for_recorder waits for; empty: none waited for",
+            read_only=False,
+        ),
     ],
     "the onboard state estimate from encoders and IMU (efgcl_estimator state_estimator)",
 )
@@ -475,12 +492,12 @@ PARAMETER_FILES = {
             GENERATED_HEADER,
         ],
     ),
-    "config/nodes/sim_bridge.yaml": (
+    "config/nodes/driver.yaml": (
         DRIVER_NODE,
         [
-            "ros2 run efgcl_sim_bridge sim_bridge --ros-args --params-file config/nodes/sim_bridge.yaml",
+            "ros2 run efgcl_sim_bridge sim_bridge --ros-args --params-file config/nodes/driver.yaml",
             "The nominal robot: every reality-gap parameter off. kp/kd default to kleiyn_description's gains.",
-            "sim.launch.xml also starts efgcl_bullet_driver with it (driver:=bullet; the node is named sim_bridge there).",
+            f"Either engine runs as the node '{DEFAULT_DRIVER_NODE}' (sim.launch.xml driver:=mujoco|bullet).",
             GENERATED_HEADER,
         ],
     ),

@@ -133,6 +133,12 @@ def reads_all(graph_node, node_name: str, names=JUDGED) -> bool:
     )
 
 
+def writers_matched(graph_node, publishers) -> bool:
+    """Whether each of ``graph_node``'s ``publishers`` has matched every reader the graph shows of its topic.
+    The graph can run ahead of the matching: a reader listed there may not receive a message sent now."""
+    return all(p.get_subscription_count() >= graph_node.count_subscribers(p.topic_name) for p in publishers)
+
+
 def base_name(topic: str) -> str:
     """A recorded topic without its namespace: '/robot1/joint_states' -> 'joint_states'."""
     topic = topic.strip("/")

@@ -1,4 +1,4 @@
-"""MuJoCo stand-in for the real KLEIYN: the shared driver model (efgcl_sim_driver.engine: the motor
+"""MuJoCo stand-in for the real KLEIYN: the shared driver model (efgcl_driver_shell.engine: the motor
 driver's PD at its rate, torque limits, latency, sensor gaps) on MuJoCo physics, from the same MJCF the
 students were trained on. No ROS here: ``sim_bridge.py`` is the thin shell.
 """
@@ -9,7 +9,7 @@ from typing import List, Tuple
 
 import mujoco
 import numpy as np
-from efgcl_sim_driver.engine import Engine, RealityGap, payload_inertia
+from efgcl_driver_shell.engine import Engine, RealityGap, payload_inertia
 
 from efgcl_interface.actuator import as_torque_motors
 from efgcl_interface.command import MotorCommand
@@ -41,7 +41,7 @@ class Simulator(Engine):
         self.model = mujoco.MjModel.from_xml_path(str(robot.mjcf_path()))
         m = self.model
         m.opt.timestep = self.physics_dt
-        as_torque_motors(m)  # the PD loop is the driver's (efgcl_sim_driver.engine)
+        as_torque_motors(m)  # the PD loop is the driver's (efgcl_driver_shell.engine)
         m.actuator_forcerange[:] *= gap.motor_strength
         m.body_mass[:] *= gap.mass_scale
         m.body_inertia[:] *= gap.mass_scale

@@ -3,13 +3,13 @@ with wait_for_recorder and no recorder named, a reset's first tick waits until o
 that never comes is waited for RECORDER_WAIT_S from its naming, then the tick goes on."""
 
 import rclpy
-from efgcl_sim_driver.driver_node import SimDriver
+from efgcl_driver_shell.driver_node import SimDriver
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
-from efgcl_interface.command import RECORDER_NODE_PARAMETER, WAIT_FOR_RECORDER_PARAMETER
+from efgcl_driver_shell import driver_node
+from efgcl_interface.command import DEFAULT_DRIVER_NODE, RECORDER_NODE_PARAMETER, WAIT_FOR_RECORDER_PARAMETER
 from efgcl_sim_bridge.simulator import Simulator
-from efgcl_sim_driver import driver_node
 
 SPINS = 60  # wake-ups of the held loop looked at (10 ms each at most)
 
@@ -20,7 +20,7 @@ def test_a_reset_first_tick_waits_while_no_recorder_is_named_and_goes_on_once_a_
     monkeypatch.setattr(driver_node, "RECORDER_WAIT_S", 0.05)  # a named recorder's wait, short for the test
     rclpy.init(domain_id=next_domain(), args=["--ros-args", "-p", "lockstep:=true"])
     try:
-        node = SimDriver(Simulator, "sim_bridge")
+        node = SimDriver(Simulator, DEFAULT_DRIVER_NODE)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         node.set_parameters(

@@ -5,7 +5,7 @@ import mujoco
 import numpy as np
 import pytest
 import torch
-from efgcl_sim_driver.engine import RealityGap
+from efgcl_driver_shell.engine import RealityGap
 
 from efgcl_interface.actuator import motor_torque
 from efgcl_interface.command import PHYSICS_RATE_HZ, MotorCommand

@@ -65,7 +65,7 @@ def test_train_gaps_maps_a_gap_file_through_the_vocabulary(tmp_path, cli_mode):
     assert set(missing) == beyond - {"payload_mass", "joint_friction_scale"}, missing
     assert fields["payload_mass"] == [0.0, 0.5] and fields["joint_friction"] == [0.5, 2.0]
     line = tmp_path / "line.yaml"
-    line.write_text("sim_bridge:\n  motor_no_load_speed: [30.0, 60.0]\n  motor_strength: [0.8, 1.0]\n")
+    line.write_text("driver:\n  motor_no_load_speed: [30.0, 60.0]\n  motor_strength: [0.8, 1.0]\n")
     train = ["--task", "jump", "--log-dir", tmp_path / "run"]
     for extra, words in (
         (["--gaps", str(line)], "motor_no_load_speed needs env.actuator: driver"),

@@ -20,6 +20,7 @@ from rcl_interfaces.srv import SetParameters
 from std_srvs.srv import Trigger
 from test_badinput_outputs import one_line_refusal
 
+from efgcl_interface.command import DEFAULT_DRIVER_NODE
 from efgcl_interface.gaps import GAPS, GapError, check_gap_spec, check_gap_value
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -27,12 +28,15 @@ STUDENT = ROOT / "policies" / "jump_student.pt"
 GAPS_FILE = ROOT / "config" / "campaign" / "default.yaml"
 
 
-def node_start(package, name, *params, domain=None, timeout=60):
-    cmd = [executable(package, name), "--ros-args"]
+def node_start(mode, package, name, *params, timeout=60):
+    """A node started with ``-p`` each of ``params`` on a domain of its own, the ``cli_mode`` way: in this process
+    through its console-script entry point (the unit tier: a refusal comes before any DDS traffic), or as the real
+    executable (the full suite)."""
+    args = ["--ros-args"]
     for p in params:
-        cmd += ["-p", p]
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain or next_domain()), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+        args += ["-p", p]
+    env = {"ROS_DOMAIN_ID": str(next_domain()), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    return run_cli(mode, package, name, *args, env=env, timeout=timeout)
 
 
 @pytest.mark.parametrize(
@@ -55,13 +59,13 @@ def node_start(package, name, *params, domain=None, timeout=60):
         ("publish_rate:=1e-300", "publish_rate:=1e-300 is not a number in [1.0, 100000.0]"),
     ],
 )
-def test_badinput_bridge_start_values(param, words):
-    one_line_refusal(node_start("efgcl_sim_bridge", "sim_bridge", param), words)
+def test_badinput_bridge_start_values(param, words, cli_mode):
+    one_line_refusal(node_start(cli_mode, "efgcl_sim_bridge", "sim_bridge", param), words)
 
 
 @pytest.mark.parametrize("driver", [("efgcl_sim_bridge", "sim_bridge"), ("efgcl_bullet_driver", "bullet_driver")])
-def test_badinput_the_bullet_driver_refuses_a_zero_physics_rate_too(driver):
-    one_line_refusal(node_start(*driver, "physics_rate:=0.0"), "is not a number in [1.0, 100000.0]")
+def test_badinput_the_bullet_driver_refuses_a_zero_physics_rate_too(driver, cli_mode):
+    one_line_refusal(node_start(cli_mode, *driver, "physics_rate:=0.0"), "is not a number in [1.0, 100000.0]")
 
 
 @pytest.mark.parametrize(
@@ -73,9 +77,9 @@ def test_badinput_the_bullet_driver_refuses_a_zero_physics_rate_too(driver):
         (("efgcl_policy_node", "policy_node"), "command:=[1.0"),
     ],
 )
-def test_badinput_a_parameter_value_that_is_not_yaml_is_one_line(node, param):
+def test_badinput_a_parameter_value_that_is_not_yaml_is_one_line(node, param, cli_mode):
     """Round three: rcl's refusal of such a -p killed every node in rclpy.init with an RCLError traceback."""
-    one_line_refusal(node_start(*node, param), f"Couldn't parse parameter override rule: '-p {param}'")
+    one_line_refusal(node_start(cli_mode, *node, param), f"Couldn't parse parameter override rule: '-p {param}'")
 
 
 @pytest.mark.parametrize(
@@ -86,8 +90,8 @@ def test_badinput_a_parameter_value_that_is_not_yaml_is_one_line(node, param):
         ("max_tilt:=.nan", "max_tilt"),
     ],
 )
-def test_badinput_policy_node_start_values(param, words):
-    one_line_refusal(node_start("efgcl_policy_node", "policy_node", f"policy:={STUDENT}", param), words)
+def test_badinput_policy_node_start_values(param, words, cli_mode):
+    one_line_refusal(node_start(cli_mode, "efgcl_policy_node", "policy_node", f"policy:={STUDENT}", param), words)
 
 
 @pytest.mark.parametrize(
@@ -99,12 +103,13 @@ def test_badinput_policy_node_start_values(param, words):
         ("topics:=[bad//name]", "'bad//name' is not a valid topic name"),
     ],
 )
-def test_badinput_recorder_start_values(tmp_path, param, words):
-    one_line_refusal(node_start("efgcl_recording", "mcap_recorder", f"output:={tmp_path / 'x.mcap'}", param), words)
+def test_badinput_recorder_start_values(tmp_path, param, words, cli_mode):
+    output = f"output:={tmp_path / 'x.mcap'}"
+    one_line_refusal(node_start(cli_mode, "efgcl_recording", "mcap_recorder", output, param), words)
     assert not (tmp_path / "x.mcap").exists()
 
 
-def test_badinput_replay_values_and_recordings(tmp_path):
+def test_badinput_replay_values_and_recordings(tmp_path, cli_mode):
     from mcap.writer import Writer
 
     bag = ROOT / "bags" / "jump_nominal.mcap"
@@ -113,7 +118,7 @@ def test_badinput_replay_values_and_recordings(tmp_path):
         ("start_offset:=-1.0", "start_offset"),
         (f"bag:={tmp_path}", "not a bag folder"),
     ):
-        one_line_refusal(node_start("efgcl_recording", "mcap_replay", f"bag:={bag}", param), words)
+        one_line_refusal(node_start(cli_mode, "efgcl_recording", "mcap_replay", f"bag:={bag}", param), words)
     unknown = tmp_path / "unknown.mcap"
     with open(unknown, "wb") as f:
         w = Writer(f)
@@ -123,7 +128,8 @@ def test_badinput_replay_values_and_recordings(tmp_path):
         w.add_message(cid, log_time=1, data=b"\x00\x01\x00\x00\x05\x00\x00\x00", publish_time=1)
         w.finish()
     one_line_refusal(
-        node_start("efgcl_recording", "mcap_replay", f"bag:={unknown}"), "no message type nosuch_msgs/msg/Thing"
+        node_start(cli_mode, "efgcl_recording", "mcap_replay", f"bag:={unknown}"),
+        "no message type nosuch_msgs/msg/Thing",
     )
     corrupt = tmp_path / "corrupt.mcap"
     data = bytearray(bag.read_bytes())
@@ -131,7 +137,7 @@ def test_badinput_replay_values_and_recordings(tmp_path):
         data[k] ^= 0xFF
     corrupt.write_bytes(bytes(data))
     one_line_refusal(
-        node_start("efgcl_recording", "mcap_replay", f"bag:={corrupt}"), "corrupt or truncated", "mcap_repair"
+        node_start(cli_mode, "efgcl_recording", "mcap_replay", f"bag:={corrupt}"), "corrupt or truncated", "mcap_repair"
     )
 
 
@@ -142,7 +148,7 @@ def test_badinput_bridge_parameter_service_refuses_and_the_reset_still_answers(t
     bridge = Proc("efgcl_sim_bridge", "sim_bridge", domain, {"real_time_factor": 1.0}, tmp_path)
     tn = RosTestNode(domain)
     try:
-        setp = tn.node.create_client(SetParameters, "/sim_bridge/set_parameters")
+        setp = tn.node.create_client(SetParameters, f"/{DEFAULT_DRIVER_NODE}/set_parameters")
         reset = tn.node.create_client(Trigger, "/sim/reset")
         tn.spin_until(lambda: setp.service_is_ready() and reset.service_is_ready(), 30, "the bridge's services")
 
@@ -192,7 +198,7 @@ def test_gap_vocabulary_checks_values_and_file_entries():
             check_gap_spec(name, spec)
     # every shipped campaign gap file stays inside the vocabulary's physical ranges
     for path in sorted((ROOT / "config" / "campaign").glob("*.yaml")):
-        for name, spec in yaml.safe_load(path.read_text())["sim_bridge"].items():
+        for name, spec in yaml.safe_load(path.read_text())[DEFAULT_DRIVER_NODE].items():
             check_gap_spec(name, spec)
 
 
@@ -229,14 +235,14 @@ def test_badinput_campaign_gap_files_and_flags_refused_before_any_process(tmp_pa
     files = {
         "list.yaml": "- 1\n- 2\n",
         "string.yaml": "just a string\n",
-        "malformed.yaml": "sim_bridge: {mass_scale: [0.9,\n",
-        "inf.yaml": "sim_bridge:\n  mass_scale: .inf\n",
-        "negative_mass.yaml": "sim_bridge:\n  mass_scale: [-1.0, 1.0]\n",
-        "negative_noise.yaml": "sim_bridge:\n  joint_pos_noise: -0.1\n",
-        "huge.yaml": "sim_bridge:\n  gyro_bias: [" + ", ".join(["0.0"] * 20000) + "]\n",
+        "malformed.yaml": "driver: {mass_scale: [0.9,\n",
+        "inf.yaml": "driver:\n  mass_scale: .inf\n",
+        "negative_mass.yaml": "driver:\n  mass_scale: [-1.0, 1.0]\n",
+        "negative_noise.yaml": "driver:\n  joint_pos_noise: -0.1\n",
+        "huge.yaml": "driver:\n  gyro_bias: [" + ", ".join(["0.0"] * 20000) + "]\n",
     }
     out = tmp_path / "out"
-    (tmp_path / "latin1.yaml").write_bytes("sim_bridge:\n  mass_scale: 1.0  # \u00e9t\u00e9\n".encode("latin-1"))
+    (tmp_path / "latin1.yaml").write_bytes("driver:\n  mass_scale: 1.0  # \u00e9t\u00e9\n".encode("latin-1"))
     one_line_refusal(
         campaign("--task", "jump", "--trials", 1, "--gaps", tmp_path / "latin1.yaml", "--out", out),
         f"gap file {tmp_path / 'latin1.yaml'}: not UTF-8 text",
@@ -367,7 +373,7 @@ def test_fault_campaign_stopped_mid_trial_leaves_no_process(tmp_path, jobs, runn
     )
 
     def running():  # every job's trial graph is up (recorder, driver, policy node): each job is mid-trial
-        parts = ("mcap_recorder_trial", "__node:=sim_bridge", "__node:=policy_node")
+        parts = ("mcap_recorder_trial", f"__node:={DEFAULT_DRIVER_NODE}", "__node:=policy_node")
         return all(all(any(p in c for _, c in _processes_on_domain(d)) for p in parts) for d in domains)
 
     try:

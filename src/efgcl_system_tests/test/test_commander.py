@@ -11,7 +11,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from test_ros_nodes import STATE_QOS
 
-from efgcl_interface.command import CommanderFilter, qualified_node_name
+from efgcl_interface.command import DEFAULT_DRIVER_NODE, CommanderFilter, qualified_node_name
 from kleiyn_description import robot
 
 
@@ -68,7 +68,7 @@ def test_a_foreign_publisher_cannot_drive_the_robot_while_the_policy_node_is_est
 
         def on_diag(msg):
             for status in msg.status:
-                if status.name == "sim_bridge: command intake":
+                if status.name == f"{DEFAULT_DRIVER_NODE}: command intake":
                     diag.update({kv.key: kv.value for kv in status.values})
 
         tn.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 100)

@@ -19,6 +19,7 @@ from rosbags.highlevel import AnyReader
 from test_tf import tf_chains
 
 from efgcl_interface import topics
+from efgcl_interface.command import DEFAULT_DRIVER_NODE
 from efgcl_recording.mcap_io import copy_recording, without_sim
 from kleiyn_description import kinematics, robot
 
@@ -232,8 +233,11 @@ def test_a_campaign_with_the_estimator_node_judges_every_trial_from_its_recorded
         run = load_run(r["bag"], after_restart=True)
         node, offline = run.estimate, estimate_from_sensors(run)
         common, at_node, at_offline = np.intersect1d(node.t, offline.t, return_indices=True)
-        # every recorded estimate is there offline too (the recording may lack the first ones: noted, not here)
+        # every recorded estimate is there offline too, and the recording holds the first: the node held its
+        # estimates until its writers had matched the trials' recorder (wait_for_recorder), which under load had
+        # cost the first trial its first second of estimates
         assert len(common) == len(node.t) and len(common) > 0.5 * len(offline.t), (len(common), len(offline.t))
+        assert node.t[0] == offline.t[0], (node.t[0], offline.t[0])
         for field in ("com", "orientation", "rotation", "flight"):
             assert np.array_equal(getattr(node, field)[at_node], getattr(offline, field)[at_offline]), field
 
@@ -246,7 +250,7 @@ def test_a_campaign_through_the_pybullet_driver_names_the_terms_it_does_not_mode
 
     out = tmp_path / "campaign"
     spec = yaml.safe_load((ROOT / "config" / "campaign" / "default.yaml").read_text())
-    spec["sim_bridge"]["rotor_inertia_scale"] = 0.5
+    spec[DEFAULT_DRIVER_NODE]["rotor_inertia_scale"] = 0.5
     gap_file = tmp_path / "with_rotor_inertia.yaml"
     gap_file.write_text(yaml.safe_dump(spec))
     proc = subprocess.run(

@@ -55,10 +55,10 @@ SECOND_ENGINE_FORBIDDEN = ("mujoco", "efgcl_sim_bridge", "efgcl_train")
 
 def test_the_bullet_driver_imports_no_bridge_code_and_no_mujoco():
     """efgcl_bullet_driver stands where a real robot's driver would: its package.xml, its modules and a process
-    that loads all of them (the shared efgcl_sim_driver shell included) name neither the MuJoCo bridge nor
+    that loads all of them (the shared efgcl_driver_shell shell included) name neither the MuJoCo bridge nor
     MuJoCo nor training."""
     pkg = ROOT / "src" / "efgcl_bullet_driver"
-    for package in ("efgcl_bullet_driver", "efgcl_sim_driver"):
+    for package in ("efgcl_bullet_driver", "efgcl_driver_shell"):
         root = ROOT / "src" / package
         deps = {d.text for d in ET.parse(root / "package.xml").getroot() if d.tag.endswith("depend")}
         assert not [d for d in deps if any(f in d for f in SECOND_ENGINE_FORBIDDEN)], (package, deps)
@@ -67,7 +67,7 @@ def test_the_bullet_driver_imports_no_bridge_code_and_no_mujoco():
             assert not bad, f"{path.name} imports {bad}"
     names = ", ".join(f"efgcl_bullet_driver.{m.stem}" for m in sorted((pkg / "efgcl_bullet_driver").glob("*.py")))
     code = (
-        f"import sys, {names}, efgcl_sim_driver.driver_node; "
+        f"import sys, {names}, efgcl_driver_shell.driver_node; "
         f"bad = sorted(m for m in {SECOND_ENGINE_FORBIDDEN!r} if m in sys.modules); print(bad); sys.exit(1 if bad else 0)"
     )
     proc = subprocess.run(["python", "-c", code], capture_output=True, text=True, timeout=120)

@@ -20,6 +20,7 @@ from sensor_msgs.msg import Imu, JointState
 from test_ros_nodes import FakeDriver, _until_state, start_policy
 
 from efgcl_interface import topics
+from efgcl_interface.command import DEFAULT_DRIVER_NODE
 from efgcl_interface.timebase import NS_PER_S, fill_stamp, stamp_ns
 from kleiyn_description import robot
 
@@ -58,7 +59,7 @@ def test_fault_sensor_synchronous_node_faults_on_a_clock_jump(procs, tmp_path, u
     """Case 1: a far-future stamp, or a clock that steps back and stays behind, ends in FAULT with
     the reason, never a silent READY without commands."""
     domain = next_domain()
-    tn = RosTestNode(domain, "sim_bridge")
+    tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
         driver = StampedDriver(tn)
         # a 1 s watchdog: the test side (the driver) may itself stall for tens of ms on a loaded machine
@@ -98,7 +99,7 @@ def test_fault_sensor_stamps_before_zero_far_ahead_or_stuck_are_bad_samples(
     2^31 s, or going back, were used in silence. Now both modes count and name such samples and use none; one
     pair is survived, a stream of them ends in FAULT (stale sensors, or no control tick)."""
     domain = next_domain()
-    tn = RosTestNode(domain, "sim_bridge")
+    tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
         driver = StampedDriver(tn)
         # timer mode: the stale-sensor limit at 0.5 s, not 40 ms, so that this test's own driver starved on a loaded
@@ -126,7 +127,7 @@ def test_fault_sensor_stamps_before_zero_far_ahead_or_stuck_are_bad_samples(
 def test_fault_a_driver_with_12_gains_faults_the_node_which_stays_alive(procs, tmp_path, untrained_artifact):
     """Case 2: a kp list of 12 values is a FAULT naming the problem, not an IndexError."""
     domain = next_domain()
-    tn = RosTestNode(domain, "sim_bridge")
+    tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
         driver = FakeDriver(tn, kp=robot.KP[:12])
         node = start_policy(domain, tmp_path, untrained_artifact)
@@ -375,7 +376,7 @@ def test_fault_a_stall_of_the_node_is_not_taken_for_a_silent_driver(procs, tmp_p
     resumes it reads the queued sensors before judging staleness, and takes their stamps, as far on as its own
     stall, for the driver's clock going on: it does not fault."""
     domain = next_domain()
-    tn = RosTestNode(domain, "sim_bridge")
+    tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
         driver = FakeDriver(tn)
         node = start_policy(domain, tmp_path, untrained_artifact)

@@ -33,6 +33,8 @@ TERMS = "motor_strength,command_latency,motor_no_load_speed,mass_scale"
 def robot_recording(tmp_path_factory):
     d = tmp_path_factory.mktemp("identify")
     gap_file = d / "robot_gap.yaml"
+    # keyed by the driver's former node name, as a file written before 2026-12-25 is: the driver still applies it
+    # (rcl alone would skip it, and identify would find the nominal robot)
     gap_file.write_text(yaml.safe_dump({"/**/sim_bridge": {"ros__parameters": GAP}}))
     bag = d / "jump.mcap"
     proc = run_demo(bag, "jump", "--sensors-between-ticks", "--gap-file", str(gap_file), timeout=400)

@@ -4,7 +4,7 @@ sample of one physics step does not (a landing's impact then read 50-100 m/s^2 f
 
 import numpy as np
 import pytest
-from efgcl_sim_driver.engine import GRAVITY, RealityGap
+from efgcl_driver_shell.engine import GRAVITY, RealityGap
 from efgcl_tools.engine_rollout import engine_class
 
 from efgcl_interface.command import MotorCommand

@@ -13,6 +13,8 @@ from efgcl_testing.ros_harness import executable, next_domain
 from efgcl_tools.launch_xml import ACCEPTED, REQUIRED, LaunchFileError, read_launch
 from launch_rules import RULES, LaunchRuleError, check_launch_file
 
+from efgcl_interface.command import DEFAULT_DRIVER_NODE
+
 SHARE = Path(get_package_share_directory("efgcl_bringup"))
 LAUNCH_FILES = sorted((SHARE / "launch").glob("*.launch.xml"))
 
@@ -84,7 +86,7 @@ def test_sim_launch_starts_the_driver_its_driver_argument_names():
         ("bullet", "efgcl_bullet_driver", "bullet_driver"),
     ):
         node = read_launch(str(sim), {"driver": driver, "pd_rate": "500.0"})[0]
-        assert (node.package, node.executable, node.name) == (package, executable_name, "sim_bridge")
+        assert (node.package, node.executable, node.name) == (package, executable_name, DEFAULT_DRIVER_NODE)
         assert ("pd_rate_hz", "500.0") in node.params
     assert read_launch(str(sim))[0].package == "efgcl_sim_bridge"  # the default: the students' own physics
     with pytest.raises(LaunchFileError, match="argument 'driver' value 'ode' is not one of"):

@@ -22,7 +22,7 @@ def test_a_generated_file_is_current(path):
 
 
 def test_the_parameter_files_load_as_ros_parameter_files_with_the_schema_types():
-    for name, schema in (("policy_node", POLICY_NODE), ("sim_bridge", DRIVER_NODE)):
+    for name, schema in (("policy_node", POLICY_NODE), ("driver", DRIVER_NODE)):
         data = yaml.safe_load((ROOT / "config" / "nodes" / f"{name}.yaml").read_text())
         params = data[f"/**/{schema.node}"]["ros__parameters"]
         assert params, name
@@ -30,7 +30,7 @@ def test_the_parameter_files_load_as_ros_parameter_files_with_the_schema_types()
             default = schema[key].default
             assert type(value) is type(default) and value == default, (key, value, default)
     # the other parameter files set only parameters the schemas have, of their types
-    for other, schema in (("sim_bridge_gap.yaml", DRIVER_NODE), ("joy_mapping.yaml", POLICY_NODE)):
+    for other, schema in (("driver_gap.yaml", DRIVER_NODE), ("joy_mapping.yaml", POLICY_NODE)):
         data = yaml.safe_load((ROOT / "config" / "nodes" / other).read_text())
         for key, value in next(iter(data.values()))["ros__parameters"].items():
             assert type(value) is type(schema[key].default), (other, key, value)

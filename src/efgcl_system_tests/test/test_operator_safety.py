@@ -14,6 +14,7 @@ from std_srvs.srv import Trigger
 from test_ros_nodes import STATE_QOS, FakeDriver, _until_state, start_policy
 
 from efgcl_interface.artifact import load_artifact
+from efgcl_interface.command import DEFAULT_DRIVER_NODE
 from efgcl_policy_node.controller import Controller, ControllerConfig, State
 from kleiyn_description import robot
 
@@ -102,7 +103,7 @@ def _since(driver, t):
 def test_estop_during_motion_damps_at_the_next_tick_and_only_reset_undoes_it(
     domain, procs, tmp_path, untrained_artifact
 ):
-    tn = RosTestNode(domain, "sim_bridge")
+    tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
         driver = FakeDriver(tn)
         procs.append(start_policy(domain, tmp_path, untrained_artifact, auto_start=True, ready_duration=0.2))
@@ -133,7 +134,7 @@ def test_estop_during_motion_damps_at_the_next_tick_and_only_reset_undoes_it(
 
 @pytest.mark.ros
 def test_deadman_and_gamepad_through_dds(domain, procs, tmp_path, untrained_artifact):
-    tn = RosTestNode(domain, "sim_bridge")
+    tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     beating = {"on": False}
     try:
         driver = FakeDriver(tn)

@@ -33,7 +33,7 @@ def test_colcon_test_runs_the_package_tests(tmp_path):
             "efgcl_policy_node",
             "efgcl_recording",
             "efgcl_tools",
-            "efgcl_sim_driver",
+            "efgcl_driver_shell",
             "efgcl_sim_bridge",
             "efgcl_bullet_driver",
             "efgcl_estimator",

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 from artifact_edit import edit_metadata
-from efgcl_sim_driver.driver_node import DriverMessages
+from efgcl_driver_shell.driver_node import DriverMessages
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu, JointState
 

@@ -8,6 +8,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profi
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
+from efgcl_interface.command import DEFAULT_DRIVER_NODE
 from kleiyn_description import robot
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
@@ -26,7 +27,7 @@ def test_the_simulated_drivers_pass_the_driver_conformance_check(domain, procs, 
         "driver_conformance",
         domain,
         log_dir=tmp_path,
-        args=["--timeout", "30", "--driver-node", executable],
+        args=["--timeout", "30", "--driver-node", DEFAULT_DRIVER_NODE],  # either engine's node
     )
     procs.append(check)
     rc = check.popen.wait(timeout=120)
@@ -34,7 +35,10 @@ def test_the_simulated_drivers_pass_the_driver_conformance_check(domain, procs, 
     assert rc == 0, out
     assert "driver conforms" in out and "[FAIL]" not in out
     # the driver's PD rate against what the installed Jump student requires (its driver_requirements)
-    assert f"[PASS] driver PD loop rate (pd_rate_hz) on '{executable}': 1000 Hz, at least the policy's 500 Hz" in out
+    assert (
+        f"[PASS] driver PD loop rate (pd_rate_hz) on '{DEFAULT_DRIVER_NODE}': 1000 Hz, at least the policy's 500 Hz"
+        in out
+    )
     bridge_log = procs[0].output()
     for reason in (
         "unknown ['bogus_joint']",
@@ -96,7 +100,7 @@ STARTUP_TIMEOUT = 180.0  # wall s for a node process to come up: a cap on an eve
 
 
 def start_policy(domain, tmp_path, artifact, **params):
-    base = {"policy": str(artifact), "command": 0.25, "driver_node": "sim_bridge", "stand_up_duration": 0.5}
+    base = {"policy": str(artifact), "command": 0.25, "driver_node": DEFAULT_DRIVER_NODE, "stand_up_duration": 0.5}
     base.update(params)
     return Proc("efgcl_policy_node", "policy_node", domain, base, tmp_path)
 
@@ -112,7 +116,7 @@ def _until_state(tn, driver, state, timeout=40.0):
 
 @pytest.mark.parametrize("fault", ["stale_imu", "stale_joint_states", "nan_joint_states", "tilt"])
 def test_policy_node_safety_paths(domain, procs, tmp_path, untrained_artifact, fault):
-    tn = RosTestNode(domain, "sim_bridge")  # named like the driver: the node reads its gains from here
+    tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)  # named like the driver: the node reads its gains from here
     try:
         driver = FakeDriver(tn)
         node = start_policy(domain, tmp_path, untrained_artifact)
@@ -145,7 +149,7 @@ def test_policy_node_safety_paths(domain, procs, tmp_path, untrained_artifact, f
 
 
 def test_policy_node_refuses_a_driver_with_other_gains(domain, procs, tmp_path, untrained_artifact):
-    tn = RosTestNode(domain, "sim_bridge")
+    tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
         kp = robot.KP.copy()
         kp[1] = 35.0
@@ -164,7 +168,10 @@ def test_policy_node_refuses_a_driver_with_other_gains(domain, procs, tmp_path, 
 @pytest.mark.parametrize(
     "pd_rate_hz, reason",
     [
-        (100.0, "PD loop of driver 'sim_bridge' refused: the driver's PD loop runs at 100 Hz, slower than the 200 Hz"),
+        (
+            100.0,
+            f"PD loop of driver '{DEFAULT_DRIVER_NODE}' refused: the driver's PD loop runs at 100 Hz, slower than the 200 Hz",
+        ),
         (None, "the driver does not declare all of joint_names, kp, kd, pd_rate_hz"),
     ],
 )
@@ -172,7 +179,7 @@ def test_policy_node_refuses_a_driver_whose_pd_loop_is_slower_than_training(
     domain, procs, tmp_path, untrained_artifact, pd_rate_hz, reason
 ):
     """Right gains, but a PD loop slower than the artifact's conventions.pd_rate_hz (or none stated)."""
-    tn = RosTestNode(domain, "sim_bridge")
+    tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
         driver = FakeDriver(tn, pd_rate_hz=pd_rate_hz)
         node = start_policy(domain, tmp_path, untrained_artifact)
@@ -225,7 +232,7 @@ def test_policy_node_parameters_are_declared_validated_and_applied(domain, procs
 
     from efgcl_interface.node_params import POLICY_NODE
 
-    tn = RosTestNode(domain, "sim_bridge")
+    tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
         driver = FakeDriver(tn)
         node = start_policy(domain, tmp_path, untrained_artifact)

@@ -19,7 +19,7 @@ def test_each_student_succeeds_on_pybullet_at_1khz(task):
 
 def test_the_same_rollout_on_mujoco_succeeds_and_a_starved_motor_fails():
     """The check can fail: the same Backflip with the motors at a third of their torque does not turn over."""
-    from efgcl_sim_driver.engine import RealityGap
+    from efgcl_driver_shell.engine import RealityGap
 
     policy = str(ROOT / "policies" / "backflip_student.pt")
     assert rollout(policy, "mujoco")["success"]

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from efgcl_sim_driver.driver_node import static_transforms
+from efgcl_driver_shell.driver_node import static_transforms
 from efgcl_testing.ros_harness import Proc, RosTestNode, executable, next_domain
 from rclpy.serialization import serialize_message
 from rosbag2_rules import check_recording

@@ -9,6 +9,7 @@ from builtin_interfaces.msg import Time
 from efgcl_testing.ros_harness import Proc, RosTestNode, executable, next_domain, run_demo
 from rosbags.highlevel import AnyReader
 
+from efgcl_interface.command import DEFAULT_DRIVER_NODE
 from efgcl_interface.timebase import (
     NS_PER_S,
     StampOrderError,
@@ -194,7 +195,7 @@ def test_two_robots_in_two_namespaces_share_a_domain_without_crosstalk(tmp_path)
     for ns, p in procs.items():
         assert p.returncode == 0 and "SUCCESS" in outputs[ns], outputs[ns][-2000:]
     for ns in procs:
-        log = (ROOT / "out" / "demo_logs" / ns / "sim_bridge.log").read_text()
+        log = (ROOT / "out" / "demo_logs" / ns / f"{DEFAULT_DRIVER_NODE}.log").read_text()
         m = re.search(r"commands: (\d+) accepted, (\d+) rejected, (\d+) ignored", log)
         assert m and int(m.group(3)) == 0 and int(m.group(2)) == 0, log[-500:]
         ticks = float(re.search(r"lockstep ended at ([0-9.]+) s", log).group(1)) / 0.02
@@ -250,7 +251,7 @@ def test_a_lockstep_reset_sends_its_first_tick_once_and_takes_no_command_sent_be
         before = answer_tick_zero(0)
         assert [stamp_ns(m.header.stamp) for m in ticks] == [0, period]  # tick 0 once
 
-        setter = tn.node.create_client(SetParameters, "/sim_bridge/set_parameters")
+        setter = tn.node.create_client(SetParameters, f"/{DEFAULT_DRIVER_NODE}/set_parameters")
         wait = [Parameter("wait_for_recorder", value=True), Parameter("recorder_node", value="no_such_recorder")]
         request = SetParameters.Request(parameters=[p.to_parameter_msg() for p in wait])
         assert all(r.successful for r in tn.call(setter, request).results)

@@ -21,7 +21,7 @@ by one recorder for the whole campaign, its `output` set to the trial's file
 (logs/recorder.log), and judged from the recording as the demo judges it;
 `--record` keeps every recording (a failed trial's is always kept). FILE is YAML keyed by bridge parameter names:
 
-    sim_bridge: {mass_scale: [0.9, 1.1], command_latency: [0.0, 0.02], gyro_bias: [[-0.02, 0.02], [-0.02, 0.02], 0.0]}
+    driver: {mass_scale: [0.9, 1.1], command_latency: [0.0, 0.02], gyro_bias: [[-0.02, 0.02], [-0.02, 0.02], 0.0]}
 
 a [low, high] pair is drawn uniformly, a scalar is fixed, a list gives one entry per component.
 `--jobs N` runs N graphs at once, each on its own ROS domain, with the serial campaign's gaps and seeds trial by
@@ -53,6 +53,7 @@ from efgcl_interface.command import (
     WAIT_FOR_RECORDER_PARAMETER,
 )
 from efgcl_interface.gaps import beyond_training, load_gap_file
+from efgcl_interface.node_params import ESTIMATOR_NODE
 from efgcl_interface.outputs import check_output_dir
 from efgcl_policy_node.controller import State
 from kleiyn_description import robot
@@ -89,7 +90,7 @@ def wilson_interval(successes: int, n: int, z: float = 1.96):
 
 
 def load_gaps(path: str) -> Dict:
-    """A gap file's ``sim_bridge:`` ranges, every entry checked against the contract's vocabulary
+    """A gap file's ``driver:`` ranges, every entry checked against the contract's vocabulary
     (efgcl_interface.gaps.load_gap_file) before any process starts."""
     return load_gap_file(path)[0]
 
@@ -179,6 +180,7 @@ class Campaign:
         self.estimator = estimator  # the state estimator node in the graph: its estimate waited for
         node = self.watcher.node
         self.set_params = node.create_client(SetParameters, f"/{DEFAULT_DRIVER_NODE}/set_parameters")
+        self.set_estimator_params = node.create_client(SetParameters, f"/{ESTIMATOR_NODE.node}/set_parameters")
         self.sim_reset = node.create_client(Trigger, "/" + topics.SIM_RESET)
         self.policy_reset = node.create_client(Trigger, "/" + topics.POLICY_RESET)
         self.env, self.logs, self.lockstep = env, logs, lockstep
@@ -193,7 +195,7 @@ class Campaign:
         return future.result()
 
     def supported_gaps(self) -> List[str]:
-        """The gap terms the driver models, as it declares them (efgcl_sim_driver: supported_gaps)."""
+        """The gap terms the driver models, as it declares them (efgcl_driver_shell: supported_gaps)."""
         from rcl_interfaces.srv import GetParameters
 
         client = self.watcher.node.create_client(GetParameters, f"/{DEFAULT_DRIVER_NODE}/get_parameters")
@@ -203,15 +205,18 @@ class Campaign:
         return list(reply.values[0].string_array_value)
 
     def set_bridge_parameters(self, values: Dict, what: str = "the gap") -> None:
+        self.set_parameters(self.set_params, values, f"the driver refused {what}")
+
+    def set_parameters(self, client, values: Dict, refused: str) -> None:
         from rcl_interfaces.srv import SetParameters
         from rclpy.parameter import Parameter
 
         req = SetParameters.Request(
             parameters=[Parameter(name, value=value).to_parameter_msg() for name, value in values.items()]
         )
-        for r in self.call(self.set_params, req).results:
+        for r in self.call(client, req).results:
             if not r.successful:
-                raise RuntimeError(f"the bridge refused {what}: {r.reason}")
+                raise RuntimeError(f"{refused}: {r.reason}")
 
     def record_to(self, bag: Path) -> None:
         """The campaign's recorder writes ``bag`` from now on, subscribed to every topic the judgement reads.
@@ -233,6 +238,12 @@ class Campaign:
             self.set_output = self.watcher.node.create_client(SetParameters, f"/{TRIAL_RECORDER}/set_parameters")
             if not self.watcher.spin_until(lambda: topics.reads_all(self.watcher.node, TRIAL_RECORDER), 30.0):
                 raise RuntimeError("the trials' recorder did not subscribe to every topic")
+            if self.estimator:  # its estimates held until its own writers have matched the recorder (the first trial)
+                self.set_parameters(
+                    self.set_estimator_params,
+                    {WAIT_FOR_RECORDER_PARAMETER: True, RECORDER_NODE_PARAMETER: TRIAL_RECORDER},
+                    "the state estimator refused the recorder",
+                )
             return
         request = SetParameters.Request(parameters=[Parameter("output", value=str(bag)).to_parameter_msg()])
         result = self.call(self.set_output, request).results[0]

@@ -1,7 +1,7 @@
 """Driver conformance check: run it against any KLEIYN driver (the sim bridge
 today, the real-robot driver tomorrow) before a policy touches it.
 
-    ros2 run efgcl_tools driver_conformance --driver-node sim_bridge [--policy STUDENT.pt]
+    ros2 run efgcl_tools driver_conformance --driver-node driver [--policy STUDENT.pt]
 
 Checks the contract of docs/driver_contract.md: joint names and array sizes,
 units and limits, sensor-data QoS, >= 500 Hz by header stamps that strictly increase, IMU frame and

@@ -51,7 +51,7 @@ def main(argv=None) -> int:
     parser.add_argument("--policy", default=None, help="student artifact (default policies/<task>_student.pt)")
     parser.add_argument("--bag", default=None, help="recording (default bags/demo_<task>.mcap, replaced each run)")
     parser.add_argument("--force", action="store_true", help="replace an existing --bag")
-    parser.add_argument("--gap", action="store_true", help="the shipped reality gap (config/nodes/sim_bridge_gap.yaml)")
+    parser.add_argument("--gap", action="store_true", help="the shipped reality gap (config/nodes/driver_gap.yaml)")
     parser.add_argument("--gap-file", default=None, help="a bridge parameter file with gap values (instead of --gap)")
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument(
@@ -125,9 +125,7 @@ def main(argv=None) -> int:
     logs.mkdir(parents=True, exist_ok=True)
     env = ros_env(args.domain)
     gap = (
-        Path(args.gap_file)
-        if args.gap_file
-        else (share / "config" / "nodes" / "sim_bridge_gap.yaml" if args.gap else None)
+        Path(args.gap_file) if args.gap_file else (share / "config" / "nodes" / "driver_gap.yaml" if args.gap else None)
     )
     launch = share / "launch" / "sim.launch.xml"
     arguments = launch_arguments(

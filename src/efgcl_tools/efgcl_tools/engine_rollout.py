@@ -12,7 +12,7 @@ from __future__ import annotations
 from typing import Dict, Optional
 
 import numpy as np
-from efgcl_sim_driver.engine import RealityGap
+from efgcl_driver_shell.engine import RealityGap
 
 from efgcl_interface.artifact import load_artifact
 from efgcl_interface.command import PHYSICS_RATE_HZ, SENSOR_RATE_HZ, MotorCommand

@@ -14,7 +14,7 @@ Reads ``joint_states`` (with the effort a driver reports), ``imu/data``, ``joint
    latencies whose cost stays within the 95 % F-bound of the best. Without a recorded effort these terms join
    stage 2.
 2. **The body** (the robot's mass scale and a payload, rotor inertia, foot friction, joint dry friction), by
-   replaying the recorded commands through the MuJoCo driver (efgcl_sim_driver.engine on
+   replaying the recorded commands through the MuJoCo driver (efgcl_driver_shell.engine on
    efgcl_sim_bridge.simulator) from the recorded start and matching joint positions, velocities, efforts and the
    gyro, over each recording's window (identify_replay.fit_window). A search by scans finds the basin first and
    the toolbox's optimizer polishes it (why: above START_GRID).

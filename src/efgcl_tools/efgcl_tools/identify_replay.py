@@ -8,7 +8,7 @@ where a recording has it, is for reports only (``identify``'s truth check reads 
 The replay starts from the recording's first joint state, at rest on the standing keyframe with the recorded
 joint angles, and delivers every recorded command at its stamp (the driver clock's tick it was computed for,
 the lockstep rule; a real driver's command is stamped with the node's time), through the engine's own command
-latency, PD loop, torque limits and torque-speed line (``efgcl_sim_driver.engine``): the one driver model the
+latency, PD loop, torque limits and torque-speed line (``efgcl_driver_shell.engine``): the one driver model the
 simulated drivers run. Its joint states and IMU are sampled at the recorded stamps, without noise.
 """
 
@@ -18,7 +18,7 @@ from dataclasses import dataclass, field, replace
 from typing import Dict, List, Optional, Sequence
 
 import numpy as np
-from efgcl_sim_driver.engine import RealityGap
+from efgcl_driver_shell.engine import RealityGap
 
 from efgcl_interface import topics
 from efgcl_interface.command import PHYSICS_RATE_HZ

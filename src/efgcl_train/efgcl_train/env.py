@@ -264,7 +264,7 @@ class KleiynEnv:
         self.s_links = index(np.concatenate([sens(f"{link}_touch") for link in robot.COLLISION_LINKS]))
         self.s_feet = index(np.concatenate([sens(f"{foot}_touch") for foot in robot.FOOT_NAMES]))
         self.assist_body_ids = [m.body(name).id for name in self.task.assist.links]  # ints: no device reads
-        self.base_body = m.body(robot.BASE_LINK).id  # where a payload sits (the drivers': efgcl_sim_driver.engine)
+        self.base_body = m.body(robot.BASE_LINK).id  # where a payload sits (the drivers': efgcl_driver_shell.engine)
         # MuJoCo's com sensor (subtree_com) divides by body_subtreemass, a constant of the compiled model that the
         # per-env masses drawn here do not update: it read the true CoM x the drawn mass scale (heavier envs
         # "jumped higher"). The physics does not use it; _com_factor rescales the reading (the MuJoCo driver does
@@ -387,7 +387,7 @@ class KleiynEnv:
     def _draw_command_latency(self, ids, seconds) -> None:
         """An env's latency in s as whole control periods and the physics step of the period from which the
         newest of them applies: a target sent at a tick reaches the motors at the first physics step at or after
-        the tick plus the latency, as the drivers' queue in simulated time has it (efgcl_sim_driver.engine)."""
+        the tick plus the latency, as the drivers' queue in simulated time has it (efgcl_driver_shell.engine)."""
         xp = self.xp
         periods = xp.floor(seconds / self.control_dt + 1e-9)
         substep = xp.ceil((seconds - periods * self.control_dt) / self.physics_dt - 1e-9)

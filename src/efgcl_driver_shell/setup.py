@@ -1,6 +1,6 @@
 from setuptools import find_packages, setup
 
-package_name = "efgcl_sim_driver"
+package_name = "efgcl_driver_shell"
 
 setup(
     name=package_name,

@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
-  <name>efgcl_sim_driver</name>
+  <name>efgcl_driver_shell</name>
   <version>0.1.0</version>
   <description>The engine-agnostic simulated KLEIYN driver behind the driver topic contract: the motor driver's
     PD at its rate, latency, sensor gaps (engine.py) and the ROS 2 node shell with its lockstep protocol

@@ -3,7 +3,7 @@ Engine base class, to hold the PD loop rate, the torque-speed line, the gap chec
 
 import numpy as np
 import pytest
-from efgcl_sim_driver.engine import Engine, RealityGap, quat_to_matrix
+from efgcl_driver_shell.engine import Engine, RealityGap, quat_to_matrix
 
 from efgcl_interface.actuator import pd_decimation
 from efgcl_interface.command import MotorCommand

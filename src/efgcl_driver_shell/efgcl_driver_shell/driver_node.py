@@ -1,9 +1,12 @@
 """ROS 2 node shell of a simulated KLEIYN driver behind the driver topic contract (docs/driver_contract.md);
-the physics is an engine (efgcl_sim_driver.engine.Engine): MuJoCo in efgcl_sim_bridge, PyBullet in
+the physics is an engine (efgcl_driver_shell.engine.Engine): MuJoCo in efgcl_sim_bridge, PyBullet in
 efgcl_bullet_driver. Each of those packages' executable is this node with its engine:
 
     ros2 run efgcl_sim_bridge sim_bridge --ros-args -p real_time_factor:=1.0
     ros2 run efgcl_bullet_driver bullet_driver --ros-args -p lockstep:=true -p pd_rate_hz:=500.0
+
+Either engine's node is named ``driver`` (efgcl_interface.command.DEFAULT_DRIVER_NODE), as a robot's own driver
+may be; a parameter file keyed by its former name, ``sim_bridge``, still applies, with a note.
 
 Publishes joint_states and imu/data (sensor-data QoS, publish_rate Hz), /clock,
 sim/ground_truth, sim/com and sim/rotation (the base's rotation so far, integrated at the physics rate);
@@ -45,6 +48,7 @@ take effect at the next sim/reset (the model is rebuilt with them).
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -64,6 +68,8 @@ from efgcl_interface.actuator import pd_decimation
 from efgcl_interface.cdr import ODOMETRY_FIELDS, CdrTemplate, header_stamp_ns, transform_fields, vector_fields
 from efgcl_interface.command import (
     COMMANDER_PARAMETER,
+    DEFAULT_DRIVER_NODE,
+    FORMER_DRIVER_NODES,
     RECORDER_NODE_PARAMETER,
     RECORDER_WAIT_S,
     SUPPORTED_GAPS_PARAMETER,
@@ -76,7 +82,7 @@ from efgcl_interface.gains import PD_RATE_PARAMETER
 from efgcl_interface.gaps import GAPS, GapError, check_gap_value, check_seed, is_nominal
 from efgcl_interface.intake import intake_node, take_one
 from efgcl_interface.joints import JointOrder
-from efgcl_interface.node_main import run_node
+from efgcl_interface.node_main import ros_argument_values, run_node
 from efgcl_interface.node_params import DRIVER_NODE
 from efgcl_interface.tf import stamp_all, tf_message
 from efgcl_interface.throttle import KindThrottle
@@ -543,16 +549,14 @@ class SimDriver(Node):
             return True
         if not self.recorder_node or not topics.reads_all(self, self.recorder_node):
             return False
-        return all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in self.recorded_publishers)
+        return topics.writers_matched(self, self.recorded_publishers)
 
     def estimator_present(self) -> bool:
         """wait_for_estimator: the estimator reads the sensors (every reader the graph shows of them matched by
         this node's writers) and this node reads its odometry."""
         if not self.wait_for_estimator:
             return True
-        sensors = (self.pub_js, self.pub_imu)
-        matched = all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in sensors)
-        return matched and self.sub_odom.get_publisher_count() > 0
+        return topics.writers_matched(self, (self.pub_js, self.pub_imu)) and self.sub_odom.get_publisher_count() > 0
 
     def wait_for_controller(self, executor, running) -> None:
         """Lockstep start: publish the first tick only once the policy can receive it (and the recorder, if
@@ -783,15 +787,70 @@ def report_exit(node: SimDriver) -> None:
         )
 
 
-def run_driver(engine: type, node_name: str, package: str, argv=None) -> int:
-    """A package's executable: this shell with its engine, through the one node lifecycle (run_node)."""
-    usage = f"usage: ros2 run {package} {node_name} [--ros-args -p NAME:=VALUE ...]\n\n" + __doc__
-    return run_node(
-        node_name,
-        usage,
-        lambda: SimDriver(engine, node_name),
-        argv,
-        spin=spin_driver,
-        on_exit=report_exit,
-        executor_factory=publisher_identity.make_executor,
-    )
+def node_name_in(args: Sequence[str], default: str) -> str:
+    """The node's name as the command line's ROS arguments remap it (``-r __node:=NAME``), else ``default``."""
+    name = default
+    for _, rule in ros_argument_values(args, ("-r", "--remap")):
+        lhs, sep, rhs = rule.partition(":=")
+        if sep and lhs in ("__node", "__name"):
+            name = rhs
+    return name
+
+
+def params_files_renamed(args: Sequence[str], node_name: str, folder: str) -> Tuple[List[str], List[str]]:
+    """The command line with each ``--params-file`` that keys a section by the driver's former node name
+    (FORMER_DRIVER_NODES: ``sim_bridge:``, ``/**/sim_bridge:``) replaced by a copy in ``folder`` keyed by
+    ``node_name``, so that the file still applies where rcl would silently skip it; and one note per file
+    replaced. The order of the arguments, and so which value wins, is kept."""
+    import yaml
+
+    out, notes = list(args), []
+    for i, arg in ros_argument_values(args, ("--params-file",)):
+        try:
+            data = yaml.safe_load(Path(arg).read_text())
+        except (OSError, UnicodeDecodeError, yaml.YAMLError):
+            continue  # rcl refuses it with its own line
+        if not isinstance(data, dict):
+            continue
+        renamed, former = {}, []
+        for key, section in data.items():
+            head, _, last = str(key).rpartition("/")
+            if last in FORMER_DRIVER_NODES and last != node_name:
+                key = f"{head}/{node_name}" if head or str(key).startswith("/") else node_name
+                former += [last] if last not in former else []
+            renamed[key] = section
+        if former:
+            copy = Path(folder) / f"{len(notes)}_{Path(arg).name}"
+            copy.write_text(yaml.safe_dump(renamed, sort_keys=False))
+            out[i] = str(copy)
+            notes.append(
+                f"{node_name}: {arg} names the driver by its former name {' and '.join(map(repr, former))}: read as "
+                f"{node_name!r} (rename its key to drop this note)"
+            )
+    return out, notes
+
+
+def run_driver(engine: type, package: str, executable: str, argv=None) -> int:
+    """A package's executable: this shell with its engine, through the one node lifecycle (run_node), as the
+    node DEFAULT_DRIVER_NODE whichever the engine. A parameter file keyed by the driver's former node name
+    still applies (params_files_renamed)."""
+    import sys
+    import tempfile
+
+    node_name = DEFAULT_DRIVER_NODE
+    usage = f"usage: ros2 run {package} {executable} [--ros-args -p NAME:=VALUE ...]\n\n" + __doc__
+    args = list(sys.argv if argv is None else argv)
+    name = node_name_in(args, node_name)
+    with tempfile.TemporaryDirectory(prefix="efgcl_driver_params_") as folder:
+        args, notes = params_files_renamed(args, name, folder)
+        for note in notes:
+            print(note, file=sys.stderr, flush=True)
+        return run_node(
+            node_name,
+            usage,
+            lambda: SimDriver(engine, node_name),
+            args,
+            spin=spin_driver,
+            on_exit=report_exit,
+            executor_factory=publisher_identity.make_executor,
+        )

@@ -1,5 +1,5 @@
 # The bridge standing in for the real robot: the reality gap on (within the student's training ranges).
-/**/sim_bridge:
+/**/driver:
   ros__parameters:
     mass_scale: 1.05
     friction_scale: 0.8

@@ -1,8 +1,8 @@
-# ros2 run efgcl_sim_bridge sim_bridge --ros-args --params-file config/nodes/sim_bridge.yaml
+# ros2 run efgcl_sim_bridge sim_bridge --ros-args --params-file config/nodes/driver.yaml
 # The nominal robot: every reality-gap parameter off. kp/kd default to kleiyn_description's gains.
-# sim.launch.xml also starts efgcl_bullet_driver with it (driver:=bullet; the node is named sim_bridge there).
+# Either engine runs as the node 'driver' (sim.launch.xml driver:=mujoco|bullet).
 # generated from efgcl_interface.node_params by scripts/generate_params.py: edit the schema, not this file
-/**/sim_bridge:
+/**/driver:
   ros__parameters:
     physics_rate: 1000.0             # physics and the motor drivers' PD loop (Hz)
     publish_rate: 500.0              # joint_states/imu (paced) and the ground truth (Hz)
