@@ -48,34 +48,25 @@ def main() -> int:
 
 
 def bridge_and_policy_alone(task: str) -> float:
-    from efgcl_tools.graph import (
-        GraphWatcher,
-        launch_arguments,
-        ros_env,
-        share_dir,
-        start_graph,
-        stop,
-        student_path,
-    )
-
     from efgcl_interface.artifact import load_artifact
+    from efgcl_tools import graph
 
-    share = share_dir()
-    policy = student_path(share, task)
+    share = graph.share_dir()
+    policy = graph.student_path(share, task)
     iface = load_artifact(str(policy)).interface
     domain = next_domain()
     logs = ROOT / "out" / "bench" / "alone"
     logs.mkdir(parents=True, exist_ok=True)
-    args = launch_arguments(task, policy, sum(iface.command_range) / 2, True, record=False)
-    procs = start_graph(share / "launch" / "sim.launch.xml", args, ros_env(domain), logs)
-    watcher = GraphWatcher(domain)
+    args = graph.launch_arguments(task, policy, sum(iface.command_range) / 2, True, record=False)
+    procs = graph.start_graph(share / "launch" / "sim.launch.xml", args, graph.ros_env(domain), logs)
+    watcher = graph.GraphWatcher(domain)
     try:
         watcher.spin_until(
             lambda: watcher.states and watcher.states[-1] in ("HOLD", "FAULT"), 120, list(procs.values())
         )
     finally:
         watcher.close()
-        stop(procs)
+        graph.stop(procs)
     log = (logs / f"{DEFAULT_DRIVER_NODE}.log").read_text()
     return float(re.search(r"([0-9.]+)x real time", log).group(1))
 

@@ -371,6 +371,15 @@ class StateEstimator:
         self._bias, self._mount_rows = bias.tolist(), mount.tolist()
 
 
+def finite_and_stamped(what: str, values, stamp_ns: int) -> Optional[str]:
+    """Why a sample's ``values`` (``what`` they are) or its stamp cannot be used, or None."""
+    if not all(np.all(np.isfinite(v)) for v in values):
+        return f"{what} not finite"
+    if stamp_ns < 0:
+        return f"stamped {stamp_ns * 1e-9:.3f} s, before zero"
+    return None
+
+
 class SensorPairs:
     """The estimator fed as a node and the offline tool feed it: joint states and IMU samples paired by stamp
     (the drivers stamp both alike; either may come first), each checked first. A bad sample is refused with its
@@ -395,11 +404,9 @@ class SensorPairs:
             n = len(self.order)
             if q.shape != (len(names),) or dq.shape != (len(names),):
                 reason = f"{q.size} positions and {dq.size} velocities for {len(names)} names"
-            elif not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
-                reason = "positions or velocities not finite"
-            elif stamp_ns < 0:
-                reason = f"stamped {stamp_ns * 1e-9:.3f} s, before zero"
             else:
+                reason = finite_and_stamped("positions or velocities", (q, dq), stamp_ns)
+            if reason is None:
                 idx = self.order.positions_of(list(names))
                 qq, dd = np.empty(n), np.empty(n)
                 qq[idx], dd[idx] = q, dq
@@ -412,11 +419,9 @@ class SensorPairs:
         norm = float(np.linalg.norm(quat))
         if not np.isfinite(norm) or abs(norm - 1.0) > 0.05:
             reason = f"orientation is not a unit quaternion (norm {norm:.3f})"
-        elif not (np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))):
-            reason = "angular velocity or acceleration not finite"
-        elif stamp_ns < 0:
-            reason = f"stamped {stamp_ns * 1e-9:.3f} s, before zero"
         else:
+            reason = finite_and_stamped("angular velocity or acceleration", (gyro, accel), stamp_ns)
+        if reason is None:
             return self._arrived(
                 "imu", (quat / norm, np.asarray(gyro, float), np.asarray(accel, float)), stamp_ns
             ), None

@@ -300,22 +300,20 @@ DRIVER_NODE = NodeSchema(
             in_file=False,
             default_text="kleiyn_description's joint order",
         ),  # fmt: skip
-        Param(
-            "kp",
-            [float(v) for v in robot.KP],
-            "PD stiffness per joint, in joint_names order",
-            "Nm/rad",
-            in_file=False,
-            default_text="kleiyn_description's gains",
-        ),  # fmt: skip
-        Param(
-            "kd",
-            [float(v) for v in robot.KD],
-            "PD damping per joint, in joint_names order",
-            "Nm s/rad",
-            in_file=False,
-            default_text="kleiyn_description's gains",
-        ),  # fmt: skip
+        *(
+            Param(
+                name,
+                [float(v) for v in values],
+                f"PD {what} per joint, in joint_names order",
+                unit,
+                in_file=False,
+                default_text="kleiyn_description's gains",
+            )
+            for name, values, what, unit in (
+                ("kp", robot.KP, "stiffness", "Nm/rad"),
+                ("kd", robot.KD, "damping", "Nm s/rad"),
+            )
+        ),
         Param("damping_kd", 1.0, "damping of the damping mode", "Nm s/rad"),
         Param(
             COMMANDER_PARAMETER,

@@ -17,7 +17,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosbag2_rules import check_recording
 from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import Imu, JointState
-from test_ros_nodes import FakeDriver, _until_state, start_policy
+from test_ros_nodes import FakeDriver, _until_state, ready_policy, start_policy
 
 from efgcl_interface import topics
 from efgcl_interface.command import DEFAULT_DRIVER_NODE
@@ -61,11 +61,11 @@ def test_fault_sensor_synchronous_node_faults_on_a_clock_jump(procs, tmp_path, u
     domain = next_domain()
     tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
-        driver = StampedDriver(tn)
         # a 1 s watchdog: the test side (the driver) may itself stall for tens of ms on a loaded machine
-        node = start_policy(domain, tmp_path, untrained_artifact, tick_on_sensors=True, sensor_watchdog_timeout=1.0)
-        procs.append(node)
-        _until_state(tn, driver, "READY")
+        driver, node = ready_policy(
+            tn, procs, domain, tmp_path, untrained_artifact, StampedDriver(tn), tick_on_sensors=True,
+            sensor_watchdog_timeout=1.0,
+        )  # fmt: skip
         if jump > 0:  # one pair from the far future (sent once t_ns moved on from it), then the normal clock again
             driver.t_ns += jump
             future = driver.t_ns
@@ -101,7 +101,6 @@ def test_fault_sensor_stamps_before_zero_far_ahead_or_stuck_are_bad_samples(
     domain = next_domain()
     tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
-        driver = StampedDriver(tn)
         # timer mode: the stale-sensor limit at 0.5 s, not 40 ms, so that this test's own driver starved on a loaded
         # machine is not what faults the node (the bad samples are; a stream of them still goes stale)
         params = (
@@ -109,9 +108,7 @@ def test_fault_sensor_stamps_before_zero_far_ahead_or_stuck_are_bad_samples(
             if tick_on_sensors
             else {"sensor_timeout_periods": 25.0}
         )
-        node = start_policy(domain, tmp_path, untrained_artifact, **params)
-        procs.append(node)
-        _until_state(tn, driver, "READY")
+        driver, node = ready_policy(tn, procs, domain, tmp_path, untrained_artifact, StampedDriver(tn), **params)
         driver.stamp_sec = stamp_sec  # one bad pair, then the driver's clock again
         tn.spin_until(lambda: expected in node.output(), 10.0, f"log line '{expected}'")
         driver.stamp_sec = None
@@ -378,10 +375,7 @@ def test_fault_a_stall_of_the_node_is_not_taken_for_a_silent_driver(procs, tmp_p
     domain = next_domain()
     tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
-        driver = FakeDriver(tn)
-        node = start_policy(domain, tmp_path, untrained_artifact)
-        procs.append(node)
-        _until_state(tn, driver, "READY")
+        driver, node = ready_policy(tn, procs, domain, tmp_path, untrained_artifact)
         # 1.5 s: longer than the sensors' stamp check allows between two samples (1 s) without the node's own
         # stall to explain it (a loaded machine stretched a 0.3 s stall to 1.0 s and the node faulted)
         for stall in (0.3, 1.5, 0.3):

@@ -114,14 +114,21 @@ def _until_state(tn, driver, state, timeout=40.0):
     )
 
 
+def ready_policy(tn, procs, domain, tmp_path, artifact, driver=None, **params):
+    """A policy node against ``driver`` (default: a FakeDriver on ``tn``), started and waited for until READY;
+    (driver, node)."""
+    driver = driver if driver is not None else FakeDriver(tn)
+    node = start_policy(domain, tmp_path, artifact, **params)
+    procs.append(node)
+    _until_state(tn, driver, "READY")
+    return driver, node
+
+
 @pytest.mark.parametrize("fault", ["stale_imu", "stale_joint_states", "nan_joint_states", "tilt"])
 def test_policy_node_safety_paths(domain, procs, tmp_path, untrained_artifact, fault):
     tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)  # named like the driver: the node reads its gains from here
     try:
-        driver = FakeDriver(tn)
-        node = start_policy(domain, tmp_path, untrained_artifact)
-        procs.append(node)
-        _until_state(tn, driver, "READY")
+        driver, node = ready_policy(tn, procs, domain, tmp_path, untrained_artifact)
         assert driver.commands and len(driver.commands[-1].position) == 13
         if fault == "stale_imu":
             driver.send_imu = False
@@ -234,10 +241,7 @@ def test_policy_node_parameters_are_declared_validated_and_applied(domain, procs
 
     tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
-        driver = FakeDriver(tn)
-        node = start_policy(domain, tmp_path, untrained_artifact)
-        procs.append(node)
-        _until_state(tn, driver, "READY")
+        driver, node = ready_policy(tn, procs, domain, tmp_path, untrained_artifact)
         describe = tn.node.create_client(DescribeParameters, "/policy_node/describe_parameters")
         setp = tn.node.create_client(SetParameters, "/policy_node/set_parameters")
         tn.spin_until(lambda: describe.service_is_ready() and setp.service_is_ready(), 30, "parameter services")

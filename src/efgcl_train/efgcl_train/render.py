@@ -19,6 +19,7 @@ import numpy as np
 import torch
 
 from .evaluate import load_teacher
+from .figures import save_figure
 
 # side view for motions about the pitch axis, front view for roll
 AZIMUTH = {"jump": 90.0, "backflip": 90.0, "lateral_flip": 180.0}
@@ -100,14 +101,11 @@ def save_strip(rec, path: Path, count: int = 8) -> None:
         ax.set_title(f"t = {rec['times'][i]:.2f} s", fontsize=8)
         ax.axis("off")
     cmd = "" if rec["command"] is None else f", command {rec['command']}"
-    fig.suptitle(
+    title = (
         f"{rec['task']} (teacher, assist off{cmd}): task variable {rec['x']:.2f}, "
-        f"{'success' if rec['success'] else 'failure'}",
-        fontsize=9,
+        f"{'success' if rec['success'] else 'failure'}"
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+    save_figure(fig, path, 80, title)
 
 
 def main(argv=None) -> int:

@@ -8,6 +8,7 @@ from typing import Dict
 import numpy as np
 
 from .experiments import read_metrics
+from .figures import save_figure
 from .study_spec import runs_of
 
 
@@ -67,9 +68,7 @@ def plot(spec: Dict, curves: Dict, path: Path) -> None:
     axes[2].axhline(0.6, color="gray", lw=0.5, ls="--")
     for ax in axes:
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    save_figure(fig, path, 90)
 
 
 def plot_outcomes(summary: Dict, path: Path) -> None:
@@ -117,10 +116,7 @@ def plot_outcomes(summary: Dict, path: Path) -> None:
         xlim=(0, cap * 1.12), xlabel=f"PPO iterations to {thr} % assist-off (x: not within {cap}; seeds reached)"
     )
     axes[0].invert_yaxis()
-    fig.suptitle(f"{summary['study']}: outcome per variant (bars: mean over seeds, dots: seeds)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    save_figure(fig, path, 90, f"{summary['study']}: outcome per variant (bars: mean over seeds, dots: seeds)", 10)
 
 
 def _smooth(y: np.ndarray, n: int = 10) -> np.ndarray:

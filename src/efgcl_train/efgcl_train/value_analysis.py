@@ -28,6 +28,7 @@ from tensordict import TensorDict
 from .evaluate import load_teacher
 from .experiments import checkpoint_iterations
 from .factory import make_env, make_runner, on_cpu_backend
+from .figures import save_figure
 
 
 def record_reference(checkpoint: str, command: Optional[float] = None, seed: int = 4242, tries: int = 16) -> Dict:
@@ -174,14 +175,11 @@ def plot(result: Dict, values: Dict, reference: Dict, path: Path) -> None:
         ax.set(title=title, xlabel="PPO iteration", ylabel="mean |V_k - V| / mean |V|")
         ax.axhline(0.1, color="gray", lw=0.5, ls="--")
         ax.legend(fontsize=8)
-    fig.suptitle(
+    title = (
         f"reference: {Path(reference['checkpoint']).parent.name}/{Path(reference['checkpoint']).name}, "
-        f"command {reference['command']:.3f}, reached {reference['x']:.3f}",
-        fontsize=9,
+        f"command {reference['command']:.3f}, reached {reference['x']:.3f}"
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    save_figure(fig, path, 90, title)
 
 
 def main(argv=None) -> int:

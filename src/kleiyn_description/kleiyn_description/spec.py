@@ -215,53 +215,30 @@ def build_bodies() -> List[BodySpec]:
     return bodies
 
 
+MOTOR_FIELDS = ("torque_limit", "velocity_limit", "armature", "damping", "frictionloss", "kp", "kd")
+
+
+def motor_kw(prefix: str) -> dict:
+    """A joint's motor and gains from this module's constants: ``motor_kw("LEG")`` is
+    {torque_limit: LEG_TORQUE_LIMIT, ..., kd: LEG_KD}."""
+    return {name: globals()[f"{prefix}_{name.upper()}"] for name in MOTOR_FIELDS}
+
+
 def build_joints() -> List[JointSpec]:
     """Joints in policy order: FL, FR, BL, BR x (scapula, thigh, calf), waist."""
     joints: List[JointSpec] = []
-    leg_kw = dict(
-        torque_limit=LEG_TORQUE_LIMIT,
-        velocity_limit=LEG_VELOCITY_LIMIT,
-        armature=LEG_ARMATURE,
-        damping=LEG_DAMPING,
-        frictionloss=LEG_FRICTIONLOSS,
-        kp=LEG_KP,
-        kd=LEG_KD,
-    )
+    leg_kw = motor_kw("LEG")
     for leg in LEGS:
-        half = "trunk_front" if leg[0] == "F" else "trunk_rear"
-        joints.append(
-            JointSpec(
-                f"{leg}_scapula_joint",
-                half,
-                f"{leg}_scapula",
-                (1.0, 0.0, 0.0),
-                SCAPULA_RANGE,
-                default=DEFAULT_SCAPULA,
-                **leg_kw,
-            )
-        )
-        joints.append(
-            JointSpec(
-                f"{leg}_thigh_joint",
-                f"{leg}_scapula",
-                f"{leg}_thigh",
-                (0.0, 1.0, 0.0),
-                THIGH_RANGE,
-                default=DEFAULT_THIGH,
-                **leg_kw,
-            )
-        )
-        joints.append(
-            JointSpec(
-                f"{leg}_calf_joint",
-                f"{leg}_thigh",
-                f"{leg}_calf",
-                (0.0, 1.0, 0.0),
-                CALF_RANGE,
-                default=DEFAULT_CALF,
-                **leg_kw,
-            )
-        )
+        # each link hangs from the one before it: the trunk half, the scapula (roll about x), the thigh (pitch)
+        parent = "trunk_front" if leg[0] == "F" else "trunk_rear"
+        for link, axis, limits, default in (
+            ("scapula", (1.0, 0.0, 0.0), SCAPULA_RANGE, DEFAULT_SCAPULA),
+            ("thigh", (0.0, 1.0, 0.0), THIGH_RANGE, DEFAULT_THIGH),
+            ("calf", (0.0, 1.0, 0.0), CALF_RANGE, DEFAULT_CALF),
+        ):
+            child = f"{leg}_{link}"
+            joints.append(JointSpec(f"{child}_joint", parent, child, axis, limits, default=default, **leg_kw))
+            parent = child
     joints.append(
         JointSpec(
             "waist_joint",
@@ -269,14 +246,8 @@ def build_joints() -> List[JointSpec]:
             "trunk_rear",
             (0.0, 1.0, 0.0),
             WAIST_RANGE,
-            torque_limit=WAIST_TORQUE_LIMIT,
-            velocity_limit=WAIST_VELOCITY_LIMIT,
-            armature=WAIST_ARMATURE,
-            damping=WAIST_DAMPING,
-            frictionloss=WAIST_FRICTIONLOSS,
-            kp=WAIST_KP,
-            kd=WAIST_KD,
             default=DEFAULT_WAIST,
+            **motor_kw("WAIST"),
         )
     )
     return joints
