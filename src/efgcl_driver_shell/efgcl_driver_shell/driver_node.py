@@ -6,7 +6,8 @@ efgcl_bullet_driver. Each of those packages' executable is this node with its en
     ros2 run efgcl_bullet_driver bullet_driver --ros-args -p lockstep:=true -p pd_rate_hz:=500.0
 
 Either engine's node is named ``driver`` (efgcl_interface.command.DEFAULT_DRIVER_NODE), as a robot's own driver
-may be; a parameter file keyed by its former name, ``sim_bridge``, still applies, with a note.
+may be; a parameter file keyed by a former name (FORMER_DRIVER_NODES: ``sim_bridge``, ``bullet_driver``) still
+applies, with a note.
 
 Publishes joint_states and imu/data (sensor-data QoS, publish_rate Hz), /clock,
 sim/ground_truth, sim/com and sim/rotation (the base's rotation so far, integrated at the physics rate);
@@ -799,7 +800,7 @@ def node_name_in(args: Sequence[str], default: str) -> str:
 
 def params_files_renamed(args: Sequence[str], node_name: str, folder: str) -> Tuple[List[str], List[str]]:
     """The command line with each ``--params-file`` that keys a section by the driver's former node name
-    (FORMER_DRIVER_NODES: ``sim_bridge:``, ``/**/sim_bridge:``) replaced by a copy in ``folder`` keyed by
+    (FORMER_DRIVER_NODES: ``sim_bridge:``, ``/**/bullet_driver:``, ...) replaced by a copy in ``folder`` keyed by
     ``node_name``, so that the file still applies where rcl would silently skip it; and one note per file
     replaced. The order of the arguments, and so which value wins, is kept."""
     import yaml
@@ -817,7 +818,8 @@ def params_files_renamed(args: Sequence[str], node_name: str, folder: str) -> Tu
             head, _, last = str(key).rpartition("/")
             if last in FORMER_DRIVER_NODES and last != node_name:
                 key = f"{head}/{node_name}" if head or str(key).startswith("/") else node_name
-                former += [last] if last not in former else []
+                if last not in former:
+                    former.append(last)
             renamed[key] = section
         if former:
             copy = Path(folder) / f"{len(notes)}_{Path(arg).name}"

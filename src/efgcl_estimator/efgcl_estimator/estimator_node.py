@@ -172,7 +172,10 @@ class EstimatorNode(Node):
     def on_set_parameters(self, params):
         """Only the recorder waited for changes while running (a campaign names its recorder once it reads every
         topic); setting either parameter arms the hold again."""
-        values = dict.fromkeys((WAIT_FOR_RECORDER_PARAMETER, RECORDER_NODE_PARAMETER))
+        # the values after this call: the ones set here, the others as they are (set once the callback accepts)
+        values = {
+            name: self.get_parameter(name).value for name in (WAIT_FOR_RECORDER_PARAMETER, RECORDER_NODE_PARAMETER)
+        }
         for prm in params:
             if prm.name not in values:
                 return SetParametersResult(
@@ -180,12 +183,7 @@ class EstimatorNode(Node):
                     reason=f"{prm.name} is read-only while running; only {', '.join(values)} can change",
                 )
             values[prm.name] = prm.value
-        wait = values[WAIT_FOR_RECORDER_PARAMETER]
-        recorder = values[RECORDER_NODE_PARAMETER]
-        self.hold.arm(
-            bool(self.get_parameter(WAIT_FOR_RECORDER_PARAMETER).value if wait is None else wait),
-            str(self.get_parameter(RECORDER_NODE_PARAMETER).value if recorder is None else recorder),
-        )
+        self.hold.arm(bool(values[WAIT_FOR_RECORDER_PARAMETER]), str(values[RECORDER_NODE_PARAMETER]))
         return SetParametersResult(successful=True)
 
     def check_stale(self) -> None:

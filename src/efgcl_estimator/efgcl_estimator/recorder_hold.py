@@ -22,7 +22,7 @@ class RecorderHold:
 
     def arm(self, wait: bool, recorder: str) -> None:
         """Hold from now until ``recorder`` is ready (``wait`` off or no recorder named: nothing is held; what
-        an earlier hold kept is sent at the next ``send`` or ``poll``)."""
+        an earlier hold kept is sent at the next ``poll``, which the node calls before each estimate's sends)."""
         self.recorder = recorder
         self.holding = bool(wait and recorder)
         self.since = self.clock()
@@ -36,8 +36,8 @@ class RecorderHold:
 
     def poll(self, ready: Callable[[], bool]) -> Optional[str]:
         """End the hold if the recorder is ready or its time is up, sending what was kept; a line saying so."""
-        if not self.holding:
-            return self._release(None)
+        if not self.holding:  # the estimator's every estimate: nothing to do unless a hold was just turned off
+            return self._release(None) if self.held else None
         waited = self.clock() - self.since
         if ready():
             return self._release(f"'{self.recorder}' reads the estimates after {waited:.2f} s")
@@ -52,6 +52,4 @@ class RecorderHold:
         kept, self.held = self.held, []
         for publisher, message in kept:
             publisher.publish(message)
-        if why is None and not kept:
-            return None
         return f"{why or 'hold ended'}: {len(kept)} held messages sent"

@@ -240,8 +240,8 @@ GAP_FILE_KEYS = (DEFAULT_DRIVER_NODE, "beyond_training")
 def load_gap_file(path: str):
     """A gap file's ``driver:`` ranges, every entry checked against the vocabulary before any process starts,
     and the terms its optional ``beyond_training:`` names (drawn knowingly beyond the students' training
-    randomisation): (ranges, named). A file keyed by the driver's former node name (``sim_bridge:``) reads the
-    same."""
+    randomisation): (ranges, named). A file keyed by a former node name of the driver (FORMER_DRIVER_NODES:
+    ``sim_bridge:``, ``bullet_driver:``) reads the same."""
     import yaml
 
     try:
