@@ -19,7 +19,8 @@ setup(
             "share/" + package_name + "/policies",
             glob("../../policies/*_student.pt")
             + glob("../../policies/*_student.onnx")
-            + glob("../../policies/*_student.json"),
+            + glob("../../policies/*_student.json")
+            + ["../../policies/excitation.pt"],
         ),
     ],
     install_requires=["setuptools"],

@@ -24,6 +24,7 @@ setup(
             "compare = efgcl_tools.compare:main",
             "driver_conformance = efgcl_tools.conformance:main",
             "driver_requirements = efgcl_tools.driver_requirements:main",
+            "excitation = efgcl_tools.excitation:main",
             "identify = efgcl_tools.identify:main",
             "replay_gate = efgcl_tools.replay_gate:main",
         ],

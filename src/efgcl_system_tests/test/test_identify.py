@@ -29,19 +29,24 @@ GAP = {
 TERMS = "motor_strength,command_latency,motor_no_load_speed,mass_scale"
 
 
-@pytest.fixture(scope="module")
-def robot_recording(tmp_path_factory):
-    d = tmp_path_factory.mktemp("identify")
+def recorded_on_robot(d: Path, task: str, gap: dict, node: str = "driver") -> Path:
+    """``task`` played by the demo's graph on the robot ``gap`` (a driver parameter file keyed by ``node``), its
+    recording stripped of /sim/*: what a real robot records. The demo's verdict must be a success."""
     gap_file = d / "robot_gap.yaml"
-    # keyed by the driver's former node name, as a file written before 2026-12-25 is: the driver still applies it
-    # (rcl alone would skip it, and identify would find the nominal robot)
-    gap_file.write_text(yaml.safe_dump({"/**/sim_bridge": {"ros__parameters": GAP}}))
-    bag = d / "jump.mcap"
-    proc = run_demo(bag, "jump", "--sensors-between-ticks", "--gap-file", str(gap_file), timeout=400)
+    gap_file.write_text(yaml.safe_dump({f"/**/{node}": {"ros__parameters": gap}}))
+    bag = d / f"{task}.mcap"
+    proc = run_demo(bag, task, "--sensors-between-ticks", "--gap-file", str(gap_file), timeout=400)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    robot_bag = d / "jump_robot.mcap"
+    robot_bag = d / f"{task}_robot.mcap"
     copy_recording(str(bag), str(robot_bag), without_sim)
     return robot_bag
+
+
+@pytest.fixture(scope="module")
+def robot_recording(tmp_path_factory):
+    # keyed by the driver's former node name, as a file written before 2026-12-25 is: the driver still applies it
+    # (rcl alone would skip it, and identify would find the nominal robot)
+    return recorded_on_robot(tmp_path_factory.mktemp("identify"), "jump", GAP, "sim_bridge")
 
 
 def identify(*args, timeout=600):
@@ -91,6 +96,44 @@ def test_identify_recovers_the_motor_and_the_mass_of_a_known_gap(identified):
     for image in ("residuals_per_joint.png", "convergence.png"):
         assert f"]({image})" in report and (out / image).stat().st_size > 1000
     assert "RESULT identify_wall_s=" in proc.stdout
+
+
+# a robot whose joints are stiffer than nominal; nothing else differs but the sensors' noise
+FRICTION_GAP = {
+    "joint_friction_scale": 2.2,
+    "joint_pos_noise": 0.005,
+    "joint_vel_noise": 0.1,
+    "gyro_noise": 0.02,
+    "seed": 6,
+}
+
+
+@pytest.fixture(scope="module")
+def excitation_recording(tmp_path_factory):
+    """The excitation (policies/excitation.pt) played by the policy node on a robot with 2.2x the joint friction;
+    the demo's verdict, a success, says it still stands at the end."""
+    return recorded_on_robot(tmp_path_factory.mktemp("excitation"), "excitation", FRICTION_GAP)
+
+
+def test_identify_finds_the_joints_dry_friction_from_the_excitation(excitation_recording, tmp_path):
+    """A jump's recording does not tell the joints' friction (its torques are 10-25 Nm, the friction 0.05 Nm); the
+    excitation's slow strokes do, and identify says which kind of recording each one was."""
+    out = tmp_path / "friction"
+    proc = identify(excitation_recording, "--out", out, "--terms", "joint_friction_scale")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    result = json.loads((out / "identified.json").read_text())
+    assert [r["kind"] for r in result["recordings"]] == ["excitation"]
+    friction = result["terms"].get("joint_friction_scale")
+    assert friction is not None, result["not_identified"]
+    truth = FRICTION_GAP["joint_friction_scale"]
+    assert abs(friction["value"] / truth - 1) <= 0.25, friction
+    assert friction["low"] <= truth <= friction["high"], friction
+
+
+def test_a_jump_is_a_motion_for_identify(identified):
+    out, proc = identified
+    assert proc.returncode == 0
+    assert [r["kind"] for r in json.loads((out / "identified.json").read_text())["recordings"]] == ["motion"]
 
 
 def _one_line_refusal(proc, *words):

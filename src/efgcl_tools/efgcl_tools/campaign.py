@@ -62,6 +62,7 @@ from . import processes
 from .campaign_jobs import ProcessJobs, RayJobs
 from .graph import (
     DRIVERS,
+    MOTIONS,
     GraphWatcher,
     check_pd_rate,
     launch_arguments,
@@ -754,7 +755,7 @@ def main(argv=None) -> int:
     # SIGTERM (a timeout, a kill) ends like SIGINT: the graph's processes are stopped, none is orphaned on the domain
     processes.exit_on_sigterm()
     parser = argparse.ArgumentParser(prog="campaign", description=__doc__.splitlines()[0])
-    parser.add_argument("--task", required=True, choices=("jump", "backflip", "lateral_flip"))
+    parser.add_argument("--task", required=True, choices=MOTIONS)
     parser.add_argument("--trials", type=int, default=50)
     parser.add_argument("--gaps", required=True, help="YAML of bridge gap parameters: value or [low, high]")
     parser.add_argument(

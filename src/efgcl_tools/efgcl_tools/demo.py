@@ -30,7 +30,7 @@ from efgcl_policy_node.controller import State
 from . import processes
 from .graph import (
     DRIVERS,
-    TASKS,
+    MOTIONS,
     GraphWatcher,
     check_pd_rate,
     launch_arguments,
@@ -46,9 +46,13 @@ def main(argv=None) -> int:
     # SIGTERM (a timeout, a kill) ends like SIGINT: the graph's processes are stopped, none is orphaned on the domain
     processes.exit_on_sigterm()
     parser = argparse.ArgumentParser(prog="demo", description=__doc__.splitlines()[0])
-    parser.add_argument("--task", default="jump", choices=TASKS)
+    parser.add_argument("--task", default="jump", choices=MOTIONS)
     parser.add_argument("--command", type=float, default=None, help="target height (m) / angle (rad)")
-    parser.add_argument("--policy", default=None, help="student artifact (default policies/<task>_student.pt)")
+    parser.add_argument(
+        "--policy",
+        default=None,
+        help="student artifact (default policies/<task>_student.pt; the excitation: policies/excitation.pt)",
+    )
     parser.add_argument("--bag", default=None, help="recording (default bags/demo_<task>.mcap, replaced each run)")
     parser.add_argument("--force", action="store_true", help="replace an existing --bag")
     parser.add_argument("--gap", action="store_true", help="the shipped reality gap (config/nodes/driver_gap.yaml)")

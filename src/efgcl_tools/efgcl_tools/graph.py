@@ -21,6 +21,8 @@ from efgcl_interface.node_params import POLICY_NODE
 from . import processes
 
 TASKS = ("jump", "backflip", "lateral_flip")
+EXCITATION = "excitation"  # identification's slow motion (efgcl_tools.excitation), played as a student is
+MOTIONS = TASKS + (EXCITATION,)  # what a campaign runs
 DRIVERS = ("mujoco", "bullet")  # sim.launch.xml's driver argument
 ENGINES = {  # each driver's engine class (module, name): what it models, known before anything starts
     "mujoco": ("efgcl_sim_bridge.simulator", "Simulator"),
@@ -48,8 +50,9 @@ def check_pd_rate(rate: float) -> None:
 
 
 def student_path(share: Path, task: str) -> Path:
-    """Where a task's student is installed (efgcl_bringup's share/policies, a copy of policies/)."""
-    return share / "policies" / f"{task}_student.pt"
+    """Where a task's student is installed (efgcl_bringup's share/policies, a copy of policies/); the excitation's
+    artifact is policies/excitation.pt."""
+    return share / "policies" / (f"{task}.pt" if task == EXCITATION else f"{task}_student.pt")
 
 
 def ros2_run(package: str, executable: str, args, env, log, prefix=()):

@@ -17,7 +17,10 @@ Reads ``joint_states`` (with the effort a driver reports), ``imu/data``, ``joint
    replaying the recorded commands through the MuJoCo driver (efgcl_driver_shell.engine on
    efgcl_sim_bridge.simulator) from the recorded start and matching joint positions, velocities, efforts and the
    gyro, over each recording's window (identify_replay.fit_window). A search by scans finds the basin first and
-   the toolbox's optimizer polishes it (why: above START_GRID).
+   the toolbox's optimizer polishes it (why: above START_GRID). The joints' dry friction shows only in a slow
+   motion with the feet on the ground (efgcl_tools.excitation; identify_replay.recording_kind tells one by its
+   content): where one is given, the friction and the load are fitted on it alone first, then every other term
+   on all recordings with that friction held.
 
 Where the toolbox does not fit: its rollout (``sysid_rollout``) drives MuJoCo actuators with the recorded
 controls and its parameters modify an ``MjSpec``; this driver model is a PD loop at its own rate behind a
@@ -69,6 +72,20 @@ MODEL_ERROR = {
     "rotor_inertia_scale": 0.16,
     "friction_scale": 0.054,
     "joint_friction_scale": 1.26,
+}
+# With a slow excitation among the recordings (identify_replay.recording_kind; efgcl_tools.excitation), the load and
+# the joints' friction are fitted on it first and every term's error changes: the floors of that case, by the same
+# rule on the same calibration draws (seed 34) recorded with a Jump, a Backflip and the excitation
+# (scripts/identify_calibrate.py writes this line from those runs; "payload_kg" is the payload's, in kg).
+MODEL_ERROR_EXCITED = {  # by scripts/identify_calibrate.py (results/identify.md)
+    "motor_strength": 0.005,
+    "motor_no_load_speed": 0.039,
+    "mass_scale": 0.046,
+    "total_mass": 0.012,
+    "rotor_inertia_scale": 0.183,
+    "friction_scale": 0.12,
+    "joint_friction_scale": 0.133,
+    "payload_kg": 1.0,
 }
 MODEL_ERROR_KG = 1.5  # payload_mass: 1.0 kg x 1.5
 F95_1 = 3.84  # the 95 % bound of a chi-square with one degree of freedom (the latency's profile)
@@ -154,6 +171,8 @@ class Problem:
     def __init__(self, recs, kp, kd, pd_rate, jobs: int):
         self.recs = recs
         self.windows = [ir.fit_window(r) for r in recs]
+        self.kinds = [ir.recording_kind(r, n) for r, n in zip(recs, self.windows)]
+        self.excited = "excitation" in self.kinds  # the joints' friction has a recording that shows it
         self.settings = {"kp": kp, "kd": kd, "pd_rate": pd_rate, "use_effort": True}
         _init_worker(recs, self.windows, self.settings)
         self.pool = None
@@ -168,23 +187,25 @@ class Problem:
             )
         self.evaluations = 0
 
-    def stretches(self) -> List[int]:
-        """The time series a residual of all recordings lays end to end (identify_replay.stretches)."""
+    def stretches(self, which: Sequence[int] = ()) -> List[int]:
+        """The time series a residual of all recordings (of those ``which`` indexes) lays end to end
+        (identify_replay.stretches)."""
         use_effort = self.settings["use_effort"]
-        return [
-            k for rec, n in zip(self.recs, self.windows) for k in ir.residual_stretches(ir.window(rec, n), use_effort)
-        ]
+        chosen = list(which) or list(range(len(self.recs)))
+        return [k for i in chosen for k in ir.residual_stretches(ir.window(self.recs[i], self.windows[i]), use_effort)]
 
     def close(self) -> None:
         if self.pool is not None:
             self.pool.shutdown(cancel_futures=True)
 
-    def replay_residuals(self, points: Sequence[Tuple[Dict, float]]) -> List[np.ndarray]:
-        """The concatenated residual of every recording for each (values, latency) point."""
-        tasks = [(k, v, lat) for v, lat in points for k in range(len(self.recs))]
+    def replay_residuals(self, points: Sequence[Tuple[Dict, float]], which: Sequence[int] = ()) -> List[np.ndarray]:
+        """The concatenated residual of every recording (of those ``which`` indexes, if given) for each
+        (values, latency) point."""
+        chosen = list(which) or list(range(len(self.recs)))
+        tasks = [(k, v, lat) for v, lat in points for k in chosen]
         self.evaluations += len(tasks)
         parts = list(self.pool.map(_replay_residual, tasks)) if self.pool else [_replay_residual(t) for t in tasks]
-        n = len(self.recs)
+        n = len(chosen)
         return [np.concatenate(parts[i * n : (i + 1) * n]) for i in range(len(points))]
 
 
@@ -312,14 +333,24 @@ def fit_motors(recs, windows, kp, kd, pd_rate, terms, log) -> Dict:
 
 
 # ------------------------------------------------------------------ stage 2: the body, by replay
-def fit_body(problem: Problem, motor_values: Dict[str, float], latency: float, terms, log) -> Dict:
+def fit_body(
+    problem: Problem,
+    motor_values: Dict[str, float],
+    latency: float,
+    terms,
+    log,
+    which: Sequence[int] = (),
+    start_values: Optional[Dict[str, float]] = None,
+) -> Dict:
+    """The body terms of ``terms`` by replay, over the recordings ``which`` indexes (all, if empty), from the
+    fitted variables ``start_values`` where given (else the terms' start values, and a scan of the mass first)."""
     from mujoco import sysid
 
     fits = [f for f in FITTED if f.stage == "body" and f.term in terms]
     fits += [f for f in FITTED if f.stage == "motor" and f.term in terms and f.term not in motor_values]
     params = sysid.ParameterDict()
     for f in fits:
-        params.add(sysid.Parameter(f.term, f.start, f.low, f.high))
+        params.add(sysid.Parameter(f.term, (start_values or {}).get(f.term, f.start), f.low, f.high))
 
     def values_of(x):
         v = dict(motor_values)
@@ -327,8 +358,10 @@ def fit_body(problem: Problem, motor_values: Dict[str, float], latency: float, t
         return v
 
     def batch(X):
-        return np.stack(problem.replay_residuals([(values_of(X[:, j]), latency) for j in range(X.shape[1])]), axis=1)
+        points = [(values_of(X[:, j]), latency) for j in range(X.shape[1])]
+        return np.stack(problem.replay_residuals(points, which), axis=1)
 
+    excitation = bool(which) and all(problem.kinds[k] == "excitation" for k in which)
     objective: List[float] = []
 
     def rfn(x, _params):
@@ -342,7 +375,7 @@ def fit_body(problem: Problem, motor_values: Dict[str, float], latency: float, t
     x0 = params.as_vector()
     # the toolbox's optimizers are local and stall on this cost (see _scan_search): scans find the basin, then
     # mujoco.sysid.optimize polishes from there
-    start = _scan_search(fits, batch, x0, log)
+    start = _scan_search(fits, batch, x0, log, excitation, scan_mass=start_values is None)
     for f, xi in zip(fits, start):
         params[f.term].update_from_vector(np.array([xi]))
     opt, _ = sysid.optimize(params, rfn, optimizer="mujoco", verbose=False, max_iters=8, eps=1e-2)
@@ -354,7 +387,7 @@ def fit_body(problem: Problem, motor_values: Dict[str, float], latency: float, t
     log(f"body: scans to {np.round(start, 4).tolist()}, optimize to {np.round(x, 4).tolist()}, cost {float(r @ r):.5g}")
     lo, hi = (np.array([getattr(f, a) for f in fits]) for a in ("low", "high"))
     J = _jacobian(batch, x, r, lo, hi, np.maximum(np.abs(x) * 0.02, 1e-3))
-    half, tau, sigma = _intervals(sysid, r, J, problem.stretches())
+    half, tau, sigma = _intervals(sysid, r, J, problem.stretches(which))
     d = np.sqrt(np.abs(np.diag(sigma)))
     correlation = sigma / np.outer(d, d)
     names = [f.term for f in fits]
@@ -387,6 +420,10 @@ def fit_body(problem: Problem, motor_values: Dict[str, float], latency: float, t
 # rotor inertia x joint friction, then passes over each term on narrowing factors; the toolbox polishes the end
 # (and its end is kept only if it is lower).
 START_GRID = {"rotor_inertia_scale": (0.35, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8), "joint_friction_scale": (0.5, 1.0, 2.0, 4.0)}
+# what the slow strokes of an excitation fix before any flip is replayed: the load and the joints' friction
+EXCITATION_TERMS = ("mass_scale", "payload_mass", "joint_friction_scale")
+EXCITATION_PAYLOADS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5)  # kg
+EXCITATION_FRICTION = (0.25, 0.35, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0, 5.6)
 SCAN_FACTORS = ((0.7, 0.8, 0.9, 1.0, 1.1, 1.25, 1.43), (0.9, 0.95, 0.98, 1.0, 1.02, 1.05, 1.1))
 PAYLOAD_STEPS = ((-0.8, -0.4, -0.2, 0.0, 0.2, 0.4, 0.8), (-0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2))  # kg
 
@@ -402,14 +439,21 @@ def _scan(x: np.ndarray, k: int, values, batch, lo: float, hi: float) -> np.ndar
     return out
 
 
-def _scan_search(fits, batch, x0: np.ndarray, log) -> np.ndarray:
+def _scan_search(fits, batch, x0: np.ndarray, log, excitation: bool = False, scan_mass: bool = True) -> np.ndarray:
+    """From x0: the mass (unless ``scan_mass`` is off: x0 holds a fitted one), then, on an excitation, the split of
+    the total between the robot and a payload and the joints' friction over their ranges; on motions, the foot
+    friction and the grid of START_GRID; then passes over every term on narrowing factors."""
     import itertools
 
     names = [f.term for f in fits]
-    x = x0.copy()
-    if "mass_scale" in names:
-        k = names.index("mass_scale")
-        x = _scan(x, k, np.linspace(0.7, 1.3, 61), batch, fits[k].low, fits[k].high)
+    x = _scan_load(fits, batch, x0.copy()) if scan_mass else x0.copy()
+    if excitation:
+        if "payload_mass" in names and "mass_scale" in names:
+            x = _scan_split(fits, batch, x)
+        if "joint_friction_scale" in names:
+            k = names.index("joint_friction_scale")
+            x = _scan(x, k, EXCITATION_FRICTION, batch, fits[k].low, fits[k].high)
+        return _scan_passes(fits, batch, x, names, log, "the excitation")
     if "friction_scale" in names:
         k = names.index("friction_scale")
         x = _scan(x, k, (0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.15, 1.3, 1.5), batch, fits[k].low, fits[k].high)
@@ -422,13 +466,43 @@ def _scan_search(fits, batch, x0: np.ndarray, log) -> np.ndarray:
                 X[k, j] = v
         R = batch(X)
         x = X[:, int(np.argmin(np.sum(R * R, axis=0)))]
+    return _scan_passes(fits, batch, x, names, log, "the recordings")
+
+
+def _scan_load(fits, batch, x: np.ndarray) -> np.ndarray:
+    """The mass (a stand fixes it) in 1 % steps."""
+    names = [f.term for f in fits]
+    if "mass_scale" in names:
+        k = names.index("mass_scale")
+        x = _scan(x, k, np.linspace(0.7, 1.3, 61), batch, fits[k].low, fits[k].high)
+    return x
+
+
+def _scan_split(fits, batch, x: np.ndarray) -> np.ndarray:
+    """The payload over its range with the total mass held (the robot's mass scale takes the rest): a stand fixes
+    the total, and a coordinate scan of either term alone would only slide along that valley."""
+    names = [f.term for f in fits]
+    km, kp = names.index("mass_scale"), names.index("payload_mass")
+    total = robot.TOTAL_MASS * x[km] + x[kp]
+    payloads = np.clip(np.array(EXCITATION_PAYLOADS), fits[kp].low, fits[kp].high)
+    X = np.repeat(x[:, None], len(payloads), axis=1)
+    X[kp] = payloads
+    X[km] = np.clip((total - payloads) / robot.TOTAL_MASS, fits[km].low, fits[km].high)
+    R = batch(X)
+    return X[:, int(np.argmin(np.sum(R * R, axis=0)))]
+
+
+def _scan_passes(fits, batch, x: np.ndarray, terms: Sequence[str], log, what: str) -> np.ndarray:
+    """Passes over ``terms`` on narrowing factors (the payload in kg steps)."""
     for factors, steps in zip(SCAN_FACTORS, PAYLOAD_STEPS):
         for k, f in enumerate(fits):
+            if f.term not in terms:
+                continue
             values = x[k] + np.array(steps) if f.term == "payload_mass" else x[k] * np.array(factors)
             if f.inverse and x[k] <= 1e-9:
                 continue
             x = _scan(x, k, values, batch, f.low, f.high)
-        log("body: scans at " + ", ".join(f"{n} {v:.4g}" for n, v in zip(names, x)))
+        log(f"body: scans on {what} at " + ", ".join(f"{n} {v:.4g}" for n, v in zip([f.term for f in fits], x)))
     return x
 
 
@@ -467,6 +541,7 @@ def identify(recs: Sequence[ir.Recording], out: Path, terms, kp, kd, pd_rate: fl
     """Fit ``terms`` to the recordings; write DIR's files; the results as identified.json holds them."""
     t_start = time.monotonic()
     problem = Problem(recs, kp, kd, pd_rate, jobs)
+    log("recordings: " + ", ".join(f"{r.name} ({k})" for r, k in zip(recs, problem.kinds)))
     try:
         with_effort = all(r.effort is not None for r in recs)
         motor_terms = [t for t in terms if t in ("motor_strength", "motor_no_load_speed", LATENCY)]
@@ -485,24 +560,41 @@ def identify(recs: Sequence[ir.Recording], out: Path, terms, kp, kd, pd_rate: fl
         for n in ("motor_strength", "motor_no_load_speed"):  # not asked for: held nominal
             if n not in terms:
                 motor_values.setdefault(n, NOMINAL.get(n, 0.0))
-        body = fit_body(problem, motor_values, latency, terms, log)
-        results = _collect(motors, body)
+        excitations = [k for k, kind in enumerate(problem.kinds) if kind == "excitation"]
+        if excitations and "joint_friction_scale" in terms:
+            # the joints' friction from the slow strokes alone, with the load they show (on them the cost is
+            # smooth; a flip's replay through its contacts is rough enough in these terms to hold a search far from
+            # the truth: seed 34's draw 0 came to friction 1.09 for 2.75 and a payload of 0.36 kg for 1.02, at 2.4 x
+            # the cost of the true values); then everything else on all recordings, that friction held
+            load = fit_body(
+                problem, motor_values, latency, [t for t in terms if t in EXCITATION_TERMS], log, excitations
+            )
+            friction = load["values"]["joint_friction_scale"]
+            held = dict(motor_values, joint_friction_scale=float(friction[0]))
+            rest = [t for t in terms if t != "joint_friction_scale"]
+            start = {n: x for n, (x, _) in load["values"].items() if n != "joint_friction_scale"}
+            body = fit_body(problem, held, latency, rest, log, start_values=start)
+            body["values"]["joint_friction_scale"] = friction
+        else:
+            body = fit_body(problem, motor_values, latency, terms, log)
+        results = _collect(motors, body, problem.excited)
         before = [ir.replay(r, ir.gap_of({}, 0.0), "mujoco", kp, kd, pd_rate) for r in recs]
         values = _fitted_values(motors, body)  # the replay's values, identified or not (json terms: the same values)
         after = [ir.replay(r, ir.gap_of(values, latency), "mujoco", kp, kd, pd_rate) for r in recs]
     finally:
         problem.close()
     results["fitted_values"] = dict(values, command_latency=latency)
-    results["total_mass_kg"] = _total_mass(body)
+    results["total_mass_kg"] = _total_mass(body, problem.excited)
     results["recordings"] = [
         {
             "path": r.path,
+            "kind": kind,
             "duration_s": r.duration,
             "window_s": ir.ns_to_seconds(int(r.t_ns[n - 1] - r.t_ns[0])),
             "joint_rmse_nominal_rad": ir.joint_rmse(ir.window(r, n), ir.window_replay(b, r, n)).tolist(),
             "joint_rmse_identified_rad": ir.joint_rmse(ir.window(r, n), ir.window_replay(a, r, n)).tolist(),
         }
-        for r, n, b, a in zip(recs, problem.windows, before, after)
+        for r, n, kind, b, a in zip(recs, problem.windows, problem.kinds, before, after)
     ]
     results["signals"] = ["joint_states position", "joint_states velocity", "imu/data angular_velocity"] + (
         ["joint_states effort"] if with_effort else []
@@ -527,22 +619,33 @@ def _fitted_values(motors, body) -> Dict[str, float]:
     return out
 
 
-def with_model_error(name: str, x: float, half: float) -> float:
-    """A fitted variable's 95 % half-width with the model-error floor of MODEL_ERROR added (in quadrature)."""
+def model_errors(excited: bool) -> Dict[str, float]:
+    """The model-error floors (shares of each value; "payload_kg" in kg) of recordings with or without a slow
+    excitation among them."""
+    return dict(MODEL_ERROR_EXCITED) if excited else dict(MODEL_ERROR, payload_kg=MODEL_ERROR_KG)
+
+
+def with_model_error(name: str, x: float, half: float, excited: bool = False) -> float:
+    """A fitted variable's 95 % half-width with the model-error floor of MODEL_ERROR (MODEL_ERROR_EXCITED where a
+    slow excitation is among the recordings) added in quadrature."""
     # a share of 1/speed is, to first order, the same share of the speed
-    floor = MODEL_ERROR_KG if name == "payload_mass" else MODEL_ERROR.get(name, 0.0) * abs(x)
+    shares = model_errors(excited)
+    floor = shares["payload_kg"] if name == "payload_mass" else shares.get(name, 0.0) * abs(x)
     return math.sqrt(half * half + floor * floor)
 
 
-def _collect(motors, body) -> Dict:
+def _collect(motors, body, excited: bool = False) -> Dict:
     terms, unknown = {}, []
     for stage in (motors, body):
         for n, (x, h) in (stage or {}).get("values", {}).items():
-            entry, why = term_entry(Fitted_by(n), x, with_model_error(n, x, h))
+            entry, why = term_entry(Fitted_by(n), x, with_model_error(n, x, h, excited))
             if why is None:
                 terms[n] = {k: float(v) for k, v in entry.items()}
             else:  # with the interval the recordings leave it, where finite: training draws it over that
                 unknown.append({"term": n, "why": why, **{k: float(entry[k]) for k in ("low", "high") if entry}})
+    # the toolbox's own 95 % half-widths (widened for the residuals' correlation), before the model-error floor: in
+    # the variable's unit (1 / speed for the torque-speed line), what MODEL_ERROR is calibrated against
+    statistical = {n: float(h) for stage in (motors, body) for n, (_, h) in (stage or {}).get("values", {}).items()}
     if motors is not None:
         lo, hi = motors["latency_interval"]
         terms[LATENCY] = {"value": motors["latency"], "low": lo, "high": hi}
@@ -553,14 +656,14 @@ def _collect(motors, body) -> Dict:
             for j in range(i + 1, len(names)):
                 if abs(C[i, j]) > 0.95:
                     unknown.append({"term": f"{names[i]} / {names[j]}", "why": f"correlated {C[i, j]:+.2f} in the fit"})
-    return {"terms": terms, "not_identified": unknown}
+    return {"terms": terms, "not_identified": unknown, "statistical_half_width": statistical}
 
 
-def _total_mass(body) -> Optional[Dict]:
+def _total_mass(body, excited: bool = False) -> Optional[Dict]:
     if not body or not body.get("total_mass"):
         return None
     value, half = body["total_mass"]
-    half = math.sqrt(half * half + (MODEL_ERROR["total_mass"] * value) ** 2)
+    half = math.sqrt(half * half + (model_errors(excited)["total_mass"] * value) ** 2)
     return {"value": value, "low": value - half, "high": value + half}
 
 

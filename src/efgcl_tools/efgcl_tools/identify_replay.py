@@ -318,6 +318,39 @@ def fit_window(rec: Recording) -> int:
     return int(np.searchsorted(rec.t_ns, longest[1], side="right"))
 
 
+# a recording whose commands turn back this many times (the median joint), with no flight, is a slow excitation
+EXCITATION_REVERSALS = 4
+REVERSAL_HYSTERESIS = 0.02  # rad a target must move back before it counts as a turn (a stand-up's never does)
+
+
+def reversals(rec: Recording) -> int:
+    """How often the commanded joint targets turn back (by more than REVERSAL_HYSTERESIS), for the median joint:
+    0 for a stand-up and a stand (their targets move one way, then hold), several for a squat."""
+    targets = np.array([c for c in rec.cmd if c is not None])
+    counts = []
+    for x in targets.T:
+        turns, direction, extreme = 0, 0, x[0] if len(x) else 0.0  # direction 0: not moved by the hysteresis yet
+        for v in x:
+            if direction == 0:
+                if abs(v - extreme) > REVERSAL_HYSTERESIS:
+                    direction, extreme = (1 if v > extreme else -1), v
+            elif (v - extreme) * direction > 0:  # further the same way
+                extreme = v
+            elif abs(v - extreme) > REVERSAL_HYSTERESIS:  # back by more than the hysteresis: a turn
+                turns, direction, extreme = turns + 1, -direction, v
+        counts.append(turns)
+    return int(np.median(counts)) if counts else 0
+
+
+def recording_kind(rec: Recording, window_n: int) -> str:
+    """What a recording identifies, by its content (results/identify.md): "motion" (a flight: the motors and the
+    rotor inertia), "excitation" (no flight, the joints turning back and forth slowly: the joints' dry
+    friction), or "stand"."""
+    if window_n < len(rec.t_ns):
+        return "motion"
+    return "excitation" if reversals(rec) >= EXCITATION_REVERSALS else "stand"
+
+
 def window(rec: Recording, n: int) -> Recording:
     """The recording's first ``n`` joint states (and the IMU samples up to the last of them)."""
     m = int(np.searchsorted(rec.t_imu_ns, rec.t_ns[n - 1], side="right"))
