@@ -172,7 +172,6 @@ class Problem:
         self.recs = recs
         self.windows = [ir.fit_window(r) for r in recs]
         self.kinds = [ir.recording_kind(r, n) for r, n in zip(recs, self.windows)]
-        self.excited = "excitation" in self.kinds  # the joints' friction has a recording that shows it
         self.settings = {"kp": kp, "kd": kd, "pd_rate": pd_rate, "use_effort": True}
         _init_worker(recs, self.windows, self.settings)
         self.pool = None
@@ -561,7 +560,8 @@ def identify(recs: Sequence[ir.Recording], out: Path, terms, kp, kd, pd_rate: fl
             if n not in terms:
                 motor_values.setdefault(n, NOMINAL.get(n, 0.0))
         excitations = [k for k, kind in enumerate(problem.kinds) if kind == "excitation"]
-        if excitations and "joint_friction_scale" in terms:
+        staged = bool(excitations) and "joint_friction_scale" in terms  # the fit MODEL_ERROR_EXCITED was made for
+        if staged:
             # the joints' friction from the slow strokes alone, with the load they show (on them the cost is
             # smooth; a flip's replay through its contacts is rough enough in these terms to hold a search far from
             # the truth: seed 34's draw 0 came to friction 1.09 for 2.75 and a payload of 0.36 kg for 1.02, at 2.4 x
@@ -577,14 +577,14 @@ def identify(recs: Sequence[ir.Recording], out: Path, terms, kp, kd, pd_rate: fl
             body["values"]["joint_friction_scale"] = friction
         else:
             body = fit_body(problem, motor_values, latency, terms, log)
-        results = _collect(motors, body, problem.excited)
+        results = _collect(motors, body, staged)
         before = [ir.replay(r, ir.gap_of({}, 0.0), "mujoco", kp, kd, pd_rate) for r in recs]
         values = _fitted_values(motors, body)  # the replay's values, identified or not (json terms: the same values)
         after = [ir.replay(r, ir.gap_of(values, latency), "mujoco", kp, kd, pd_rate) for r in recs]
     finally:
         problem.close()
     results["fitted_values"] = dict(values, command_latency=latency)
-    results["total_mass_kg"] = _total_mass(body, problem.excited)
+    results["total_mass_kg"] = _total_mass(body, staged)
     results["recordings"] = [
         {
             "path": r.path,

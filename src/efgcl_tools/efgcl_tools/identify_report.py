@@ -149,12 +149,12 @@ def write_outputs(out: Path, results: Dict, motors, body) -> None:
     ]
     lines += [
         "",
-        "| recording | window (s) | mean joint RMSE nominal (mrad) | identified (mrad) |",
-        "|---|---|---|---|",
+        "| recording | kind | window (s) | mean joint RMSE nominal (mrad) | identified (mrad) |",
+        "|---|---|---|---|---|",
     ]
     for r in results["recordings"]:
         lines.append(
-            f"| {Path(r['path']).name} | {r['window_s']:.2f} of {r['duration_s']:.2f} | "
+            f"| {Path(r['path']).name} | {r.get('kind', '')} | {r['window_s']:.2f} of {r['duration_s']:.2f} | "
             f"{np.mean(r['joint_rmse_nominal_rad']) * 1e3:.1f} | {np.mean(r['joint_rmse_identified_rad']) * 1e3:.1f} |"
         )
     lines += [""] + [f"![{p}]({p})" for p in plots] + [""]
