@@ -33,8 +33,8 @@ from efgcl_interface.success import SuccessTest
 from kleiyn_description import robot
 
 TASK = "excitation"
-# the deployment conventions of the students (efgcl_train's tasks): an excitation is played by the same node
-CONTROL_DT = 0.02
+# the deployment conventions of the students (efgcl_train's env and tasks): an excitation is played by the same node;
+# the control period is the robot description's
 TAU_LAMBDA = 1.0
 ACTION_SCALE = 0.5
 ACTION_CLIP = 3.0
@@ -118,7 +118,7 @@ def build_interface(settings: Dict[str, float]):
         1.0,
         ACTION_SCALE,
         ACTION_CLIP,
-        CONTROL_DT,
+        robot.CONTROL_DT,
         TAU_LAMBDA,
         float(settings["duration"]),
         success=success,
