@@ -65,3 +65,62 @@ def test_a_signal_inside_a_callback_ends_the_spin_after_it(sig, tmp_path):
     assert lines[0] == "callback finished", out  # the signal did not cut the callback short
     assert lines[1] == "on_exit after 3 calls", out  # and no callback ran after it
     assert "Traceback" not in out and "Exception ignored" not in out, out
+
+
+TOOL = """
+import os, signal, sys
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rcl_interfaces.srv import GetParameters
+from efgcl_tools import processes
+
+replies = []
+build_reply = GetParameters.Response.__init__
+
+
+def reply_with_a_signal(self, *args, **kwargs):
+    # the server's reply is built in Python; the client's is built by C++ (take_response) calling this back:
+    # the SIGTERM is sent there, and Python runs its handler inside the callback, as it did in the campaign
+    replies.append(self)
+    if len(replies) == 2:
+        os.kill(os.getpid(), signal.SIGTERM)
+    build_reply(self, *args, **kwargs)
+
+
+@processes.sigterm_ends_with_its_code
+def main():
+    rclpy.init()
+    try:
+        server, client_node = rclpy.create_node("a_server"), rclpy.create_node("a_client")
+        client = client_node.create_client(GetParameters, "/a_server/get_parameters")
+        if not client.wait_for_service(timeout_sec=30):
+            return 3
+        GetParameters.Response.__init__ = reply_with_a_signal
+        executor = SingleThreadedExecutor()
+        executor.add_node(server)
+        executor.add_node(client_node)
+        future = client.call_async(GetParameters.Request(names=["use_sim_time"]))
+        try:
+            executor.spin_until_future_complete(future, timeout_sec=30)
+        except BaseException as exc:
+            print("raised", type(exc).__name__, "from", type(exc.__cause__).__name__, flush=True)
+            raise
+        return 4
+    finally:
+        print("finally ran", flush=True)
+        rclpy.try_shutdown()
+
+
+sys.exit(main())
+"""
+
+
+@pytest.mark.ros
+def test_a_sigterm_inside_a_reply_rclpy_builds_ends_a_tool_with_143():
+    """A campaign stopped with SIGTERM under load ended with 1: the signal landed in the message class rclpy's C++
+    take_response constructs, and pybind11 passed the SystemExit on as a SystemError. The real rclpy path here."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain()), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    run = subprocess.run([sys.executable, "-c", TOOL], capture_output=True, text=True, env=env, timeout=120)
+    assert "raised SystemError from SystemExit" in run.stdout, run.stdout + run.stderr  # how rclpy passes it on
+    assert "finally ran" in run.stdout, run.stdout
+    assert run.returncode == 143, run.stdout + run.stderr[-2000:]

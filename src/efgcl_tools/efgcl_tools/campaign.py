@@ -751,9 +751,9 @@ def draw_figures(summary: Dict, out: Path, ok, columns, key: str, values) -> Non
         plt.close(fig)
 
 
+# SIGTERM (a timeout, a kill) ends like SIGINT: the graph's processes are stopped, none is orphaned on the domain
+@processes.sigterm_ends_with_its_code
 def main(argv=None) -> int:
-    # SIGTERM (a timeout, a kill) ends like SIGINT: the graph's processes are stopped, none is orphaned on the domain
-    processes.exit_on_sigterm()
     parser = argparse.ArgumentParser(prog="campaign", description=__doc__.splitlines()[0])
     parser.add_argument("--task", required=True, choices=MOTIONS)
     parser.add_argument("--trials", type=int, default=50)

@@ -42,9 +42,9 @@ from .graph import (
 )
 
 
+# SIGTERM (a timeout, a kill) ends like SIGINT: the graph's processes are stopped, none is orphaned on the domain
+@processes.sigterm_ends_with_its_code
 def main(argv=None) -> int:
-    # SIGTERM (a timeout, a kill) ends like SIGINT: the graph's processes are stopped, none is orphaned on the domain
-    processes.exit_on_sigterm()
     parser = argparse.ArgumentParser(prog="demo", description=__doc__.splitlines()[0])
     parser.add_argument("--task", default="jump", choices=MOTIONS)
     parser.add_argument("--command", type=float, default=None, help="target height (m) / angle (rad)")

@@ -4,19 +4,20 @@
 its children in order) and remembers it; ``stop`` ends processes with SIGINT, then SIGKILL to the whole
 session after a grace period; ``stop_all`` ends whatever is still running, and runs at interpreter
 exit, including the ``sys.exit`` that ``exit_on_sigterm`` turns SIGTERM into. What is left to the OS is a
-SIGKILL of the tool itself. Before this, an error mid-trial, a SIGTERM or a timeout left campaign
+SIGKILL of the tool itself. ``sigterm_ends_with_its_code`` makes such a tool's ``main`` end with 143. Before this, an error mid-trial, a SIGTERM or a timeout left campaign
 recorders, bridges and policy nodes running with parent PID 1.
 """
 
 from __future__ import annotations
 
 import atexit
+import functools
 import os
 import signal
 import subprocess
 import sys
 import threading
-from typing import Iterable, List
+from typing import Callable, Iterable, List
 
 _started: List[subprocess.Popen] = []
 
@@ -69,9 +70,42 @@ def running() -> List[subprocess.Popen]:
     return [p for p in _started if p.poll() is None]
 
 
+SIGTERM_EXIT = 128 + signal.SIGTERM  # a shell's code for a process SIGTERM ended
+_sigterm_received = False
+
+
+def _exit_on_sigterm(_signum, _frame) -> None:
+    global _sigterm_received
+    _sigterm_received = True
+    sys.exit(SIGTERM_EXIT)
+
+
 def exit_on_sigterm() -> None:
     """SIGTERM (a timeout, a kill) ends the tool like SIGINT: through its finally blocks and stop_all."""
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    signal.signal(signal.SIGTERM, _exit_on_sigterm)
+
+
+def sigterm_ends_with_its_code(main: Callable[..., int]) -> Callable[..., int]:
+    """A tool's ``main`` that SIGTERM ends returns SIGTERM_EXIT, whatever the SystemExit became on its way out.
+
+    Python runs the handler at its next bytecode, which can be in Python code that C++ called back: a campaign's
+    SIGTERM landed in the message class rclpy's ``take_response`` constructs (a parameter service's reply), and
+    pybind11 handed the SystemExit on as a SystemError, so the campaign ended with 1 instead of 143 (its summary
+    and the graph's stop were fine: the finally blocks ran). An except clause in ``main`` could turn it into the
+    code of a bad input as well. The flag the handler sets decides instead."""
+
+    @functools.wraps(main)
+    def wrapped(*args, **kwargs) -> int:
+        exit_on_sigterm()
+        try:
+            code = main(*args, **kwargs)
+        except BaseException:
+            if _sigterm_received:
+                return SIGTERM_EXIT
+            raise
+        return SIGTERM_EXIT if _sigterm_received else code
+
+    return wrapped
 
 
 atexit.register(stop_all)
