@@ -36,7 +36,7 @@
     wait_for_recorder: false         # lockstep: start (and start again after sim/reset) only once the node recorder_node reads every topic of a run
     recorder_node: mcap_recorder     # the recorder that wait_for_recorder waits for (up to 10 s after it is named); empty: the first tick is held until one is named
     wait_for_estimator: false        # lockstep: step a tick only once odom is stamped with the tick's sensors (the estimator has taken every sample up to them)
-    estimate_lag_ticks: 0            # lockstep with wait_for_estimator: the estimate may trail the tick by this many control periods (0: it must reach the tick's sensors; more lets the estimator work on one tick while the driver steps the next) (ticks)
+    estimate_lag_ticks: 1            # lockstep with wait_for_estimator: the estimate may trail the tick by this many control periods (0: it must reach the tick's sensors; more lets the estimator work on one tick while the driver steps the next) (ticks)
     publish_clock: true              # publish simulated time on /clock
     publish_base_tf: true            # publish TF world -> base from ground truth (false where a state estimator publishes odom -> base)
     imu_frame: imu_link              # frame_id of imu/data

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import List, Optional, Sequence
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -98,23 +98,29 @@ def _floats(values):
     return values.tolist() if isinstance(values, np.ndarray) else [float(v) for v in values]
 
 
-def _cross(w, p: np.ndarray) -> np.ndarray:
-    """w x p for a 3-vector w and a 3-vector or (n, 3) rows p: p times the transposed cross-product matrix (np.cross
-    costs ~40 us a call on small arrays, and stacking the three components ~8 us)."""
-    w0, w1, w2 = float(w[0]), float(w[1]), float(w[2])
-    return p @ np.array(((0.0, w2, -w1), (-w2, 0.0, w0), (w1, -w0, 0.0)))
+def _unit(v) -> Tuple[float, float, float]:
+    n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    return v[0] / n, v[1] / n, v[2] / n
 
 
-def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The smallest rotation taking unit vector a to unit vector b."""
-    v = np.cross(a, b)
-    c = float(np.dot(a, b))
-    s = float(np.linalg.norm(v))
+def _rotation_between(a, b) -> List[List[float]]:
+    """The smallest rotation taking unit vector a to unit vector b, as rows of plain floats: Rodrigues'
+    I + s K + (1 - c) K K, with K K = k k^T - I for the unit axis k. (On numpy, np.cross alone cost ~40 us: the
+    calibration's update, every 25th sample of a stand, was the estimator's p99.)"""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    v0, v1, v2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    c = a0 * b0 + a1 * b1 + a2 * b2
+    s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
     if s < 1e-12:
-        return np.eye(3)
-    k = v / s
-    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + s * kx + (1 - c) * kx @ kx
+        return [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    k0, k1, k2 = v0 / s, v1 / s, v2 / s
+    d = 1.0 - c
+    return [
+        [1.0 + d * (k0 * k0 - 1.0), -s * k2 + d * k0 * k1, s * k1 + d * k0 * k2],
+        [s * k2 + d * k1 * k0, 1.0 + d * (k1 * k1 - 1.0), -s * k0 + d * k1 * k2],
+        [-s * k1 + d * k2 * k0, s * k0 + d * k2 * k1, 1.0 + d * (k2 * k2 - 1.0)],
+    ]
 
 
 class StateEstimator:
@@ -274,7 +280,7 @@ class StateEstimator:
             and len(idx) == n_feet
             and max(depth) + self.foot_radius > cfg.calibration_min_height
         ):
-            self._calibrate(np.array((g0, g1, g2)), (i20, i21, i22), np.asarray(feet), dq)
+            self._calibrate((g0, g1, g2), (i20, i21, i22), feet, dq)
         x, v = self.x, self.v
         cbx, cby, cbz = com_b
         cvx, cvy, cvz = com_vb
@@ -333,36 +339,38 @@ class StateEstimator:
         self.v[axis] += k1 * innovation
         self.P[axis] = [p00 - k0 * c0, p01 - k0 * c1, p11 - k1 * c1]
 
-    def _calibrate(self, gyro: np.ndarray, up_imu, feet: np.ndarray, dq) -> None:
+    def _calibrate(self, gyro, up_imu, feet, dq) -> None:
         """Standing still on four feet: the gyro bias and the mounting tilt, as running means (``up_imu``: world z
-        in the IMU frame, the last row of the IMU's orientation)."""
+        in the IMU frame, the last row of the IMU's orientation; ``feet``: FL, FR, BL, BR in the base frame). Plain
+        floats, as in step."""
+        cfg = self.cfg
         joint_speed = math.sqrt(float(np.dot(dq, dq)) / len(dq))
-        off = gyro - self.bias
-        if joint_speed > self.cfg.still_joint_speed or math.sqrt(float(np.dot(off, off))) > self.cfg.still_rate:
+        b = self._bias
+        o0, o1, o2 = gyro[0] - b[0], gyro[1] - b[1], gyro[2] - b[2]
+        if joint_speed > cfg.still_joint_speed or math.sqrt(o0 * o0 + o1 * o1 + o2 * o2) > cfg.still_rate:
             return
-        n = feet  # FL, FR, BL, BR: the plane's normal from its diagonals, pointing from the feet to the body
-        normal = _cross(n[1] - n[2], n[0] - n[3])
-        normal /= math.sqrt(float(np.dot(normal, normal)))
-        if float(np.ptp(n @ normal)) > self.cfg.calibration_flatness:
+        # the plane's normal from its diagonals (FR - BL) x (FL - BR), pointing from the feet to the body
+        fl, fr, bl, br = feet
+        w0, w1, w2 = fr[0] - bl[0], fr[1] - bl[1], fr[2] - bl[2]
+        p0, p1, p2 = fl[0] - br[0], fl[1] - br[1], fl[2] - br[2]
+        normal = _unit((w1 * p2 - w2 * p1, w2 * p0 - w0 * p2, w0 * p1 - w1 * p0))
+        along = [f[0] * normal[0] + f[1] * normal[1] + f[2] * normal[2] for f in feet]
+        if max(along) - min(along) > cfg.calibration_flatness:
             return  # the four feet on no one plane: not standing on flat ground
         if normal[2] < 0:
-            normal = -normal
-        up_imu = np.array(up_imu)
-        alpha = 1.0 / max(1.0, min(self._still_n + 1, self.cfg.calibration_s / (0.002 * CALIBRATION_STRIDE)))
+            normal = (-normal[0], -normal[1], -normal[2])
+        alpha = 1.0 / max(1.0, min(self._still_n + 1, cfg.calibration_s / (0.002 * CALIBRATION_STRIDE)))
         if self._still_gyro is None:
-            self._still_gyro, self._still_up_imu, self._still_up_base = gyro.copy(), up_imu.copy(), normal.copy()
+            self._still_gyro, self._still_up_imu, self._still_up_base = list(gyro), list(up_imu), list(normal)
         else:
-            self._still_gyro += alpha * (gyro - self._still_gyro)
-            self._still_up_imu += alpha * (up_imu - self._still_up_imu)
-            self._still_up_base += alpha * (normal - self._still_up_base)
+            for mean, value in ((self._still_gyro, gyro), (self._still_up_imu, up_imu), (self._still_up_base, normal)):
+                for k in range(3):
+                    mean[k] += alpha * (value[k] - mean[k])
         self._still_n += 1
         if self.calibrated and self._still_n % 5 == 0:  # the means move slowly: taken over every 50 ms
             self._set_calibration(
-                self._still_gyro.copy(),
-                _rotation_between(
-                    self._still_up_imu / np.linalg.norm(self._still_up_imu),
-                    self._still_up_base / np.linalg.norm(self._still_up_base),
-                ),
+                np.array(self._still_gyro),
+                np.array(_rotation_between(_unit(self._still_up_imu), _unit(self._still_up_base))),
             )
 
     def _set_calibration(self, bias: np.ndarray, mount: np.ndarray) -> None:

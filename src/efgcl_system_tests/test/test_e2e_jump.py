@@ -232,11 +232,20 @@ def test_a_campaign_with_the_estimator_node_judges_every_trial_from_its_recorded
         # trial before it (its calibration, how long its aftermath stood) reaches it
         run = load_run(r["bag"], after_restart=True)
         node, offline = run.estimate, estimate_from_sensors(run)
-        common, at_node, at_offline = np.intersect1d(node.t, offline.t, return_indices=True)
+        # the recording ends where the campaign switched the recorder to the next file, between the messages of
+        # one burst: the estimate of a sample may be in it while one of that sample's sensor messages came after
+        # the switch (seen once in 14 runs, an IMU sample; topics have no order among themselves). Compared up to
+        # the last sample both of whose sensor messages the recording holds; past it at most a tick's samples
+        edge = min(run.t_js[-1], run.t_imu[-1])
+        past_edge = int(np.sum(node.t > edge))
+        sensor_period = float(np.median(np.diff(run.t_js)))
+        assert past_edge <= round(robot.CONTROL_DT / sensor_period), (past_edge, edge, node.t[-1])
+        node_t = node.t[node.t <= edge]
+        common, at_node, at_offline = np.intersect1d(node_t, offline.t, return_indices=True)
         # every recorded estimate is there offline too, and the recording holds the first: the node held its
         # estimates until its writers had matched the trials' recorder (wait_for_recorder), which under load had
         # cost the first trial its first second of estimates
-        assert len(common) == len(node.t) and len(common) > 0.5 * len(offline.t), (len(common), len(offline.t))
+        assert len(common) == len(node_t) and len(common) > 0.5 * len(offline.t), (len(common), len(offline.t))
         assert node.t[0] == offline.t[0], (node.t[0], offline.t[0])
         for field in ("com", "orientation", "rotation", "flight"):
             assert np.array_equal(getattr(node, field)[at_node], getattr(offline, field)[at_offline]), field
