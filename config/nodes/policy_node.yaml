@@ -26,6 +26,7 @@
     gc_policy: default               # default | outside_motions (frozen after warm-up, off while RUNNING)
     driver_node: driver              # the driver node whose kp/kd/joint_names are verified
     allow_unverified_gains: false    # skip the PD gain check (warns)
+    allow_slower_pd_loop: false      # a campaign measuring the PD rate a student needs (driver_requirements): a driver's PD loop slower than the student's is said, not refused; the gains are still checked. Never on a robot
     executor: single                 # rclpy executor: single (SingleThreadedExecutor) or events (EventsExecutor; sim.launch.xml's lockstep graph, where the sensors drive the ticks)
     tick_on_sensors: false           # tick on the driver's sensor stamps instead of a timer
     sensor_watchdog_timeout: 0.0     # tick_on_sensors: wall time without a control tick before FAULT (<= 0: sensor_timeout_periods control periods) (s)

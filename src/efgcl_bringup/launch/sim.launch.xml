@@ -12,6 +12,8 @@
     <choice value="bullet"/>
   </arg>
   <arg name="pd_rate" default="1000.0" description="Hz of the simulated motor drivers' PD loop: a divisor of the 1000 Hz physics"/>
+  <arg name="allow_slower_pd_loop" default="false"
+       description="true: the policy node runs a student on a PD loop slower than the one it states (warned, not refused), to measure what it needs (campaign --measure-pd-rate, driver_requirements)"/>
   <arg name="gap_file" default="$(find-pkg-share efgcl_bringup)/config/nodes/driver.yaml"
        description="a driver parameter file with reality-gap values (e.g. config/nodes/driver_gap.yaml)"/>
   <arg name="lockstep" default="true" description="bridge and policy in lockstep (false: the wall clock)"/>
@@ -61,6 +63,7 @@
       <param name="auto_start" value="$(var auto_start)"/>
       <param name="max_tilt_running" value="$(var max_tilt_running)"/>
       <param name="sensor_timeout_periods" value="$(var sensor_timeout_periods)"/>
+      <param name="allow_slower_pd_loop" value="$(var allow_slower_pd_loop)"/>
       <param name="thread_priority" value="$(var thread_priority)"/>
       <param name="tick_on_sensors" value="$(var lockstep)"/>
       <param name="sensor_reliable" value="$(var lockstep)"/>

@@ -212,6 +212,14 @@ POLICY_NODE = NodeSchema(
         Param("gc_policy", "default", "default | outside_motions (frozen after warm-up, off while RUNNING)"),
         Param("driver_node", DEFAULT_DRIVER_NODE, "the driver node whose kp/kd/joint_names are verified"),
         Param("allow_unverified_gains", False, "skip the PD gain check (warns)"),
+        # the one way to learn whether a student trained at 1 kHz also holds at 500 Hz: a campaign on the simulated
+        # drivers runs it there (campaign --measure-pd-rate) and driver_requirements writes what it measured
+        Param(
+            "allow_slower_pd_loop",
+            False,
+            "a campaign measuring the PD rate a student needs (driver_requirements): a driver's PD loop slower than "
+            "the student's is said, not refused; the gains are still checked. Never on a robot",
+        ),
         Param(
             "executor",
             "single",

@@ -104,6 +104,7 @@ class PolicyNode(Node):
         self._apply_realtime(v)
         self.driver_node = v["driver_node"]
         self.allow_unverified = v["allow_unverified_gains"]
+        self.allow_slower_pd_loop = v["allow_slower_pd_loop"]
         self.executor_kind = checked_executor(v["executor"])
         self.tick_on_sensors = v["tick_on_sensors"]
         watchdog = float(v["sensor_watchdog_timeout"])
@@ -367,7 +368,12 @@ class PolicyNode(Node):
             problem = gain_value_problem(c.order, names, kp, kd, iface.kp, iface.kd)
             needed, why = required_pd_rate(iface.conventions)
             rate_problem = pd_rate_problem(pd_rate, needed, why=why)
-            if not problem and rate_problem:
+            if not problem and rate_problem and self.allow_slower_pd_loop and pd_rate is not None:
+                self.get_logger().warn(
+                    f"allow_slower_pd_loop: {rate_problem}; run anyway, to measure it (a campaign on a simulated driver)"
+                )
+                needed, why = pd_rate, "is measured at"
+            elif not problem and rate_problem:
                 problem = f"PD loop of driver '{self.driver_node}' refused: {rate_problem}"
         if problem:
             c.fault(self.now(), problem)

@@ -286,6 +286,34 @@ def test_a_campaign_through_the_pybullet_driver_names_the_terms_it_does_not_mode
     assert graph["nodes"][0]["package"] == "efgcl_bullet_driver"
 
 
+def test_campaign_measure_pd_rate_runs_a_1khz_student_at_500hz(tmp_path):
+    """The actuator-aware Lateral-flip student requires 1 kHz PD (its driver_requirements: 44/50 on PyBullet at
+    500 Hz), and the policy node refuses a slower driver; --measure-pd-rate runs it there all the same (warned), the
+    campaign driver_requirements needs to state a rate. Whether it succeeds there is the measurement, not asserted."""
+    student = ROOT / "results" / "actuators" / "lateral_flip_student.pt"
+    out = tmp_path / "measured"
+    proc = subprocess.run(
+        [
+            executable("efgcl_tools", "campaign"),
+            *("--task", "lateral_flip", "--trials", "1", "--seed", "0", "--out", str(out), "--policy", str(student)),
+            *("--gaps", str(ROOT / "config" / "campaign" / "default.yaml"), "--pd-rate", "500", "--measure-pd-rate"),
+            *("--domain", str(next_domain())),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=400,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["pd_rate_hz"], summary["measure_pd_rate"]) == (500.0, True)
+    assert "RUNNING" in summary["records"][0]["states"], summary["records"][0]
+    assert "PD loop 500 Hz (measured: slower than the student states)" in (out / "report.md").read_text()
+    log = (out / "logs" / "policy_node.log").read_text()
+    assert (
+        "allow_slower_pd_loop: the driver's PD loop runs at 500 Hz, slower than the 1000 Hz the policy requires" in log
+    )
+
+
 @pytest.mark.parametrize("driver", ["mujoco", "bullet"])
 def test_the_onboard_estimate_judges_a_fresh_run_as_ground_truth_does(tmp_path, driver):
     """Through the real graph (demo --sensors-between-ticks: the lockstep driver's sensors at 500 Hz, as campaigns

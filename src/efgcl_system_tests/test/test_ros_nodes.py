@@ -155,13 +155,17 @@ def test_policy_node_safety_paths(domain, procs, tmp_path, untrained_artifact, f
         tn.close()
 
 
-def test_policy_node_refuses_a_driver_with_other_gains(domain, procs, tmp_path, untrained_artifact):
+@pytest.mark.parametrize("allow_slower_pd_loop", [False, True])
+def test_policy_node_refuses_a_driver_with_other_gains(
+    domain, procs, tmp_path, untrained_artifact, allow_slower_pd_loop
+):
+    """allow_slower_pd_loop (a slow PD loop said, not refused) leaves the gain check as it is."""
     tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
         kp = robot.KP.copy()
         kp[1] = 35.0
-        driver = FakeDriver(tn, kp=kp)
-        node = start_policy(domain, tmp_path, untrained_artifact)
+        driver = FakeDriver(tn, kp=kp, pd_rate_hz=100.0 if allow_slower_pd_loop else 1000.0)
+        node = start_policy(domain, tmp_path, untrained_artifact, allow_slower_pd_loop=allow_slower_pd_loop)
         procs.append(node)
         _until_state(tn, driver, "FAULT")
         tn.spin_until(lambda: "PD gain mismatch" in node.output(), 10.0, "gain mismatch log")
@@ -195,6 +199,24 @@ def test_policy_node_refuses_a_driver_whose_pd_loop_is_slower_than_training(
         tn.spin_until(lambda: reason in node.output(), 10.0, "the PD rate refusal in the node's log")
         assert all(len(c.position) == 0 for c in driver.commands), "no position command may reach that driver"
         assert "READY" not in driver.states and "RUNNING" not in driver.states
+    finally:
+        tn.close()
+
+
+def test_allow_slower_pd_loop_runs_a_student_on_a_slower_pd_loop_and_says_so(
+    domain, procs, tmp_path, untrained_artifact
+):
+    """allow_slower_pd_loop (campaign --measure-pd-rate): the 100 Hz driver the test above refuses is used, with a warning
+    that names both rates (the gains are still checked: test_policy_node_refuses_a_driver_with_other_gains)."""
+    tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
+    try:
+        driver, node = ready_policy(
+            tn, procs, domain, tmp_path, untrained_artifact, FakeDriver(tn, pd_rate_hz=100.0), allow_slower_pd_loop=True
+        )
+        assert driver.commands and len(driver.commands[-1].position) == 13
+        out = node.output()
+        assert "allow_slower_pd_loop: the driver's PD loop runs at 100 Hz, slower than the 200 Hz" in out, out[-2000:]
+        assert "its PD loop runs at 100 Hz (the policy is measured at 100 Hz)" in out, out[-2000:]
     finally:
         tn.close()
 

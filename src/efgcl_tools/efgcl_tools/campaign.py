@@ -8,8 +8,9 @@ drawn from ranges, judged by the student's own success test.
 `--gap-set NAME=VALUE` (repeatable) puts one term over the file's, for sweeps of a single term:
 `--gap-set rotor_inertia_scale=0.0`, `--gap-set "motor_no_load_speed=[30, 60]"` (VALUE is YAML, checked as
 a gap file's entry). `--driver` picks sim.launch.xml's simulated driver (MuJoCo, the students' own physics, or PyBullet from
-the URDF) and `--pd-rate` its motor drivers' PD loop rate. A gap term the driver does not model (its
-read-only parameter supported_gaps) is not drawn for it, and the report names it.
+the URDF) and `--pd-rate` its motor drivers' PD loop rate; the policy node refuses a rate slower than the
+student states, unless `--measure-pd-rate` (the campaigns `driver_requirements` reads to state a lower one). A gap
+term the driver does not model (its read-only parameter supported_gaps) is not drawn for it, and the report names it.
 
 The sim bridge and the policy node run once, as separate processes (lockstep by
 default, `--paced` for the wall clock); between trials the campaign sets the
@@ -424,6 +425,8 @@ def summarize(
         "task": args.task,
         "driver": args.driver,
         "pd_rate_hz": args.pd_rate,
+        # the student ran on a PD loop slower than it states, to measure it (the policy node warned, not refused)
+        "measure_pd_rate": bool(args.measure_pd_rate),
         # gap terms of the file the driver's engine does not model: not drawn for it
         "terms_not_modelled": list(not_modelled),
         "policy": str(policy),
@@ -490,6 +493,7 @@ def run(args) -> int:
         pd_rate=args.pd_rate,
         estimator=args.estimator,
         sensors_between_ticks=sensors_between_ticks(args),
+        allow_slower_pd_loop=args.measure_pd_rate,
     )
     procs: Dict = {}
     records: List[Dict] = []
@@ -568,6 +572,7 @@ def run_jobs(args, policy: Path, iface, command: float, ranges: Dict, out: Path,
     passed += ["--policy", str(policy), "--command", repr(command), "--driver", args.driver]
     passed += ["--pd-rate", repr(args.pd_rate), "--trial-timeout", repr(args.trial_timeout)]
     flags = {"--record": args.record, "--paced": args.paced, "--estimator": args.estimator}
+    flags["--measure-pd-rate"] = args.measure_pd_rate
     flags["--sensors-between-ticks"] = args.sensors_between_ticks
     passed += [flag for flag, on in flags.items() if on]
     t_start = time.monotonic()
@@ -674,7 +679,9 @@ def report(summary: Dict, out: Path, figures: bool = True) -> None:
         + ", "
         f"seed {summary['seed']}, {summary['wall_s']} s.",
         "",
-        f"Driver: {summary['driver']}, PD loop {summary['pd_rate_hz']:g} Hz. Gap terms of the file it does not "
+        f"Driver: {summary['driver']}, PD loop {summary['pd_rate_hz']:g} Hz"
+        + (" (measured: slower than the student states)" if summary.get("measure_pd_rate") else "")
+        + ". Gap terms of the file it does not "
         "model (not drawn): " + (", ".join(f"`{t}`" for t in summary["terms_not_modelled"]) or "none"),
         "",
         f"Success test (from the student): {summary['success_test']}",
@@ -778,6 +785,12 @@ def main(argv=None) -> int:
         help="lockstep: the driver's sensors at every publish period (500 Hz, for the estimate), not only at ticks",
     )
     parser.add_argument("--pd-rate", type=float, default=PHYSICS_RATE_HZ, help="Hz of the driver's PD loop")
+    parser.add_argument(
+        "--measure-pd-rate",
+        action="store_true",
+        help="run the student on a --pd-rate slower than its metadata states (the policy node warns instead of "
+        "refusing): the campaigns driver_requirements measures a student's PD rate from",
+    )
     parser.add_argument("--min-success", type=float, default=0.0)
     parser.add_argument("--trial-timeout", type=float, default=120.0, help="wall s for one trial")
     parser.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "18")))

@@ -92,6 +92,7 @@ def launch_arguments(
     pd_rate: float = PHYSICS_RATE_HZ,
     estimator: bool = False,
     sensors_between_ticks: Optional[bool] = None,
+    allow_slower_pd_loop: bool = False,
 ) -> Dict[str, str]:
     """sim.launch.xml's arguments for a run (what `ros2 launch efgcl_bringup sim.launch.xml ...` would get).
     ``realtime``: the policy node at SCHED_FIFO 50 and the bridge under ``chrt -f 45``, as on a robot (paced
@@ -107,6 +108,7 @@ def launch_arguments(
         "overwrite": str(overwrite).lower(),
         "driver": driver,
         "pd_rate": repr(float(pd_rate)),
+        "allow_slower_pd_loop": str(allow_slower_pd_loop).lower(),
         "estimator": str(estimator).lower(),
         "sensors_between_ticks": str(estimator if sensors_between_ticks is None else sensors_between_ticks).lower(),
     }
