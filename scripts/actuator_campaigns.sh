@@ -10,8 +10,11 @@ for driver in mujoco bullet; do
     extra=(); [ "$gaps" = noload40 ] && extra=(--gap-set motor_no_load_speed=40)
     name="${driver}_1000hz_${task}_${gaps}"
     start=$(date +%s)
+    rc=0
     "$campaign" --task "$task" --policy "$student" --trials 50 --gaps config/campaign/default.yaml "${extra[@]}" \
-      --driver "$driver" --out "$out/$name" --domain "$domain" --force > "$out/$name.log" 2>&1 || true
+      --driver "$driver" --out "$out/$name" --domain "$domain" --force > "$out/$name.log" 2>&1 || rc=$?
     echo "$name: $(tail -1 "$out/$name.log") ($(( $(date +%s) - start )) s)"
+    # 2: the campaign refused its input (one line, above): the other three would refuse it too
+    [ "$rc" -eq 2 ] && exit 2
   done
 done

@@ -251,6 +251,20 @@ def test_a_campaign_with_the_estimator_node_judges_every_trial_from_its_recorded
             assert np.array_equal(getattr(node, field)[at_node], getattr(offline, field)[at_offline]), field
 
 
+def one_trial_campaign(out: Path, task: str, *args) -> dict:
+    """`campaign --task TASK --trials 1 --seed 0 --out OUT ARGS...` on a fresh domain; its summary (exit 0 asserted)."""
+    proc = subprocess.run(
+        [executable("efgcl_tools", "campaign"), "--task", task, "--trials", "1", "--seed", "0", "--out", str(out)]
+        + [str(a) for a in args]
+        + ["--domain", str(next_domain())],
+        capture_output=True,
+        text=True,
+        timeout=400,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return json.loads((out / "summary.json").read_text())
+
+
 def test_a_campaign_through_the_pybullet_driver_names_the_terms_it_does_not_model(tmp_path):
     """campaign --driver bullet --pd-rate 500: the same nodes, the second engine; a rotor-inertia term of the gap
     file is not drawn for it (PyBullet has none) and the summary and report say so (set by name with --gap-set, the
@@ -262,20 +276,7 @@ def test_a_campaign_through_the_pybullet_driver_names_the_terms_it_does_not_mode
     spec[DEFAULT_DRIVER_NODE]["rotor_inertia_scale"] = 0.5
     gap_file = tmp_path / "with_rotor_inertia.yaml"
     gap_file.write_text(yaml.safe_dump(spec))
-    proc = subprocess.run(
-        [
-            executable("efgcl_tools", "campaign"),
-            *("--task", "backflip", "--trials", "1", "--seed", "0", "--out", str(out)),
-            *("--gaps", str(gap_file)),
-            *("--driver", "bullet", "--pd-rate", "500"),
-            *("--domain", str(next_domain())),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=400,
-    )
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    summary = json.loads((out / "summary.json").read_text())
+    summary = one_trial_campaign(out, "backflip", "--gaps", gap_file, "--driver", "bullet", "--pd-rate", 500)
     assert (summary["driver"], summary["pd_rate_hz"]) == ("bullet", 500.0)
     assert summary["terms_not_modelled"] == ["rotor_inertia_scale"]
     assert "rotor_inertia_scale" not in summary["records"][0]["gap"] and "mass_scale" in summary["records"][0]["gap"]
@@ -292,19 +293,10 @@ def test_campaign_measure_pd_rate_runs_a_1khz_student_at_500hz(tmp_path):
     campaign driver_requirements needs to state a rate. Whether it succeeds there is the measurement, not asserted."""
     student = ROOT / "results" / "actuators" / "lateral_flip_student.pt"
     out = tmp_path / "measured"
-    proc = subprocess.run(
-        [
-            executable("efgcl_tools", "campaign"),
-            *("--task", "lateral_flip", "--trials", "1", "--seed", "0", "--out", str(out), "--policy", str(student)),
-            *("--gaps", str(ROOT / "config" / "campaign" / "default.yaml"), "--pd-rate", "500", "--measure-pd-rate"),
-            *("--domain", str(next_domain())),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=400,
+    gaps = ROOT / "config" / "campaign" / "default.yaml"
+    summary = one_trial_campaign(
+        out, "lateral_flip", "--policy", student, "--gaps", gaps, "--pd-rate", 500, "--measure-pd-rate"
     )
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    summary = json.loads((out / "summary.json").read_text())
     assert (summary["pd_rate_hz"], summary["measure_pd_rate"]) == (500.0, True)
     assert "RUNNING" in summary["records"][0]["states"], summary["records"][0]
     assert "PD loop 500 Hz (measured: slower than the student states)" in (out / "report.md").read_text()
