@@ -368,13 +368,17 @@ class PolicyNode(Node):
             problem = gain_value_problem(c.order, names, kp, kd, iface.kp, iface.kd)
             needed, why = required_pd_rate(iface.conventions)
             rate_problem = pd_rate_problem(pd_rate, needed, why=why)
-            if not problem and rate_problem and self.allow_slower_pd_loop and pd_rate is not None:
-                self.get_logger().warn(
-                    f"allow_slower_pd_loop: {rate_problem}; run anyway, to measure it (a campaign on a simulated driver)"
-                )
-                needed, why = pd_rate, "is measured at"
-            elif not problem and rate_problem:
-                problem = f"PD loop of driver '{self.driver_node}' refused: {rate_problem}"
+            if not problem and rate_problem:
+                # measuring (a campaign on a simulated driver): a slower loop is run, but a rate that is no rate in
+                # Hz (none stated, NaN, <= 0) is refused all the same
+                if self.allow_slower_pd_loop and pd_rate_problem(pd_rate, 0.0) is None:
+                    self.get_logger().warn(
+                        f"allow_slower_pd_loop: {rate_problem}; run anyway, to measure it (a campaign on a simulated "
+                        "driver)"
+                    )
+                    needed, why = pd_rate, "is measured at"
+                else:
+                    problem = f"PD loop of driver '{self.driver_node}' refused: {rate_problem}"
         if problem:
             c.fault(self.now(), problem)
             self.get_logger().error(c.reason)

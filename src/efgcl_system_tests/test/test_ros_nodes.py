@@ -177,23 +177,26 @@ def test_policy_node_refuses_a_driver_with_other_gains(
 
 
 @pytest.mark.parametrize(
-    "pd_rate_hz, reason",
+    "pd_rate_hz, allow_slower_pd_loop, reason",
     [
         (
             100.0,
+            False,
             f"PD loop of driver '{DEFAULT_DRIVER_NODE}' refused: the driver's PD loop runs at 100 Hz, slower than the 200 Hz",
         ),
-        (None, "the driver does not declare all of joint_names, kp, kd, pd_rate_hz"),
+        (None, False, "the driver does not declare all of joint_names, kp, kd, pd_rate_hz"),
+        # measuring runs a slower loop, not one that states no rate in Hz
+        (-100.0, True, f"PD loop of driver '{DEFAULT_DRIVER_NODE}' refused: the driver's pd_rate_hz is -100.0"),
     ],
 )
 def test_policy_node_refuses_a_driver_whose_pd_loop_is_slower_than_training(
-    domain, procs, tmp_path, untrained_artifact, pd_rate_hz, reason
+    domain, procs, tmp_path, untrained_artifact, pd_rate_hz, allow_slower_pd_loop, reason
 ):
     """Right gains, but a PD loop slower than the artifact's conventions.pd_rate_hz (or none stated)."""
     tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
         driver = FakeDriver(tn, pd_rate_hz=pd_rate_hz)
-        node = start_policy(domain, tmp_path, untrained_artifact)
+        node = start_policy(domain, tmp_path, untrained_artifact, allow_slower_pd_loop=allow_slower_pd_loop)
         procs.append(node)
         _until_state(tn, driver, "FAULT")
         tn.spin_until(lambda: reason in node.output(), 10.0, "the PD rate refusal in the node's log")

@@ -4,8 +4,9 @@
 its children in order) and remembers it; ``stop`` ends processes with SIGINT, then SIGKILL to the whole
 session after a grace period; ``stop_all`` ends whatever is still running, and runs at interpreter
 exit, including the ``sys.exit`` that ``exit_on_sigterm`` turns SIGTERM into. What is left to the OS is a
-SIGKILL of the tool itself. ``sigterm_ends_with_its_code`` makes such a tool's ``main`` end with 143. Before this, an error mid-trial, a SIGTERM or a timeout left campaign
-recorders, bridges and policy nodes running with parent PID 1.
+SIGKILL of the tool itself. ``sigterm_ends_with_its_code`` makes such a tool's ``main`` end with 143. Before
+this, an error mid-trial, a SIGTERM or a timeout left campaign recorders, bridges and policy nodes running with
+parent PID 1.
 """
 
 from __future__ import annotations
