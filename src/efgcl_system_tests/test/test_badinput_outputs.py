@@ -187,7 +187,7 @@ def test_badinput_recorder_keeps_an_existing_bag_and_two_recorders_cannot_share_
         pub = tn.node.create_publisher(
             JointState, "/joint_states", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         )
-        tn.spin_until(lambda: tn.node.count_subscribers("/joint_states") > 0, 30, "the first recorder")
+        tn.wait_for_readers([pub], 30, "the first recorder")
         for i in range(50):
             pub.publish(JointState(name=["j"], position=[float(i)]))
             tn.spin_for(0.005)

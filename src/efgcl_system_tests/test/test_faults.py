@@ -275,7 +275,7 @@ def test_fault_sigkilled_recording_is_repaired_and_reads_everywhere(tmp_path):
         pub = tn.node.create_publisher(
             JointState, "/joint_states", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         )
-        tn.spin_until(lambda: tn.node.count_subscribers("/joint_states") > 0, 30, "the recorder")
+        tn.wait_for_readers([pub], 30, "the recorder")
         published = 0
         t_end = time.monotonic() + 3.0
         while time.monotonic() < t_end:  # 3 s at about 500 Hz
@@ -406,7 +406,7 @@ def test_fault_a_split_bag_cut_short_is_reindexed_by_mcap_repair(tmp_path):
         pub = tn.node.create_publisher(
             JointState, "/joint_states", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         )
-        tn.spin_until(lambda: tn.node.count_subscribers("/joint_states") > 0, 30, "the recorder")
+        tn.wait_for_readers([pub], 30, "the recorder")
         published = 0
         # until the recorder has rotated to a third file: two whole ones and the one a kill tears
         while len(list(folder.glob("*.mcap"))) < 3:

@@ -49,9 +49,7 @@ def _imu(i):
 
 
 def _publish_until_recorded(tn, pubs, recorder, n):
-    tn.spin_until(
-        lambda: all(tn.node.count_subscribers(p.topic_name) > 0 for p in pubs), 30, "the recorder's subscriptions"
-    )
+    tn.wait_for_readers(pubs, 30, "the recorder's subscriptions")
     for i in range(n):
         pubs[0].publish(_js(i))
         pubs[1].publish(_imu(i))
@@ -134,7 +132,7 @@ def test_sigkill_loses_at_most_the_last_chunk(tmp_path):
         tmp_path,
     )
     try:
-        tn.spin_until(lambda: tn.node.count_subscribers("/joint_states") > 0, 30, "the recorder")
+        tn.wait_for_readers([pub], 30, "the recorder")
         for i in range(2000):
             pub.publish(_js(i))
             tn.executor.spin_once(timeout_sec=0.001)

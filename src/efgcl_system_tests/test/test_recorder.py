@@ -202,7 +202,7 @@ def test_recorder_include_exclude_and_split_through_dds(tmp_path):
         tmp_path,
     )
     try:
-        tn.spin_until(lambda: tn.node.count_subscribers("/a/x") > 0, 30, "the recorder's /a/x subscription")
+        tn.wait_for_readers([pubs["/a/x"]], 30, "the recorder's /a/x subscription")
         for i in range(150):  # ~1.5 s: three files or more
             for pub in pubs.values():
                 pub.publish(JointState(name=["j"], position=[float(i)]))
@@ -255,11 +255,7 @@ def test_recorder_output_set_while_recording_finishes_the_file_and_goes_on_in_th
         assert data.wait_for_all_acked(Duration(seconds=30))  # the recorder holds every one of them
 
     try:
-        tn.spin_until(
-            lambda: tn.node.count_subscribers("/a/x") > 0 and tn.node.count_subscribers("/latched") > 0,
-            30,
-            "the recorder's subscriptions",
-        )
+        tn.wait_for_readers([data, latched], 30, "the recorder's subscriptions")
         publish(range(50))
         assert latched.wait_for_all_acked(Duration(seconds=30))  # its history reached the recorder too
         assert set_output(second).successful

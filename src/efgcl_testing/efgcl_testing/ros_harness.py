@@ -139,6 +139,13 @@ class RosTestNode:
             self.executor.spin_once(timeout_sec=0.01)
         raise TimeoutError(f"timed out after {timeout} s waiting for {what}")
 
+    def wait_for_readers(self, publishers, timeout: float, what: str = "the readers") -> None:
+        """Until each of ``publishers`` has matched a reader: DDS's own match, which the graph runs ahead of. A
+        reliable message published once ``count_subscribers`` sees the reader, but before the writer matched it,
+        is never sent to that reader, and ``wait_for_all_acked`` does not wait for it (a recording lost its first
+        /policy/state message of 300 this way, under CI's load)."""
+        self.spin_until(lambda: all(p.get_subscription_count() > 0 for p in publishers), timeout, what)
+
     def call(self, client, request, timeout: float = 30.0, resend_after: Optional[float] = None):
         """The service's answer to ``request``. ``resend_after`` (for a request that may be repeated): send it
         again once if no answer came within that many seconds. ``service_is_ready`` sees only the request path
