@@ -280,7 +280,8 @@ def test_a_campaign_through_the_pybullet_driver_names_the_terms_it_does_not_mode
     assert (summary["driver"], summary["pd_rate_hz"]) == ("bullet", 500.0)
     assert summary["terms_not_modelled"] == ["rotor_inertia_scale"]
     assert "rotor_inertia_scale" not in summary["records"][0]["gap"] and "mass_scale" in summary["records"][0]["gap"]
-    assert summary["successes"] == 1, summary["records"][0]["metrics"]  # 49 of 50 in the 500 Hz campaign
+    # trial 0 succeeded in the 500 Hz campaign (46 of 50: results/campaign/actuator/bullet_500hz_backflip_default_v3)
+    assert summary["successes"] == 1, summary["records"][0]["metrics"]
     report = (out / "report.md").read_text()
     assert "Driver: bullet, PD loop 500 Hz" in report and "does not model (not drawn): `rotor_inertia_scale`" in report
     graph = json.loads((out / "logs" / "graph.json").read_text())
@@ -288,10 +289,11 @@ def test_a_campaign_through_the_pybullet_driver_names_the_terms_it_does_not_mode
 
 
 def test_campaign_measure_pd_rate_runs_a_1khz_student_at_500hz(tmp_path):
-    """The actuator-aware Lateral-flip student requires 1 kHz PD (its driver_requirements: 44/50 on PyBullet at
-    500 Hz), and the policy node refuses a slower driver; --measure-pd-rate runs it there all the same (warned), the
-    campaign driver_requirements needs to state a rate. Whether it succeeds there is the measurement, not asserted."""
-    student = ROOT / "results" / "actuators" / "lateral_flip_student.pt"
+    """The committed (actuator-aware) Lateral-flip student requires 1 kHz PD (its driver_requirements: 44/50 on
+    PyBullet at 500 Hz), and the policy node refuses a slower driver; --measure-pd-rate runs it there all the same
+    (warned), the campaign driver_requirements needs to state a rate. Whether it succeeds there is the measurement,
+    not asserted."""
+    student = ROOT / "policies" / "lateral_flip_student.pt"
     out = tmp_path / "measured"
     gaps = ROOT / "config" / "campaign" / "default.yaml"
     summary = one_trial_campaign(

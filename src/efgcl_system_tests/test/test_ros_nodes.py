@@ -1,6 +1,7 @@
 """ROS 2 nodes as separate processes over real DDS (loopback, one domain per test)."""
 
 import math
+from pathlib import Path
 
 import pytest
 from efgcl_testing.ros_harness import Proc, RosTestNode
@@ -8,11 +9,13 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profi
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
+from efgcl_interface.artifact import load_artifact
 from efgcl_interface.command import DEFAULT_DRIVER_NODE
 from kleiyn_description import robot
 
 pytestmark = pytest.mark.ros  # separate processes over DDS
 
+ROOT = Path(__file__).resolve().parents[3]
 STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
@@ -222,6 +225,56 @@ def test_allow_slower_pd_loop_runs_a_student_on_a_slower_pd_loop_and_says_so(
         assert "its PD loop runs at 100 Hz (the policy is measured at 100 Hz)" in out, out[-2000:]
     finally:
         tn.close()
+
+
+@pytest.mark.parametrize("task, stated", [("jump", 500.0), ("lateral_flip", 1000.0)])
+def test_a_committed_student_holds_a_500hz_driver_to_the_rate_its_campaigns_measured(
+    domain, procs, tmp_path, task, stated
+):
+    """The committed students train with the PD at 1 kHz; driver_requirements measured them at 500 Hz: the Jump
+    holds >= 90 % there on both engines (it states 500 Hz), the Lateral-flip 88 % on PyBullet (it states 1 kHz).
+    The policy node goes by what the file states: a 500 Hz driver is used for the one and refused for the other."""
+    student = ROOT / "policies" / f"{task}_student.pt"
+    conventions = load_artifact(str(student)).interface.conventions
+    assert (conventions["pd_rate_hz"], conventions["driver_requirements"]["min_pd_rate_hz"]) == (1000.0, stated)
+    low, high = load_artifact(str(student)).interface.command_range
+    tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
+    try:
+        driver = FakeDriver(tn, pd_rate_hz=500.0)
+        node = start_policy(domain, tmp_path, student, command=(low + high) / 2)
+        procs.append(node)
+        if stated <= 500.0:
+            _until_state(tn, driver, "READY")
+            assert driver.commands and len(driver.commands[-1].position) == 13
+            return
+        _until_state(tn, driver, "FAULT")
+        reason = "the driver's PD loop runs at 500 Hz, slower than the 1000 Hz the policy requires"
+        tn.spin_until(lambda: reason in node.output(), 10.0, "the PD rate refusal in the node's log")
+        assert all(len(c.position) == 0 for c in driver.commands), "no position command may reach that driver"
+    finally:
+        tn.close()
+
+
+def test_driver_conformance_holds_the_bridge_to_the_lateral_flip_students_1khz(domain, procs, tmp_path):
+    """driver_conformance --policy: the MuJoCo bridge with its PD loop at 500 Hz fails the committed Lateral-flip
+    student's stated 1 kHz (its driver_requirements), and says which rate and why."""
+    procs.append(Proc("efgcl_sim_bridge", "sim_bridge", domain, {"pd_rate_hz": 500.0}, tmp_path))
+    check = Proc(
+        "efgcl_tools",
+        "driver_conformance",
+        domain,
+        log_dir=tmp_path,
+        args=["--timeout", "30", "--policy", str(ROOT / "policies" / "lateral_flip_student.pt")],
+    )
+    procs.append(check)
+    rc = check.popen.wait(timeout=120)
+    out = check.output()
+    assert rc == 1 and "driver does NOT conform" in out, out
+    assert (
+        f"[FAIL] driver PD loop rate (pd_rate_hz) on '{DEFAULT_DRIVER_NODE}': the driver's PD loop runs at 500 Hz, "
+        "slower than the 1000 Hz the policy requires" in out
+    ), out
+    assert f"[PASS] driver parameters joint_names/kp/kd on '{DEFAULT_DRIVER_NODE}'" in out  # only the rate fails
 
 
 def test_policy_node_rejects_an_artifact_for_another_robot(domain, tmp_path):

@@ -61,14 +61,16 @@ def test_the_requirement_lands_in_the_artifact_and_rules_the_pd_rate_check(tmp_p
     shutil.copy(ROOT / "policies" / "backflip_student.pt", student)
     for name, s in CAMPAIGNS.items():
         (tmp_path / f"{name}.json").write_text(json.dumps(s))
+    trained_at = load_artifact(str(student)).interface.conventions["pd_rate_hz"]
+    assert trained_at == 1000.0  # the committed Backflip is actuator-aware: it trained with the PD at 1 kHz
     before = student.read_bytes()
     assert main(["--policy", str(student), "--campaigns", str(tmp_path / "*.json"), "--dry-run"]) == 0
     assert student.read_bytes() == before  # a dry run writes nothing
     assert main(["--policy", str(student), "--campaigns", str(tmp_path / "*.json")]) == 0
     conventions = load_artifact(str(student)).interface.conventions
     assert conventions["driver_requirements"]["min_pd_rate_hz"] == 500.0
-    assert conventions["pd_rate_hz"] == 200.0  # the training step stays what it was
-    rate, why = required_pd_rate(conventions)
+    assert conventions["pd_rate_hz"] == trained_at  # the training step stays what it was
+    rate, why = required_pd_rate(conventions)  # the campaigns' 500 Hz rules, below the training's 1 kHz
     assert rate == 500.0 and "requires" in why
     assert "slower than the 500 Hz the policy requires" in pd_rate_problem(250.0, rate, why=why)
     assert pd_rate_problem(500.0, rate, why=why) is None
