@@ -3,9 +3,9 @@
 # student's metadata as conventions.nominal_evaluation), plus small amounts of the terms a real robot adds that training does not randomise
 # (per-link masses, a payload, IMU mounting tilt, joint friction).
 # The terms drawn beyond the students' training randomisation (their artifacts state it): the campaign
-# report names them, and a test holds this list to the students' metadata.
-beyond_training: [accel_noise, link_mass_spread, payload_mass, payload_offset, imu_tilt, joint_friction_scale,
-                  initial_joint_offset]
+# report names them, and a test holds this list to the students' metadata. The payload's mass and the joint
+# friction left the list on 2026-12-25: the committed (actuator-aware) students train over both.
+beyond_training: [accel_noise, link_mass_spread, payload_offset, imu_tilt, initial_joint_offset]
 driver:
   mass_scale: [0.92, 1.08]
   friction_scale: [0.65, 1.3]

@@ -58,11 +58,11 @@ def test_train_gaps_maps_a_gap_file_through_the_vocabulary(tmp_path, cli_mode):
 
     fields, missing = training_randomization(load_gap_file(str(ROOT / "config/campaign/default.yaml"))[0], 0.02)
     assert fields["mass"] == [0.92, 1.08] and fields["latency_steps"] == [0, 1] and fields["gyro_bias"] == 0.02
-    # what training cannot randomise is among what the file names as beyond the students' training; the
-    # payload and the joints' friction it can (since the closed loop's third fine-tune), though no committed
-    # student was trained with them
+    # what training cannot randomise is what the file names as beyond the students' training; the payload's
+    # mass and the joints' friction it can (since the closed loop's third fine-tune), and the committed
+    # (actuator-aware) students were trained with them
     beyond = set(load_gap_file(str(ROOT / "config/campaign/default.yaml"))[1])
-    assert set(missing) == beyond - {"payload_mass", "joint_friction_scale"}, missing
+    assert set(missing) == beyond, missing
     assert fields["payload_mass"] == [0.0, 0.5] and fields["joint_friction"] == [0.5, 2.0]
     line = tmp_path / "line.yaml"
     line.write_text("driver:\n  motor_no_load_speed: [30.0, 60.0]\n  motor_strength: [0.8, 1.0]\n")

@@ -417,8 +417,9 @@ def test_fault_a_campaign_stopped_after_a_trial_keeps_its_summary_and_force_clea
             if line.startswith("[campaign] trial 1/3"):
                 proc.send_signal(signal.SIGTERM)
                 break
-        lines += proc.stdout.readlines()
-        proc.wait(120)
+        # until it exits, within a bound: a campaign that hung in its stop (a signal inside Popen's wait lock:
+        # test_processes.py) held this test, and CI, until the job's limit
+        lines.append(proc.communicate(timeout=120)[0])
     finally:
         if proc.poll() is None:
             proc.kill()

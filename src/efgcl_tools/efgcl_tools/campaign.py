@@ -527,7 +527,7 @@ def run(args) -> int:
                 f"| {done}/{len(records)} so far",
                 flush=True,
             )
-            if any(p.poll() is not None for p in [*procs.values(), camp.recorder]):
+            if any(processes.poll(p) is not None for p in [*procs.values(), camp.recorder]):
                 raise RuntimeError(f"a node exited; see {logs}")
     finally:
         if camp is not None:

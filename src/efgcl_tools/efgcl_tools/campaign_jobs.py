@@ -46,7 +46,7 @@ class ProcessJobs:
 
     def codes(self) -> List[Optional[int]]:
         """Each job's exit code, None while it runs."""
-        return [c.poll() for c in self.children]
+        return [processes.poll(c) for c in self.children]
 
     def stop(self) -> None:
         processes.stop(self.children, timeout=60)

@@ -243,7 +243,7 @@ class GraphWatcher:
             if condition():
                 return True
             self.executor.spin_once(timeout_sec=0.02)
-            if any(p.poll() is not None for p in procs):
+            if any(processes.poll(p) is not None for p in procs):
                 return condition()
         return condition()
 
