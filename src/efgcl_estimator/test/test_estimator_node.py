@@ -224,11 +224,7 @@ def test_estimates_wait_for_the_named_recorder_and_reach_it_from_the_first(tmp_p
         tn.node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
         pub_js = tn.node.create_publisher(JointState, "/joint_states", 1000)  # reliable, as a lockstep driver
         pub_imu = tn.node.create_publisher(Imu, "/imu/data", 1000)
-        tn.spin_until(
-            lambda: pub_js.get_subscription_count() > 0 and pub_imu.get_subscription_count() > 0,
-            60,
-            "the estimator's sensor readers",
-        )
+        tn.wait_for_readers([pub_js, pub_imu], 60, "the estimator's sensor readers")
         tn.spin_until(lambda: tn.node.count_publishers("/odom") > 0, 60, "the estimator's odom")
         for k in range(50):  # standing still, one pair every 2 ms of sensor time
             stamp = 1_000_000_000 + 2_000_000 * k

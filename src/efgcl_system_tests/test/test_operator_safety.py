@@ -125,7 +125,7 @@ def test_estop_during_motion_damps_at_the_next_tick_and_only_reset_undoes_it(
         _until_state(tn, driver, "STAND_UP", 20.0)  # fresh: it stands up again
         # the e-stop topic too (a hardware button's driver)
         pub = tn.node.create_publisher(Bool, "/estop", 10)
-        tn.spin_until(lambda: pub.get_subscription_count() > 0, 10, "the node's /estop subscription")
+        tn.wait_for_readers([pub], 10, "the node's /estop subscription")
         pub.publish(Bool(data=True))
         _until_state(tn, driver, "ESTOP", 10.0)
     finally:

@@ -235,9 +235,10 @@ def test_a_committed_student_holds_a_500hz_driver_to_the_rate_its_campaigns_meas
     holds >= 90 % there on both engines (it states 500 Hz), the Lateral-flip 88 % on PyBullet (it states 1 kHz).
     The policy node goes by what the file states: a 500 Hz driver is used for the one and refused for the other."""
     student = ROOT / "policies" / f"{task}_student.pt"
-    conventions = load_artifact(str(student)).interface.conventions
+    interface = load_artifact(str(student)).interface
+    conventions = interface.conventions
     assert (conventions["pd_rate_hz"], conventions["driver_requirements"]["min_pd_rate_hz"]) == (1000.0, stated)
-    low, high = load_artifact(str(student)).interface.command_range
+    low, high = interface.command_range
     tn = RosTestNode(domain, DEFAULT_DRIVER_NODE)
     try:
         driver = FakeDriver(tn, pd_rate_hz=500.0)
